@@ -1,0 +1,41 @@
+//! What a backend (CPU reference, GPU) offers the driver loop. The loop — output times,
+//! progress, watchdog, atomic writes — exists once, above it, in `driver.rs`.
+
+use crate::error::Result;
+
+/// Bounds the temperatures must stay within when the scene has no source that can leave
+/// them (the discrete maximum principle); breaching them, or any NaN, is an instability.
+#[derive(Clone, Copy, Debug)]
+pub struct Guard {
+    pub bounds: Option<(f64, f64)>,
+}
+
+/// Where an advance stopped early because the guard tripped.
+#[derive(Clone, Debug)]
+pub struct Breach {
+    /// Steps completed before the bad state, counted from the start of this advance.
+    pub step: u64,
+    pub message: String,
+}
+
+pub trait Backend {
+    /// `"cpu"` or `"gpu"`.
+    fn name(&self) -> &'static str;
+    /// The device it runs on (adapter name for the GPU).
+    fn device(&self) -> String;
+    /// `C_th min_i rho_i c_i h_i^2 / k_i` over the current state.
+    fn stable_dt(&mut self, c_th: f64) -> Result<f64>;
+    /// Advance `steps` steps of size `dt` starting at time `t0`. Returns `Some(Breach)` if the
+    /// guard tripped; the state is then the last good one before it.
+    fn advance(&mut self, t0: f64, dt: f64, steps: u64, guard: &Guard) -> Result<Option<Breach>>;
+    /// Temperatures in scene order.
+    fn temperatures(&mut self) -> Result<Vec<f64>>;
+    /// `sum_i m_i c_i T_i`.
+    fn energy(&mut self) -> Result<f64>;
+    /// Net heat each boundary condition has put in so far (same order as the scene's).
+    fn boundary_energy(&mut self) -> Result<Vec<f64>>;
+    /// Mean neighbours per particle (diagnostic).
+    fn mean_neighbours(&self) -> f64;
+    /// Relative round-off of the backend's arithmetic (f64 or f32 epsilon).
+    fn epsilon(&self) -> f64;
+}

@@ -1,0 +1,246 @@
+//! The CPU reference backend: f64, parallel with rayon. Each pass lives in its own module,
+//! the twin of the GPU pass of the same name.
+
+pub mod boundary;
+pub mod density;
+pub mod heat;
+pub mod integrate;
+pub mod neighbours;
+
+use crate::backend::{Backend, Breach, Guard};
+use crate::error::Result;
+use crate::physics::heat::HeatParams;
+use crate::physics::timestep;
+use crate::scene::{BoundaryKind, DensityMode, Material, ValidScene};
+use crate::schedule::{PassKind, Schedule, When};
+use crate::setup::{ParticleSet, Setup, State};
+
+pub use neighbours::Neighbours;
+
+pub struct CpuBackend {
+    pub state: State,
+    materials: Vec<Material>,
+    kinds: Vec<BoundaryKind>,
+    sets: Vec<ParticleSet>,
+    /// The every-step passes of the schedule, in order.
+    every_step: Vec<PassKind>,
+    params: HeatParams,
+    neighbours: Neighbours,
+    conductances: Option<heat::Conductances>,
+    /// Which boundary (index) holds each particle, if any.
+    holder: Vec<Option<u32>>,
+    held: Vec<bool>,
+    power: Vec<f64>,
+    next: Vec<f64>,
+    energy_in: Vec<f64>,
+}
+
+impl CpuBackend {
+    /// Runs the setup passes of the schedule.
+    pub fn new(scene: &ValidScene, setup: Setup, schedule: &Schedule) -> CpuBackend {
+        let n = setup.state.len();
+        let mut holder = vec![None; n];
+        for (b, (bc, set)) in scene.boundaries.iter().zip(&setup.sets).enumerate() {
+            if bc.kind.is_prescribed() {
+                for &i in &set.indices {
+                    holder[i as usize] = Some(b as u32);
+                }
+            }
+        }
+        let held = holder.iter().map(Option::is_some).collect();
+        let mut be = CpuBackend {
+            state: setup.state,
+            materials: setup.materials,
+            kinds: scene.boundaries.iter().map(|b| b.kind.clone()).collect(),
+            sets: setup.sets,
+            every_step: schedule.every_step().map(|p| p.kind).collect(),
+            params: HeatParams {
+                kernel: scene.kernel,
+                mean: scene.conductivity_mean,
+                eta_over_h: scene.eta_over_h,
+            },
+            neighbours: Neighbours::default(),
+            conductances: None,
+            holder,
+            held,
+            power: vec![0.0; n],
+            next: vec![0.0; n],
+            energy_in: vec![0.0; scene.boundaries.len()],
+        };
+        for pass in schedule.passes.iter().filter(|p| p.when == When::Setup) {
+            match pass.kind {
+                PassKind::Neighbours => be.neighbours = Neighbours::build(&be.state),
+                PassKind::Density if scene.density == DensityMode::Summation => {
+                    be.state.density =
+                        density::density_summation(&be.state, &be.neighbours, scene.kernel);
+                }
+                PassKind::Conductances => {
+                    be.conductances = Some(heat::Conductances::build(
+                        &be.state,
+                        &be.materials,
+                        &be.neighbours,
+                        &be.params,
+                    ))
+                }
+                // The initial hold is part of the initial state, not heat put in.
+                PassKind::PrescribedTemperature => {
+                    be.prescribe(0.0);
+                    be.energy_in.iter_mut().for_each(|e| *e = 0.0);
+                }
+                _ => {}
+            }
+        }
+        be
+    }
+
+    pub fn neighbours(&self) -> &Neighbours {
+        &self.neighbours
+    }
+
+    pub fn materials(&self) -> &[Material] {
+        &self.materials
+    }
+
+    /// Hold every prescribed set at its value at time `t`, counting the energy it takes.
+    fn prescribe(&mut self, t: f64) {
+        for (b, kind) in self.kinds.iter().enumerate() {
+            if let BoundaryKind::Temperature { temperature }
+            | BoundaryKind::LoadCurve { temperature } = kind
+            {
+                self.energy_in[b] += boundary::prescribe(
+                    &mut self.state,
+                    &self.materials,
+                    &self.sets[b],
+                    temperature.eval(t),
+                );
+            }
+        }
+    }
+
+    /// One forward-Euler step from `t` to `t + dt`; `Some(particle)` if the guard tripped.
+    fn step(&mut self, t: f64, dt: f64, guard: &Guard) -> Option<usize> {
+        let mut gained = vec![0.0; self.kinds.len()];
+        for k in 0..self.every_step.len() {
+            let pass = self.every_step[k];
+            match pass {
+                PassKind::HeatExchange => {
+                    match &self.conductances {
+                        Some(c) => heat::heat_exchange_precomputed(
+                            &self.state,
+                            &self.neighbours,
+                            c,
+                            &mut self.power,
+                        ),
+                        None => heat::heat_exchange(
+                            &self.state,
+                            &self.materials,
+                            &self.neighbours,
+                            &self.params,
+                            &mut self.power,
+                        ),
+                    }
+                    // What flows out of a held particle is heat its condition puts in.
+                    for (i, h) in self.holder.iter().enumerate() {
+                        if let Some(b) = h {
+                            gained[*b as usize] -= dt * self.power[i];
+                        }
+                    }
+                }
+                PassKind::Flux | PassKind::Convection | PassKind::Radiation | PassKind::Source => {
+                    for (b, kind) in self.kinds.iter().enumerate() {
+                        if PassKind::applying(kind) == Some(pass) {
+                            gained[b] += dt
+                                * boundary::add_power(
+                                    kind,
+                                    t,
+                                    &self.state,
+                                    &self.sets[b],
+                                    &self.held,
+                                    &mut self.power,
+                                );
+                        }
+                    }
+                }
+                PassKind::Integrate => {
+                    if let Some(bad) = integrate::forward_euler(
+                        &self.state,
+                        &self.materials,
+                        &self.power,
+                        &self.held,
+                        dt,
+                        guard.bounds,
+                        &mut self.next,
+                    ) {
+                        return Some(bad);
+                    }
+                    std::mem::swap(&mut self.state.temperature, &mut self.next);
+                }
+                PassKind::PrescribedTemperature => self.prescribe(t + dt),
+                PassKind::Neighbours | PassKind::Density | PassKind::Conductances => {}
+            }
+        }
+        for (e, g) in self.energy_in.iter_mut().zip(gained) {
+            *e += g;
+        }
+        None
+    }
+}
+
+impl Backend for CpuBackend {
+    fn name(&self) -> &'static str {
+        "cpu"
+    }
+
+    fn device(&self) -> String {
+        format!("cpu (f64, {} threads)", rayon::current_num_threads())
+    }
+
+    fn stable_dt(&mut self, c_th: f64) -> Result<f64> {
+        let s = &self.state;
+        let m = &self.materials;
+        Ok(timestep::thermal_dt(
+            c_th,
+            (0..s.len()).map(|i| {
+                let mat = &m[s.material[i] as usize];
+                timestep::thermal_time(s.density[i], mat.specific_heat, s.h[i], mat.conductivity)
+            }),
+        ))
+    }
+
+    fn advance(&mut self, t0: f64, dt: f64, steps: u64, guard: &Guard) -> Result<Option<Breach>> {
+        for k in 0..steps {
+            if let Some(i) = self.step(t0 + k as f64 * dt, dt, guard) {
+                let t = self.next[i];
+                let p = self.state.position[i];
+                return Ok(Some(Breach {
+                    step: k,
+                    message: format!(
+                        "particle {i} at ({:.4e}, {:.4e}, {:.4e}) would reach T = {t:e}",
+                        p[0], p[1], p[2]
+                    ),
+                }));
+            }
+        }
+        Ok(None)
+    }
+
+    fn temperatures(&mut self) -> Result<Vec<f64>> {
+        Ok(self.state.temperature.clone())
+    }
+
+    fn energy(&mut self) -> Result<f64> {
+        Ok(self.state.energy(&self.materials))
+    }
+
+    fn boundary_energy(&mut self) -> Result<Vec<f64>> {
+        Ok(self.energy_in.clone())
+    }
+
+    fn mean_neighbours(&self) -> f64 {
+        self.neighbours.pairs() as f64 / self.state.len().max(1) as f64
+    }
+
+    fn epsilon(&self) -> f64 {
+        f64::EPSILON
+    }
+}

@@ -1,0 +1,242 @@
+//! The driver loop, once for every backend: steps between output times, progress, the
+//! instability watchdog, and the atomic output files.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use crate::backend::{Backend, Guard};
+use crate::error::{Error, Result};
+use crate::output::summary::{BoundaryEnergy, Summary};
+use crate::output::{self, csv, vtu};
+use crate::scene::{BoundaryKind, ValidScene};
+use crate::setup::Setup;
+
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    pub out_dir: PathBuf,
+    /// Draw a progress bar (only shown when stderr is a terminal).
+    pub progress: bool,
+}
+
+/// Largest number of steps handed to the backend at once (progress and watchdog granularity;
+/// the GPU records this many steps per submission at most).
+pub const CHUNK_STEPS: u64 = 256;
+
+/// Steps and step size to go from `t0` to `t1` with steps no longer than `dt`.
+pub fn segment_steps(t0: f64, t1: f64, dt: f64) -> (u64, f64) {
+    let span = t1 - t0;
+    if span <= 0.0 {
+        return (0, dt);
+    }
+    let n = ((span / dt) * (1.0 - 1e-12)).ceil().max(1.0) as u64;
+    (n, span / n as f64)
+}
+
+/// Temperature bounds the maximum principle guarantees, when nothing in the scene can push
+/// temperatures outside the initial values and the prescribed or ambient temperatures.
+pub fn max_principle_bounds(
+    scene: &ValidScene,
+    initial: &[f64],
+    epsilon: f64,
+) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = initial
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
+            (a.min(t), b.max(t))
+        });
+    for b in &scene.boundaries {
+        let range = match &b.kind {
+            BoundaryKind::Flux { .. } | BoundaryKind::Source { .. } => return None,
+            BoundaryKind::Temperature { temperature } | BoundaryKind::LoadCurve { temperature } => {
+                temperature.range()
+            }
+            BoundaryKind::Convection { t_inf, .. } | BoundaryKind::Radiation { t_inf, .. } => {
+                t_inf.range()
+            }
+        };
+        lo = lo.min(range.0);
+        hi = hi.max(range.1);
+    }
+    let slack = 1e-6 * (hi - lo) + 64.0 * epsilon * lo.abs().max(hi.abs()) + f64::MIN_POSITIVE;
+    Some((lo - slack, hi + slack))
+}
+
+/// The `C_th` to suggest after an instability: half the one that failed, at most 0.1.
+fn safe_c_th(c_th_used: f64) -> f64 {
+    let s = (0.5 * c_th_used).min(0.1);
+    let mag = 10f64.powf(s.log10().floor() - 1.0);
+    (s / mag).floor() * mag
+}
+
+/// Run a scene on a ready backend and write its outputs into `opts.out_dir`.
+pub fn run(
+    scene: &ValidScene,
+    setup: &Setup,
+    backend: &mut dyn Backend,
+    opts: &RunOptions,
+) -> Result<Summary> {
+    let started = Instant::now();
+    let dt_stable = backend.stable_dt(scene.c_th)?;
+    let dt = scene.fixed_dt.unwrap_or(dt_stable);
+    // The C_th the chosen dt amounts to (differs from the scene's when dt is fixed).
+    let c_th_used = scene.c_th * dt / dt_stable;
+    let mut warnings = scene.warnings.clone();
+    if let Some(fixed) = scene.fixed_dt {
+        if fixed > dt_stable * crate::physics::timestep::C_TH_WARN / scene.c_th {
+            warnings.push(format!(
+                "time.dt = {fixed:e} amounts to C_th = {c_th_used:.3}, above {}: forward Euler may be unstable",
+                crate::physics::timestep::C_TH_WARN
+            ));
+        }
+    }
+
+    output::create_dir(&opts.out_dir)?;
+    let frames_dir = opts.out_dir.join("frames");
+    if scene.vtu {
+        output::create_dir(&frames_dir)?;
+    }
+
+    let energy_initial = backend.energy()?;
+    let mut temps = backend.temperatures()?;
+    let guard = Guard {
+        bounds: max_principle_bounds(scene, &temps, backend.epsilon()),
+    };
+    let probe_names: Vec<String> = scene.probes.iter().map(|p| p.name.clone()).collect();
+    let probe_row = |t: &[f64]| {
+        setup
+            .probe_particles
+            .iter()
+            .map(|&i| t[i])
+            .collect::<Vec<f64>>()
+    };
+    let mut probe_rows = vec![(0.0, probe_row(&temps))];
+    let mut frames = Vec::new();
+    let write_frame = |frames: &mut Vec<(f64, String)>, t: f64, temps: &[f64]| -> Result<()> {
+        if scene.vtu {
+            let name = format!("{:05}.vtu", frames.len());
+            vtu::write_frame(&frames_dir.join(&name), &setup.state, temps, t)?;
+            frames.push((t, format!("frames/{name}")));
+            vtu::write_collection(&opts.out_dir.join("frames.pvd"), frames)?;
+        }
+        Ok(())
+    };
+    write_frame(&mut frames, 0.0, &temps)?;
+
+    let total_steps: u64 = {
+        let mut t = 0.0;
+        scene
+            .output_times
+            .iter()
+            .map(|&t1| std::mem::replace(&mut t, t1))
+            .zip(&scene.output_times)
+            .map(|(t0, &t1)| segment_steps(t0, t1, dt).0)
+            .sum()
+    };
+    let bar = if opts.progress {
+        indicatif::ProgressBar::new(total_steps)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} {msg} [{bar:40}] {pos}/{len} steps, {eta} left",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar.set_message(scene.name.clone());
+
+    let mut steps = 0u64;
+    let mut t_done = 0.0;
+    let mut failure = None;
+    'outer: for &t_out in &scene.output_times {
+        let (n, h) = segment_steps(t_done, t_out, dt);
+        let t_seg = t_done;
+        let mut k = 0;
+        while k < n {
+            let chunk = CHUNK_STEPS.min(n - k);
+            if let Some(breach) = backend.advance(t_seg + k as f64 * h, h, chunk, &guard)? {
+                let step = steps + breach.step + 1;
+                failure = Some(Error::Unstable {
+                    step,
+                    time: t_seg + (k + breach.step + 1) as f64 * h,
+                    message: breach.message,
+                    safe_c_th: safe_c_th(c_th_used),
+                });
+                break 'outer;
+            }
+            k += chunk;
+            steps += chunk;
+            bar.inc(chunk);
+        }
+        t_done = t_out;
+        temps = backend.temperatures()?;
+        probe_rows.push((t_out, probe_row(&temps)));
+        write_frame(&mut frames, t_out, &temps)?;
+        csv::write_probes(&opts.out_dir.join("probes.csv"), &probe_names, &probe_rows)?;
+    }
+    bar.finish_and_clear();
+
+    csv::write_probes(&opts.out_dir.join("probes.csv"), &probe_names, &probe_rows)?;
+    csv::write_particles(&opts.out_dir.join("final.csv"), &setup.state, &temps)?;
+
+    let energy_final = backend.energy()?;
+    let per_bc = backend.boundary_energy()?;
+    let energy_in: f64 = per_bc.iter().sum();
+    let scale = energy_initial
+        .abs()
+        .max(energy_final.abs())
+        .max(energy_in.abs());
+    let energy_error_relative = if scale > 0.0 {
+        (energy_final - energy_initial - energy_in).abs() / scale
+    } else {
+        0.0
+    };
+    let wall = started.elapsed().as_secs_f64();
+    let summary = Summary {
+        scene: scene.name.clone(),
+        file: scene.file.clone(),
+        status: if failure.is_some() {
+            "unstable".into()
+        } else {
+            "ok".into()
+        },
+        backend: backend.name().into(),
+        device: backend.device(),
+        particles: setup.state.len(),
+        steps,
+        dt,
+        dt_stable,
+        c_th: c_th_used,
+        end_time: scene.end_time,
+        time: t_done,
+        wall_seconds: wall,
+        particle_steps_per_second: setup.state.len() as f64 * steps as f64 / wall.max(1e-9),
+        mean_neighbours: backend.mean_neighbours(),
+        kernel: scene.kernel.name().into(),
+        h_over_dx: scene.h_over_dx,
+        conductivity_mean: scene.conductivity_mean.name().into(),
+        energy_initial,
+        energy_final,
+        energy_boundary_in: energy_in,
+        energy_error_relative,
+        boundaries: scene
+            .boundaries
+            .iter()
+            .zip(&per_bc)
+            .map(|(b, &e)| BoundaryEnergy {
+                name: b.name.clone(),
+                kind: b.kind.name().into(),
+                energy_in: e,
+            })
+            .collect(),
+        warnings,
+        error: failure.as_ref().map(|e| e.to_string()),
+        calor_version: env!("CARGO_PKG_VERSION").into(),
+    };
+    output::summary::write(&opts.out_dir.join("summary.json"), &summary)?;
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(summary),
+    }
+}

@@ -1,0 +1,113 @@
+//! `final.csv` (one row per particle) and `probes.csv` (one row per output time).
+
+use std::path::Path;
+
+use super::write_atomic;
+use crate::error::Result;
+use crate::setup::State;
+
+/// Header `id,x,y,z,temperature,material,dx`; `id` is the particle's index in scene order.
+pub fn write_particles(path: &Path, state: &State, temperature: &[f64]) -> Result<()> {
+    write_atomic(path, |w| {
+        writeln!(w, "id,x,y,z,temperature,material,dx")?;
+        for (i, (p, t)) in state.position.iter().zip(temperature).enumerate() {
+            writeln!(
+                w,
+                "{i},{},{},{},{},{},{}",
+                p[0], p[1], p[2], t, state.material[i], state.spacing[i]
+            )?;
+        }
+        Ok(())
+    })
+}
+
+/// Header `time,<probe name>,...`.
+pub fn write_probes(path: &Path, names: &[String], rows: &[(f64, Vec<f64>)]) -> Result<()> {
+    write_atomic(path, |w| {
+        write!(w, "time")?;
+        for n in names {
+            write!(w, ",{n}")?;
+        }
+        writeln!(w)?;
+        for (t, values) in rows {
+            write!(w, "{t}")?;
+            for v in values {
+                write!(w, ",{v}")?;
+            }
+            writeln!(w)?;
+        }
+        Ok(())
+    })
+}
+
+/// A parsed particle CSV (as `final.csv` writes it): positions and temperatures.
+#[derive(Clone, Debug, Default)]
+pub struct ParticleTable {
+    pub position: Vec<[f64; 3]>,
+    pub temperature: Vec<f64>,
+    pub spacing: Vec<f64>,
+}
+
+/// Read a `final.csv`: needs the columns `x,y,z,temperature`; `dx` is optional.
+pub fn read_particles(path: &Path) -> crate::error::Result<ParticleTable> {
+    use crate::error::Error;
+    let bad = |message: String| Error::Input {
+        file: path.display().to_string(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines
+        .next()
+        .ok_or_else(|| bad("empty file".into()))?
+        .split(',')
+        .map(str::trim)
+        .collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    let (x, y, z, t) = match (col("x"), col("y"), col("z"), col("temperature")) {
+        (Some(x), Some(y), Some(z), Some(t)) => (x, y, z, t),
+        _ => return Err(bad("needs the columns x, y, z and temperature".into())),
+    };
+    let dx = col("dx");
+    let mut table = ParticleTable::default();
+    for (n, line) in lines.enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |c: usize| -> crate::error::Result<f64> {
+            let v: f64 = f
+                .get(c)
+                .and_then(|s| s.trim().parse().ok())
+                .ok_or_else(|| {
+                    bad(format!(
+                        "line {}: column {} is not a number",
+                        n + 2,
+                        header[c]
+                    ))
+                })?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(bad(format!(
+                    "line {}: column {} is not finite",
+                    n + 2,
+                    header[c]
+                )))
+            }
+        };
+        table.position.push([num(x)?, num(y)?, num(z)?]);
+        table.temperature.push(num(t)?);
+        table.spacing.push(match dx {
+            Some(c) => num(c)?,
+            None => 0.0,
+        });
+    }
+    if table.position.is_empty() {
+        return Err(bad("holds no particle".into()));
+    }
+    Ok(table)
+}

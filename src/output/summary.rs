@@ -1,0 +1,57 @@
+//! `summary.json`.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::write_atomic;
+use crate::error::Result;
+
+#[derive(Clone, Debug, Serialize)]
+pub struct BoundaryEnergy {
+    pub name: String,
+    pub kind: String,
+    pub energy_in: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub scene: String,
+    pub file: String,
+    /// `"ok"`, or `"unstable"` when the run stopped early (the outputs then hold the last
+    /// good state, at `time`).
+    pub status: String,
+    pub backend: String,
+    pub device: String,
+    pub particles: usize,
+    pub steps: u64,
+    pub dt: f64,
+    pub dt_stable: f64,
+    pub c_th: f64,
+    pub end_time: f64,
+    /// Simulated time the outputs hold.
+    pub time: f64,
+    pub wall_seconds: f64,
+    pub particle_steps_per_second: f64,
+    pub mean_neighbours: f64,
+    pub kernel: String,
+    pub h_over_dx: f64,
+    pub conductivity_mean: String,
+    pub energy_initial: f64,
+    pub energy_final: f64,
+    /// Net heat that entered through boundary conditions and sources.
+    pub energy_boundary_in: f64,
+    /// `|E_final - E_initial - E_in|` over the largest of those magnitudes.
+    pub energy_error_relative: f64,
+    pub boundaries: Vec<BoundaryEnergy>,
+    pub warnings: Vec<String>,
+    pub error: Option<String>,
+    pub calor_version: String,
+}
+
+pub fn write(path: &Path, s: &Summary) -> Result<()> {
+    write_atomic(path, |w| {
+        serde_json::to_writer_pretty(&mut *w, s).map_err(std::io::Error::other)?;
+        writeln!(w)
+    })
+}

@@ -1,0 +1,39 @@
+//! Built-in scenes: the files in `scenes/`, compiled in so they work from any directory.
+
+pub struct Builtin {
+    pub name: &'static str,
+    pub summary: &'static str,
+    pub text: &'static str,
+}
+
+pub const ALL: &[Builtin] = &[
+    Builtin {
+        name: "bar-dirichlet",
+        summary: "Seed example 1: bar 0.1 x 0.1 x 1.0, left layer held at T = 1 (analytic case 1)",
+        text: include_str!("../../scenes/bar-dirichlet.toml"),
+    },
+    Builtin {
+        name: "bar-flux",
+        summary: "Seed example 1 with a constant flux q = 1 into the left face (analytic case 2)",
+        text: include_str!("../../scenes/bar-flux.toml"),
+    },
+    Builtin {
+        name: "two-blocks",
+        summary: "Two materials in contact, k ratio 100: contact temperature (analytic case 3)",
+        text: include_str!("../../scenes/two-blocks.toml"),
+    },
+    Builtin {
+        name: "gaussian",
+        summary: "3-D Gaussian pulse spreading in a cube (analytic case 4)",
+        text: include_str!("../../scenes/gaussian.toml"),
+    },
+    Builtin {
+        name: "noise",
+        summary: "Random temperature noise in an isolated cube: energy, maximum principle (case 5)",
+        text: include_str!("../../scenes/noise.toml"),
+    },
+];
+
+pub fn get(name: &str) -> Option<&'static Builtin> {
+    ALL.iter().find(|b| b.name == name)
+}

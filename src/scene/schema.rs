@@ -1,0 +1,278 @@
+//! The scene file exactly as written (TOML, unknown keys rejected). Nothing here is checked
+//! beyond types; `valid.rs` turns it into a `ValidScene`. Every key is documented in
+//! `docs/scenes.md`.
+
+use std::collections::BTreeMap;
+
+use serde::Deserialize;
+
+use crate::physics::heat::ConductivityMean;
+use crate::physics::Kernel;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    pub name: Option<String>,
+    pub description: Option<String>,
+    pub time: TimeSpec,
+    #[serde(default)]
+    pub sph: SphSpec,
+    #[serde(default)]
+    pub heat: HeatSpec,
+    pub materials: BTreeMap<String, MaterialSpec>,
+    pub blocks: Vec<BlockSpec>,
+    #[serde(default)]
+    pub initial: Vec<InitialSpec>,
+    #[serde(default)]
+    pub boundary: Vec<BoundarySpec>,
+    #[serde(default)]
+    pub probes: Vec<ProbeSpec>,
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    pub end: f64,
+    #[serde(default = "default_c_th")]
+    pub c_th: f64,
+    pub dt: Option<f64>,
+}
+
+fn default_c_th() -> f64 {
+    0.1
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DensityMode {
+    /// `rho = rho0` of the material (right for static solids, PHYSICS.md).
+    Rest,
+    /// `rho_i = sum_j m_j W_ij`, computed once for static particles.
+    Summation,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphSpec {
+    #[serde(default = "default_kernel")]
+    pub kernel: Kernel,
+    #[serde(default = "default_h_over_dx")]
+    pub h_over_dx: f64,
+    #[serde(default = "default_mean")]
+    pub conductivity_mean: ConductivityMean,
+    #[serde(default = "default_eta")]
+    pub eta_over_h: f64,
+    #[serde(default = "default_density")]
+    pub density: DensityMode,
+}
+
+fn default_kernel() -> Kernel {
+    Kernel::Cubic
+}
+fn default_h_over_dx() -> f64 {
+    1.3
+}
+fn default_mean() -> ConductivityMean {
+    ConductivityMean::Harmonic
+}
+fn default_eta() -> f64 {
+    0.1
+}
+fn default_density() -> DensityMode {
+    DensityMode::Rest
+}
+
+impl Default for SphSpec {
+    fn default() -> Self {
+        SphSpec {
+            kernel: default_kernel(),
+            h_over_dx: default_h_over_dx(),
+            conductivity_mean: default_mean(),
+            eta_over_h: default_eta(),
+            density: default_density(),
+        }
+    }
+}
+
+/// How the heat step gets its pair weights.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HeatForm {
+    /// `precomputed` when particles are static and the weights fit the memory budget.
+    Auto,
+    /// Recompute the kernel for every pair every step (least memory).
+    OnTheFly,
+    /// Pair conductances computed once; each step is a sparse matrix-vector product.
+    Precomputed,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeatSpec {
+    #[serde(default = "default_form")]
+    pub form: HeatForm,
+    /// Memory the precomputed pair weights may take, in MiB (`auto` only).
+    #[serde(default = "default_budget")]
+    pub memory_budget_mib: f64,
+}
+
+fn default_form() -> HeatForm {
+    HeatForm::Auto
+}
+fn default_budget() -> f64 {
+    2048.0
+}
+
+impl Default for HeatSpec {
+    fn default() -> Self {
+        HeatSpec {
+            form: default_form(),
+            memory_budget_mib: default_budget(),
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    pub density: f64,
+    pub specific_heat: f64,
+    pub conductivity: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BlockSpec {
+    pub name: Option<String>,
+    pub material: String,
+    pub origin: [f64; 3],
+    pub size: [f64; 3],
+    pub dx: f64,
+    #[serde(default)]
+    pub temperature: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Face {
+    Xmin,
+    Xmax,
+    Ymin,
+    Ymax,
+    Zmin,
+    Zmax,
+}
+
+impl Face {
+    /// Axis (0, 1, 2) and whether it is the upper face.
+    pub fn axis_side(self) -> (usize, bool) {
+        match self {
+            Face::Xmin => (0, false),
+            Face::Xmax => (0, true),
+            Face::Ymin => (1, false),
+            Face::Ymax => (1, true),
+            Face::Zmin => (2, false),
+            Face::Zmax => (2, true),
+        }
+    }
+}
+
+/// Which particles a condition acts on: a block (or one face of it), a box, or both.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SelectSpec {
+    pub block: Option<String>,
+    pub face: Option<Face>,
+    pub min: Option<[f64; 3]>,
+    pub max: Option<[f64; 3]>,
+}
+
+/// One entry of `[[initial]]`; which keys apply depends on `kind`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    pub kind: String,
+    pub select: Option<SelectSpec>,
+    pub temperature: Option<f64>,
+    pub center: Option<[f64; 3]>,
+    pub amplitude: Option<f64>,
+    pub sigma: Option<f64>,
+    pub seed: Option<u64>,
+    pub origin: Option<[f64; 3]>,
+    pub gradient: Option<[f64; 3]>,
+}
+
+/// One entry of `[[boundary]]`; which keys apply depends on `kind`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundarySpec {
+    pub kind: String,
+    pub name: Option<String>,
+    pub select: SelectSpec,
+    pub temperature: Option<CurveSpec>,
+    pub q: Option<CurveSpec>,
+    pub h: Option<f64>,
+    pub t_inf: Option<CurveSpec>,
+    pub emissivity: Option<f64>,
+    pub t_abs: Option<f64>,
+    pub stefan_boltzmann: Option<f64>,
+    pub power: Option<CurveSpec>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProbeSpec {
+    pub name: String,
+    pub at: [f64; 3],
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    #[serde(default)]
+    pub times: Vec<f64>,
+    pub every: Option<f64>,
+    #[serde(default)]
+    pub vtu: bool,
+}
+
+/// A number, or a table of `[time, value]` points.
+#[derive(Debug, Clone)]
+pub enum CurveSpec {
+    Constant(f64),
+    Points(Vec<[f64; 2]>),
+}
+
+impl<'de> Deserialize<'de> for CurveSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = CurveSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or an array of [time, value] pairs")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<CurveSpec, E> {
+                Ok(CurveSpec::Constant(v))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<CurveSpec, E> {
+                Ok(CurveSpec::Constant(v as f64))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<CurveSpec, E> {
+                Ok(CurveSpec::Constant(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<CurveSpec, A::Error> {
+                let mut points = Vec::new();
+                while let Some(p) = seq.next_element::<[f64; 2]>()? {
+                    points.push(p);
+                }
+                Ok(CurveSpec::Points(points))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}

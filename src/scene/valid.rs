@@ -1,0 +1,691 @@
+//! Checks a parsed `Scene` and produces a `ValidScene`: only checked values, nothing
+//! downstream re-validates. Every error names the file, the dotted key (the same path
+//! `--set` takes) and the allowed range.
+
+use std::collections::BTreeMap;
+
+use super::schema::*;
+use crate::error::{Error, Result};
+use crate::physics::heat::ConductivityMean;
+use crate::physics::timestep::C_TH_MAX;
+use crate::physics::{Curve, Kernel};
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Material {
+    pub name: String,
+    pub density: f64,
+    pub specific_heat: f64,
+    pub conductivity: f64,
+}
+
+impl Material {
+    pub fn diffusivity(&self) -> f64 {
+        self.conductivity / (self.density * self.specific_heat)
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Block {
+    pub name: String,
+    pub material: usize,
+    pub origin: [f64; 3],
+    /// Particles along each axis; the lattice spans `counts * dx` from `origin`.
+    pub counts: [usize; 3],
+    pub dx: f64,
+    pub temperature: f64,
+}
+
+impl Block {
+    pub fn particles(&self) -> usize {
+        self.counts.iter().product()
+    }
+}
+
+#[derive(Clone, Debug)]
+pub enum Selector {
+    All,
+    Block(usize),
+    Face {
+        block: usize,
+        face: Face,
+    },
+    Region {
+        block: Option<usize>,
+        min: [f64; 3],
+        max: [f64; 3],
+    },
+}
+
+#[derive(Clone, Debug)]
+pub enum InitialKind {
+    Uniform {
+        temperature: f64,
+    },
+    Gaussian {
+        center: [f64; 3],
+        amplitude: f64,
+        sigma: f64,
+    },
+    Noise {
+        amplitude: f64,
+        seed: u64,
+    },
+    Linear {
+        origin: [f64; 3],
+        gradient: [f64; 3],
+        temperature: f64,
+    },
+}
+
+#[derive(Clone, Debug)]
+pub struct Initial {
+    pub key: String,
+    pub select: Selector,
+    pub kind: InitialKind,
+}
+
+#[derive(Clone, Debug)]
+pub enum BoundaryKind {
+    /// `*BOUNDARY_TEMPERATURE`: held at `T(t)`; exchange with neighbours still computed.
+    Temperature { temperature: Curve },
+    /// `*LOAD_THERMAL_LOAD_CURVE`: the set's temperature prescribed as `T(t)`.
+    LoadCurve { temperature: Curve },
+    /// `*BOUNDARY_FLUX`: heat per area `q(t)`, positive into the body.
+    Flux { q: Curve },
+    /// `q = h (T_inf - T)`.
+    Convection { h: f64, t_inf: Curve },
+    /// `q = eps sigma ((T_inf + T_abs)^4 - (T + T_abs)^4)`.
+    Radiation {
+        emissivity: f64,
+        t_inf: Curve,
+        t_abs: f64,
+        stefan_boltzmann: f64,
+    },
+    /// Volumetric source `Q(t)`, power per volume.
+    Source { power: Curve },
+}
+
+impl BoundaryKind {
+    pub fn name(&self) -> &'static str {
+        match self {
+            BoundaryKind::Temperature { .. } => "temperature",
+            BoundaryKind::LoadCurve { .. } => "load_curve",
+            BoundaryKind::Flux { .. } => "flux",
+            BoundaryKind::Convection { .. } => "convection",
+            BoundaryKind::Radiation { .. } => "radiation",
+            BoundaryKind::Source { .. } => "source",
+        }
+    }
+    /// Whether the condition prescribes temperatures rather than adding power.
+    pub fn is_prescribed(&self) -> bool {
+        matches!(
+            self,
+            BoundaryKind::Temperature { .. } | BoundaryKind::LoadCurve { .. }
+        )
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Boundary {
+    pub name: String,
+    pub key: String,
+    pub select: Selector,
+    pub kind: BoundaryKind,
+}
+
+#[derive(Clone, Debug)]
+pub struct Probe {
+    pub name: String,
+    pub at: [f64; 3],
+}
+
+#[derive(Clone, Debug)]
+pub struct ValidScene {
+    pub name: String,
+    pub description: String,
+    /// Where the scene came from (a path, or `builtin:NAME`), for messages.
+    pub file: String,
+    pub end_time: f64,
+    pub c_th: f64,
+    pub fixed_dt: Option<f64>,
+    pub kernel: Kernel,
+    pub h_over_dx: f64,
+    pub conductivity_mean: ConductivityMean,
+    pub eta_over_h: f64,
+    pub density: DensityMode,
+    pub heat_form: HeatForm,
+    pub memory_budget_bytes: f64,
+    pub materials: Vec<Material>,
+    pub blocks: Vec<Block>,
+    pub initial: Vec<Initial>,
+    pub boundaries: Vec<Boundary>,
+    pub probes: Vec<Probe>,
+    /// Sorted, distinct, in `(0, end]`, ending with `end`.
+    pub output_times: Vec<f64>,
+    pub vtu: bool,
+    pub warnings: Vec<String>,
+}
+
+impl ValidScene {
+    pub fn particles(&self) -> usize {
+        self.blocks.iter().map(Block::particles).sum()
+    }
+}
+
+/// Largest particle count a scene may ask for (indices are u32 on the GPU).
+pub const MAX_PARTICLES: usize = 1 << 30;
+
+struct Checker<'a> {
+    file: &'a str,
+}
+
+impl Checker<'_> {
+    fn err(&self, key: &str, message: impl Into<String>) -> Error {
+        Error::scene(self.file, key, message)
+    }
+
+    fn finite(&self, key: &str, v: f64) -> Result<f64> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.err(key, format!("must be a finite number, got {v}")))
+        }
+    }
+
+    fn positive(&self, key: &str, v: f64) -> Result<f64> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(key, format!("must be a finite number > 0, got {v}")))
+        }
+    }
+
+    fn non_negative(&self, key: &str, v: f64) -> Result<f64> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(key, format!("must be a finite number >= 0, got {v}")))
+        }
+    }
+
+    fn within(&self, key: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<f64> {
+        let ok_lo = if lo_open { v > lo } else { v >= lo };
+        if v.is_finite() && ok_lo && v <= hi {
+            Ok(v)
+        } else {
+            let open = if lo_open { "(" } else { "[" };
+            Err(self.err(key, format!("must be in {open}{lo}, {hi}], got {v}")))
+        }
+    }
+
+    fn vec3(&self, key: &str, v: [f64; 3]) -> Result<[f64; 3]> {
+        for (i, c) in v.iter().enumerate() {
+            self.finite(&format!("{key}.{i}"), *c)?;
+        }
+        Ok(v)
+    }
+
+    fn curve(&self, key: &str, c: &CurveSpec) -> Result<Curve> {
+        match c {
+            CurveSpec::Constant(v) => Ok(Curve::Constant(self.finite(key, *v)?)),
+            CurveSpec::Points(p) => {
+                if p.len() < 2 {
+                    return Err(self.err(
+                        key,
+                        "a curve needs at least two [time, value] points (or give a single number)",
+                    ));
+                }
+                for (i, [t, v]) in p.iter().enumerate() {
+                    self.finite(&format!("{key}.{i}.0"), *t)?;
+                    self.finite(&format!("{key}.{i}.1"), *v)?;
+                    if i > 0 && *t <= p[i - 1][0] {
+                        return Err(self.err(
+                            &format!("{key}.{i}.0"),
+                            format!(
+                                "curve times must increase strictly, got {} after {}",
+                                t,
+                                p[i - 1][0]
+                            ),
+                        ));
+                    }
+                }
+                Ok(Curve::Linear(p.iter().map(|&[t, v]| (t, v)).collect()))
+            }
+        }
+    }
+
+    fn required<'v, T>(&self, key: &str, kind: &str, v: &'v Option<T>) -> Result<&'v T> {
+        v.as_ref()
+            .ok_or_else(|| self.err(key, format!("required for kind = \"{kind}\"")))
+    }
+}
+
+/// Keys that must be absent for a given kind (they belong to other kinds).
+fn reject_unused(
+    ck: &Checker,
+    base: &str,
+    kind: &str,
+    present: &[(&str, bool)],
+    allowed: &[&str],
+) -> Result<()> {
+    for (name, is_set) in present {
+        if *is_set && !allowed.contains(name) {
+            return Err(ck.err(
+                &format!("{base}.{name}"),
+                format!(
+                    "not used by kind = \"{kind}\" (it takes: {})",
+                    allowed.join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Check a parsed scene. `file` names it in messages; `default_name` is used when the scene
+/// has no `name`.
+pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidScene> {
+    let ck = Checker { file };
+    let mut warnings = Vec::new();
+
+    let end_time = ck.positive("time.end", scene.time.end)?;
+    let c_th = ck.within("time.c_th", scene.time.c_th, 0.0, C_TH_MAX, true)?;
+    let fixed_dt = match scene.time.dt {
+        Some(dt) => {
+            ck.positive("time.dt", dt)?;
+            if dt > end_time {
+                return Err(ck.err(
+                    "time.dt",
+                    format!("must not exceed time.end = {end_time}, got {dt}"),
+                ));
+            }
+            Some(dt)
+        }
+        None => None,
+    };
+    if c_th > crate::physics::timestep::C_TH_WARN && fixed_dt.is_none() {
+        warnings.push(format!(
+            "time.c_th = {c_th} is above {}: forward Euler may be unstable (about 0.33 on a perfect lattice, less with disorder)",
+            crate::physics::timestep::C_TH_WARN
+        ));
+    }
+
+    let h_over_dx = ck.within("sph.h_over_dx", scene.sph.h_over_dx, 1.0, 3.0, false)?;
+    let memory_budget_mib = ck.positive("heat.memory_budget_mib", scene.heat.memory_budget_mib)?;
+    let eta_over_h = ck.within("sph.eta_over_h", scene.sph.eta_over_h, 0.0, 1.0, true)?;
+
+    if scene.materials.is_empty() {
+        return Err(ck.err("materials", "at least one material is required"));
+    }
+    let mut materials = Vec::new();
+    let mut material_index = BTreeMap::new();
+    for (name, m) in &scene.materials {
+        let base = format!("materials.{name}");
+        materials.push(Material {
+            name: name.clone(),
+            density: ck.positive(&format!("{base}.density"), m.density)?,
+            specific_heat: ck.positive(&format!("{base}.specific_heat"), m.specific_heat)?,
+            conductivity: ck.positive(&format!("{base}.conductivity"), m.conductivity)?,
+        });
+        material_index.insert(name.clone(), materials.len() - 1);
+    }
+
+    if scene.blocks.is_empty() {
+        return Err(ck.err("blocks", "at least one block is required"));
+    }
+    let mut blocks = Vec::new();
+    let mut block_index = BTreeMap::new();
+    let mut total = 0usize;
+    for (i, b) in scene.blocks.iter().enumerate() {
+        let base = format!("blocks.{i}");
+        let name = b.name.clone().unwrap_or_else(|| format!("block{i}"));
+        if block_index.insert(name.clone(), i).is_some() {
+            return Err(ck.err(
+                &format!("{base}.name"),
+                format!("block name \"{name}\" is used twice"),
+            ));
+        }
+        let material = *material_index.get(&b.material).ok_or_else(|| {
+            let names: Vec<_> = material_index.keys().cloned().collect();
+            ck.err(
+                &format!("{base}.material"),
+                format!(
+                    "no material named \"{}\" (materials: {})",
+                    b.material,
+                    names.join(", ")
+                ),
+            )
+        })?;
+        let dx = ck.positive(&format!("{base}.dx"), b.dx)?;
+        let origin = ck.vec3(&format!("{base}.origin"), b.origin)?;
+        let mut counts = [0usize; 3];
+        for (a, count) in counts.iter_mut().enumerate() {
+            let key = format!("{base}.size.{a}");
+            let s = ck.positive(&key, b.size[a])?;
+            let n = (s / dx).round();
+            if n < 1.0 {
+                return Err(ck.err(
+                    &key,
+                    format!("block holds no particle: size {s} is less than half of dx = {dx}"),
+                ));
+            }
+            if ((n * dx - s) / s).abs() > 1e-6 {
+                warnings.push(format!("{base}.size.{a} = {s} is not a multiple of dx = {dx}: the lattice has {n} particles spanning {}", n * dx));
+            }
+            if n > MAX_PARTICLES as f64 {
+                return Err(ck.err(&key, format!("too many particles along this axis ({n})")));
+            }
+            *count = n as usize;
+        }
+        let count: usize = counts.iter().product();
+        total = total.saturating_add(count);
+        if total > MAX_PARTICLES {
+            return Err(ck.err(
+                &format!("{base}.dx"),
+                format!(
+                    "the scene would hold {total} particles, more than the limit {MAX_PARTICLES}"
+                ),
+            ));
+        }
+        let temperature = ck.finite(&format!("{base}.temperature"), b.temperature)?;
+        blocks.push(Block {
+            name,
+            material,
+            origin,
+            counts,
+            dx,
+            temperature,
+        });
+    }
+
+    let select = |key: &str, s: &SelectSpec| -> Result<Selector> {
+        let block = match &s.block {
+            Some(name) => Some(*block_index.get(name).ok_or_else(|| {
+                let names: Vec<_> = blocks.iter().map(|b| b.name.clone()).collect();
+                ck.err(
+                    &format!("{key}.block"),
+                    format!("no block named \"{name}\" (blocks: {})", names.join(", ")),
+                )
+            })?),
+            None => None,
+        };
+        match (s.face, s.min, s.max) {
+            (Some(_), _, _) if block.is_none() => {
+                Err(ck.err(&format!("{key}.face"), "a face needs `block` too"))
+            }
+            (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
+                Err(ck.err(key, "give either `face` or `min`/`max`, not both"))
+            }
+            (Some(face), None, None) => Ok(Selector::Face {
+                block: block.unwrap(),
+                face,
+            }),
+            (None, Some(min), Some(max)) => {
+                let min = ck.vec3(&format!("{key}.min"), min)?;
+                let max = ck.vec3(&format!("{key}.max"), max)?;
+                for a in 0..3 {
+                    if max[a] < min[a] {
+                        return Err(ck.err(
+                            &format!("{key}.max.{a}"),
+                            format!("must be >= min.{a} = {}, got {}", min[a], max[a]),
+                        ));
+                    }
+                }
+                Ok(Selector::Region { block, min, max })
+            }
+            (None, Some(_), None) => {
+                Err(ck.err(&format!("{key}.max"), "a box needs both `min` and `max`"))
+            }
+            (None, None, Some(_)) => {
+                Err(ck.err(&format!("{key}.min"), "a box needs both `min` and `max`"))
+            }
+            (None, None, None) => Ok(block.map_or(Selector::All, Selector::Block)),
+        }
+    };
+
+    let mut initial = Vec::new();
+    for (i, s) in scene.initial.iter().enumerate() {
+        let base = format!("initial.{i}");
+        let sel = match &s.select {
+            Some(sel) => select(&format!("{base}.select"), sel)?,
+            None => Selector::All,
+        };
+        let present = [
+            ("temperature", s.temperature.is_some()),
+            ("center", s.center.is_some()),
+            ("amplitude", s.amplitude.is_some()),
+            ("sigma", s.sigma.is_some()),
+            ("seed", s.seed.is_some()),
+            ("origin", s.origin.is_some()),
+            ("gradient", s.gradient.is_some()),
+        ];
+        let k = s.kind.as_str();
+        let key = |n: &str| format!("{base}.{n}");
+        let kind = match k {
+            "uniform" => {
+                reject_unused(&ck, &base, k, &present, &["temperature"])?;
+                InitialKind::Uniform {
+                    temperature: ck.finite(
+                        &key("temperature"),
+                        *ck.required(&key("temperature"), k, &s.temperature)?,
+                    )?,
+                }
+            }
+            "gaussian" => {
+                reject_unused(&ck, &base, k, &present, &["center", "amplitude", "sigma"])?;
+                InitialKind::Gaussian {
+                    center: ck.vec3(&key("center"), *ck.required(&key("center"), k, &s.center)?)?,
+                    amplitude: ck.finite(
+                        &key("amplitude"),
+                        *ck.required(&key("amplitude"), k, &s.amplitude)?,
+                    )?,
+                    sigma: ck.positive(&key("sigma"), *ck.required(&key("sigma"), k, &s.sigma)?)?,
+                }
+            }
+            "noise" => {
+                reject_unused(&ck, &base, k, &present, &["amplitude", "seed"])?;
+                InitialKind::Noise {
+                    amplitude: ck.non_negative(
+                        &key("amplitude"),
+                        *ck.required(&key("amplitude"), k, &s.amplitude)?,
+                    )?,
+                    seed: s.seed.unwrap_or(1),
+                }
+            }
+            "linear" => {
+                reject_unused(
+                    &ck,
+                    &base,
+                    k,
+                    &present,
+                    &["origin", "gradient", "temperature"],
+                )?;
+                InitialKind::Linear {
+                    origin: ck.vec3(&key("origin"), s.origin.unwrap_or([0.0; 3]))?,
+                    gradient: ck.vec3(
+                        &key("gradient"),
+                        *ck.required(&key("gradient"), k, &s.gradient)?,
+                    )?,
+                    temperature: ck.finite(&key("temperature"), s.temperature.unwrap_or(0.0))?,
+                }
+            }
+            other => {
+                return Err(ck.err(&key("kind"), format!("unknown initial kind \"{other}\" (allowed: uniform, gaussian, noise, linear)")));
+            }
+        };
+        initial.push(Initial {
+            key: base,
+            select: sel,
+            kind,
+        });
+    }
+
+    let mut boundaries = Vec::new();
+    for (i, s) in scene.boundary.iter().enumerate() {
+        let base = format!("boundary.{i}");
+        let sel = select(&format!("{base}.select"), &s.select)?;
+        let present = [
+            ("temperature", s.temperature.is_some()),
+            ("q", s.q.is_some()),
+            ("h", s.h.is_some()),
+            ("t_inf", s.t_inf.is_some()),
+            ("emissivity", s.emissivity.is_some()),
+            ("t_abs", s.t_abs.is_some()),
+            ("stefan_boltzmann", s.stefan_boltzmann.is_some()),
+            ("power", s.power.is_some()),
+        ];
+        let k = s.kind.as_str();
+        let key = |n: &str| format!("{base}.{n}");
+        let kind = match k {
+            "temperature" => {
+                reject_unused(&ck, &base, k, &present, &["temperature"])?;
+                BoundaryKind::Temperature {
+                    temperature: ck.curve(
+                        &key("temperature"),
+                        ck.required(&key("temperature"), k, &s.temperature)?,
+                    )?,
+                }
+            }
+            "load_curve" => {
+                reject_unused(&ck, &base, k, &present, &["temperature"])?;
+                BoundaryKind::LoadCurve {
+                    temperature: ck.curve(
+                        &key("temperature"),
+                        ck.required(&key("temperature"), k, &s.temperature)?,
+                    )?,
+                }
+            }
+            "flux" => {
+                reject_unused(&ck, &base, k, &present, &["q"])?;
+                BoundaryKind::Flux {
+                    q: ck.curve(&key("q"), ck.required(&key("q"), k, &s.q)?)?,
+                }
+            }
+            "convection" => {
+                reject_unused(&ck, &base, k, &present, &["h", "t_inf"])?;
+                BoundaryKind::Convection {
+                    h: ck.non_negative(&key("h"), *ck.required(&key("h"), k, &s.h)?)?,
+                    t_inf: ck.curve(&key("t_inf"), ck.required(&key("t_inf"), k, &s.t_inf)?)?,
+                }
+            }
+            "radiation" => {
+                reject_unused(
+                    &ck,
+                    &base,
+                    k,
+                    &present,
+                    &["emissivity", "t_inf", "t_abs", "stefan_boltzmann"],
+                )?;
+                BoundaryKind::Radiation {
+                    emissivity: ck.within(
+                        &key("emissivity"),
+                        *ck.required(&key("emissivity"), k, &s.emissivity)?,
+                        0.0,
+                        1.0,
+                        false,
+                    )?,
+                    t_inf: ck.curve(&key("t_inf"), ck.required(&key("t_inf"), k, &s.t_inf)?)?,
+                    t_abs: ck.non_negative(&key("t_abs"), s.t_abs.unwrap_or(0.0))?,
+                    stefan_boltzmann: ck.positive(
+                        &key("stefan_boltzmann"),
+                        s.stefan_boltzmann
+                            .unwrap_or(crate::physics::boundary::STEFAN_BOLTZMANN_SI),
+                    )?,
+                }
+            }
+            "source" => {
+                reject_unused(&ck, &base, k, &present, &["power"])?;
+                BoundaryKind::Source {
+                    power: ck.curve(&key("power"), ck.required(&key("power"), k, &s.power)?)?,
+                }
+            }
+            other => {
+                return Err(ck.err(
+                    &key("kind"),
+                    format!("unknown boundary kind \"{other}\" (allowed: temperature, load_curve, flux, convection, radiation, source)"),
+                ));
+            }
+        };
+        let name = s
+            .name
+            .clone()
+            .unwrap_or_else(|| format!("{}{i}", kind.name()));
+        boundaries.push(Boundary {
+            name,
+            key: base,
+            select: sel,
+            kind,
+        });
+    }
+
+    let mut probes = Vec::new();
+    for (i, p) in scene.probes.iter().enumerate() {
+        let base = format!("probes.{i}");
+        let ok = !p.name.is_empty() && p.name != "time" && !p.name.contains([',', '"', '\n', '\r']);
+        if !ok {
+            return Err(ck.err(&format!("{base}.name"), format!("probe names must be non-empty, not \"time\", without commas or quotes; got {:?}", p.name)));
+        }
+        if probes.iter().any(|q: &Probe| q.name == p.name) {
+            return Err(ck.err(
+                &format!("{base}.name"),
+                format!("probe name \"{}\" is used twice", p.name),
+            ));
+        }
+        probes.push(Probe {
+            name: p.name.clone(),
+            at: ck.vec3(&format!("{base}.at"), p.at)?,
+        });
+    }
+
+    let mut output_times = Vec::new();
+    for (i, &t) in scene.output.times.iter().enumerate() {
+        output_times.push(ck.within(&format!("output.times.{i}"), t, 0.0, end_time, true)?);
+    }
+    if let Some(every) = scene.output.every {
+        let every = ck.positive("output.every", every)?;
+        let n = (end_time / every).floor();
+        if n > 100_000.0 {
+            return Err(ck.err(
+                "output.every",
+                format!("would write {n} outputs; the limit is 100000"),
+            ));
+        }
+        output_times.extend(
+            (1..=n as u64)
+                .map(|k| k as f64 * every)
+                .filter(|&t| t <= end_time),
+        );
+    }
+    output_times.push(end_time);
+    output_times.sort_by(f64::total_cmp);
+    // Times closer than a millionth of the run are the same output.
+    let tol = end_time * 1e-9;
+    output_times.dedup_by(|a, b| (*a - *b).abs() <= tol);
+    if let Some(last) = output_times.last_mut() {
+        *last = end_time;
+    }
+
+    Ok(ValidScene {
+        name: scene.name.unwrap_or_else(|| default_name.to_string()),
+        description: scene.description.unwrap_or_default(),
+        file: file.to_string(),
+        end_time,
+        c_th,
+        fixed_dt,
+        kernel: scene.sph.kernel,
+        h_over_dx,
+        conductivity_mean: scene.sph.conductivity_mean,
+        eta_over_h,
+        density: scene.sph.density,
+        heat_form: scene.heat.form,
+        memory_budget_bytes: memory_budget_mib * 1024.0 * 1024.0,
+        materials,
+        blocks,
+        initial,
+        boundaries,
+        probes,
+        output_times,
+        vtu: scene.output.vtu,
+        warnings,
+    })
+}

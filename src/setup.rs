@@ -1,0 +1,230 @@
+//! Particles and sets from a `ValidScene`: the structure-of-arrays `State` both backends
+//! mirror, and one `ParticleSet` per boundary condition.
+
+use rand::{Rng, SeedableRng};
+
+use crate::error::{Error, Result};
+use crate::scene::{InitialKind, Material, Selector, ValidScene};
+
+/// Per-particle state, structure of arrays, in scene order (blocks in order; within a block
+/// x fastest, then y, then z).
+#[derive(Clone, Debug, Default)]
+pub struct State {
+    pub position: Vec<[f64; 3]>,
+    pub mass: Vec<f64>,
+    pub density: Vec<f64>,
+    pub temperature: Vec<f64>,
+    pub material: Vec<u32>,
+    /// Smoothing length `h = h_over_dx * dx`.
+    pub h: Vec<f64>,
+    /// Lattice spacing of the particle's block; `dx^2` is its share of a face.
+    pub spacing: Vec<f64>,
+    pub block: Vec<u32>,
+}
+
+impl State {
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+    /// `m / rho`.
+    pub fn volume(&self, i: usize) -> f64 {
+        self.mass[i] / self.density[i]
+    }
+    /// `E = sum_i m_i c_i T_i`.
+    pub fn energy(&self, materials: &[Material]) -> f64 {
+        self.energy_with(materials, &self.temperature)
+    }
+}
+
+/// Particles a boundary condition acts on, each with its share of the surface area.
+#[derive(Clone, Debug, Default)]
+pub struct ParticleSet {
+    pub indices: Vec<u32>,
+    /// `A_i`: `dx^2` per particle, so a lattice face's shares add up to its area exactly.
+    pub area: Vec<f64>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Setup {
+    pub state: State,
+    pub materials: Vec<Material>,
+    /// One per `scene.boundaries` entry, same order.
+    pub sets: Vec<ParticleSet>,
+    /// Nearest particle of each probe.
+    pub probe_particles: Vec<usize>,
+}
+
+fn lattice_index(i: usize, counts: [usize; 3]) -> [usize; 3] {
+    [
+        i % counts[0],
+        (i / counts[0]) % counts[1],
+        i / (counts[0] * counts[1]),
+    ]
+}
+
+/// Indices of the particles a selector picks, in ascending order.
+pub fn select(scene: &ValidScene, state: &State, sel: &Selector) -> Vec<u32> {
+    let mut start = 0usize;
+    let block_ranges: Vec<(usize, usize)> = scene
+        .blocks
+        .iter()
+        .map(|b| {
+            let r = (start, start + b.particles());
+            start = r.1;
+            r
+        })
+        .collect();
+    match *sel {
+        Selector::All => (0..state.len() as u32).collect(),
+        Selector::Block(b) => (block_ranges[b].0 as u32..block_ranges[b].1 as u32).collect(),
+        Selector::Face { block, face } => {
+            let (axis, upper) = face.axis_side();
+            let counts = scene.blocks[block].counts;
+            let want = if upper { counts[axis] - 1 } else { 0 };
+            let (lo, hi) = block_ranges[block];
+            (lo..hi)
+                .filter(|&i| lattice_index(i - lo, counts)[axis] == want)
+                .map(|i| i as u32)
+                .collect()
+        }
+        Selector::Region { block, min, max } => {
+            let (lo, hi) = block.map_or((0, state.len()), |b| block_ranges[b]);
+            (lo..hi)
+                .filter(|&i| {
+                    let p = state.position[i];
+                    (0..3).all(|a| p[a] >= min[a] && p[a] <= max[a])
+                })
+                .map(|i| i as u32)
+                .collect()
+        }
+    }
+}
+
+/// Build particles, initial temperatures, boundary sets and probe particles.
+pub fn build(scene: &ValidScene) -> Result<Setup> {
+    let n = scene.particles();
+    let mut s = State {
+        position: Vec::with_capacity(n),
+        mass: Vec::with_capacity(n),
+        density: Vec::with_capacity(n),
+        temperature: Vec::with_capacity(n),
+        material: Vec::with_capacity(n),
+        h: Vec::with_capacity(n),
+        spacing: Vec::with_capacity(n),
+        block: Vec::with_capacity(n),
+    };
+    for (bi, b) in scene.blocks.iter().enumerate() {
+        let mat = &scene.materials[b.material];
+        let mass = mat.density * b.dx * b.dx * b.dx;
+        for i in 0..b.particles() {
+            let l = lattice_index(i, b.counts);
+            s.position
+                .push([0, 1, 2].map(|a| b.origin[a] + (l[a] as f64 + 0.5) * b.dx));
+            s.mass.push(mass);
+            s.density.push(mat.density);
+            s.temperature.push(b.temperature);
+            s.material.push(b.material as u32);
+            s.h.push(scene.h_over_dx * b.dx);
+            s.spacing.push(b.dx);
+            s.block.push(bi as u32);
+        }
+    }
+
+    for init in &scene.initial {
+        let idx = select(scene, &s, &init.select);
+        if idx.is_empty() {
+            return Err(Error::scene(
+                &scene.file,
+                format!("{}.select", init.key),
+                "selects no particle",
+            ));
+        }
+        match init.kind {
+            InitialKind::Uniform { temperature } => idx
+                .iter()
+                .for_each(|&i| s.temperature[i as usize] = temperature),
+            InitialKind::Gaussian {
+                center,
+                amplitude,
+                sigma,
+            } => {
+                for &i in &idx {
+                    let p = s.position[i as usize];
+                    let r2: f64 = (0..3).map(|a| (p[a] - center[a]).powi(2)).sum();
+                    s.temperature[i as usize] += amplitude * (-r2 / (2.0 * sigma * sigma)).exp();
+                }
+            }
+            InitialKind::Noise { amplitude, seed } => {
+                let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+                for &i in &idx {
+                    s.temperature[i as usize] += amplitude * rng.random_range(-1.0..=1.0);
+                }
+            }
+            InitialKind::Linear {
+                origin,
+                gradient,
+                temperature,
+            } => {
+                for &i in &idx {
+                    let p = s.position[i as usize];
+                    s.temperature[i as usize] = temperature
+                        + (0..3)
+                            .map(|a| gradient[a] * (p[a] - origin[a]))
+                            .sum::<f64>();
+                }
+            }
+        }
+    }
+
+    let mut sets = Vec::with_capacity(scene.boundaries.len());
+    for b in &scene.boundaries {
+        let indices = select(scene, &s, &b.select);
+        if indices.is_empty() {
+            return Err(Error::scene(
+                &scene.file,
+                format!("{}.select", b.key),
+                "selects no particle",
+            ));
+        }
+        let area = indices
+            .iter()
+            .map(|&i| s.spacing[i as usize].powi(2))
+            .collect();
+        sets.push(ParticleSet { indices, area });
+    }
+
+    let probe_particles = scene
+        .probes
+        .iter()
+        .map(|p| {
+            (0..s.len())
+                .min_by(|&a, &b| dist2(s.position[a], p.at).total_cmp(&dist2(s.position[b], p.at)))
+                .unwrap_or(0)
+        })
+        .collect();
+
+    Ok(Setup {
+        state: s,
+        materials: scene.materials.clone(),
+        sets,
+        probe_particles,
+    })
+}
+
+pub fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
+}
+
+impl State {
+    /// `sum_i m_i c_i T_i` for a given temperature field on these particles.
+    pub fn energy_with(&self, materials: &[Material], temperature: &[f64]) -> f64 {
+        (0..self.len())
+            .map(|i| {
+                self.mass[i] * materials[self.material[i] as usize].specific_heat * temperature[i]
+            })
+            .sum()
+    }
+}
