@@ -8,6 +8,7 @@ pub mod backend;
 pub mod cpu;
 pub mod driver;
 pub mod error;
+pub mod gpu;
 pub mod output;
 pub mod physics;
 pub mod scene;

@@ -1,0 +1,133 @@
+//! The headless GPU context: one instance, adapter, device and queue, created once and passed
+//! to every pass owner (no global state, so tests can share one device).
+//!
+//! Adapter choice: `--adapter NAME` or `WGPU_ADAPTER_NAME` (case-insensitive substring of the
+//! adapter name), else the default high-performance adapter. Backends: `WGPU_BACKEND`
+//! (e.g. `vulkan`, `gl`), else all. The device is created with the adapter's own limits, so
+//! large scenes get the largest storage bindings and buffers the hardware allows.
+
+use crate::error::{Error, Result};
+
+/// What `calor info` and `summary.json` report about an adapter.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct AdapterReport {
+    pub name: String,
+    pub backend: String,
+    pub device_type: String,
+    pub driver: String,
+    pub max_storage_buffer_binding_size: u64,
+    pub max_buffer_size: u64,
+    pub max_compute_workgroups_per_dimension: u32,
+    pub max_compute_invocations_per_workgroup: u32,
+    pub timestamps: bool,
+}
+
+impl AdapterReport {
+    fn of(adapter: &wgpu::Adapter) -> AdapterReport {
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        AdapterReport {
+            name: info.name.clone(),
+            backend: format!("{:?}", info.backend).to_lowercase(),
+            device_type: format!("{:?}", info.device_type),
+            driver: format!("{} {}", info.driver, info.driver_info)
+                .trim()
+                .to_string(),
+            max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size as u64,
+            max_buffer_size: limits.max_buffer_size,
+            max_compute_workgroups_per_dimension: limits.max_compute_workgroups_per_dimension,
+            max_compute_invocations_per_workgroup: limits.max_compute_invocations_per_workgroup,
+            timestamps: adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY),
+        }
+    }
+}
+
+pub struct GpuContext {
+    pub instance: wgpu::Instance,
+    pub adapter: wgpu::Adapter,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub report: AdapterReport,
+    /// `TIMESTAMP_QUERY` was available and is enabled.
+    pub timestamps: bool,
+}
+
+fn instance() -> wgpu::Instance {
+    wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
+}
+
+/// Every adapter the instance sees, for `calor info`.
+pub fn list_adapters() -> Vec<AdapterReport> {
+    let inst = instance();
+    pollster::block_on(inst.enumerate_adapters(wgpu::Backends::all()))
+        .iter()
+        .map(AdapterReport::of)
+        .collect()
+}
+
+/// The message given when no adapter can be used, naming the fix.
+pub const NO_ADAPTER_HELP: &str = "no GPU adapter found; install a Vulkan driver (on Debian/Ubuntu: \
+     `apt-get install mesa-vulkan-drivers` for Mesa's lavapipe, which runs on the CPU), or use --backend cpu";
+
+impl GpuContext {
+    /// Open an adapter by name (`None`: `WGPU_ADAPTER_NAME`, else the default one).
+    pub fn new(adapter_name: Option<&str>) -> Result<GpuContext> {
+        let instance = instance();
+        let wanted = adapter_name
+            .map(str::to_string)
+            .or_else(|| std::env::var("WGPU_ADAPTER_NAME").ok());
+        let adapter = match wanted {
+            Some(name) => {
+                let all = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+                let names: Vec<String> = all.iter().map(|a| a.get_info().name).collect();
+                let lower = name.to_lowercase();
+                all.into_iter()
+                    .find(|a| a.get_info().name.to_lowercase().contains(&lower))
+                    .ok_or_else(|| {
+                        Error::Gpu(format!(
+                            "no adapter matches \"{name}\" (adapters: {})",
+                            if names.is_empty() {
+                                "none".to_string()
+                            } else {
+                                names.join(", ")
+                            }
+                        ))
+                    })?
+            }
+            None => pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                force_fallback_adapter: false,
+                compatible_surface: None,
+                apply_limit_buckets: false,
+            }))
+            .map_err(|e| Error::Gpu(format!("{NO_ADAPTER_HELP} ({e})")))?,
+        };
+        let report = AdapterReport::of(&adapter);
+        let timestamps = report.timestamps;
+        let mut features = wgpu::Features::empty();
+        if timestamps {
+            features |= wgpu::Features::TIMESTAMP_QUERY;
+        }
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("calor"),
+            required_features: features,
+            required_limits: adapter.limits(),
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        }))
+        .map_err(|e| Error::Gpu(format!("cannot open a device on {}: {e}", report.name)))?;
+        Ok(GpuContext {
+            instance,
+            adapter,
+            device,
+            queue,
+            report,
+            timestamps,
+        })
+    }
+
+    pub fn limits(&self) -> wgpu::Limits {
+        self.device.limits()
+    }
+}
