@@ -68,13 +68,21 @@ fn safe_c_th(c_th_used: f64) -> f64 {
     (s / mag).floor() * mag
 }
 
+/// What a finished run leaves besides its files.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    pub summary: Summary,
+    /// Final temperatures in scene order (what `final.csv` holds).
+    pub temperatures: Vec<f64>,
+}
+
 /// Run a scene on a ready backend and write its outputs into `opts.out_dir`.
 pub fn run(
     scene: &ValidScene,
     setup: &Setup,
     backend: &mut dyn Backend,
     opts: &RunOptions,
-) -> Result<Summary> {
+) -> Result<RunResult> {
     let started = Instant::now();
     let dt_stable = backend.stable_dt(scene.c_th)?;
     let dt = scene.fixed_dt.unwrap_or(dt_stable);
@@ -237,6 +245,9 @@ pub fn run(
     output::summary::write(&opts.out_dir.join("summary.json"), &summary)?;
     match failure {
         Some(e) => Err(e),
-        None => Ok(summary),
+        None => Ok(RunResult {
+            summary,
+            temperatures: temps,
+        }),
     }
 }

@@ -23,10 +23,7 @@ pub fn load_scene(arg: &str, overrides: &[String]) -> Result<scene::ValidScene> 
 }
 
 /// Build and run a scene on the CPU reference backend.
-pub fn run_cpu(
-    scene: &scene::ValidScene,
-    opts: &driver::RunOptions,
-) -> Result<output::summary::Summary> {
+pub fn run_cpu(scene: &scene::ValidScene, opts: &driver::RunOptions) -> Result<driver::RunResult> {
     let setup = setup::build(scene)?;
     let schedule = schedule::Schedule::build(scene);
     let mut backend = cpu::CpuBackend::new(scene, setup.clone(), &schedule);

@@ -108,7 +108,7 @@ fn run(cli: Cli) -> calor::Result<()> {
                 out_dir: out_dir.clone(),
                 progress: std::io::stderr().is_terminal(),
             };
-            let s = calor::run_cpu(&scene, &opts)?;
+            let s = calor::run_cpu(&scene, &opts)?.summary;
             println!(
                 "{}: {} particles, {} steps of dt {:.3e} to t = {} on {} in {:.2} s ({:.2e} particle-steps/s); energy error {:.1e} -> {}",
                 s.scene,

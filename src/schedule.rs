@@ -118,8 +118,13 @@ impl Schedule {
             PassKind::Density,
             When::Setup,
             match scene.density {
-                DensityMode::Rest => "sph.density = \"rest\": m/rho stays the particle volume dx^3 (PHYSICS.md), set once".into(),
-                DensityMode::Summation => "sph.density = \"summation\": rho = sum m W, once, since particles do not move".into(),
+                DensityMode::Rest => {
+                    "sph.density = \"rest\": m/rho stays the particle volume dx^3 (PHYSICS.md), set once"
+                        .into()
+                }
+                DensityMode::Summation => {
+                    "sph.density = \"summation\": rho = sum m W, once, since particles do not move".into()
+                }
             },
         );
         let users = |pred: &dyn Fn(&BoundaryKind) -> bool| -> Vec<String> {

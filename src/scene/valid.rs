@@ -510,7 +510,10 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
                 }
             }
             other => {
-                return Err(ck.err(&key("kind"), format!("unknown initial kind \"{other}\" (allowed: uniform, gaussian, noise, linear)")));
+                return Err(ck.err(
+                    &key("kind"),
+                    format!("unknown initial kind \"{other}\" (allowed: uniform, gaussian, noise, linear)"),
+                ));
             }
         };
         initial.push(Initial {
@@ -623,7 +626,13 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
         let base = format!("probes.{i}");
         let ok = !p.name.is_empty() && p.name != "time" && !p.name.contains([',', '"', '\n', '\r']);
         if !ok {
-            return Err(ck.err(&format!("{base}.name"), format!("probe names must be non-empty, not \"time\", without commas or quotes; got {:?}", p.name)));
+            return Err(ck.err(
+                &format!("{base}.name"),
+                format!(
+                    "probe names must be non-empty, not \"time\", without commas or quotes; got {:?}",
+                    p.name
+                ),
+            ));
         }
         if probes.iter().any(|q: &Probe| q.name == p.name) {
             return Err(ck.err(
