@@ -648,7 +648,15 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
 
     let mut output_times = Vec::new();
     for (i, &t) in scene.output.times.iter().enumerate() {
-        output_times.push(ck.within(&format!("output.times.{i}"), t, 0.0, end_time, true)?);
+        let key = format!("output.times.{i}");
+        let t = ck.positive(&key, t)?;
+        if t > end_time {
+            warnings.push(format!(
+                "{key} = {t} is after time.end = {end_time}: ignored"
+            ));
+        } else {
+            output_times.push(t);
+        }
     }
     if let Some(every) = scene.output.every {
         let every = ck.positive("output.every", every)?;

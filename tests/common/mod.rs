@@ -19,3 +19,119 @@ pub fn gpu() -> Option<&'static calor::gpu::GpuContext> {
     });
     ctx.as_ref()
 }
+
+use calor::driver::{RunOptions, RunResult};
+use calor::scene::ValidScene;
+use calor::setup::Setup;
+
+/// A scene run on the CPU backend, outputs in a temporary folder.
+pub struct CpuRun {
+    pub scene: ValidScene,
+    pub setup: Setup,
+    pub result: RunResult,
+    pub dir: tempfile::TempDir,
+}
+
+pub fn load(name: &str, overrides: &[&str]) -> ValidScene {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    calor::load_scene(name, &o).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+pub fn run_cpu(name: &str, overrides: &[&str]) -> CpuRun {
+    run_scene_cpu(load(name, overrides))
+}
+
+pub fn run_scene_cpu(scene: ValidScene) -> CpuRun {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let setup = calor::setup::build(&scene).expect("setup");
+    let opts = RunOptions {
+        out_dir: dir.path().to_path_buf(),
+        progress: false,
+    };
+    let result = calor::run_cpu(&scene, &opts).unwrap_or_else(|e| panic!("{}: {e}", scene.name));
+    CpuRun {
+        scene,
+        setup,
+        result,
+        dir,
+    }
+}
+
+/// L2 (root mean square) and L-infinity of `a - b`.
+pub fn errors(a: &[f64], b: &[f64]) -> (f64, f64) {
+    assert_eq!(a.len(), b.len());
+    let mut s = 0.0;
+    let mut m: f64 = 0.0;
+    for (x, y) in a.iter().zip(b) {
+        let d = (x - y).abs();
+        s += d * d;
+        m = m.max(d);
+    }
+    ((s / a.len() as f64).sqrt(), m)
+}
+
+/// Analytic case 1 for a lattice bar along x whose first layer is held (PHYSICS.md):
+/// `xi = x - x_first`, `L = x_last + dx/2 - x_first`, evaluated at every particle.
+pub fn bar_dirichlet_reference(run: &CpuRun) -> Vec<f64> {
+    let s = &run.setup.state;
+    let x_first = s
+        .position
+        .iter()
+        .map(|p| p[0])
+        .fold(f64::INFINITY, f64::min);
+    let x_last = s
+        .position
+        .iter()
+        .map(|p| p[0])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let dx = s.spacing[0];
+    let l = x_last + 0.5 * dx - x_first;
+    let m = &run.scene.materials[0];
+    let t = run.result.summary.time;
+    s.position
+        .iter()
+        .map(|p| {
+            calor::physics::analytic::slab_dirichlet(
+                p[0] - x_first,
+                t,
+                l,
+                m.diffusivity(),
+                1.0,
+                0.0,
+            )
+        })
+        .collect()
+}
+
+/// Load a scene from TOML text (label `test:<name>`).
+pub fn scene_from(name: &str, text: &str) -> ValidScene {
+    let src = calor::scene::SceneSource {
+        label: format!("test:{name}"),
+        stem: name.to_string(),
+        text: text.to_string(),
+    };
+    calor::scene::load(&src, &[]).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// A cube of side `side` at the origin with one material, as TOML, for inline test scenes.
+pub fn cube_scene(side: f64, dx: f64, rho: f64, c: f64, k: f64, t0: f64, end: f64) -> String {
+    format!(
+        r#"
+[time]
+end = {end}
+
+[materials.m]
+density = {rho}
+specific_heat = {c}
+conductivity = {k}
+
+[[blocks]]
+name = "cube"
+material = "m"
+origin = [0.0, 0.0, 0.0]
+size = [{side}, {side}, {side}]
+dx = {dx}
+temperature = {t0}
+"#
+    )
+}
