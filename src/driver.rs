@@ -32,33 +32,73 @@ pub fn segment_steps(t0: f64, t1: f64, dt: f64) -> (u64, f64) {
     (n, span / n as f64)
 }
 
-/// Temperature bounds the maximum principle guarantees, when nothing in the scene can push
-/// temperatures outside the initial values and the prescribed or ambient temperatures.
-pub fn max_principle_bounds(
-    scene: &ValidScene,
-    initial: &[f64],
-    epsilon: f64,
-) -> Option<(f64, f64)> {
-    let (mut lo, mut hi) = initial
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
-            (a.min(t), b.max(t))
-        });
-    for b in &scene.boundaries {
-        let range = match &b.kind {
-            BoundaryKind::Flux { .. } | BoundaryKind::Source { .. } => return None,
-            BoundaryKind::Temperature { temperature } | BoundaryKind::LoadCurve { temperature } => {
-                temperature.range()
-            }
-            BoundaryKind::Convection { t_inf, .. } | BoundaryKind::Radiation { t_inf, .. } => {
-                t_inf.range()
-            }
-        };
-        lo = lo.min(range.0);
-        hi = hi.max(range.1);
+/// Temperature bounds a stable run cannot leave (the discrete maximum principle): forward
+/// Euler below the stable dt makes each new temperature a convex combination of old ones plus
+/// what conditions add, so temperatures stay within the initial, prescribed and ambient
+/// values, widened by the most heat that flux and source conditions can have delivered to
+/// (or taken from) one particle by time `t`. Breaching them, or any NaN, is an instability.
+#[derive(Clone, Copy, Debug)]
+pub struct Watchdog {
+    lo: f64,
+    hi: f64,
+    /// Temperature per unit time that fluxes and sources could give one particle at most.
+    rate: f64,
+}
+
+impl Watchdog {
+    pub fn new(scene: &ValidScene, setup: &Setup, initial: &[f64], epsilon: f64) -> Watchdog {
+        let (mut lo, mut hi) = initial
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
+                (a.min(t), b.max(t))
+            });
+        let st = &setup.state;
+        let min_mc = (0..st.len())
+            .map(|i| st.mass[i] * setup.materials[st.material[i] as usize].specific_heat)
+            .fold(f64::INFINITY, f64::min);
+        let mut power = 0.0;
+        for (b, set) in scene.boundaries.iter().zip(&setup.sets) {
+            let peak = |c: &crate::physics::Curve| {
+                let (l, h) = c.range();
+                l.abs().max(h.abs())
+            };
+            let range = match &b.kind {
+                BoundaryKind::Flux { q } => {
+                    power += peak(q) * set.area.iter().sum::<f64>();
+                    continue;
+                }
+                BoundaryKind::Source { power: p } => {
+                    power += peak(p)
+                        * set
+                            .indices
+                            .iter()
+                            .map(|&i| st.volume(i as usize))
+                            .sum::<f64>();
+                    continue;
+                }
+                BoundaryKind::Temperature { temperature }
+                | BoundaryKind::LoadCurve { temperature } => temperature.range(),
+                BoundaryKind::Convection { t_inf, .. } | BoundaryKind::Radiation { t_inf, .. } => {
+                    t_inf.range()
+                }
+            };
+            lo = lo.min(range.0);
+            hi = hi.max(range.1);
+        }
+        let slack = 1e-6 * (hi - lo) + 64.0 * epsilon * lo.abs().max(hi.abs()) + f64::MIN_POSITIVE;
+        Watchdog {
+            lo: lo - slack,
+            hi: hi + slack,
+            rate: power / min_mc,
+        }
     }
-    let slack = 1e-6 * (hi - lo) + 64.0 * epsilon * lo.abs().max(hi.abs()) + f64::MIN_POSITIVE;
-    Some((lo - slack, hi + slack))
+
+    /// The guard valid for every step up to time `t`.
+    pub fn guard(&self, t: f64) -> Guard {
+        Guard {
+            bounds: Some((self.lo - self.rate * t, self.hi + self.rate * t)),
+        }
+    }
 }
 
 /// The `C_th` to suggest after an instability: half the one that failed, at most 0.1.
@@ -106,9 +146,7 @@ pub fn run(
 
     let energy_initial = backend.energy()?;
     let mut temps = backend.temperatures()?;
-    let guard = Guard {
-        bounds: max_principle_bounds(scene, &temps, backend.epsilon()),
-    };
+    let watchdog = Watchdog::new(scene, setup, &temps, backend.epsilon());
     let probe_names: Vec<String> = scene.probes.iter().map(|p| p.name.clone()).collect();
     let probe_row = |t: &[f64]| {
         setup
@@ -163,7 +201,12 @@ pub fn run(
         let mut k = 0;
         while k < n {
             let chunk = CHUNK_STEPS.min(n - k);
-            if let Some(breach) = backend.advance(t_seg + k as f64 * h, h, chunk, &guard)? {
+            if let Some(breach) = backend.advance(
+                t_seg + k as f64 * h,
+                h,
+                chunk,
+                &watchdog.guard(t_seg + (k + chunk) as f64 * h),
+            )? {
                 let step = steps + breach.step + 1;
                 failure = Some(Error::Unstable {
                     step,

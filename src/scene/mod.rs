@@ -75,7 +75,9 @@ pub fn load(src: &SceneSource, overrides: &[String]) -> Result<ValidScene> {
     }
     let scene: Scene = serde_path_to_error::deserialize(value).map_err(|e| {
         let key = dotted(e.path());
-        let message = e.into_inner().to_string();
+        // toml appends its own "in `path`" context line; the key is already named.
+        let full = e.into_inner().to_string();
+        let message = full.lines().next().unwrap_or_default().trim().to_string();
         Error::scene(
             &src.label,
             if key.is_empty() || key == "." {

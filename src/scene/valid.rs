@@ -647,16 +647,19 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
     }
 
     let mut output_times = Vec::new();
+    let mut late = 0;
     for (i, &t) in scene.output.times.iter().enumerate() {
-        let key = format!("output.times.{i}");
-        let t = ck.positive(&key, t)?;
+        let t = ck.positive(&format!("output.times.{i}"), t)?;
         if t > end_time {
-            warnings.push(format!(
-                "{key} = {t} is after time.end = {end_time}: ignored"
-            ));
+            late += 1;
         } else {
             output_times.push(t);
         }
+    }
+    if late > 0 {
+        warnings.push(format!(
+            "{late} of output.times lie after time.end = {end_time}: ignored"
+        ));
     }
     if let Some(every) = scene.output.every {
         let every = ck.positive("output.every", every)?;
