@@ -3,6 +3,7 @@
 
 use std::fmt::Write;
 
+use crate::physics::heat::Laplacian;
 use crate::scene::{BoundaryKind, DensityMode, HeatForm, ValidScene};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -93,6 +94,10 @@ pub fn choose_precomputed(scene: &ValidScene) -> (bool, String) {
     match scene.heat_form {
         HeatForm::Precomputed => (true, format!("heat.form = \"precomputed\": pair weights stored once (about {mib:.0} MiB)")),
         HeatForm::OnTheFly => (false, "heat.form = \"on_the_fly\": kernel recomputed per pair each step".into()),
+        HeatForm::Auto if scene.laplacian == Laplacian::Corrected => (
+            true,
+            format!("heat.laplacian = \"corrected\": image weights computed once and stored (about {mib:.0} MiB)"),
+        ),
         HeatForm::Auto if bytes <= scene.memory_budget_bytes => (
             true,
             format!("heat.form = \"auto\": particles are static and the weights (about {mib:.0} MiB) fit the {budget:.0} MiB budget"),
@@ -151,7 +156,8 @@ impl Schedule {
             PassKind::HeatExchange,
             When::EveryStep,
             format!(
-                "eq 11, {} kernel, h = {} dx, {} mean conductivity, eta = {} h; {}",
+                "eq 11 ({} Laplacian), {} kernel, h = {} dx, {} mean conductivity, eta = {} h; {}",
+                scene.laplacian.name(),
                 scene.kernel.name(),
                 scene.h_over_dx,
                 scene.conductivity_mean.name(),

@@ -4,6 +4,7 @@
 use rand::{Rng, SeedableRng};
 
 use crate::error::{Error, Result};
+use crate::physics::heat::MirrorPlanes;
 use crate::scene::{InitialKind, Material, Selector, ValidScene};
 
 /// Per-particle state, structure of arrays, in scene order (blocks in order; within a block
@@ -55,6 +56,8 @@ pub struct Setup {
     pub sets: Vec<ParticleSet>,
     /// Nearest particle of each probe.
     pub probe_particles: Vec<usize>,
+    /// Each block's planar adiabatic faces, for the corrected Laplacian.
+    pub mirrors: Vec<MirrorPlanes>,
 }
 
 fn lattice_index(i: usize, counts: [usize; 3]) -> [usize; 3] {
@@ -206,11 +209,13 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
         })
         .collect();
 
+    let mirrors = mirror_planes(scene, &s, &sets);
     Ok(Setup {
         state: s,
         materials: scene.materials.clone(),
         sets,
         probe_particles,
+        mirrors,
     })
 }
 
@@ -227,4 +232,82 @@ impl State {
             })
             .sum()
     }
+}
+
+/// The planar adiabatic faces of each block: every face except those whose particle layer a
+/// temperature condition holds (a held layer is a Dirichlet wall, not a mirror) and those
+/// another block lies against (within the kernel support beyond the face).
+pub fn mirror_planes(scene: &ValidScene, state: &State, sets: &[ParticleSet]) -> Vec<MirrorPlanes> {
+    let support = crate::physics::Kernel::SUPPORT * state.h.iter().cloned().fold(0.0, f64::max);
+    let boxes: Vec<([f64; 3], [f64; 3])> = scene
+        .blocks
+        .iter()
+        .map(|b| {
+            (
+                b.origin,
+                [0, 1, 2].map(|a| b.origin[a] + b.counts[a] as f64 * b.dx),
+            )
+        })
+        .collect();
+    let mut start = 0usize;
+    let ranges: Vec<(usize, usize)> = scene
+        .blocks
+        .iter()
+        .map(|b| {
+            let r = (start, start + b.particles());
+            start = r.1;
+            r
+        })
+        .collect();
+    scene
+        .blocks
+        .iter()
+        .enumerate()
+        .map(|(bi, b)| {
+            let (lo, hi) = boxes[bi];
+            let mut planes = MirrorPlanes::default();
+            for a in 0..3 {
+                for (side, plane) in [(0usize, lo[a]), (1, hi[a])] {
+                    let layer = if side == 0 { 0 } else { b.counts[a] - 1 };
+                    let on_layer = |i: usize| lattice_index(i - ranges[bi].0, b.counts)[a] == layer;
+                    // A face is a Dirichlet wall when temperature conditions hold most of its
+                    // layer; a held edge row of a neighbouring face does not count.
+                    let layer_particles = b.particles() / b.counts[a];
+                    let mut is_held = vec![false; b.particles()];
+                    for (bc, set) in scene.boundaries.iter().zip(sets) {
+                        if bc.kind.is_prescribed() {
+                            for &i in &set.indices {
+                                let i = i as usize;
+                                if i >= ranges[bi].0 && i < ranges[bi].1 && on_layer(i) {
+                                    is_held[i - ranges[bi].0] = true;
+                                }
+                            }
+                        }
+                    }
+                    let held = 2 * is_held.iter().filter(|&&h| h).count() >= layer_particles;
+                    // The slab beyond the face, one support deep, over the face's extent.
+                    let mut slab_lo = lo;
+                    let mut slab_hi = hi;
+                    if side == 0 {
+                        slab_lo[a] = plane - support;
+                        slab_hi[a] = plane;
+                    } else {
+                        slab_lo[a] = plane;
+                        slab_hi[a] = plane + support;
+                    }
+                    // Boxes that only share an edge or a corner line do not touch.
+                    let tol = 1e-9 * support;
+                    let touching = boxes.iter().enumerate().any(|(ci, (clo, chi))| {
+                        ci != bi
+                            && (0..3)
+                                .all(|d| clo[d] < slab_hi[d] - tol && chi[d] > slab_lo[d] + tol)
+                    });
+                    if !held && !touching {
+                        planes.0[a][side] = Some(plane);
+                    }
+                }
+            }
+            planes
+        })
+        .collect()
 }

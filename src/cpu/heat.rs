@@ -5,7 +5,11 @@
 use rayon::prelude::*;
 
 use super::neighbours::Neighbours;
-use crate::physics::heat::{pair_conductance, HeatParams, PairSide};
+use crate::physics::heat::{
+    lattice_constant, mirrored_shape, pair_conductance, pair_shape, HeatParams, MirrorPlanes,
+    PairSide,
+};
+use crate::physics::kernel::pair_h;
 use crate::scene::Material;
 use crate::setup::{dist2, State};
 
@@ -76,6 +80,47 @@ impl Conductances {
                 nb.of(i)
                     .iter()
                     .map(move |&j| conductance(state, materials, p, i, j as usize))
+            })
+            .collect();
+        Conductances { g }
+    }
+
+    /// The corrected operator's conductances: image weights across each block's mirror
+    /// planes for pairs within one block, every pair divided by the lattice constant.
+    pub fn build_corrected(
+        state: &State,
+        materials: &[Material],
+        nb: &Neighbours,
+        p: &HeatParams,
+        mirrors: &[MirrorPlanes],
+        h_over_dx: f64,
+    ) -> Conductances {
+        let c_inf = lattice_constant(p, h_over_dx);
+        let g = (0..state.len())
+            .into_par_iter()
+            .flat_map_iter(|i| {
+                nb.of(i).iter().map(move |&j| {
+                    let (lo, hi) = if i < j as usize {
+                        (i, j as usize)
+                    } else {
+                        (j as usize, i)
+                    };
+                    let (a, b) = (side(state, materials, lo), side(state, materials, hi));
+                    let h = pair_h(a.h, b.h);
+                    let shape = if state.block[lo] == state.block[hi] {
+                        mirrored_shape(
+                            p,
+                            h,
+                            state.position[lo],
+                            state.position[hi],
+                            &mirrors[state.block[lo] as usize],
+                        )
+                    } else {
+                        pair_shape(p, h, dist2(state.position[lo], state.position[hi]))
+                    };
+                    a.volume * b.volume * p.mean.pair(a.conductivity, b.conductivity) * shape
+                        / c_inf
+                })
             })
             .collect();
         Conductances { g }

@@ -9,7 +9,7 @@ pub mod neighbours;
 
 use crate::backend::{Backend, Breach, Guard};
 use crate::error::Result;
-use crate::physics::heat::HeatParams;
+use crate::physics::heat::{HeatParams, Laplacian};
 use crate::physics::timestep;
 use crate::scene::{BoundaryKind, DensityMode, Material, ValidScene};
 use crate::schedule::{PassKind, Schedule, When};
@@ -48,6 +48,7 @@ impl CpuBackend {
             }
         }
         let held = holder.iter().map(Option::is_some).collect();
+        let mirrors = setup.mirrors.clone();
         let mut be = CpuBackend {
             state: setup.state,
             materials: setup.materials,
@@ -75,12 +76,22 @@ impl CpuBackend {
                         density::density_summation(&be.state, &be.neighbours, scene.kernel);
                 }
                 PassKind::Conductances => {
-                    be.conductances = Some(heat::Conductances::build(
-                        &be.state,
-                        &be.materials,
-                        &be.neighbours,
-                        &be.params,
-                    ))
+                    be.conductances = Some(match scene.laplacian {
+                        Laplacian::Standard => heat::Conductances::build(
+                            &be.state,
+                            &be.materials,
+                            &be.neighbours,
+                            &be.params,
+                        ),
+                        Laplacian::Corrected => heat::Conductances::build_corrected(
+                            &be.state,
+                            &be.materials,
+                            &be.neighbours,
+                            &be.params,
+                            &mirrors,
+                            scene.h_over_dx,
+                        ),
+                    })
                 }
                 // The initial hold is part of the initial state, not heat put in.
                 PassKind::PrescribedTemperature => {

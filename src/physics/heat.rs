@@ -61,9 +61,96 @@ pub struct HeatParams {
 #[inline]
 pub fn pair_conductance(p: &HeatParams, lo: &PairSide, hi: &PairSide, r2: f64) -> f64 {
     let h = super::kernel::pair_h(lo.h, hi.h);
-    let eta2 = p.eta_over_h * p.eta_over_h * h * h;
-    let f = p.kernel.f(r2.sqrt(), h);
     let k = p.mean.pair(lo.conductivity, hi.conductivity);
     // m_i m_j / (rho_i rho_j) = V_i V_j
-    -(lo.volume * hi.volume) * k * r2 * f / (r2 + eta2)
+    (lo.volume * hi.volume) * k * pair_shape(p, h, r2)
+}
+
+/// Which discrete Laplacian the heat exchange uses (`heat.laplacian`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Laplacian {
+    /// Eq 11 as it stands: first order at free surfaces (kernel truncation).
+    Standard,
+    /// Eq 11 with image (mirror) weights across planar adiabatic block faces and the
+    /// interior lattice normalisation (PHYSICS.md, "Accuracy options"; `docs/accuracy.md`).
+    Corrected,
+}
+
+impl Laplacian {
+    pub fn name(self) -> &'static str {
+        match self {
+            Laplacian::Standard => "standard",
+            Laplacian::Corrected => "corrected",
+        }
+    }
+}
+
+/// The shape of the pair weight, `phi(r^2) = -r^2 F(r) / (r^2 + eta^2) >= 0`
+/// (PHYSICS.md's `F_ij r^2`), so that `g_ij = V_i V_j K_ij phi`.
+#[inline]
+pub fn pair_shape(p: &HeatParams, h: f64, r2: f64) -> f64 {
+    let eta2 = p.eta_over_h * p.eta_over_h * h * h;
+    -r2 * p.kernel.f(r2.sqrt(), h) / (r2 + eta2)
+}
+
+/// The interior lattice constant `c_inf = sum_j V_j F_ij r_ij^2 / 3` on a full cubic lattice
+/// (0.985 for the cubic spline at h = 1.3 dx, eta = 0.1 h): what fraction of the true
+/// Laplacian the standard operator feels in the interior.
+pub fn lattice_constant(p: &HeatParams, h_over_dx: f64) -> f64 {
+    let n = (2.0 * h_over_dx).ceil() as i64;
+    let mut s = 0.0;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let r2 = (i * i + j * j + k * k) as f64;
+                s += pair_shape(p, h_over_dx, r2) * r2;
+            }
+        }
+    }
+    // In units of dx (V_j = 1); phi(0) = 0 drops the self term.
+    s / 3.0
+}
+
+/// Planes of a block's adiabatic faces, `[axis][min, max]`; `None` where the face is not
+/// mirrored (held by a temperature condition, or touching another block).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MirrorPlanes(pub [[Option<f64>; 2]; 3]);
+
+/// Sum of the pair shape over the pair itself and its images across the block's mirror
+/// planes: for each axis the identity or a reflection in one of its two planes (products of
+/// reflections near edges and corners). `|x_i - R x_j| = |x_j - R x_i|` and every operation
+/// is symmetric in i and j, so both sides get identical bits and energy stays exact.
+pub fn mirrored_shape(
+    p: &HeatParams,
+    h: f64,
+    xi: [f64; 3],
+    xj: [f64; 3],
+    planes: &MirrorPlanes,
+) -> f64 {
+    let support2 = 4.0 * h * h;
+    // Per axis: the identity offset, and the offsets of the images.
+    let mut options = [[0.0f64; 3]; 3];
+    let mut counts = [1usize; 3];
+    for a in 0..3 {
+        let d = xi[a] - xj[a];
+        options[a][0] = d * d;
+        for plane in planes.0[a].iter().flatten() {
+            let e = (xi[a] + xj[a]) - 2.0 * plane;
+            options[a][counts[a]] = e * e;
+            counts[a] += 1;
+        }
+    }
+    let mut s = 0.0;
+    for ix in 0..counts[0] {
+        for iy in 0..counts[1] {
+            for iz in 0..counts[2] {
+                let r2 = options[0][ix] + options[1][iy] + options[2][iz];
+                if r2 < support2 {
+                    s += pair_shape(p, h, r2);
+                }
+            }
+        }
+    }
+    s
 }

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use crate::physics::heat::ConductivityMean;
+use crate::physics::heat::{ConductivityMean, Laplacian};
 use crate::physics::Kernel;
 
 #[derive(Debug, Deserialize)]
@@ -113,11 +113,16 @@ pub enum HeatForm {
 pub struct HeatSpec {
     #[serde(default = "default_form")]
     pub form: HeatForm,
+    #[serde(default = "default_laplacian")]
+    pub laplacian: Laplacian,
     /// Memory the precomputed pair weights may take, in MiB (`auto` only).
     #[serde(default = "default_budget")]
     pub memory_budget_mib: f64,
 }
 
+fn default_laplacian() -> Laplacian {
+    Laplacian::Standard
+}
 fn default_form() -> HeatForm {
     HeatForm::Auto
 }
@@ -129,6 +134,7 @@ impl Default for HeatSpec {
     fn default() -> Self {
         HeatSpec {
             form: default_form(),
+            laplacian: default_laplacian(),
             memory_budget_mib: default_budget(),
         }
     }

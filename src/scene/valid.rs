@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use super::schema::*;
 use crate::error::{Error, Result};
-use crate::physics::heat::ConductivityMean;
+use crate::physics::heat::{ConductivityMean, Laplacian};
 use crate::physics::timestep::C_TH_MAX;
 use crate::physics::{Curve, Kernel};
 
@@ -154,6 +154,7 @@ pub struct ValidScene {
     pub eta_over_h: f64,
     pub density: DensityMode,
     pub heat_form: HeatForm,
+    pub laplacian: Laplacian,
     pub memory_budget_bytes: f64,
     pub materials: Vec<Material>,
     pub blocks: Vec<Block>,
@@ -311,6 +312,12 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
     }
 
     let h_over_dx = ck.within("sph.h_over_dx", scene.sph.h_over_dx, 1.0, 3.0, false)?;
+    if scene.heat.laplacian == Laplacian::Corrected && scene.heat.form == HeatForm::OnTheFly {
+        return Err(ck.err(
+            "heat.form",
+            "heat.laplacian = \"corrected\" uses image weights computed once: use heat.form = \"auto\" or \"precomputed\"",
+        ));
+    }
     let memory_budget_mib = ck.positive("heat.memory_budget_mib", scene.heat.memory_budget_mib)?;
     let eta_over_h = ck.within("sph.eta_over_h", scene.sph.eta_over_h, 0.0, 1.0, true)?;
 
@@ -698,6 +705,7 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
         eta_over_h,
         density: scene.sph.density,
         heat_form: scene.heat.form,
+        laplacian: scene.heat.laplacian,
         memory_budget_bytes: memory_budget_mib * 1024.0 * 1024.0,
         materials,
         blocks,
