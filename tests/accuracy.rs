@@ -83,7 +83,7 @@ fn corrected_laplacian_is_exact_at_faces_and_edges_and_symmetric() {
 fn bar_corrected_linf(dx: f64) -> (f64, f64) {
     let dx_s = format!("blocks.0.dx={dx}");
     let run = run_cpu("bar-dirichlet", &[&dx_s, "heat.laplacian=\"corrected\""]);
-    let reference = bar_dirichlet_reference(&run);
+    let reference = reference_field(&run);
     let (_, linf) = errors(&run.result.temperatures, &reference);
     println!(
         "corrected bar dx={dx}: Linf {linf:.3e}, {:.3} s",
@@ -114,18 +114,7 @@ fn corrected_flux_bar_keeps_q_a_t_and_its_profile() {
     let s = &run.result.summary;
     let expect = calor::physics::analytic::flux_energy(1.0, 0.01, s.time);
     assert!(((s.energy_final - s.energy_initial) / expect - 1.0).abs() < 1e-9);
-    let body = calor::physics::analytic::Body {
-        density: 1.0,
-        specific_heat: 1.0,
-        conductivity: 1.0,
-    };
-    let reference: Vec<f64> = run
-        .setup
-        .state
-        .position
-        .iter()
-        .map(|p| calor::physics::analytic::slab_flux(p[0], s.time, 1.0, 1.0, body, 0.0))
-        .collect();
+    let reference = reference_field(&run);
     let (_, linf) = errors(&run.result.temperatures, &reference);
     // Standard: 4.6e-2 (13% of the 0.347 peak). Corrected: 9.4e-4 measured.
     assert!(linf < 2e-3, "Linf {linf}");

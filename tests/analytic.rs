@@ -10,7 +10,7 @@ use common::*;
 fn bar_linf(dx: f64) -> (f64, f64) {
     let dx_s = format!("blocks.0.dx={dx}");
     let run = run_cpu("bar-dirichlet", &[&dx_s, "output.times=[]"]);
-    let reference = bar_dirichlet_reference(&run);
+    let reference = reference_field(&run);
     let (l2, linf) = errors(&run.result.temperatures, &reference);
     println!(
         "bar-dirichlet dx={dx}: L2 {l2:.4e} Linf {linf:.4e} steps {}",
@@ -46,18 +46,7 @@ fn bar_flux_errors(dx: f64) -> (f64, f64, f64, calor::output::summary::Summary) 
     let dx_s = format!("blocks.0.dx={dx}");
     let run = run_cpu("bar-flux", &[&dx_s]);
     let s = run.result.summary.clone();
-    let body = Body {
-        density: 1.0,
-        specific_heat: 1.0,
-        conductivity: 1.0,
-    };
-    let reference: Vec<f64> = run
-        .setup
-        .state
-        .position
-        .iter()
-        .map(|p| analytic::slab_flux(p[0], s.time, 1.0, 1.0, body, 0.0))
-        .collect();
+    let reference = reference_field(&run);
     let (l2, linf) = errors(&run.result.temperatures, &reference);
     let peak = reference.iter().cloned().fold(0.0, f64::max);
     println!("bar-flux dx={dx}: L2 {l2:.4e} Linf {linf:.4e} peak {peak:.4}");
@@ -115,12 +104,7 @@ fn contact(mean: &str) -> (f64, f64, f64) {
     let run = run_cpu("two-blocks", &[&m]);
     let st = &run.setup.state;
     let t = &run.result.temperatures;
-    let time = run.result.summary.time;
-    let reference: Vec<f64> = st
-        .position
-        .iter()
-        .map(|p| analytic::contact_profile(p[0], time, b1, 1.0, b2, 0.0))
-        .collect();
+    let reference = reference_field(&run);
     let (_, linf) = errors(t, &reference);
     let layer = |x: f64| -> f64 {
         let v: Vec<f64> = (0..st.len())
@@ -162,17 +146,7 @@ fn two_blocks_hold_the_contact_temperature_with_harmonic_k() {
 #[test]
 fn gaussian_pulse_spreads_as_in_an_unbounded_body() {
     let run = run_cpu("gaussian", &[]);
-    let time = run.result.summary.time;
-    let reference: Vec<f64> = run
-        .setup
-        .state
-        .position
-        .iter()
-        .map(|p| {
-            let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-            analytic::gaussian_pulse(r, time, 1.0, 0.1, 1.0, 0.0)
-        })
-        .collect();
+    let reference = reference_field(&run);
     let (l2, linf) = errors(&run.result.temperatures, &reference);
     let peak = reference.iter().cloned().fold(0.0, f64::max);
     println!("gaussian: peak {peak:.4} L2 {l2:.3e} Linf {linf:.3e}");

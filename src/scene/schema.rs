@@ -29,6 +29,21 @@ pub struct Scene {
     pub probes: Vec<ProbeSpec>,
     #[serde(default)]
     pub output: OutputSpec,
+    pub analytic: Option<AnalyticSpec>,
+}
+
+/// The closed form a scene can be compared against (`calor study`, tests).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalyticSpec {
+    pub kind: crate::reference::AnalyticKind,
+    /// Axis of the slab or contact: "x", "y" or "z".
+    #[serde(default = "default_axis")]
+    pub axis: char,
+}
+
+fn default_axis() -> char {
+    'x'
 }
 
 #[derive(Debug, Deserialize)]

@@ -164,6 +164,7 @@ pub struct ValidScene {
     /// Sorted, distinct, in `(0, end]`, ending with `end`.
     pub output_times: Vec<f64>,
     pub vtu: bool,
+    pub analytic: Option<AnalyticSpec>,
     pub warnings: Vec<String>,
 }
 
@@ -714,6 +715,15 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
         probes,
         output_times,
         vtu: scene.output.vtu,
+        analytic: match scene.analytic {
+            Some(a) if !matches!(a.axis, 'x' | 'y' | 'z') => {
+                return Err(ck.err(
+                    "analytic.axis",
+                    format!("must be \"x\", \"y\" or \"z\", got {:?}", a.axis),
+                ));
+            }
+            a => a,
+        },
         warnings,
     })
 }

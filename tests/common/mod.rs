@@ -70,37 +70,17 @@ pub fn errors(a: &[f64], b: &[f64]) -> (f64, f64) {
     ((s / a.len() as f64).sqrt(), m)
 }
 
-/// Analytic case 1 for a lattice bar along x whose first layer is held (PHYSICS.md):
-/// `xi = x - x_first`, `L = x_last + dx/2 - x_first`, evaluated at every particle.
-pub fn bar_dirichlet_reference(run: &CpuRun) -> Vec<f64> {
-    let s = &run.setup.state;
-    let x_first = s
-        .position
-        .iter()
-        .map(|p| p[0])
-        .fold(f64::INFINITY, f64::min);
-    let x_last = s
-        .position
-        .iter()
-        .map(|p| p[0])
-        .fold(f64::NEG_INFINITY, f64::max);
-    let dx = s.spacing[0];
-    let l = x_last + 0.5 * dx - x_first;
-    let m = &run.scene.materials[0];
-    let t = run.result.summary.time;
-    s.position
-        .iter()
-        .map(|p| {
-            calor::physics::analytic::slab_dirichlet(
-                p[0] - x_first,
-                t,
-                l,
-                m.diffusivity(),
-                1.0,
-                0.0,
-            )
-        })
-        .collect()
+/// The scene's `[analytic]` closed form at every particle, at the run's final time.
+pub fn reference_field(run: &CpuRun) -> Vec<f64> {
+    let r = calor::reference::Reference::of(&run.scene, &run.setup)
+        .expect("reference")
+        .expect("scene has [analytic]");
+    r.field(&run.setup, run.result.summary.time)
+}
+
+/// L2 and L-infinity of the run against its scene's closed form.
+pub fn reference_errors(run: &CpuRun) -> (f64, f64) {
+    errors(&run.result.temperatures, &reference_field(run))
 }
 
 /// Load a scene from TOML text (label `test:<name>`).

@@ -1,0 +1,264 @@
+//! Analytic reference solutions for the scenes that have one (`[analytic]` in a scene file):
+//! the closed forms of `physics::analytic`, with their parameters taken from the scene itself
+//! (materials, block lattice, boundary values), so tests and `calor study` compare against
+//! the same thing.
+
+use crate::error::{Error, Result};
+use crate::physics::analytic::{self, Body};
+use crate::physics::Curve;
+use crate::scene::{BoundaryKind, Face, InitialKind, Selector, ValidScene};
+use crate::setup::Setup;
+
+/// Which closed form a scene carries (`analytic.kind`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AnalyticKind {
+    /// Case 1: one block, its lower face layer along `axis` held at a constant temperature.
+    SlabDirichlet,
+    /// Case 2: one block, a constant flux into its lower face along `axis`.
+    SlabFlux,
+    /// Case 3: two blocks in contact across a plane normal to `axis`, block 0 below.
+    Contact,
+    /// Case 4: a Gaussian initial pulse (an `[[initial]]` of kind gaussian) in a block large
+    /// enough to act as unbounded.
+    Gaussian,
+}
+
+/// A closed form with every parameter resolved.
+#[derive(Clone, Debug)]
+pub enum Reference {
+    SlabDirichlet {
+        axis: usize,
+        x_first: f64,
+        length: f64,
+        diffusivity: f64,
+        t_wall: f64,
+        t_init: f64,
+    },
+    SlabFlux {
+        axis: usize,
+        x_face: f64,
+        length: f64,
+        q: f64,
+        body: Body,
+        t_init: f64,
+    },
+    Contact {
+        axis: usize,
+        x_interface: f64,
+        b1: Body,
+        t1: f64,
+        b2: Body,
+        t2: f64,
+    },
+    Gaussian {
+        center: [f64; 3],
+        amplitude: f64,
+        sigma: f64,
+        diffusivity: f64,
+        background: f64,
+    },
+}
+
+fn body(scene: &ValidScene, block: usize) -> Body {
+    let m = &scene.materials[scene.blocks[block].material];
+    Body {
+        density: m.density,
+        specific_heat: m.specific_heat,
+        conductivity: m.conductivity,
+    }
+}
+
+fn axis_index(axis: char) -> usize {
+    match axis {
+        'y' => 1,
+        'z' => 2,
+        _ => 0,
+    }
+}
+
+/// The lower face of `axis`.
+fn lower_face(axis: usize) -> Face {
+    [Face::Xmin, Face::Ymin, Face::Zmin][axis]
+}
+
+impl Reference {
+    /// Resolve the scene's `[analytic]` entry; `None` when it has none.
+    pub fn of(scene: &ValidScene, setup: &Setup) -> Result<Option<Reference>> {
+        let Some(spec) = &scene.analytic else {
+            return Ok(None);
+        };
+        let axis = axis_index(spec.axis);
+        let bad = |m: &str| Error::scene(&scene.file, "analytic.kind", m.to_string());
+        let on_lower_face = |sel: &Selector| matches!(sel, Selector::Face { block: 0, face } if *face == lower_face(axis));
+        let st = &setup.state;
+        let b0 = &scene.blocks[0];
+        let r = match spec.kind {
+            AnalyticKind::SlabDirichlet => {
+                if scene.blocks.len() != 1 {
+                    return Err(bad("slab_dirichlet needs exactly one block"));
+                }
+                let t_wall = scene
+                    .boundaries
+                    .iter()
+                    .find_map(|b| match (&b.kind, on_lower_face(&b.select)) {
+                        (BoundaryKind::Temperature { temperature: Curve::Constant(v) }, true) => Some(*v),
+                        _ => None,
+                    })
+                    .ok_or_else(|| bad("slab_dirichlet needs a constant temperature condition on the block's lower face"))?;
+                let x_first = st
+                    .position
+                    .iter()
+                    .map(|p| p[axis])
+                    .fold(f64::INFINITY, f64::min);
+                let x_last = st
+                    .position
+                    .iter()
+                    .map(|p| p[axis])
+                    .fold(f64::NEG_INFINITY, f64::max);
+                Reference::SlabDirichlet {
+                    axis,
+                    x_first,
+                    length: x_last + 0.5 * b0.dx - x_first,
+                    diffusivity: body(scene, 0).diffusivity(),
+                    t_wall,
+                    t_init: b0.temperature,
+                }
+            }
+            AnalyticKind::SlabFlux => {
+                if scene.blocks.len() != 1 {
+                    return Err(bad("slab_flux needs exactly one block"));
+                }
+                let q = scene
+                    .boundaries
+                    .iter()
+                    .find_map(|b| match (&b.kind, on_lower_face(&b.select)) {
+                        (
+                            BoundaryKind::Flux {
+                                q: Curve::Constant(q),
+                            },
+                            true,
+                        ) => Some(*q),
+                        _ => None,
+                    })
+                    .ok_or_else(|| {
+                        bad("slab_flux needs a constant flux condition on the block's lower face")
+                    })?;
+                Reference::SlabFlux {
+                    axis,
+                    x_face: b0.origin[axis],
+                    length: b0.counts[axis] as f64 * b0.dx,
+                    q,
+                    body: body(scene, 0),
+                    t_init: b0.temperature,
+                }
+            }
+            AnalyticKind::Contact => {
+                if scene.blocks.len() != 2 {
+                    return Err(bad("contact needs exactly two blocks"));
+                }
+                let b1 = &scene.blocks[1];
+                let top0 = b0.origin[axis] + b0.counts[axis] as f64 * b0.dx;
+                if (top0 - b1.origin[axis]).abs() > 1e-9 * b0.dx {
+                    return Err(bad(
+                        "contact needs block 0's upper face to meet block 1's lower face",
+                    ));
+                }
+                Reference::Contact {
+                    axis,
+                    x_interface: top0,
+                    b1: body(scene, 0),
+                    t1: b0.temperature,
+                    b2: body(scene, 1),
+                    t2: b1.temperature,
+                }
+            }
+            AnalyticKind::Gaussian => {
+                let (center, amplitude, sigma) = scene
+                    .initial
+                    .iter()
+                    .find_map(|i| match i.kind {
+                        InitialKind::Gaussian {
+                            center,
+                            amplitude,
+                            sigma,
+                        } => Some((center, amplitude, sigma)),
+                        _ => None,
+                    })
+                    .ok_or_else(|| bad("gaussian needs an [[initial]] of kind gaussian"))?;
+                Reference::Gaussian {
+                    center,
+                    amplitude,
+                    sigma,
+                    diffusivity: body(scene, 0).diffusivity(),
+                    background: b0.temperature,
+                }
+            }
+        };
+        Ok(Some(r))
+    }
+
+    /// The closed form at point `p` and time `t`.
+    pub fn at(&self, p: [f64; 3], t: f64) -> f64 {
+        match *self {
+            Reference::SlabDirichlet {
+                axis,
+                x_first,
+                length,
+                diffusivity,
+                t_wall,
+                t_init,
+            } => {
+                analytic::slab_dirichlet(p[axis] - x_first, t, length, diffusivity, t_wall, t_init)
+            }
+            Reference::SlabFlux {
+                axis,
+                x_face,
+                length,
+                q,
+                body,
+                t_init,
+            } => analytic::slab_flux(p[axis] - x_face, t, q, length, body, t_init),
+            Reference::Contact {
+                axis,
+                x_interface,
+                b1,
+                t1,
+                b2,
+                t2,
+            } => analytic::contact_profile(p[axis] - x_interface, t, b1, t1, b2, t2),
+            Reference::Gaussian {
+                center,
+                amplitude,
+                sigma,
+                diffusivity,
+                background,
+            } => {
+                let r = crate::setup::dist2(p, center).sqrt();
+                analytic::gaussian_pulse(r, t, amplitude, sigma, diffusivity, background)
+            }
+        }
+    }
+
+    /// The reference at every particle.
+    pub fn field(&self, setup: &Setup, t: f64) -> Vec<f64> {
+        setup
+            .state
+            .position
+            .iter()
+            .map(|&p| self.at(p, t))
+            .collect()
+    }
+
+    /// L2 (root mean square over particles) and L-infinity errors of `temperature`.
+    pub fn errors(&self, setup: &Setup, temperature: &[f64], t: f64) -> (f64, f64) {
+        let mut sum = 0.0;
+        let mut max: f64 = 0.0;
+        for (p, &v) in setup.state.position.iter().zip(temperature) {
+            let d = (v - self.at(*p, t)).abs();
+            sum += d * d;
+            max = max.max(d);
+        }
+        ((sum / temperature.len().max(1) as f64).sqrt(), max)
+    }
+}
