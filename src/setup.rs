@@ -122,10 +122,16 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
     for (bi, b) in scene.blocks.iter().enumerate() {
         let mat = &scene.materials[b.material];
         let mass = mat.density * b.dx * b.dx * b.dx;
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(b.seed);
         for i in 0..b.particles() {
             let l = lattice_index(i, b.counts);
-            s.position
-                .push([0, 1, 2].map(|a| b.origin[a] + (l[a] as f64 + 0.5) * b.dx));
+            let mut p = [0, 1, 2].map(|a| b.origin[a] + (l[a] as f64 + 0.5) * b.dx);
+            if b.jitter > 0.0 {
+                for c in &mut p {
+                    *c += b.jitter * b.dx * rng.random_range(-1.0..=1.0);
+                }
+            }
+            s.position.push(p);
             s.mass.push(mass);
             s.density.push(mat.density);
             s.temperature.push(b.temperature);

@@ -173,6 +173,16 @@ pub struct BlockSpec {
     pub dx: f64,
     #[serde(default)]
     pub temperature: f64,
+    /// Random displacement of each particle, as a fraction of dx (disordered lattices).
+    #[serde(default)]
+    pub jitter: f64,
+    /// Seed of the jitter.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+}
+
+fn default_seed() -> u64 {
+    1
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]

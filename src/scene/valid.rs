@@ -33,6 +33,9 @@ pub struct Block {
     pub counts: [usize; 3],
     pub dx: f64,
     pub temperature: f64,
+    /// Displacement amplitude as a fraction of dx, and its seed.
+    pub jitter: f64,
+    pub seed: u64,
 }
 
 impl Block {
@@ -396,6 +399,7 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
             ));
         }
         let temperature = ck.finite(&format!("{base}.temperature"), b.temperature)?;
+        let jitter = ck.within(&format!("{base}.jitter"), b.jitter, 0.0, 0.45, false)?;
         blocks.push(Block {
             name,
             material,
@@ -403,6 +407,8 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
             counts,
             dx,
             temperature,
+            jitter,
+            seed: b.seed,
         });
     }
 
