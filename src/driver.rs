@@ -121,6 +121,8 @@ pub fn run(
         Ok(())
     };
     write_frame(&mut frames, 0.0, &temps)?;
+    let mut images = crate::render::RunImages::new(scene, &setup.state, &temps, &opts.out_dir)?;
+    images.frame(0.0, &temps)?;
 
     let total_steps: u64 = {
         let mut t = 0.0;
@@ -173,9 +175,11 @@ pub fn run(
         temps = backend.temperatures()?;
         probe_rows.push((t_out, probe_row(&temps)));
         write_frame(&mut frames, t_out, &temps)?;
+        images.frame(t_out, &temps)?;
         csv::write_probes(&opts.out_dir.join("probes.csv"), &probe_names, &probe_rows)?;
     }
     bar.finish_and_clear();
+    warnings.extend(images.into_warnings());
 
     csv::write_probes(&opts.out_dir.join("probes.csv"), &probe_names, &probe_rows)?;
     csv::write_particles(&opts.out_dir.join("final.csv"), &setup.state, &temps)?;

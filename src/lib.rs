@@ -2,7 +2,7 @@
 //!
 //! Data flows one way: `scene.toml` → [`scene::load`] → [`scene::ValidScene`] →
 //! [`setup::build`] → [`schedule::Schedule`] → a [`backend::Backend`] → [`driver::run`] →
-//! outputs (`final.csv`, `probes.csv`, `summary.json`, `frames/*.vtu`).
+//! outputs (`final.csv`, `probes.csv`, `summary.json`, `frames/*.vtu`, `images/*.png`).
 
 pub mod backend;
 pub mod cpu;
@@ -11,6 +11,7 @@ pub mod error;
 pub mod gpu;
 pub mod output;
 pub mod physics;
+pub mod render;
 pub mod scene;
 pub mod schedule;
 pub mod setup;

@@ -236,6 +236,66 @@ pub struct OutputSpec {
     pub every: Option<f64>,
     #[serde(default)]
     pub vtu: bool,
+    #[serde(default)]
+    pub images: Vec<ImageSpec>,
+}
+
+/// One `[[output.images]]` entry (`docs/images.md`).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImageSpec {
+    pub name: Option<String>,
+    pub times: Option<ImageTimesSpec>,
+    pub view: Option<String>,
+    pub eye: Option<[f64; 3]>,
+    pub target: Option<[f64; 3]>,
+    pub up: Option<[f64; 3]>,
+    pub size: Option<[i64; 2]>,
+    pub colormap: Option<String>,
+    pub range: Option<[f64; 2]>,
+    pub slice: Option<SliceSpec>,
+    pub contours: Option<Vec<f64>>,
+    pub unit: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SliceSpec {
+    pub axis: String,
+    pub at: f64,
+}
+
+/// `"end"`, `"all"`, or an array of times.
+#[derive(Debug, Clone)]
+pub enum ImageTimesSpec {
+    Word(String),
+    Times(Vec<f64>),
+}
+
+impl<'de> Deserialize<'de> for ImageTimesSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = ImageTimesSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("\"end\", \"all\" or an array of times")
+            }
+            fn visit_str<E>(self, v: &str) -> Result<ImageTimesSpec, E> {
+                Ok(ImageTimesSpec::Word(v.to_string()))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<ImageTimesSpec, A::Error> {
+                let mut times = Vec::new();
+                while let Some(t) = seq.next_element::<f64>()? {
+                    times.push(t);
+                }
+                Ok(ImageTimesSpec::Times(times))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// A number, or a table of `[time, value]` points.

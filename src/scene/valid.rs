@@ -9,6 +9,7 @@ use crate::error::{Error, Result};
 use crate::physics::heat::ConductivityMean;
 use crate::physics::timestep::C_TH_MAX;
 use crate::physics::{Curve, Kernel};
+use crate::render::{self, Colormap, ImageRequest, ImageTimes, RenderOptions, View};
 
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Material {
@@ -163,6 +164,8 @@ pub struct ValidScene {
     /// Sorted, distinct, in `(0, end]`, ending with `end`.
     pub output_times: Vec<f64>,
     pub vtu: bool,
+    /// `[[output.images]]`; their times are among `output_times` (or t = 0).
+    pub images: Vec<ImageRequest>,
     pub warnings: Vec<String>,
 }
 
@@ -656,6 +659,12 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
                 .filter(|&t| t <= end_time),
         );
     }
+    let images = images(&ck, &scene.output.images, end_time)?;
+    for img in &images {
+        if let ImageTimes::At(times) = &img.times {
+            output_times.extend(times.iter().copied().filter(|&t| t > 0.0));
+        }
+    }
     output_times.push(end_time);
     output_times.sort_by(f64::total_cmp);
     // Times closer than a millionth of the run are the same output.
@@ -686,6 +695,193 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
         probes,
         output_times,
         vtu: scene.output.vtu,
+        images,
         warnings,
     })
+}
+
+/// Check `[[output.images]]` entries.
+fn images(ck: &Checker, specs: &[ImageSpec], end_time: f64) -> Result<Vec<ImageRequest>> {
+    use render::overlay::{MAX_SIZE, MIN_SIZE};
+    let mut out: Vec<ImageRequest> = Vec::new();
+    for (i, s) in specs.iter().enumerate() {
+        let base = format!("output.images.{i}");
+        let key = |n: &str| format!("{base}.{n}");
+        let times = match &s.times {
+            None => ImageTimes::End,
+            Some(ImageTimesSpec::Word(w)) => match w.as_str() {
+                "end" => ImageTimes::End,
+                "all" => ImageTimes::All,
+                other => {
+                    return Err(ck.err(
+                        &key("times"),
+                        format!("must be \"end\", \"all\" or an array of times in [0, {end_time}], got \"{other}\""),
+                    ))
+                }
+            },
+            Some(ImageTimesSpec::Times(v)) => {
+                if v.is_empty() {
+                    return Err(ck.err(&key("times"), "give at least one time, or \"end\""));
+                }
+                let mut times = Vec::new();
+                for (j, &t) in v.iter().enumerate() {
+                    times.push(ck.within(&format!("{base}.times.{j}"), t, 0.0, end_time, false)?);
+                }
+                ImageTimes::At(times)
+            }
+        };
+        let view = match (&s.view, s.eye) {
+            (Some(_), Some(_)) => {
+                return Err(ck.err(
+                    &key("eye"),
+                    "give either `view` or `eye` (with optional `target` and `up`), not both",
+                ))
+            }
+            (None, Some(eye)) => {
+                let view = View::Custom {
+                    eye: ck.vec3(&key("eye"), eye)?,
+                    target: match s.target {
+                        Some(t) => Some(ck.vec3(&key("target"), t)?),
+                        None => None,
+                    },
+                    up: ck.vec3(&key("up"), s.up.unwrap_or([0.0, 0.0, 1.0]))?,
+                };
+                if !view.is_valid() {
+                    return Err(ck.err(
+                        &key("up"),
+                        "the eye must differ from the target and `up` must be non-zero and not along the line of sight",
+                    ));
+                }
+                view
+            }
+            (name, None) => {
+                for (k, set) in [("target", s.target.is_some()), ("up", s.up.is_some())] {
+                    if set {
+                        return Err(ck.err(&key(k), "only used with `eye`"));
+                    }
+                }
+                let name = name.as_deref().unwrap_or("iso");
+                View::from_name(name).ok_or_else(|| {
+                    ck.err(
+                        &key("view"),
+                        format!(
+                            "unknown view \"{name}\" (allowed: {}; or give `eye`)",
+                            View::NAMES
+                        ),
+                    )
+                })?
+            }
+        };
+        let size = match s.size {
+            None => render::DEFAULT_SIZE,
+            Some([w, h]) => {
+                let w = ck.within(
+                    &format!("{base}.size.0"),
+                    w as f64,
+                    MIN_SIZE[0] as f64,
+                    MAX_SIZE as f64,
+                    false,
+                )?;
+                let h = ck.within(
+                    &format!("{base}.size.1"),
+                    h as f64,
+                    MIN_SIZE[1] as f64,
+                    MAX_SIZE as f64,
+                    false,
+                )?;
+                [w as u32, h as u32]
+            }
+        };
+        let colormap = match &s.colormap {
+            None => Colormap::default(),
+            Some(c) => Colormap::from_name(c).ok_or_else(|| {
+                ck.err(
+                    &key("colormap"),
+                    format!("unknown colormap \"{c}\" (allowed: {})", Colormap::NAMES),
+                )
+            })?,
+        };
+        let range = match s.range {
+            None => None,
+            Some([lo, hi]) => {
+                let lo = ck.finite(&format!("{base}.range.0"), lo)?;
+                let hi = ck.finite(&format!("{base}.range.1"), hi)?;
+                if hi <= lo {
+                    return Err(ck.err(
+                        &format!("{base}.range.1"),
+                        format!("must be > range.0 = {lo}, got {hi}"),
+                    ));
+                }
+                Some((lo, hi))
+            }
+        };
+        let slice = match &s.slice {
+            None => None,
+            Some(sl) => Some(render::Slice {
+                axis: render::Slice::axis_from_name(&sl.axis).ok_or_else(|| {
+                    ck.err(
+                        &format!("{base}.slice.axis"),
+                        format!("must be \"x\", \"y\" or \"z\", got \"{}\"", sl.axis),
+                    )
+                })?,
+                at: ck.finite(&format!("{base}.slice.at"), sl.at)?,
+            }),
+        };
+        let contours = s.contours.clone().unwrap_or_default();
+        if contours.len() > render::pipeline::MAX_CONTOURS {
+            return Err(ck.err(
+                &key("contours"),
+                format!(
+                    "at most {} levels, got {}",
+                    render::pipeline::MAX_CONTOURS,
+                    contours.len()
+                ),
+            ));
+        }
+        for (j, &l) in contours.iter().enumerate() {
+            ck.finite(&format!("{base}.contours.{j}"), l)?;
+        }
+        let unit = s
+            .unit
+            .clone()
+            .unwrap_or_else(|| render::DEFAULT_UNIT.into());
+        if unit.len() > 24 || !unit.chars().all(|c| c.is_ascii_graphic() || c == ' ') {
+            return Err(ck.err(
+                &key("unit"),
+                format!("must be at most 24 printable ASCII characters, got {unit:?}"),
+            ));
+        }
+        let name = s.name.clone().unwrap_or_else(|| view.name().to_string());
+        if name.is_empty()
+            || name.len() > 64
+            || !name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
+            return Err(ck.err(
+                &key("name"),
+                format!("must be 1 to 64 of A-Z, a-z, 0-9, - and _, got {name:?}"),
+            ));
+        }
+        if out.iter().any(|r| r.name == name) {
+            return Err(ck.err(
+                &key("name"),
+                format!("another image entry already writes images/{name}_*.png; give this one a different `name`"),
+            ));
+        }
+        out.push(ImageRequest {
+            name,
+            times,
+            options: RenderOptions {
+                size,
+                view,
+                colormap,
+                range,
+                slice,
+                contours,
+                unit,
+            },
+        });
+    }
+    Ok(out)
 }

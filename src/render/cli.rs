@@ -1,0 +1,192 @@
+//! `calor render`: parse the command-line options into `RenderOptions` (errors name the
+//! option and what it allows) and draw a saved `final.csv` or `.vtu` frame.
+
+use std::path::{Path, PathBuf};
+
+use super::{overlay, pipeline, Colormap, RenderOptions, Renderer, Slice, View};
+use crate::error::{Error, Result};
+use crate::gpu::GpuContext;
+use crate::output::{csv, vtu};
+
+/// The options as typed.
+#[derive(Clone, Debug)]
+pub struct RenderArgs {
+    pub view: String,
+    pub size: String,
+    pub colormap: String,
+    pub range: Option<String>,
+    pub slice: Option<String>,
+    pub contours: Option<String>,
+    pub unit: String,
+    pub time: Option<f64>,
+}
+
+fn bad(option: &str, message: String) -> Error {
+    Error::Input {
+        file: option.to_string(),
+        message,
+    }
+}
+
+fn number(option: &str, s: &str) -> Result<f64> {
+    s.trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| bad(option, format!("`{s}` is not a finite number")))
+}
+
+impl RenderArgs {
+    pub fn options(&self) -> Result<RenderOptions> {
+        let view = View::from_name(&self.view).ok_or_else(|| {
+            bad(
+                "--view",
+                format!("unknown view `{}` (allowed: {})", self.view, View::NAMES),
+            )
+        })?;
+        let (lo, hi) = (overlay::MIN_SIZE, overlay::MAX_SIZE);
+        let size_err = || {
+            bad(
+                "--size",
+                format!(
+                    "expected WIDTHxHEIGHT with width in [{}, {hi}] and height in [{}, {hi}], got `{}`",
+                    lo[0], lo[1], self.size
+                ),
+            )
+        };
+        let (w, h) = self.size.split_once(['x', 'X']).ok_or_else(size_err)?;
+        let w: u32 = w.trim().parse().map_err(|_| size_err())?;
+        let h: u32 = h.trim().parse().map_err(|_| size_err())?;
+        if !(lo[0]..=hi).contains(&w) || !(lo[1]..=hi).contains(&h) {
+            return Err(size_err());
+        }
+        let colormap = Colormap::from_name(&self.colormap).ok_or_else(|| {
+            bad(
+                "--colormap",
+                format!(
+                    "unknown colormap `{}` (allowed: {})",
+                    self.colormap,
+                    Colormap::NAMES
+                ),
+            )
+        })?;
+        let range = match &self.range {
+            None => None,
+            Some(r) => {
+                let (a, b) = r.split_once(',').ok_or_else(|| {
+                    bad(
+                        "--range",
+                        format!("expected MIN,MAX with MIN < MAX, got `{r}`"),
+                    )
+                })?;
+                let (a, b) = (number("--range", a)?, number("--range", b)?);
+                if b <= a {
+                    return Err(bad(
+                        "--range",
+                        format!("MAX must be greater than MIN, got `{r}`"),
+                    ));
+                }
+                Some((a, b))
+            }
+        };
+        let slice = match &self.slice {
+            None => None,
+            Some(s) => {
+                let (axis, at) = s.split_once('=').ok_or_else(|| {
+                    bad(
+                        "--slice",
+                        format!("expected AXIS=VALUE with AXIS x, y or z, got `{s}`"),
+                    )
+                })?;
+                Some(Slice {
+                    axis: Slice::axis_from_name(axis.trim()).ok_or_else(|| {
+                        bad("--slice", format!("AXIS must be x, y or z, got `{axis}`"))
+                    })?,
+                    at: number("--slice", at)?,
+                })
+            }
+        };
+        let contours = match &self.contours {
+            None => Vec::new(),
+            Some(c) => c
+                .split(',')
+                .map(|l| number("--contours", l))
+                .collect::<Result<Vec<f64>>>()?,
+        };
+        if contours.len() > pipeline::MAX_CONTOURS {
+            return Err(bad(
+                "--contours",
+                format!(
+                    "at most {} levels, got {}",
+                    pipeline::MAX_CONTOURS,
+                    contours.len()
+                ),
+            ));
+        }
+        if self.unit.len() > 24 || !self.unit.chars().all(|c| c.is_ascii_graphic() || c == ' ') {
+            return Err(bad(
+                "--unit",
+                format!(
+                    "must be at most 24 printable ASCII characters, got {:?}",
+                    self.unit
+                ),
+            ));
+        }
+        Ok(RenderOptions {
+            size: [w, h],
+            view,
+            colormap,
+            range,
+            slice,
+            contours,
+            unit: self.unit.clone(),
+        })
+    }
+}
+
+/// The time in a `.vtu` frame's `TimeValue`, or in `summary.json` next to a `final.csv`.
+fn saved_time(file: &Path, is_vtu: bool) -> Option<f64> {
+    if is_vtu {
+        let text = std::fs::read_to_string(file).ok()?;
+        let at = text.find(r#"Name="TimeValue""#)?;
+        let rest = &text[at..];
+        let start = rest.find('>')? + 1;
+        let end = rest.find("</DataArray>")?;
+        return rest[start..end].trim().parse().ok();
+    }
+    let summary = file.parent()?.join("summary.json");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(summary).ok()?).ok()?;
+    json.get("time")?.as_f64()
+}
+
+/// Draw `file` and write the PNG; returns its path and the particles drawn.
+pub fn render_file(file: &Path, args: &RenderArgs, out: Option<&Path>) -> Result<(PathBuf, usize)> {
+    let opts = args.options()?;
+    let is_vtu = file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("vtu"));
+    let table = if is_vtu {
+        vtu::read_frame(file)?
+    } else {
+        csv::read_particles(file)?
+    };
+    let time = args.time.or_else(|| saved_time(file, is_vtu));
+    let range = opts
+        .range
+        .unwrap_or_else(|| super::auto_range(&table.temperature));
+    let ctx = GpuContext::new(None)
+        .map_err(|e| Error::Gpu(format!("{e}; to draw images, {}", super::VULKAN_HELP)))?;
+    let renderer = Renderer::new(&ctx)?;
+    let particles = super::Particles {
+        position: &table.position,
+        temperature: &table.temperature,
+        spacing: &table.spacing,
+    };
+    let img = super::render(&ctx, &renderer, particles, time, &opts, range)?;
+    let out = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| file.with_extension("png"));
+    super::write_png(&out, &img.pixels)?;
+    Ok((out, img.drawn))
+}

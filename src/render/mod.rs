@@ -1,0 +1,447 @@
+//! Headless temperature images: particles as shaded spheres coloured through a colormap,
+//! with optional slice and isotherms, a colour bar, the field's name and unit, and the
+//! simulated time; rendered offscreen with wgpu and written as PNG (`docs/images.md`).
+//!
+//! Colour range: a fixed `range`, or automatic. During a run the automatic range is taken
+//! once, from the initial temperatures together with every prescribed or ambient boundary
+//! temperature, so all frames of a run share it; when that range is empty (a uniform start
+//! heated by a flux or source) the first image's own range is used for the rest of the run.
+//! `calor render` takes the frame's own range. Temperatures outside the range get the end
+//! colours.
+
+pub mod camera;
+pub mod cli;
+pub mod colormap;
+pub mod overlay;
+pub mod pipeline;
+
+use std::path::{Path, PathBuf};
+
+use image::RgbaImage;
+
+pub use camera::{Camera, Rect, View};
+pub use colormap::Colormap;
+pub use overlay::Layout;
+pub use pipeline::Renderer;
+
+use crate::error::{Error, Result};
+use crate::gpu::GpuContext;
+use crate::scene::{BoundaryKind, ValidScene};
+use crate::setup::State;
+
+/// Only particles within half a spacing of the plane `x[axis] = at` are drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Slice {
+    pub axis: usize,
+    pub at: f64,
+}
+
+impl Slice {
+    pub fn axis_from_name(name: &str) -> Option<usize> {
+        match name {
+            "x" => Some(0),
+            "y" => Some(1),
+            "z" => Some(2),
+            _ => None,
+        }
+    }
+}
+
+/// How one image looks.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderOptions {
+    /// Width and height in pixels, within `overlay::MIN_SIZE..=overlay::MAX_SIZE`.
+    pub size: [u32; 2],
+    pub view: View,
+    pub colormap: Colormap,
+    /// Fixed colour range; `None`: automatic (see the module comment).
+    pub range: Option<(f64, f64)>,
+    pub slice: Option<Slice>,
+    /// Isotherm levels, in temperature units.
+    pub contours: Vec<f64>,
+    /// The unit shown in the caption "temperature [unit]".
+    pub unit: String,
+}
+
+pub const DEFAULT_SIZE: [u32; 2] = [640, 360];
+pub const DEFAULT_UNIT: &str = "T";
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            size: DEFAULT_SIZE,
+            view: View::Iso,
+            colormap: Colormap::Inferno,
+            range: None,
+            slice: None,
+            contours: Vec::new(),
+            unit: DEFAULT_UNIT.into(),
+        }
+    }
+}
+
+/// Which output times an image entry is drawn at.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ImageTimes {
+    End,
+    All,
+    At(Vec<f64>),
+}
+
+/// One `[[output.images]]` entry, checked.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImageRequest {
+    /// File stem: images are `images/<name>_<NNNNN>.png`.
+    pub name: String,
+    pub times: ImageTimes,
+    pub options: RenderOptions,
+}
+
+/// Host-side particle data to draw; `spacing` 0 means unknown (estimated from neighbours).
+#[derive(Clone, Copy, Debug)]
+pub struct Particles<'a> {
+    pub position: &'a [[f64; 3]],
+    pub temperature: &'a [f64],
+    pub spacing: &'a [f64],
+}
+
+/// A rendered image with what a test needs to find things in it.
+pub struct Image {
+    pub pixels: RgbaImage,
+    pub layout: Layout,
+    pub camera: Camera,
+    pub range: (f64, f64),
+    /// Particles drawn (after the slice).
+    pub drawn: usize,
+}
+
+/// A non-empty range: an empty or inverted one is widened around its value.
+pub fn widen(lo: f64, hi: f64) -> (f64, f64) {
+    let scale = lo.abs().max(hi.abs());
+    if hi - lo > 1e-12 * scale && hi > lo {
+        (lo, hi)
+    } else {
+        let mid = 0.5 * (lo + hi);
+        let d = (0.05 * scale).max(0.5);
+        (mid - d, mid + d)
+    }
+}
+
+/// The finite values' min and max, widened when empty.
+pub fn auto_range(values: &[f64]) -> (f64, f64) {
+    let (lo, hi) = values
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    if lo.is_finite() {
+        widen(lo, hi)
+    } else {
+        (0.0, 1.0)
+    }
+}
+
+/// Median distance to the nearest other particle over a sample, for frames without `dx`.
+pub fn estimate_spacing(position: &[[f64; 3]]) -> f64 {
+    let n = position.len();
+    if n < 2 {
+        return 1.0;
+    }
+    let stride = (n / 64).max(1);
+    let mut nearest: Vec<f64> = (0..n)
+        .step_by(stride)
+        .map(|i| {
+            let p = glam::DVec3::from(position[i]);
+            position
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(_, q)| p.distance_squared(glam::DVec3::from(*q)))
+                .filter(|&d| d > 0.0)
+                .fold(f64::INFINITY, f64::min)
+        })
+        .filter(|d| d.is_finite())
+        .map(f64::sqrt)
+        .collect();
+    if nearest.is_empty() {
+        return 1.0;
+    }
+    nearest.sort_by(f64::total_cmp);
+    nearest[nearest.len() / 2]
+}
+
+/// Draw one frame. `range` is the colour range to use (already resolved by the caller).
+pub fn render(
+    ctx: &GpuContext,
+    renderer: &Renderer,
+    particles: Particles,
+    time: Option<f64>,
+    opts: &RenderOptions,
+    range: (f64, f64),
+) -> Result<Image> {
+    let n = particles.position.len();
+    if particles.temperature.len() != n || particles.spacing.len() != n {
+        return Err(Error::Gpu(format!(
+            "render: {n} positions but {} temperatures and {} spacings",
+            particles.temperature.len(),
+            particles.spacing.len()
+        )));
+    }
+    let range = widen(range.0, range.1);
+    let fallback = if particles.spacing.iter().all(|&s| s > 0.0) {
+        0.0
+    } else {
+        estimate_spacing(particles.position)
+    };
+    let spacing = |i: usize| {
+        let s = particles.spacing[i];
+        if s > 0.0 && s.is_finite() {
+            s
+        } else {
+            fallback
+        }
+    };
+    let selected: Vec<usize> = (0..n)
+        .filter(|&i| match opts.slice {
+            Some(s) => {
+                (particles.position[i][s.axis] - s.at).abs() <= 0.5 * spacing(i) * (1.0 + 1e-9)
+            }
+            None => true,
+        })
+        .collect();
+    let max_radius = selected
+        .iter()
+        .map(|&i| 0.5 * spacing(i))
+        .fold(0.0, f64::max);
+    // With an empty slice the camera still frames the whole body.
+    let framed: Vec<[f64; 3]> = if selected.is_empty() {
+        particles.position.to_vec()
+    } else {
+        selected.iter().map(|&i| particles.position[i]).collect()
+    };
+    let (lo, hi) = camera::bounds(&framed, max_radius.max(0.5 * fallback));
+    let [width, height] = opts.size;
+    let layout = Layout::new(width, height);
+    let cam = Camera::fit(&opts.view, lo, hi, layout.plot).ok_or_else(|| Error::Input {
+        file: "image view".into(),
+        message: "the camera's eye lies on its target, or `up` is along the line of sight".into(),
+    })?;
+    let norm = |t: f64| -> f32 {
+        let u = (t - range.0) / (range.1 - range.0);
+        if u.is_finite() {
+            u.clamp(-1.0, 2.0) as f32
+        } else {
+            0.0
+        }
+    };
+    let instances: Vec<pipeline::Instance> = selected
+        .iter()
+        .map(|&i| {
+            let p = glam::DVec3::from(particles.position[i]) - cam.origin;
+            pipeline::Instance {
+                position: [p.x as f32, p.y as f32, p.z as f32],
+                radius: (0.5 * spacing(i)) as f32,
+                value: norm(particles.temperature[i]),
+            }
+        })
+        .collect();
+    let levels: Vec<f32> = opts.contours.iter().map(|&l| norm(l)).collect();
+    let right = cam.right();
+    let up = cam.up();
+    let input = pipeline::DrawInput {
+        size: opts.size,
+        viewport: layout.plot,
+        background: overlay::BACKGROUND,
+        instances: &instances,
+        camera: pipeline::CameraUniform {
+            view_proj: cam.view_proj(),
+            right: [right.x as f32, right.y as f32, right.z as f32, 0.0],
+            up: [up.x as f32, up.y as f32, up.z as f32, 0.0],
+            params: [cam.depth_per_unit() as f32, 0.0, 0.0, 0.0],
+        },
+        lut: pipeline::LutUniform::new(opts.colormap),
+        contours: pipeline::ContourUniform::new(&levels, overlay::INK),
+    };
+    let raw = renderer.draw(ctx, &input)?;
+    let mut pixels = RgbaImage::from_raw(width, height, raw)
+        .ok_or_else(|| Error::Gpu("render: read-back has the wrong size".into()))?;
+    let caption = format!("temperature [{}]", opts.unit);
+    let time = match time {
+        Some(t) => format!("t = {}", overlay::format_time(t)),
+        None => "t = ?".into(),
+    };
+    overlay::draw(
+        &mut pixels,
+        &layout,
+        opts.colormap,
+        &overlay::Labels {
+            caption: &caption,
+            time: &time,
+            range,
+            contours: &opts.contours,
+        },
+    );
+    Ok(Image {
+        pixels,
+        layout,
+        camera: cam,
+        range,
+        drawn: selected.len(),
+    })
+}
+
+/// PNG bytes (RGB, 8 bits) of an image.
+pub fn encode_png(img: &RgbaImage) -> Result<Vec<u8>> {
+    use image::ImageEncoder;
+    let rgb: Vec<u8> = img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect();
+    let mut out = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut out)
+        .write_image(
+            &rgb,
+            img.width(),
+            img.height(),
+            image::ExtendedColorType::Rgb8,
+        )
+        .map_err(|e| Error::Gpu(format!("render: cannot encode PNG: {e}")))?;
+    Ok(out)
+}
+
+/// Write an image as PNG, atomically.
+pub fn write_png(path: &Path, img: &RgbaImage) -> Result<()> {
+    let bytes = encode_png(img)?;
+    crate::output::write_atomic(path, |w| w.write_all(&bytes))
+}
+
+/// The fix when no adapter can draw.
+pub const VULKAN_HELP: &str = "install a Vulkan driver (on Debian/Ubuntu: \
+     `apt-get install mesa-vulkan-drivers` for Mesa's lavapipe, which runs on the CPU)";
+
+/// What a run tells the user when images cannot be drawn, naming the fix.
+pub fn skipped_warning(e: &Error) -> String {
+    format!(
+        "images skipped: {e}. To get them, {VULKAN_HELP}, then rerun, or draw the saved \
+         state with `calor render <out>/final.csv`"
+    )
+}
+
+/// The automatic run range: initial temperatures plus prescribed and ambient boundary
+/// temperatures; `None` when that is a single value.
+pub fn run_range(scene: &ValidScene, initial: &[f64]) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = initial
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
+            (a.min(t), b.max(t))
+        });
+    for b in &scene.boundaries {
+        let r = match &b.kind {
+            BoundaryKind::Temperature { temperature } | BoundaryKind::LoadCurve { temperature } => {
+                temperature.range()
+            }
+            BoundaryKind::Convection { t_inf, .. } | BoundaryKind::Radiation { t_inf, .. } => {
+                t_inf.range()
+            }
+            BoundaryKind::Flux { .. } | BoundaryKind::Source { .. } => continue,
+        };
+        lo = lo.min(r.0);
+        hi = hi.max(r.1);
+    }
+    (lo.is_finite() && hi.is_finite() && hi - lo > 1e-12 * lo.abs().max(hi.abs()))
+        .then_some((lo, hi))
+}
+
+/// The images a run writes: called by the driver at t = 0 and at every output time.
+/// Without a usable adapter the images are skipped with a warning and the run goes on.
+pub struct RunImages<'a> {
+    state: &'a State,
+    requests: &'a [ImageRequest],
+    gpu: Option<(GpuContext, Renderer)>,
+    ranges: Vec<Option<(f64, f64)>>,
+    written: Vec<usize>,
+    dir: PathBuf,
+    end_time: f64,
+    warnings: Vec<String>,
+}
+
+impl<'a> RunImages<'a> {
+    pub fn new(
+        scene: &'a ValidScene,
+        state: &'a State,
+        initial: &[f64],
+        out_dir: &Path,
+    ) -> Result<RunImages<'a>> {
+        let requests = &scene.images[..];
+        let mut warnings = Vec::new();
+        let dir = out_dir.join("images");
+        let gpu = if requests.is_empty() {
+            None
+        } else {
+            crate::output::create_dir(&dir)?;
+            match GpuContext::new(None).and_then(|ctx| Renderer::new(&ctx).map(|r| (ctx, r))) {
+                Ok(g) => Some(g),
+                Err(e) => {
+                    warnings.push(skipped_warning(&e));
+                    None
+                }
+            }
+        };
+        let auto = run_range(scene, initial);
+        Ok(RunImages {
+            state,
+            requests,
+            gpu,
+            ranges: requests.iter().map(|r| r.options.range.or(auto)).collect(),
+            written: vec![0; requests.len()],
+            dir,
+            end_time: scene.end_time,
+            warnings,
+        })
+    }
+
+    fn due(&self, times: &ImageTimes, t: f64) -> bool {
+        let tol = self.end_time * 1e-9;
+        match times {
+            ImageTimes::End => (t - self.end_time).abs() <= tol,
+            ImageTimes::All => true,
+            ImageTimes::At(v) => v.iter().any(|&ti| (ti - t).abs() <= tol),
+        }
+    }
+
+    /// Draw the images due at time `t`.
+    pub fn frame(&mut self, t: f64, temperature: &[f64]) -> Result<()> {
+        for k in 0..self.requests.len() {
+            let req = &self.requests[k];
+            if !self.due(&req.times, t) {
+                continue;
+            }
+            let Some((ctx, renderer)) = &self.gpu else {
+                return Ok(());
+            };
+            let range = *self.ranges[k].get_or_insert_with(|| auto_range(temperature));
+            let particles = Particles {
+                position: &self.state.position,
+                temperature,
+                spacing: &self.state.spacing,
+            };
+            match render(ctx, renderer, particles, Some(t), &req.options, range) {
+                Ok(img) => {
+                    let path = self
+                        .dir
+                        .join(format!("{}_{:05}.png", req.name, self.written[k]));
+                    write_png(&path, &img.pixels)?;
+                    self.written[k] += 1;
+                }
+                Err(e) => {
+                    self.warnings.push(skipped_warning(&e));
+                    self.gpu = None;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Warnings for `summary.json` (images skipped, and why).
+    pub fn into_warnings(self) -> Vec<String> {
+        self.warnings
+    }
+}
