@@ -48,6 +48,38 @@ enum Command {
         #[arg(long)]
         explain: bool,
     },
+    /// Draw a saved `final.csv` or `.vtu` frame as a PNG image, without re-running.
+    Render {
+        /// A `final.csv` or a `frames/NNNNN.vtu` file.
+        file: PathBuf,
+        /// x, y, z or iso.
+        #[arg(long, default_value = "iso")]
+        view: String,
+        /// Image size in pixels, WIDTHxHEIGHT.
+        #[arg(long, default_value = "640x360")]
+        size: String,
+        /// inferno, turbo or viridis.
+        #[arg(long, default_value = "inferno")]
+        colormap: String,
+        /// Colour range MIN,MAX [default: the frame's own range].
+        #[arg(long, allow_hyphen_values = true)]
+        range: Option<String>,
+        /// Draw only particles within half a spacing of a plane, AXIS=VALUE (e.g. z=0.05).
+        #[arg(long, allow_hyphen_values = true)]
+        slice: Option<String>,
+        /// Isotherm levels L1,L2,...
+        #[arg(long, allow_hyphen_values = true)]
+        contours: Option<String>,
+        /// Unit shown in the caption "temperature [UNIT]".
+        #[arg(long, default_value = calor::render::DEFAULT_UNIT)]
+        unit: String,
+        /// Simulated time shown [default: the .vtu's time, or summary.json's next to the file].
+        #[arg(long)]
+        time: Option<f64>,
+        /// Output PNG [default: FILE with the extension .png].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// List the built-in scenes.
     Scenes,
 }
@@ -65,6 +97,32 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> calor::Result<()> {
     match cli.command {
+        Command::Render {
+            file,
+            view,
+            size,
+            colormap,
+            range,
+            slice,
+            contours,
+            unit,
+            time,
+            out,
+        } => {
+            let args = calor::render::cli::RenderArgs {
+                view,
+                size,
+                colormap,
+                range,
+                slice,
+                contours,
+                unit,
+                time,
+            };
+            let (out, drawn) = calor::render::cli::render_file(&file, &args, out.as_deref())?;
+            println!("{}: {drawn} particles -> {}", file.display(), out.display());
+            Ok(())
+        }
         Command::Scenes => {
             let width = builtin::ALL.iter().map(|b| b.name.len()).max().unwrap_or(0);
             for b in builtin::ALL {
@@ -109,6 +167,10 @@ fn run(cli: Cli) -> calor::Result<()> {
                 progress: std::io::stderr().is_terminal(),
             };
             let s = calor::run_cpu(&scene, &opts)?;
+            // Warnings raised during the run (e.g. images skipped for want of an adapter).
+            for w in s.warnings.iter().filter(|w| !scene.warnings.contains(w)) {
+                eprintln!("warning: {w}");
+            }
             println!(
                 "{}: {} particles, {} steps of dt {:.3e} to t = {} on {} in {:.2} s ({:.2e} particle-steps/s); energy error {:.1e} -> {}",
                 s.scene,
