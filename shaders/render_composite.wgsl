@@ -10,7 +10,7 @@ struct Contours {
     _pad0: u32,
     _pad1: u32,
     _pad2: u32,
-    // Line colour (rgb, w unused).
+    // Line colour (rgb, w unused); over dark colours lines are drawn in white instead.
     line: vec4<f32>,
 }
 
@@ -49,7 +49,8 @@ fn fs_main(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
     for (var k = 0u; k < min(contours.count, 16u); k = k + 1u) {
         let l = level(k);
         if crosses(f, e, l) || crosses(f, w, l) || crosses(f, n, l) || crosses(f, s, l) {
-            return vec4<f32>(contours.line.rgb, 1.0);
+            let luminance = dot(colour.rgb, vec3<f32>(0.2126, 0.7152, 0.0722));
+            return select(vec4<f32>(contours.line.rgb, 1.0), vec4<f32>(1.0), luminance < 0.25);
         }
     }
     return colour;

@@ -1,6 +1,5 @@
 // Particles as shaded spheres: one camera-facing quad per particle (instanced), coloured by
-// its normalised temperature through the colormap table. Writes the colour and, for the
-// isotherm pass, the normalised temperature with a coverage flag.
+// its normalised temperature through the colormap table.
 
 // Mirrors `render::pipeline::CameraUniform` (112 bytes).
 struct Camera {
@@ -8,7 +7,8 @@ struct Camera {
     // World-space camera axes (xyz; w unused), for the billboards.
     right: vec4<f32>,
     up: vec4<f32>,
-    // x: depth (0..1) per world unit towards the viewer; y, z, w: padding.
+    // x: depth (0..1) per world unit towards the viewer; y: radius scale of the field
+    // pass (render_field.wgsl); z, w: padding.
     params: vec4<f32>,
 }
 
@@ -49,8 +49,6 @@ fn vs_main(
 
 struct FsOut {
     @location(0) colour: vec4<f32>,
-    // x: normalised temperature; y: 1 where a particle covers the pixel.
-    @location(1) field: vec2<f32>,
     @builtin(frag_depth) depth: f32,
 }
 
@@ -67,7 +65,6 @@ fn fs_main(in: VsOut) -> FsOut {
     let index = u32(clamp(in.value, 0.0, 1.0) * 255.0 + 0.5);
     var out: FsOut;
     out.colour = vec4<f32>(lut.colours[index].rgb * shade, 1.0);
-    out.field = vec2<f32>(in.value, 1.0);
     out.depth = in.clip.z - in.depth_radius * nz;
     return out;
 }

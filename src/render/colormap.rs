@@ -41,12 +41,13 @@ impl Colormap {
         }
     }
 
-    /// The table as 8-bit RGB.
+    /// The table as 8-bit RGB: entry `i` is the colour at `i / 255`, so the ends are the
+    /// colormap's ends (`eval_rational(i, n)` samples `i / n` and would miss the top).
     pub fn lut(self) -> Vec<[u8; 3]> {
         let g = self.gradient();
         (0..LUT_SIZE)
             .map(|i| {
-                let c = g.eval_rational(i, LUT_SIZE);
+                let c = g.eval_continuous(i as f64 / (LUT_SIZE - 1) as f64);
                 [c.r, c.g, c.b]
             })
             .collect()

@@ -258,7 +258,12 @@ pub fn render(
             view_proj: cam.view_proj(),
             right: [right.x as f32, right.y as f32, right.z as f32, 0.0],
             up: [up.x as f32, up.y as f32, up.z as f32, 0.0],
-            params: [cam.depth_per_unit() as f32, 0.0, 0.0, 0.0],
+            params: [
+                cam.depth_per_unit() as f32,
+                pipeline::FIELD_RADIUS_SCALE,
+                0.0,
+                0.0,
+            ],
         },
         lut: pipeline::LutUniform::new(opts.colormap),
         contours: pipeline::ContourUniform::new(&levels, overlay::INK),

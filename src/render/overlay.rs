@@ -111,13 +111,13 @@ pub fn draw_text(img: &mut RgbaImage, text: &str, x: i64, y: i64, scale: u32, c:
     }
 }
 
-/// A number with about four significant digits for a range of width `span`.
+/// A number with enough decimals to tell quarter steps of a range of width `span` apart.
 pub fn format_tick(v: f64, span: f64) -> String {
     let mag = v.abs().max(span.abs());
     if mag != 0.0 && !(1e-3..1e5).contains(&mag) {
         return format!("{v:.2e}");
     }
-    let decimals = (3.0 - span.abs().max(1e-300).log10().floor()).clamp(0.0, 6.0) as usize;
+    let decimals = (2.0 - span.abs().max(1e-300).log10().floor()).clamp(0.0, 6.0) as usize;
     let s = format!("{v:.decimals$}");
     // "-0.00" reads as a sign error.
     if s.trim_start_matches('-')

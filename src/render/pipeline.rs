@@ -1,7 +1,8 @@
 //! The render pipeline: pass 1 (`shaders/render_particles.wgsl`) draws instanced sphere
-//! billboards with a depth buffer into a colour target and a float field target; pass 2
-//! (`shaders/render_composite.wgsl`) copies the colours and draws isotherm lines from the
-//! field. The result is copied to a buffer with rows padded to 256 bytes and read back.
+//! billboards with a depth buffer into a colour target; pass 2 (`shaders/render_field.wgsl`)
+//! splats the normalised temperature into a float field target with its own depth buffer;
+//! pass 3 (`shaders/render_composite.wgsl`) copies the colours and draws isotherm lines from
+//! the field. The result is copied to a buffer with rows padded to 256 bytes and read back.
 
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
@@ -12,11 +13,16 @@ use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
 
 pub const PARTICLES_WGSL: &str = include_str!("../../shaders/render_particles.wgsl");
+pub const FIELD_WGSL: &str = include_str!("../../shaders/render_field.wgsl");
 pub const COMPOSITE_WGSL: &str = include_str!("../../shaders/render_composite.wgsl");
 
 const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const FIELD_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// Field splats are this many times a particle's radius, so they close the gaps between
+/// lattice neighbours (the diagonal gap needs more than sqrt 2).
+pub const FIELD_RADIUS_SCALE: f32 = 1.5;
 
 /// Most isotherm levels one image takes.
 pub const MAX_CONTOURS: usize = 16;
@@ -28,7 +34,7 @@ pub struct CameraUniform {
     pub view_proj: [[f32; 4]; 4],
     pub right: [f32; 4],
     pub up: [f32; 4],
-    /// x: depth per world unit; y, z, w: padding.
+    /// x: depth per world unit; y: field splat radius scale; z, w: padding.
     pub params: [f32; 4],
 }
 
@@ -116,6 +122,8 @@ pub fn padded_bytes_per_row(width: u32) -> u32 {
 pub struct Renderer {
     particles: wgpu::RenderPipeline,
     particles_layout: wgpu::BindGroupLayout,
+    field: wgpu::RenderPipeline,
+    field_layout: wgpu::BindGroupLayout,
     composite: wgpu::RenderPipeline,
     composite_layout: wgpu::BindGroupLayout,
 }
@@ -158,6 +166,10 @@ impl Renderer {
             label: Some("render_particles.wgsl"),
             source: wgpu::ShaderSource::Wgsl(PARTICLES_WGSL.into()),
         });
+        let field_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("render_field.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(FIELD_WGSL.into()),
+        });
         let composite_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("render_composite.wgsl"),
             source: wgpu::ShaderSource::Wgsl(COMPOSITE_WGSL.into()),
@@ -168,6 +180,10 @@ impl Renderer {
                 uniform_entry(0, std::mem::size_of::<CameraUniform>()),
                 uniform_entry(1, std::mem::size_of::<LutUniform>()),
             ],
+        });
+        let field_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("render field"),
+            entries: &[uniform_entry(0, std::mem::size_of::<CameraUniform>())],
         });
         let composite_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("render composite"),
@@ -185,42 +201,52 @@ impl Renderer {
             })
         };
         let particles_pl = layout(&particles_layout);
+        let field_pl = layout(&field_layout);
         let composite_pl = layout(&composite_layout);
         let instance_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Float32];
-        let particles = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("render particles"),
-            layout: Some(&particles_pl),
-            vertex: wgpu::VertexState {
-                module: &particles_module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<Instance>() as u64,
-                    step_mode: wgpu::VertexStepMode::Instance,
-                    attributes: &instance_attrs,
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleStrip,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &particles_module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(COLOUR_FORMAT.into()), Some(FIELD_FORMAT.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let spheres = |label, pl: &wgpu::PipelineLayout, module, format| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(pl),
+                vertex: wgpu::VertexState {
+                    module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: std::mem::size_of::<Instance>() as u64,
+                        step_mode: wgpu::VertexStepMode::Instance,
+                        attributes: &instance_attrs,
+                    })],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleStrip,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState::from(format))],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let particles = spheres(
+            "render particles",
+            &particles_pl,
+            &particles_module,
+            COLOUR_FORMAT,
+        );
+        let field = spheres("render field", &field_pl, &field_module, FIELD_FORMAT);
         let composite = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("render composite"),
             layout: Some(&composite_pl),
@@ -248,6 +274,8 @@ impl Renderer {
         Ok(Renderer {
             particles,
             particles_layout,
+            field,
+            field_layout,
             composite,
             composite_layout,
         })
@@ -294,14 +322,20 @@ impl Renderer {
             attach | wgpu::TextureUsages::TEXTURE_BINDING,
         );
         let depth = texture("render depth", DEPTH_FORMAT, attach);
+        let field_depth = texture("render field depth", DEPTH_FORMAT, attach);
         let out = texture(
             "render out",
             COLOUR_FORMAT,
             attach | wgpu::TextureUsages::COPY_SRC,
         );
         let view = |t: &wgpu::Texture| t.create_view(&Default::default());
-        let (colour_v, field_v, depth_v, out_v) =
-            (view(&colour), view(&field), view(&depth), view(&out));
+        let (colour_v, field_v, depth_v, field_depth_v, out_v) = (
+            view(&colour),
+            view(&field),
+            view(&depth),
+            view(&field_depth),
+            view(&out),
+        );
 
         let uniform = |label, bytes: &[u8]| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -338,6 +372,14 @@ impl Renderer {
                 },
             ],
         });
+        let field_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &self.field_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: camera_buf.as_entire_binding(),
+            }],
+        });
         let composite_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: None,
             layout: &self.composite_layout,
@@ -373,31 +415,27 @@ impl Renderer {
             a: bg[3] as f64 / 255.0,
         };
         let mut enc = device.create_command_encoder(&Default::default());
-        {
+        let vp = input.viewport;
+        let sphere_pass = |enc: &mut wgpu::CommandEncoder,
+                           label,
+                           target: &wgpu::TextureView,
+                           clear: wgpu::Color,
+                           depth: &wgpu::TextureView,
+                           pipeline: &wgpu::RenderPipeline,
+                           bind_group: &wgpu::BindGroup| {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("render particles"),
-                color_attachments: &[
-                    Some(wgpu::RenderPassColorAttachment {
-                        view: &colour_v,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(clear),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    }),
-                    Some(wgpu::RenderPassColorAttachment {
-                        view: &field_v,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    }),
-                ],
+                label: Some(label),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(clear),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &depth_v,
+                    view: depth,
                     depth_ops: Some(wgpu::Operations {
                         load: wgpu::LoadOp::Clear(1.0),
                         store: wgpu::StoreOp::Discard,
@@ -408,7 +446,6 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            let vp = input.viewport;
             pass.set_viewport(
                 vp.x as f32,
                 vp.y as f32,
@@ -417,11 +454,29 @@ impl Renderer {
                 0.0,
                 1.0,
             );
-            pass.set_pipeline(&self.particles);
-            pass.set_bind_group(0, &particles_bg, &[]);
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bind_group, &[]);
             pass.set_vertex_buffer(0, instances.slice(..));
             pass.draw(0..4, 0..input.instances.len() as u32);
-        }
+        };
+        sphere_pass(
+            &mut enc,
+            "render particles",
+            &colour_v,
+            clear,
+            &depth_v,
+            &self.particles,
+            &particles_bg,
+        );
+        sphere_pass(
+            &mut enc,
+            "render field",
+            &field_v,
+            wgpu::Color::TRANSPARENT,
+            &field_depth_v,
+            &self.field,
+            &field_bg,
+        );
         {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("render composite"),
