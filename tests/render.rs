@@ -235,9 +235,14 @@ fn draw(ctx: &calor::gpu::GpuContext, l: &Linear, opts: &RenderOptions) -> rende
 fn linear_field_in_z_view_matches_colormap_at_particles_any_size() {
     let Some(ctx) = common::gpu() else { return };
     let l = linear("");
-    for size in [[640, 360], [333, 217], [161, 97]] {
+    for (size, cmap) in [
+        ([640, 360], Colormap::Inferno),
+        ([333, 217], Colormap::Turbo),
+        ([161, 97], Colormap::Viridis),
+    ] {
         let mut opts = l.scene.images[0].options.clone();
         opts.size = size;
+        opts.colormap = cmap;
         let img = draw(ctx, &l, &opts);
         assert_eq!(img.pixels.dimensions(), (size[0], size[1]));
         assert_eq!(img.drawn, 32);
@@ -245,7 +250,7 @@ fn linear_field_in_z_view_matches_colormap_at_particles_any_size() {
             assert!((t - p[0]).abs() < 1e-12, "the field is T = x");
             let [x, y] = img.camera.project(*p);
             let got = rgb(&img.pixels, x as u32, y as u32);
-            let want = Colormap::Inferno.eval(t);
+            let want = cmap.eval(t);
             assert!(
                 close(got, want, 4),
                 "{size:?}: T = {t} at ({x}, {y}): {got:?} vs {want:?}"
@@ -258,11 +263,8 @@ fn linear_field_in_z_view_matches_colormap_at_particles_any_size() {
         }
         let bar = img.layout.bar;
         let mid = bar.x + bar.w / 2;
-        assert_eq!(rgb(&img.pixels, mid, bar.y), Colormap::Inferno.eval(1.0));
-        assert_eq!(
-            rgb(&img.pixels, mid, bar.y + bar.h - 1),
-            Colormap::Inferno.eval(0.0)
-        );
+        assert_eq!(rgb(&img.pixels, mid, bar.y), cmap.eval(1.0));
+        assert_eq!(rgb(&img.pixels, mid, bar.y + bar.h - 1), cmap.eval(0.0));
         let plot = img.layout.plot;
         for (x, y) in [
             (plot.x + 1, plot.y + 1),
@@ -377,7 +379,12 @@ fn run_writes_images_and_render_redraws_final_csv() {
     let scene = dir.path().join("linear.toml");
     std::fs::write(
         &scene,
-        LINEAR.replace("view = \"z\"", "view = \"z\"\nsize = [201, 150]"),
+        LINEAR
+            .replace("view = \"z\"", "view = \"z\"\nsize = [201, 150]")
+            .replace(
+                "[[output.images]]",
+                "[output]\nvtu = true\n\n[[output.images]]",
+            ),
     )
     .unwrap();
     let out = dir.path().join("out");
@@ -414,6 +421,29 @@ fn run_writes_images_and_render_redraws_final_csv() {
         .to_rgb8();
     let b = image::open(&redrawn).unwrap().to_rgb8();
     assert!(a == b, "calor render differs from the run's image");
+
+    // A .vtu frame has no dx: the spacing is estimated, so allow a few edge pixels to differ.
+    let from_vtu = dir.path().join("vtu.png");
+    let vtu = out.join("frames/00001.vtu");
+    let o = calor()
+        .args([
+            "render",
+            vtu.to_str().unwrap(),
+            "--view",
+            "z",
+            "--size",
+            "201x150",
+        ])
+        .args(["--range", "0,1", "--out", from_vtu.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let c = image::open(&from_vtu).unwrap().to_rgb8();
+    let differ = a.pixels().zip(c.pixels()).filter(|(p, q)| p != q).count();
+    assert!(
+        differ * 200 < 201 * 150,
+        "{differ} pixels differ from the run's image"
+    );
 
     let o = calor()
         .args([
