@@ -205,12 +205,17 @@ pub fn draw(img: &mut RgbaImage, layout: &Layout, colormap: Colormap, labels: &L
         let u = ((v - lo) / (hi - lo)).clamp(0.0, 1.0);
         bar.y as i64 + ((1.0 - u) * (rows - 1) as f64).round() as i64
     };
-    // Isotherm levels as lines across the bar (inside it, so the end colours stay visible).
+    // Isotherm levels as lines across the bar (inside it, so the end colours stay visible),
+    // black or white as the composite pass draws them.
     for &level in labels.contours {
         if level > lo && level < hi {
             let y = row_of(level);
+            let c = lut[Colormap::index((level - lo) / (hi - lo))];
+            let luminance =
+                (0.2126 * c[0] as f64 + 0.7152 * c[1] as f64 + 0.0722 * c[2] as f64) / 255.0;
+            let line = if luminance < 0.25 { BACKGROUND } else { INK };
             for x in bar.x + s..bar.x + bar.w - s {
-                put(img, x as i64, y, INK);
+                put(img, x as i64, y, line);
             }
         }
     }
