@@ -95,8 +95,14 @@ impl Watchdog {
 
     /// The guard valid for every step up to time `t`.
     pub fn guard(&self, t: f64) -> Guard {
+        // An overflowing rate (absurd fluxes) leaves only the NaN/Inf check.
+        let w = if self.rate.is_finite() {
+            self.rate * t
+        } else {
+            f64::INFINITY
+        };
         Guard {
-            bounds: Some((self.lo - self.rate * t, self.hi + self.rate * t)),
+            bounds: Some((self.lo - w, self.hi + w)),
         }
     }
 }
