@@ -96,14 +96,14 @@ fn conductivity_contrast_1e4_and_1e6_does_not_oscillate() {
         // No oscillation: the layer means fall monotonically from hot to cold.
         let t = be.temperatures().unwrap();
         let mut layers: Vec<(f64, f64, usize)> = Vec::new();
-        for i in 0..st.len() {
-            let x = st.position[i][0];
+        for (p, &ti) in st.position.iter().zip(&t) {
+            let x = p[0];
             match layers.iter_mut().find(|l| (l.0 - x).abs() < 1e-9) {
                 Some(l) => {
-                    l.1 += t[i];
+                    l.1 += ti;
                     l.2 += 1;
                 }
-                None => layers.push((x, t[i], 1)),
+                None => layers.push((x, ti, 1)),
             }
         }
         layers.sort_by(|a, b| a.0.total_cmp(&b.0));
