@@ -16,6 +16,7 @@ pub mod render;
 pub mod scene;
 pub mod schedule;
 pub mod setup;
+pub mod study;
 
 pub use error::{Error, Result};
 

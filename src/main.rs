@@ -82,6 +82,22 @@ enum Command {
     },
     /// List the built-in scenes.
     Scenes,
+    /// What accuracy costs: run every combination of --vary values and write study.csv,
+    /// study.md and study.png (error against wall time). No --vary: the preset on the seed bar.
+    Study {
+        /// A scene with an [analytic] closed form (a file or a built-in name).
+        #[arg(default_value = "bar-dirichlet")]
+        scene: String,
+        /// KEY=V1,V2,... (dotted scene keys, or dx, kernel, h_over_dx, c_th, laplacian); repeatable.
+        #[arg(long, value_name = "KEY=V1,V2,...")]
+        vary: Vec<String>,
+        /// Backends to compare: cpu, gpu, or cpu,gpu [default: every one the machine has].
+        #[arg(long)]
+        backend: Vec<String>,
+        /// Output folder [default: out/study-<scene>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -121,6 +137,16 @@ fn run(cli: Cli) -> calor::Result<()> {
             };
             let (out, drawn) = calor::render::cli::render_file(&file, &args, out.as_deref())?;
             println!("{}: {drawn} particles -> {}", file.display(), out.display());
+            Ok(())
+        }
+        Command::Study {
+            scene,
+            vary,
+            backend,
+            out,
+        } => {
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(format!("study-{scene}")));
+            calor::study::cli::run(&scene, &vary, &backend, &out)?;
             Ok(())
         }
         Command::Scenes => {

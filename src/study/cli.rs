@@ -1,0 +1,96 @@
+//! `calor study` as the command line runs it: the grids, the runs, the three files, and the
+//! summary printed at the end.
+
+use std::path::Path;
+
+use super::{
+    convergence, markdown, plot, preset, seed_comparison, write_csv, Grid, Row, StudyBackend, Vary,
+};
+use crate::driver::RunOptions;
+use crate::error::{Error, Result};
+use crate::scene::SceneSource;
+
+/// Run a study: `vary` empty means the preset grids; `backends` empty means every backend
+/// the machine has.
+pub fn run(scene: &str, vary: &[String], backends: &[String], out: &Path) -> Result<Vec<Row>> {
+    let src = SceneSource::resolve(scene)?;
+    let mut chosen: Vec<StudyBackend> = backends
+        .iter()
+        .flat_map(|b| b.split(','))
+        .filter(|b| !b.is_empty())
+        .map(StudyBackend::parse)
+        .collect::<Result<_>>()?;
+    if chosen.is_empty() {
+        chosen = vec![StudyBackend::Cpu, StudyBackend::Gpu];
+    }
+    let available =
+        |b: StudyBackend| b == StudyBackend::Cpu || crate::gpu::GpuContext::new(None).is_ok();
+    if chosen.contains(&StudyBackend::Gpu) && !available(StudyBackend::Gpu) {
+        eprintln!(
+            "notice: no GPU adapter, the study runs the CPU backend only ({})",
+            crate::gpu::context::NO_ADAPTER_HELP
+        );
+        chosen.retain(|b| *b == StudyBackend::Cpu);
+    }
+    let mut grids = if vary.is_empty() {
+        preset()
+    } else {
+        vec![Grid {
+            varies: vary.iter().map(|v| Vary::parse(v)).collect::<Result<_>>()?,
+            backends: Vec::new(),
+        }]
+    };
+    for g in &mut grids {
+        g.backends = if g.backends.is_empty() {
+            chosen.clone()
+        } else {
+            g.backends
+                .iter()
+                .copied()
+                .filter(|b| chosen.contains(b))
+                .collect()
+        };
+    }
+    let mut runner = |scene: &crate::scene::ValidScene,
+                      backend: StudyBackend,
+                      opts: &RunOptions| match backend {
+        StudyBackend::Cpu => crate::run_cpu(scene, opts),
+        StudyBackend::Gpu => Err(Error::Gpu("this build has no GPU study backend".into())),
+    };
+    let rows = super::run(&src, &grids, &mut runner, |n, total, label| {
+        if n < total {
+            eprintln!("[{}/{total}] {label}", n + 1);
+        }
+    })?;
+    crate::output::create_dir(out)?;
+    write_csv(&out.join("study.csv"), &rows)?;
+    let table = markdown(&rows);
+    let mut md = format!("# calor study: {}\n\n{table}\n", src.stem);
+    let orders = convergence(&rows);
+    if !orders.is_empty() {
+        md.push_str("\n## Observed convergence order (L-inf, h = 1.3 dx, C_th = 0.1)\n\n| series | dx | order |\n|---|---|---|\n");
+        for (s, dx, p) in &orders {
+            md.push_str(&format!("| {s} | {dx} | {p:.2} |\n"));
+        }
+    }
+    crate::output::write_atomic(&out.join("study.md"), |w| w.write_all(md.as_bytes()))?;
+    let img = plot::draw(&rows, &format!("{}: L-inf error vs wall time", src.stem));
+    crate::render::write_png(&out.join("study.png"), &img)?;
+    print!("{md}");
+    if src.stem == "bar-dirichlet" {
+        let scene = crate::scene::load(&src, &[])?;
+        let setup = crate::setup::build(&scene)?;
+        let schedule = crate::schedule::Schedule::build(&scene);
+        let mut be = crate::cpu::CpuBackend::new(&scene, setup, &schedule);
+        let dt = crate::backend::Backend::stable_dt(&mut be, scene.c_th)?;
+        println!(
+            "\n{}",
+            seed_comparison(dt, scene.c_th, (scene.end_time / dt).ceil() as u64)
+        );
+    }
+    println!(
+        "wrote {}, study.md, study.png",
+        out.join("study.csv").display()
+    );
+    Ok(rows)
+}

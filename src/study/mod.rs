@@ -1,0 +1,385 @@
+//! `calor study`: what accuracy costs. Runs every combination of `--vary` values (and
+//! backends), records time and error against the scene's closed form, and writes
+//! `study.csv`, `study.md` and `study.png` (error against wall time, log-log).
+
+pub mod cli;
+pub mod plot;
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use crate::driver::RunOptions;
+use crate::error::{Error, Result};
+use crate::output::write_atomic;
+use crate::reference::Reference;
+use crate::scene::SceneSource;
+
+/// One `--vary KEY=V1,V2,...`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vary {
+    /// As given (an alias like `dx`, or a dotted scene key).
+    pub key: String,
+    pub values: Vec<String>,
+}
+
+/// Short names for the keys a study varies most.
+pub fn expand_alias(key: &str, blocks: usize) -> Vec<String> {
+    match key {
+        "dx" => (0..blocks).map(|b| format!("blocks.{b}.dx")).collect(),
+        "kernel" => vec!["sph.kernel".into()],
+        "h_over_dx" | "h" => vec!["sph.h_over_dx".into()],
+        "c_th" | "C_th" => vec!["time.c_th".into()],
+        "laplacian" => vec!["heat.laplacian".into()],
+        "form" => vec!["heat.form".into()],
+        "mean" => vec!["sph.conductivity_mean".into()],
+        other => vec![other.to_string()],
+    }
+}
+
+impl Vary {
+    pub fn parse(spec: &str) -> Result<Vary> {
+        let bad = |m: &str| Error::Input {
+            file: "--vary".into(),
+            message: format!("{spec}: {m}"),
+        };
+        let (key, values) = spec
+            .split_once('=')
+            .ok_or_else(|| bad("expected KEY=V1,V2,..."))?;
+        let values: Vec<String> = values
+            .split(',')
+            .map(|v| v.trim().to_string())
+            .filter(|v| !v.is_empty())
+            .collect();
+        if key.trim().is_empty() || values.is_empty() {
+            return Err(bad("expected KEY=V1,V2,..."));
+        }
+        Ok(Vary {
+            key: key.trim().to_string(),
+            values,
+        })
+    }
+}
+
+/// The backends a study can run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StudyBackend {
+    Cpu,
+    Gpu,
+}
+
+impl StudyBackend {
+    pub fn parse(s: &str) -> Result<StudyBackend> {
+        match s {
+            "cpu" => Ok(StudyBackend::Cpu),
+            "gpu" => Ok(StudyBackend::Gpu),
+            other => Err(Error::Input {
+                file: "--backend".into(),
+                message: format!("unknown backend {other:?} (cpu, gpu)"),
+            }),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            StudyBackend::Cpu => "cpu",
+            StudyBackend::Gpu => "gpu",
+        }
+    }
+}
+
+/// A grid: the Cartesian product of its varies, on each backend.
+#[derive(Clone, Debug)]
+pub struct Grid {
+    pub varies: Vec<Vary>,
+    pub backends: Vec<StudyBackend>,
+}
+
+/// The preset `calor study` runs with no arguments: what does accuracy cost on the seed bar.
+pub fn preset() -> Vec<Grid> {
+    let v = |k: &str, vals: &[&str]| Vary {
+        key: k.into(),
+        values: vals.iter().map(|s| s.to_string()).collect(),
+    };
+    let both = vec![StudyBackend::Cpu, StudyBackend::Gpu];
+    vec![
+        Grid {
+            varies: vec![
+                v("dx", &["0.04", "0.02", "0.01"]),
+                v("kernel", &["cubic", "wendland"]),
+                v("h_over_dx", &["1.2", "1.3", "1.5"]),
+                v("c_th", &["0.05", "0.1", "0.25"]),
+            ],
+            backends: both.clone(),
+        },
+        // The corrected Laplacian beside the standard one (docs/accuracy.md).
+        Grid {
+            varies: vec![
+                v("dx", &["0.04", "0.02", "0.01"]),
+                v("kernel", &["cubic", "wendland"]),
+                v("laplacian", &["corrected"]),
+            ],
+            backends: both,
+        },
+    ]
+}
+
+/// One run of a study.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Row {
+    /// `(key, value)` of every vary, in order.
+    pub settings: Vec<(String, String)>,
+    pub backend: String,
+    pub particles: usize,
+    pub steps: u64,
+    pub dt: f64,
+    pub wall_seconds: f64,
+    pub seconds_per_step: f64,
+    pub l2: f64,
+    pub linf: f64,
+    pub energy_error: f64,
+}
+
+impl Row {
+    pub fn get(&self, key: &str) -> Option<&str> {
+        self.settings
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    }
+}
+
+/// Runs one scene variant on one backend, outputs in a temporary folder.
+pub type Runner<'a> = dyn FnMut(&crate::scene::ValidScene, StudyBackend, &RunOptions) -> Result<crate::driver::RunResult>
+    + 'a;
+
+/// Run every combination of every grid.
+pub fn run(
+    src: &SceneSource,
+    grids: &[Grid],
+    runner: &mut Runner,
+    mut progress: impl FnMut(usize, usize, &str),
+) -> Result<Vec<Row>> {
+    let blocks = crate::scene::load(src, &[])?.blocks.len();
+    let mut jobs: Vec<(Vec<(String, String)>, StudyBackend)> = Vec::new();
+    for g in grids {
+        let mut combos: Vec<Vec<(String, String)>> = vec![Vec::new()];
+        for v in &g.varies {
+            combos = combos
+                .into_iter()
+                .flat_map(|c| {
+                    v.values.iter().map(move |val| {
+                        let mut c = c.clone();
+                        c.push((v.key.clone(), val.clone()));
+                        c
+                    })
+                })
+                .collect();
+        }
+        for c in combos {
+            for &b in &g.backends {
+                jobs.push((c.clone(), b));
+            }
+        }
+    }
+    let mut rows = Vec::new();
+    for (n, (settings, backend)) in jobs.iter().enumerate() {
+        // Study runs keep only what they measure: no images, frames or extra output times
+        // (those would change the step count).
+        let mut overrides: Vec<String> = vec![
+            "output.images=[]".into(),
+            "output.times=[]".into(),
+            "output.vtu=false".into(),
+        ];
+        for (k, v) in settings {
+            for key in expand_alias(k, blocks) {
+                let value = if v.parse::<f64>().is_ok() || v.starts_with('[') || v.starts_with('"')
+                {
+                    v.clone()
+                } else {
+                    format!("\"{v}\"")
+                };
+                overrides.push(format!("{key}={value}"));
+            }
+        }
+        let label: String = settings
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .chain([format!("backend={}", backend.name())])
+            .collect::<Vec<_>>()
+            .join(" ");
+        progress(n, jobs.len(), &label);
+        let scene = crate::scene::load(src, &overrides)?;
+        let dir = tempfile::tempdir().map_err(|source| Error::Io {
+            path: std::env::temp_dir(),
+            source,
+        })?;
+        let opts = RunOptions {
+            out_dir: dir.path().to_path_buf(),
+            progress: false,
+        };
+        let result = runner(&scene, *backend, &opts)?;
+        let setup = crate::setup::build(&scene)?;
+        let reference = Reference::of(&scene, &setup)?.ok_or_else(|| {
+            Error::scene(
+                &scene.file,
+                "analytic",
+                "a study needs a scene with an [analytic] closed form to measure errors against",
+            )
+        })?;
+        let (l2, linf) = reference.errors(&setup, &result.temperatures, result.summary.time);
+        let s = &result.summary;
+        rows.push(Row {
+            settings: settings.clone(),
+            backend: backend.name().into(),
+            particles: s.particles,
+            steps: s.steps,
+            dt: s.dt,
+            wall_seconds: s.wall_seconds,
+            seconds_per_step: s.wall_seconds / s.steps.max(1) as f64,
+            l2,
+            linf,
+            energy_error: s.energy_error_relative,
+        });
+    }
+    progress(jobs.len(), jobs.len(), "done");
+    Ok(rows)
+}
+
+/// Every key any row sets, in first-seen order.
+fn keys(rows: &[Row]) -> Vec<String> {
+    let mut keys: Vec<String> = Vec::new();
+    for r in rows {
+        for (k, _) in &r.settings {
+            if !keys.contains(k) {
+                keys.push(k.clone());
+            }
+        }
+    }
+    keys
+}
+
+pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
+    let keys = keys(rows);
+    write_atomic(path, |w| {
+        for k in &keys {
+            write!(w, "{k},")?;
+        }
+        writeln!(
+            w,
+            "backend,particles,steps,dt,wall_seconds,seconds_per_step,l2,linf,energy_error"
+        )?;
+        for r in rows {
+            for k in &keys {
+                write!(w, "{},", r.get(k).unwrap_or(""))?;
+            }
+            writeln!(
+                w,
+                "{},{},{},{:e},{:.6},{:e},{:e},{:e},{:e}",
+                r.backend,
+                r.particles,
+                r.steps,
+                r.dt,
+                r.wall_seconds,
+                r.seconds_per_step,
+                r.l2,
+                r.linf,
+                r.energy_error
+            )?;
+        }
+        Ok(())
+    })
+}
+
+/// The Markdown table, sorted by error.
+pub fn markdown(rows: &[Row]) -> String {
+    let keys = keys(rows);
+    let mut s = String::new();
+    let _ = write!(s, "|");
+    for k in &keys {
+        let _ = write!(s, " {k} |");
+    }
+    let _ = writeln!(
+        s,
+        " backend | particles | steps | dt | wall s | s/step | L2 | L-inf | energy error |"
+    );
+    let _ = writeln!(s, "|{}", "---|".repeat(keys.len() + 9));
+    for r in rows {
+        let _ = write!(s, "|");
+        for k in &keys {
+            let _ = write!(s, " {} |", r.get(k).unwrap_or("-"));
+        }
+        let _ = writeln!(
+            s,
+            " {} | {} | {} | {:.3e} | {:.3} | {:.2e} | {:.3e} | {:.3e} | {:.1e} |",
+            r.backend,
+            r.particles,
+            r.steps,
+            r.dt,
+            r.wall_seconds,
+            r.seconds_per_step,
+            r.l2,
+            r.linf,
+            r.energy_error
+        );
+    }
+    s
+}
+
+/// Observed convergence order of L-infinity in dx, per series with everything else fixed at
+/// the scene defaults: `log2(e(2 dx) / e(dx))` for each halving.
+pub fn convergence(rows: &[Row]) -> Vec<(String, f64, f64)> {
+    let mut out = Vec::new();
+    let series: Vec<String> = rows
+        .iter()
+        .map(series_label)
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    for label in series {
+        let mut pts: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| {
+                series_label(r) == label
+                    && r.get("h_over_dx").is_none_or(|h| h == "1.3")
+                    && r.get("c_th").is_none_or(|c| c == "0.1")
+            })
+            .filter_map(|r| {
+                r.get("dx")
+                    .and_then(|d| d.parse().ok())
+                    .map(|d: f64| (d, r.linf))
+            })
+            .collect();
+        pts.sort_by(|a, b| b.0.total_cmp(&a.0));
+        for w in pts.windows(2) {
+            if (w[0].0 / w[1].0 - 2.0).abs() < 1e-6 {
+                out.push((label.clone(), w[1].0, (w[0].1 / w[1].1).log2()));
+            }
+        }
+    }
+    out
+}
+
+/// The series a row is plotted in: backend, kernel and Laplacian.
+pub fn series_label(r: &Row) -> String {
+    format!(
+        "{} {}{}",
+        r.backend,
+        r.get("kernel").unwrap_or("cubic"),
+        if r.get("laplacian") == Some("corrected") {
+            " corrected"
+        } else {
+            ""
+        }
+    )
+}
+
+/// The seed's bar: the explicit stable dt and step count next to the seed's own figures.
+pub fn seed_comparison(dt: f64, c_th: f64, steps: u64) -> String {
+    format!(
+        "seed bar (dx 0.01, h = 1.3 dx): explicit dt = {dt:.3e} at C_th = {c_th} ({steps} steps to t = 0.1; \
+         at the stability limit C_th ~ 0.33: dt = {:.2e}, {} steps). The seed reports 6.25e-5 for SPH and \
+         0.2 for an implicit FE solver: the explicit step is {:.0}x smaller than the implicit one.",
+        dt / c_th * 0.33,
+        (0.1 / (dt / c_th * 0.33)).ceil(),
+        0.2 / dt
+    )
+}
