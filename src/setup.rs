@@ -68,10 +68,10 @@ fn lattice_index(i: usize, counts: [usize; 3]) -> [usize; 3] {
     ]
 }
 
-/// Indices of the particles a selector picks, in ascending order.
-pub fn select(scene: &ValidScene, state: &State, sel: &Selector) -> Vec<u32> {
+/// Each block's particle index range `[start, end)`, in scene order.
+pub fn block_ranges(scene: &ValidScene) -> Vec<(usize, usize)> {
     let mut start = 0usize;
-    let block_ranges: Vec<(usize, usize)> = scene
+    scene
         .blocks
         .iter()
         .map(|b| {
@@ -79,7 +79,12 @@ pub fn select(scene: &ValidScene, state: &State, sel: &Selector) -> Vec<u32> {
             start = r.1;
             r
         })
-        .collect();
+        .collect()
+}
+
+/// Indices of the particles a selector picks, in ascending order.
+pub fn select(scene: &ValidScene, state: &State, sel: &Selector) -> Vec<u32> {
+    let block_ranges = block_ranges(scene);
     match *sel {
         Selector::All => (0..state.len() as u32).collect(),
         Selector::Block(b) => (block_ranges[b].0 as u32..block_ranges[b].1 as u32).collect(),
@@ -255,16 +260,7 @@ pub fn mirror_planes(scene: &ValidScene, state: &State, sets: &[ParticleSet]) ->
             )
         })
         .collect();
-    let mut start = 0usize;
-    let ranges: Vec<(usize, usize)> = scene
-        .blocks
-        .iter()
-        .map(|b| {
-            let r = (start, start + b.particles());
-            start = r.1;
-            r
-        })
-        .collect();
+    let ranges = block_ranges(scene);
     scene
         .blocks
         .iter()
