@@ -46,8 +46,8 @@ fn main() {
         .unwrap_or_else(|| vec![10_000, 100_000]);
     let mut rows = Vec::new();
     println!(
-        "{:<10} {:<24} {:>10} {:>14} {:>16}",
-        "backend", "pass", "N", "particles/s", "interactions/s"
+        "{:<10} {:<26} {:>10} {:>14} {:>16} {:>12}",
+        "backend", "pass", "N", "particles/s", "interactions/s", "bytes/part."
     );
     for &n in &sizes {
         let side = (n as f64).cbrt().round() as usize;
