@@ -38,4 +38,12 @@ pub trait Backend {
     fn mean_neighbours(&self) -> f64;
     /// Relative round-off of the backend's arithmetic (f64 or f32 epsilon).
     fn epsilon(&self) -> f64;
+    /// The GPU adapter's name (`None` on the CPU).
+    fn adapter(&self) -> Option<String> {
+        None
+    }
+    /// Bytes of device buffers allocated (`None` on the CPU).
+    fn gpu_bytes(&self) -> Option<u64> {
+        None
+    }
 }

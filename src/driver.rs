@@ -203,6 +203,11 @@ pub fn run(
         },
         backend: backend.name().into(),
         device: backend.device(),
+        adapter: backend.adapter(),
+        gpu_bytes: backend.gpu_bytes(),
+        gpu_bytes_per_particle: backend
+            .gpu_bytes()
+            .map(|b| b as f64 / setup.state.len().max(1) as f64),
         particles: setup.state.len(),
         steps,
         dt,

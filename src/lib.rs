@@ -5,6 +5,7 @@
 //! outputs (`final.csv`, `probes.csv`, `summary.json`, `frames/*.vtu`).
 
 pub mod backend;
+pub mod check;
 pub mod cpu;
 pub mod driver;
 pub mod error;
@@ -31,4 +32,27 @@ pub fn run_cpu(
     let schedule = schedule::Schedule::build(scene);
     let mut backend = cpu::CpuBackend::new(scene, setup.clone(), &schedule);
     driver::run(scene, &setup, &mut backend, opts)
+}
+
+/// Build and run a scene on the GPU backend; returns the summary and, with
+/// `gpu_opts.profile`, the per-pass timing table (or a note when timestamps are unsupported).
+pub fn run_gpu(
+    scene: &scene::ValidScene,
+    opts: &driver::RunOptions,
+    ctx: &gpu::GpuContext,
+    gpu_opts: &gpu::GpuOptions,
+) -> Result<(output::summary::Summary, Option<String>)> {
+    let setup = setup::build(scene)?;
+    let schedule = schedule::Schedule::build(scene);
+    let mut backend = gpu::GpuBackend::new(ctx, scene, &setup, &schedule, gpu_opts)?;
+    let summary = driver::run(scene, &setup, &mut backend, opts)?;
+    let profile = gpu_opts.profile.then(|| {
+        backend.profile_table().unwrap_or_else(|| {
+            format!(
+                "profile: {} does not support timestamp queries; no per-pass timing",
+                ctx.report.name
+            )
+        })
+    });
+    Ok((summary, profile))
 }

@@ -22,10 +22,14 @@ struct Cli {
     command: Command,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum BackendArg {
     /// The f64 reference path (rayon).
     Cpu,
+    /// wgpu compute shaders, f32 on the device.
+    Gpu,
+    /// The GPU when an adapter exists, else the CPU (with a notice on stderr).
+    Auto,
 }
 
 #[derive(Subcommand)]
@@ -47,7 +51,28 @@ enum Command {
         /// Print which passes run, why and how often, then exit.
         #[arg(long)]
         explain: bool,
+        /// GPU adapter by (part of) its name [default: WGPU_ADAPTER_NAME, else the default].
+        #[arg(long)]
+        adapter: Option<String>,
+        /// Per-pass GPU timing with timestamp queries (GPU backend).
+        #[arg(long)]
+        profile: bool,
     },
+    /// Run a scene on both backends from the same state and compare pass by pass; exit 0
+    /// when every difference is within its tolerance, 1 otherwise.
+    Check {
+        #[arg(default_value = "bar-dirichlet")]
+        scene: String,
+        /// Steps to advance before comparing temperatures.
+        #[arg(long, default_value_t = 100)]
+        steps: u64,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        #[arg(long)]
+        adapter: Option<String>,
+    },
+    /// List the GPU adapters with their backend, device type and limits.
+    Info,
     /// List the built-in scenes.
     Scenes,
 }
@@ -55,7 +80,8 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(e.exit_code() as u8)
@@ -63,21 +89,69 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(cli: Cli) -> calor::Result<()> {
+/// `Ok(false)`: the command ran but its check failed (exit 1).
+fn run(cli: Cli) -> calor::Result<bool> {
     match cli.command {
         Command::Scenes => {
             let width = builtin::ALL.iter().map(|b| b.name.len()).max().unwrap_or(0);
             for b in builtin::ALL {
                 println!("{:<width$}  {}", b.name, b.summary);
             }
-            Ok(())
+            Ok(true)
+        }
+        Command::Info => {
+            let adapters = calor::gpu::context::list_adapters();
+            if adapters.is_empty() {
+                println!("{}", calor::gpu::context::NO_ADAPTER_HELP);
+            }
+            for a in adapters {
+                println!("{}", a.name);
+                println!(
+                    "  backend: {}, device type: {}, driver: {}",
+                    a.backend, a.device_type, a.driver
+                );
+                println!(
+                    "  max_storage_buffer_binding_size: {}, max_buffer_size: {}",
+                    a.max_storage_buffer_binding_size, a.max_buffer_size
+                );
+                println!(
+                    "  max_compute_workgroups_per_dimension: {}, max_compute_invocations_per_workgroup: {}, timestamp queries: {}",
+                    a.max_compute_workgroups_per_dimension,
+                    a.max_compute_invocations_per_workgroup,
+                    if a.timestamps { "yes" } else { "no" }
+                );
+            }
+            Ok(true)
+        }
+        Command::Check {
+            scene,
+            steps,
+            set,
+            adapter,
+        } => {
+            let scene = calor::load_scene(&scene, &set)?;
+            let ctx = calor::gpu::GpuContext::new(adapter.as_deref())?;
+            let report =
+                calor::check::check(&scene, steps, &ctx, &calor::gpu::GpuOptions::default())?;
+            print!("{}", report.table());
+            println!(
+                "{}",
+                if report.ok() {
+                    "all within tolerance"
+                } else {
+                    "some differences exceed their tolerance"
+                }
+            );
+            Ok(report.ok())
         }
         Command::Run {
             scene,
-            backend: BackendArg::Cpu,
+            backend,
             out,
             set,
             explain,
+            adapter,
+            profile,
         } => {
             let scene = calor::load_scene(&scene, &set)?;
             for w in &scene.warnings {
@@ -101,14 +175,43 @@ fn run(cli: Cli) -> calor::Result<()> {
                     ),
                 }
                 print!("{}", Schedule::build(&scene).explain());
-                return Ok(());
+                return Ok(true);
             }
             let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
             let opts = RunOptions {
                 out_dir: out_dir.clone(),
                 progress: std::io::stderr().is_terminal(),
             };
-            let s = calor::run_cpu(&scene, &opts)?;
+            let ctx = match backend {
+                BackendArg::Cpu => None,
+                BackendArg::Gpu => Some(calor::gpu::GpuContext::new(adapter.as_deref())?),
+                BackendArg::Auto => match calor::gpu::GpuContext::new(adapter.as_deref()) {
+                    Ok(c) => Some(c),
+                    Err(e) => {
+                        eprintln!("notice: no usable GPU ({e}); running on the CPU");
+                        None
+                    }
+                },
+            };
+            let s = match &ctx {
+                None => {
+                    if profile {
+                        eprintln!("notice: --profile times GPU passes; the CPU backend has none");
+                    }
+                    calor::run_cpu(&scene, &opts)?
+                }
+                Some(ctx) => {
+                    let gpu_opts = calor::gpu::GpuOptions {
+                        profile,
+                        ..Default::default()
+                    };
+                    let (s, table) = calor::run_gpu(&scene, &opts, ctx, &gpu_opts)?;
+                    if let Some(t) = table {
+                        print!("{t}");
+                    }
+                    s
+                }
+            };
             println!(
                 "{}: {} particles, {} steps of dt {:.3e} to t = {} on {} in {:.2} s ({:.2e} particle-steps/s); energy error {:.1e} -> {}",
                 s.scene,
@@ -122,7 +225,7 @@ fn run(cli: Cli) -> calor::Result<()> {
                 s.energy_error_relative,
                 out_dir.display()
             );
-            Ok(())
+            Ok(true)
         }
     }
 }

@@ -1,5 +1,696 @@
-//! The GPU backend: wgpu compute passes, one owner per shader in `shaders/`.
+//! The GPU backend: f32 on the device, wgpu compute passes, one owner per shader in
+//! `shaders/` and each the twin of the CPU pass of the same name:
+//!
+//! | pass            | shader                 | owner            | CPU twin              |
+//! |-----------------|------------------------|------------------|-----------------------|
+//! | cell_sort       | `cell_sort.wgsl`       | `cell_sort.rs`   | `cpu/neighbours.rs`   |
+//! | density         | `density.wgsl`         | `density.rs`     | `cpu/density.rs`      |
+//! | heat_exchange   | `heat.wgsl`            | `heat.rs`        | `cpu/heat.rs`         |
+//! | boundary        | `boundary.wgsl`        | `boundary.rs`    | `cpu/boundary.rs`     |
+//! | integrate       | `integrate.wgsl`       | `integrate.rs`   | `cpu/integrate.rs`    |
+//! | reduce          | `reduce.wgsl`          | `reduce.rs`      | `CpuBackend` sums     |
+//! | scan (CSR)      | `scan.wgsl`            | `scan.rs`        | `Neighbours::build`   |
+//!
+//! The state is uploaded once, sorted by cell and reordered on the device; a whole advance
+//! (up to 256 steps) is one submission, with per-step parameters in a uniform buffer bound at
+//! dynamic offsets. The host reads back only at output times, plus one small reduction per
+//! advance for the guard. Temperatures and energy accumulators are two-float (hi + lo) so
+//! that increments far below an f32 ulp are kept: the energy balance then holds to about
+//! 1e-7 of the energy moved, instead of drifting with every rounding of T += dT.
 
+pub mod boundary;
+pub mod buffers;
+pub mod cell_sort;
 pub mod context;
+pub mod density;
+pub mod heat;
+pub mod integrate;
+pub mod params;
+pub mod reduce;
+pub mod scan;
 
 pub use context::GpuContext;
+
+use crate::backend::{Backend, Breach, Guard};
+use crate::driver::CHUNK_STEPS;
+use crate::error::{Error, Result};
+use crate::physics::heat::ConductivityMean;
+use crate::physics::Kernel;
+use crate::scene::{BoundaryKind, DensityMode, ValidScene};
+use crate::schedule::{PassKind, Schedule};
+use crate::setup::Setup;
+use buffers::{read, Alloc, Plan, Profiler};
+use params::{join, kind, split, Entry, Globals, Step};
+use reduce::Reduction;
+
+/// Shared by every particle pass, prepended to each.
+pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
+/// The prefix sum, standalone.
+pub const SCAN: &str = include_str!("../../shaders/scan.wgsl");
+/// The particle passes, each compiled as `COMMON` + its file.
+pub const PASSES: &[(&str, &str)] = &[
+    ("cell_sort", include_str!("../../shaders/cell_sort.wgsl")),
+    ("density", include_str!("../../shaders/density.wgsl")),
+    ("heat", include_str!("../../shaders/heat.wgsl")),
+    ("boundary", include_str!("../../shaders/boundary.wgsl")),
+    ("integrate", include_str!("../../shaders/integrate.wgsl")),
+    ("reduce", include_str!("../../shaders/reduce.wgsl")),
+];
+
+/// The full source of a particle pass as compiled.
+pub fn source(pass: &str) -> String {
+    let body = PASSES
+        .iter()
+        .find(|(n, _)| *n == pass)
+        .map_or("", |(_, s)| s);
+    format!("{COMMON}\n{body}")
+}
+
+/// Every shader as the device compiles it: `(file, source)`.
+pub fn shader_sources() -> Vec<(String, String)> {
+    let mut v: Vec<(String, String)> = PASSES
+        .iter()
+        .map(|(n, _)| (format!("{n}.wgsl"), source(n)))
+        .collect();
+    v.push(("common.wgsl".into(), COMMON.into()));
+    v.push(("scan.wgsl".into(), SCAN.into()));
+    v
+}
+
+/// The cell-order particle arrays every pass binds.
+pub struct Particles {
+    pub n: u32,
+    pub n_pad: u64,
+    pub globals: wgpu::Buffer,
+    /// `(x, y, z, h)`, positions relative to the grid origin.
+    pub pos: wgpu::Buffer,
+    /// `(m, c, k, rho)`.
+    pub mat: wgpu::Buffer,
+    /// Two-float temperature `(hi, lo)`.
+    pub temp: wgpu::Buffer,
+    /// `P_i = m_i c_i dT_i/dt` of the current step.
+    pub power: wgpu::Buffer,
+    pub held: wgpu::Buffer,
+    /// Scene index of each cell-order particle.
+    pub orig: wgpu::Buffer,
+    /// `(start, end)` per cell.
+    pub cells: wgpu::Buffer,
+    /// The sorted `(cell, scene index)` keys.
+    pub keys: wgpu::Buffer,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct GpuOptions {
+    /// Time every dispatch with timestamp queries (`calor run --profile`).
+    pub profile: bool,
+    /// Workgroups per dispatch dimension before rows are used (default: the device's
+    /// limit; tests lower it to exercise the 2-D layout on small scenes).
+    pub max_groups_per_dim: Option<u32>,
+}
+
+pub struct GpuBackend<'a> {
+    ctx: &'a GpuContext,
+    p: Particles,
+    pub globals: Globals,
+    heat: heat::Heat,
+    boundary: boundary::Boundary,
+    integrate: integrate::Integrate,
+    reduce: reduce::Reduce,
+    steps: wgpu::Buffer,
+    stride: u64,
+    temp_backup: wgpu::Buffer,
+    acc_backup: wgpu::Buffer,
+    kinds: Vec<BoundaryKind>,
+    /// `(first entry, entries)` per boundary condition.
+    ranges: Vec<(u32, u32)>,
+    every_step: Vec<PassKind>,
+    /// Scene index of each cell-order particle.
+    orig: Vec<u32>,
+    position: Vec<[f64; 3]>,
+    max_per_dim: u32,
+    profiler: Option<Profiler>,
+    bytes: u64,
+}
+
+fn mean_code(m: ConductivityMean) -> u32 {
+    match m {
+        ConductivityMean::Harmonic => 0,
+        ConductivityMean::Arithmetic => 1,
+    }
+}
+
+impl<'a> GpuBackend<'a> {
+    /// Uploads the state and runs the setup passes of the schedule on the device.
+    pub fn new(
+        ctx: &'a GpuContext,
+        scene: &ValidScene,
+        setup: &Setup,
+        schedule: &Schedule,
+        opts: &GpuOptions,
+    ) -> Result<GpuBackend<'a>> {
+        let mut state = setup.state.clone();
+        let n = state.len();
+        if n > u32::MAX as usize / 2 {
+            return Err(Error::Gpu(format!(
+                "{n} particles exceed the 32-bit indices"
+            )));
+        }
+        let limits = ctx.limits();
+        let max_per_dim = opts
+            .max_groups_per_dim
+            .unwrap_or(limits.max_compute_workgroups_per_dimension)
+            .clamp(1, limits.max_compute_workgroups_per_dimension);
+        let mut alloc = Alloc::new(ctx);
+
+        // Which condition holds each particle, and the hold at T(0) (part of the initial
+        // state, not heat put in), as the CPU's setup does.
+        let mut holder = vec![None; n];
+        for (b, (bc, set)) in scene.boundaries.iter().zip(&setup.sets).enumerate() {
+            if let BoundaryKind::Temperature { temperature }
+            | BoundaryKind::LoadCurve { temperature } = &bc.kind
+            {
+                let v = temperature.eval(0.0);
+                for &i in &set.indices {
+                    holder[i as usize] = Some(b as u32);
+                    state.temperature[i as usize] = v;
+                }
+            }
+        }
+
+        let grid = cell_sort::grid(&state);
+        let cells = grid.cells();
+        let n_pad = (n.max(1) as u64).next_power_of_two();
+        let globals = Globals {
+            n: n as u32,
+            n_pad: n_pad as u32,
+            cells: cells as u32,
+            kernel: match scene.kernel {
+                Kernel::Cubic => 0,
+                Kernel::Wendland => 1,
+            },
+            dims_x: grid.dims[0],
+            dims_y: grid.dims[1],
+            dims_z: grid.dims[2],
+            mean: mean_code(scene.conductivity_mean),
+            inv_cell: (1.0 / grid.cell) as f32,
+            eta_over_h: scene.eta_over_h as f32,
+            ..Default::default()
+        };
+        // Fail early, with sizes, when the conductance table cannot fit.
+        if schedule.precomputed {
+            let est =
+                (n as f64 * crate::schedule::lattice_neighbours(scene.h_over_dx) * 4.0) as u64;
+            alloc.check("pair conductances (estimate)", est, true)?;
+        }
+
+        let pos_in: Vec<[f32; 4]> = (0..n)
+            .map(|i| {
+                let p = state.position[i];
+                [
+                    (p[0] - grid.origin[0]) as f32,
+                    (p[1] - grid.origin[1]) as f32,
+                    (p[2] - grid.origin[2]) as f32,
+                    state.h[i] as f32,
+                ]
+            })
+            .collect();
+        let mat_in: Vec<[f32; 4]> = (0..n)
+            .map(|i| {
+                let m = &setup.materials[state.material[i] as usize];
+                [
+                    state.mass[i] as f32,
+                    m.specific_heat as f32,
+                    m.conductivity as f32,
+                    state.density[i] as f32,
+                ]
+            })
+            .collect();
+        let temp_in: Vec<[f32; 2]> = state.temperature.iter().map(|&t| split(t)).collect();
+        let held_in: Vec<u32> = holder.iter().map(|h| h.is_some() as u32).collect();
+        let inputs = cell_sort::Inputs {
+            pos: alloc.init("positions (scene order)", &pos_in, true)?,
+            mat: alloc.init("materials (scene order)", &mat_in, true)?,
+            temp: alloc.init("temperatures (scene order)", &temp_in, true)?,
+            held: alloc.init("held (scene order)", &held_in, true)?,
+        };
+        let nb = n as u64;
+        let p = Particles {
+            n: n as u32,
+            n_pad,
+            globals: alloc.init("globals", &[globals], false)?,
+            pos: alloc.zeroed("positions", nb * 16, true)?,
+            mat: alloc.zeroed("materials", nb * 16, true)?,
+            temp: alloc.zeroed("temperatures", nb * 8, true)?,
+            power: alloc.zeroed("power", nb * 4, true)?,
+            held: alloc.zeroed("held", nb * 4, true)?,
+            orig: alloc.zeroed("order", nb * 4, true)?,
+            cells: alloc.zeroed("cell table", cells as u64 * 8, true)?,
+            keys: alloc.zeroed("sort keys", n_pad * 8, true)?,
+        };
+
+        // Setup passes, in the schedule's order.
+        let sort = cell_sort::CellSort::new(ctx, &mut alloc, &p, &inputs)?;
+        let mut plan = Plan::new(max_per_dim);
+        sort.record(&mut plan);
+        plan.submit(ctx, None)?;
+        drop(inputs);
+        let orig: Vec<u32> = read(ctx, &p.orig, n)?;
+        if scene.density == DensityMode::Summation {
+            let d = density::Density::new(ctx, &mut alloc, &p)?;
+            let mut plan = Plan::new(max_per_dim);
+            d.record(&mut plan);
+            plan.submit(ctx, None)?;
+        }
+        let heat = heat::Heat::new(ctx, &mut alloc, &p, schedule.precomputed, max_per_dim)?;
+
+        // Boundary entries, in each set's order; power conditions skip held particles.
+        let mut sorted_of = vec![0u32; n];
+        for (s, &o) in orig.iter().enumerate() {
+            sorted_of[o as usize] = s as u32;
+        }
+        let mut entries = Vec::new();
+        let mut ranges = Vec::new();
+        for (b, (bc, set)) in scene.boundaries.iter().zip(&setup.sets).enumerate() {
+            let first = entries.len() as u32;
+            let prescribed = bc.kind.is_prescribed();
+            for (k, &i) in set.indices.iter().enumerate() {
+                let held = holder[i as usize];
+                if !prescribed && held.is_some() {
+                    continue;
+                }
+                entries.push(Entry {
+                    particle: sorted_of[i as usize],
+                    holder: (held == Some(b as u32)) as u32,
+                    area: set.area[k] as f32,
+                    _pad: 0,
+                });
+            }
+            ranges.push((first, entries.len() as u32 - first));
+        }
+
+        let stride = (limits.min_uniform_buffer_offset_alignment as u64)
+            .max(std::mem::size_of::<Step>() as u64);
+        let slots = CHUNK_STEPS * (scene.boundaries.len() as u64 + 1);
+        let steps = alloc.zeroed("step parameters", slots * stride, false)?;
+        let boundary = boundary::Boundary::new(ctx, &mut alloc, &p, &entries, &steps)?;
+        let integrate = integrate::Integrate::new(ctx, &p, &steps)?;
+        let reduce = reduce::Reduce::new(ctx, &mut alloc, &p)?;
+        let temp_backup = alloc.zeroed("temperature backup", nb * 8, true)?;
+        let acc_backup = alloc.zeroed("boundary energy backup", entries.len() as u64 * 8, true)?;
+        let profiler = if opts.profile {
+            Profiler::new(ctx)
+        } else {
+            None
+        };
+        Ok(GpuBackend {
+            ctx,
+            p,
+            globals,
+            heat,
+            boundary,
+            integrate,
+            reduce,
+            steps,
+            stride,
+            temp_backup,
+            acc_backup,
+            kinds: scene.boundaries.iter().map(|b| b.kind.clone()).collect(),
+            ranges,
+            every_step: schedule.every_step().map(|p| p.kind).collect(),
+            orig,
+            position: state.position.clone(),
+            max_per_dim,
+            profiler,
+            bytes: alloc.bytes,
+        })
+    }
+
+    /// Total bytes of the device buffers this backend allocated.
+    pub fn gpu_bytes(&self) -> u64 {
+        self.bytes
+    }
+
+    /// Whether the heat step uses the precomputed conductance table.
+    pub fn precomputed(&self) -> bool {
+        self.heat.csr.is_some()
+    }
+
+    /// The `--profile` table, or a note when the adapter has no timestamp queries.
+    pub fn profile_table(&self) -> Option<String> {
+        self.profiler.as_ref().map(Profiler::table)
+    }
+
+    fn slots_per_step(&self) -> u64 {
+        self.kinds.len() as u64 + 1
+    }
+
+    fn offset(&self, k: u64, slot: u64) -> u32 {
+        ((k * self.slots_per_step() + slot) * self.stride) as u32
+    }
+
+    /// The `Step` records for steps `first..first + count` of an advance from `t0`, written
+    /// into slots `0..count` (curves evaluated in f64 at each step's time, as on the CPU).
+    fn write_steps(&self, t0: f64, dt: f64, first: u64, count: u64) {
+        let mut data = vec![0u8; (count * self.slots_per_step() * self.stride) as usize];
+        for k in 0..count {
+            let t = t0 + (first + k) as f64 * dt;
+            for (b, kind_) in self.kinds.iter().enumerate() {
+                let (first_e, n_e) = self.ranges[b];
+                let mut s = Step {
+                    dt: dt as f32,
+                    first: first_e,
+                    count: n_e,
+                    ..Default::default()
+                };
+                match kind_ {
+                    BoundaryKind::Flux { q } => {
+                        s.kind = kind::FLUX;
+                        s.value = q.eval(t) as f32;
+                    }
+                    BoundaryKind::Convection { h, t_inf } => {
+                        s.kind = kind::CONVECTION;
+                        s.coef = *h as f32;
+                        s.value = t_inf.eval(t) as f32;
+                    }
+                    BoundaryKind::Radiation {
+                        emissivity,
+                        t_inf,
+                        t_abs,
+                        stefan_boltzmann,
+                    } => {
+                        s.kind = kind::RADIATION;
+                        s.coef = (emissivity * stefan_boltzmann) as f32;
+                        s.value = t_inf.eval(t) as f32;
+                        s.t_abs = *t_abs as f32;
+                    }
+                    BoundaryKind::Source { power } => {
+                        s.kind = kind::SOURCE;
+                        s.value = power.eval(t) as f32;
+                    }
+                    BoundaryKind::Temperature { temperature }
+                    | BoundaryKind::LoadCurve { temperature } => {
+                        s.kind = kind::PRESCRIBED;
+                        [s.value, s.value_lo] = split(temperature.eval(t + dt));
+                    }
+                }
+                let at = self.offset(k, b as u64) as usize;
+                data[at..at + 32].copy_from_slice(bytemuck::bytes_of(&s));
+            }
+            let s = Step {
+                dt: dt as f32,
+                ..Default::default()
+            };
+            let at = self.offset(k, self.kinds.len() as u64) as usize;
+            data[at..at + 32].copy_from_slice(bytemuck::bytes_of(&s));
+        }
+        self.ctx.queue.write_buffer(&self.steps, 0, &data);
+    }
+
+    /// The dispatches of step `k` (its records in slot `k`), in the schedule's order.
+    fn record_step(&self, plan: &mut Plan, k: u64) {
+        for &pass in &self.every_step {
+            match pass {
+                PassKind::HeatExchange => self.heat.record(plan),
+                PassKind::Flux | PassKind::Convection | PassKind::Radiation | PassKind::Source => {
+                    for (b, kind_) in self.kinds.iter().enumerate() {
+                        if PassKind::applying(kind_) == Some(pass) {
+                            let off = self.offset(k, b as u64);
+                            self.boundary.record(plan, false, off, self.ranges[b].1);
+                        }
+                    }
+                }
+                PassKind::Integrate => {
+                    self.integrate
+                        .record(plan, self.offset(k, self.kinds.len() as u64));
+                }
+                PassKind::PrescribedTemperature => {
+                    for (b, kind_) in self.kinds.iter().enumerate() {
+                        if kind_.is_prescribed() {
+                            let off = self.offset(k, b as u64);
+                            self.boundary.record(plan, true, off, self.ranges[b].1);
+                        }
+                    }
+                }
+                PassKind::Neighbours | PassKind::Density | PassKind::Conductances => {}
+            }
+        }
+    }
+
+    fn submit(&mut self, plan: Plan) -> Result<()> {
+        plan.submit(self.ctx, self.profiler.as_mut())
+    }
+
+    fn backup(&self, plan: &mut Plan) {
+        plan.copy(&self.p.temp, &self.temp_backup, self.p.n as u64 * 8);
+        if self.boundary.entries > 0 {
+            plan.copy(
+                &self.boundary.acc,
+                &self.acc_backup,
+                self.boundary.entries as u64 * 8,
+            );
+        }
+    }
+
+    fn restore(&mut self) -> Result<()> {
+        let mut plan = Plan::new(self.max_per_dim);
+        plan.copy(&self.temp_backup, &self.p.temp, self.p.n as u64 * 8);
+        if self.boundary.entries > 0 {
+            plan.copy(
+                &self.acc_backup,
+                &self.boundary.acc,
+                self.boundary.entries as u64 * 8,
+            );
+        }
+        self.submit(plan)
+    }
+
+    /// Whether the temperatures after the submitted bounds reduction pass the guard.
+    fn guard_ok(&self, guard: &Guard) -> Result<bool> {
+        let parts = self.reduce.partials(self.ctx)?;
+        let (mut lo, mut hi, mut bad) = (f32::INFINITY, f32::NEG_INFINITY, 0.0f32);
+        for p in &parts {
+            lo = lo.min(p[0]);
+            hi = hi.max(p[1]);
+            bad += p[2];
+        }
+        if bad > 0.0 || self.p.n == 0 {
+            return Ok(bad == 0.0);
+        }
+        Ok(guard
+            .bounds
+            .is_none_or(|(a, b)| (lo as f64) >= a && (hi as f64) <= b))
+    }
+
+    /// The first particle (scene order) the guard rejects in the current state.
+    fn breach_message(&mut self, guard: &Guard) -> Result<String> {
+        let t = self.temperatures()?;
+        let i = t
+            .iter()
+            .position(|&x| !x.is_finite() || guard.bounds.is_some_and(|(a, b)| x < a || x > b))
+            .unwrap_or(0);
+        let p = self.position[i];
+        Ok(format!(
+            "particle {i} at ({:.4e}, {:.4e}, {:.4e}) would reach T = {:e}",
+            p[0], p[1], p[2], t[i]
+        ))
+    }
+
+    /// Advance up to `CHUNK_STEPS` steps in one submission; on a guard breach, replay them one
+    /// at a time from the backup to find the step and leave the last good state.
+    fn advance_chunk(
+        &mut self,
+        t0: f64,
+        dt: f64,
+        first: u64,
+        count: u64,
+        guard: &Guard,
+    ) -> Result<Option<Breach>> {
+        self.write_steps(t0, dt, first, count);
+        let mut plan = Plan::new(self.max_per_dim);
+        self.backup(&mut plan);
+        for k in 0..count {
+            self.record_step(&mut plan, k);
+        }
+        self.reduce.record(&mut plan, Reduction::Bounds);
+        self.submit(plan)?;
+        if self.guard_ok(guard)? {
+            return Ok(None);
+        }
+        self.restore()?;
+        for k in 0..count {
+            let mut plan = Plan::new(self.max_per_dim);
+            self.backup(&mut plan);
+            self.record_step(&mut plan, k);
+            self.reduce.record(&mut plan, Reduction::Bounds);
+            self.submit(plan)?;
+            if !self.guard_ok(guard)? {
+                let message = self.breach_message(guard)?;
+                self.restore()?;
+                return Ok(Some(Breach {
+                    step: first + k,
+                    message,
+                }));
+            }
+        }
+        Err(Error::Gpu(
+            "the guard tripped but replaying the steps did not reproduce it".into(),
+        ))
+    }
+
+    /// Scene index of each cell-order particle (the sort's result).
+    pub fn order(&self) -> &[u32] {
+        &self.orig
+    }
+
+    /// The sorted `(cell, scene index)` keys (first `n`).
+    pub fn sorted_keys(&self) -> Result<Vec<[u32; 2]>> {
+        read(self.ctx, &self.p.keys, self.p.n as usize)
+    }
+
+    /// `(start, end)` per cell.
+    pub fn cell_table(&self) -> Result<Vec<[u32; 2]>> {
+        read(self.ctx, &self.p.cells, self.globals.cells as usize)
+    }
+
+    fn to_scene(&self, sorted: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; sorted.len()];
+        for (s, &o) in self.orig.iter().enumerate() {
+            out[o as usize] = sorted[s];
+        }
+        out
+    }
+
+    /// Densities in scene order (summed or rest, as the schedule set them).
+    pub fn densities(&self) -> Result<Vec<f64>> {
+        let m: Vec<[f32; 4]> = read(self.ctx, &self.p.mat, self.p.n as usize)?;
+        Ok(self.to_scene(&m.iter().map(|v| v[3] as f64).collect::<Vec<_>>()))
+    }
+
+    fn read_power(&self) -> Result<Vec<f64>> {
+        let p: Vec<f32> = read(self.ctx, &self.p.power, self.p.n as usize)?;
+        Ok(self.to_scene(&p.iter().map(|&v| v as f64).collect::<Vec<_>>()))
+    }
+
+    /// Replaces the temperatures (scene order), e.g. with another backend's, so a pass can be
+    /// compared on the same input.
+    pub fn set_temperatures(&mut self, t: &[f64]) -> Result<()> {
+        if t.len() != self.orig.len() {
+            return Err(Error::Gpu(format!(
+                "{} temperatures for {} particles",
+                t.len(),
+                self.orig.len()
+            )));
+        }
+        let sorted: Vec<[f32; 2]> = self.orig.iter().map(|&o| split(t[o as usize])).collect();
+        if !sorted.is_empty() {
+            self.ctx
+                .queue
+                .write_buffer(&self.p.temp, 0, bytemuck::cast_slice(&sorted));
+        }
+        Ok(())
+    }
+
+    /// Eq 11's `P_i` for the current temperatures (scene order), nothing else changed.
+    pub fn heat_power(&mut self) -> Result<Vec<f64>> {
+        let mut plan = Plan::new(self.max_per_dim);
+        self.heat.record(&mut plan);
+        self.submit(plan)?;
+        self.read_power()
+    }
+
+    /// The power boundary condition `b` adds at time `t` (scene order), from a zeroed power
+    /// field; the energy accumulators are not changed (dt = 0). Prescribed conditions add
+    /// no power: zeros.
+    pub fn boundary_power(&mut self, b: usize, t: f64) -> Result<Vec<f64>> {
+        let mut plan = Plan::new(self.max_per_dim);
+        plan.clear(&self.p.power);
+        if !self.kinds[b].is_prescribed() {
+            self.write_steps(t, 0.0, 0, 1);
+            self.boundary
+                .record(&mut plan, false, self.offset(0, b as u64), self.ranges[b].1);
+        }
+        self.submit(plan)?;
+        self.read_power()
+    }
+}
+
+impl Backend for GpuBackend<'_> {
+    fn name(&self) -> &'static str {
+        "gpu"
+    }
+
+    fn device(&self) -> String {
+        format!(
+            "{} ({}, f32)",
+            self.ctx.report.name, self.ctx.report.backend
+        )
+    }
+
+    fn stable_dt(&mut self, c_th: f64) -> Result<f64> {
+        let mut plan = Plan::new(self.max_per_dim);
+        self.reduce.record(&mut plan, Reduction::ThermalTime);
+        self.submit(plan)?;
+        let parts = self.reduce.partials(self.ctx)?;
+        let min = parts.iter().map(|p| p[0]).fold(f32::INFINITY, f32::min);
+        Ok(c_th * min as f64)
+    }
+
+    fn advance(&mut self, t0: f64, dt: f64, steps: u64, guard: &Guard) -> Result<Option<Breach>> {
+        let mut done = 0;
+        while done < steps {
+            let count = CHUNK_STEPS.min(steps - done);
+            if let Some(b) = self.advance_chunk(t0, dt, done, count, guard)? {
+                return Ok(Some(b));
+            }
+            done += count;
+        }
+        Ok(None)
+    }
+
+    fn temperatures(&mut self) -> Result<Vec<f64>> {
+        let t: Vec<[f32; 2]> = read(self.ctx, &self.p.temp, self.p.n as usize)?;
+        Ok(self.to_scene(&t.into_iter().map(join).collect::<Vec<_>>()))
+    }
+
+    fn energy(&mut self) -> Result<f64> {
+        let mut plan = Plan::new(self.max_per_dim);
+        self.reduce.record(&mut plan, Reduction::Energy);
+        self.submit(plan)?;
+        Ok(self
+            .reduce
+            .partials(self.ctx)?
+            .iter()
+            .map(|p| p[0] as f64 + p[1] as f64)
+            .sum())
+    }
+
+    fn boundary_energy(&mut self) -> Result<Vec<f64>> {
+        let acc: Vec<[f32; 2]> = read(self.ctx, &self.boundary.acc, self.boundary.entries)?;
+        Ok(self
+            .ranges
+            .iter()
+            .map(|&(first, count)| {
+                acc[first as usize..(first + count) as usize]
+                    .iter()
+                    .map(|&v| join(v))
+                    .sum()
+            })
+            .collect())
+    }
+
+    fn mean_neighbours(&self) -> f64 {
+        self.heat.pairs as f64 / (self.p.n.max(1)) as f64
+    }
+
+    fn epsilon(&self) -> f64 {
+        f32::EPSILON as f64
+    }
+
+    fn adapter(&self) -> Option<String> {
+        Some(self.ctx.report.name.clone())
+    }
+
+    fn gpu_bytes(&self) -> Option<u64> {
+        Some(self.bytes)
+    }
+}

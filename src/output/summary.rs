@@ -23,6 +23,11 @@ pub struct Summary {
     pub status: String,
     pub backend: String,
     pub device: String,
+    /// The GPU adapter (`null` on the CPU backend).
+    pub adapter: Option<String>,
+    /// Bytes of device buffers the GPU backend allocated, in all and per particle.
+    pub gpu_bytes: Option<u64>,
+    pub gpu_bytes_per_particle: Option<f64>,
     pub particles: usize,
     pub steps: u64,
     pub dt: f64,

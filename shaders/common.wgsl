@@ -1,0 +1,163 @@
+// Shared by every particle pass (prepended to each pass source): the parameter structs, the
+// dispatch index, the cell grid, the smoothing kernels and two-float sums.
+// Rust mirrors: src/gpu/params.rs (structs), src/physics/kernel.rs (kernels).
+
+// Threads per workgroup of every pass (src/gpu/buffers.rs WG).
+const WG: u32 = 256u;
+const PI: f32 = 3.14159265358979;
+
+// Scene-wide constants, one uniform for every pass (Rust: gpu::params::Globals).
+struct Globals {
+    // Particles.
+    n: u32,
+    // n rounded up to a power of two (the bitonic sort's length).
+    n_pad: u32,
+    // Cells in the grid, dims_x * dims_y * dims_z.
+    cells: u32,
+    // 0: cubic spline, 1: Wendland C2 (physics::Kernel).
+    kernel: u32,
+    dims_x: u32,
+    dims_y: u32,
+    dims_z: u32,
+    // 0: harmonic, 1: arithmetic (physics::heat::ConductivityMean).
+    mean: u32,
+    // 1 / cell side; positions are stored relative to the grid origin.
+    inv_cell: f32,
+    eta_over_h: f32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+// What one dispatch of a step needs (Rust: gpu::params::Step); bound with a dynamic offset,
+// one record per step and boundary condition, so many steps fit one submission.
+struct Step {
+    dt: f32,
+    // Curve value at this step's time (two floats: value + value_lo is the f64 value).
+    value: f32,
+    value_lo: f32,
+    // Convection h_c, or emissivity * sigma_SB for radiation.
+    coef: f32,
+    t_abs: f32,
+    // The boundary condition's entries: [first, first + count).
+    first: u32,
+    count: u32,
+    // 0 flux, 1 convection, 2 radiation, 3 source, 4 prescribed temperature.
+    kind: u32,
+}
+
+@group(0) @binding(0) var<uniform> globals: Globals;
+
+// Linear workgroup index of a 2-D dispatch (more than 65535 workgroups are laid out in rows).
+fn group_index(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
+    return wid.x + wid.y * nwg.x;
+}
+
+fn thread_index(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
+    return group_index(wid, nwg) * WG + lid;
+}
+
+// Integer cell coordinates of a position relative to the grid origin, clamped into the grid
+// (mirrors cpu::neighbours::CellGrid::coord; Rust's f32 twin: gpu::cell_sort::cell_of).
+fn cell_coord(p: vec3<f32>) -> vec3<u32> {
+    let q = floor(max(p * globals.inv_cell, vec3<f32>(0.0)));
+    let dims = vec3<u32>(globals.dims_x, globals.dims_y, globals.dims_z);
+    return min(vec3<u32>(q), dims - vec3<u32>(1u));
+}
+
+// Linear cell index, x fastest (CellGrid::index).
+fn cell_index(c: vec3<u32>) -> u32 {
+    return c.x + globals.dims_x * (c.y + globals.dims_y * c.z);
+}
+
+// The q-th (0..27) cell around cell c, or 0xffffffff outside the grid.
+fn neighbour_cell(c: vec3<u32>, q: u32) -> u32 {
+    let o = vec3<i32>(i32(q % 3u) - 1, i32((q / 3u) % 3u) - 1, i32(q / 9u) - 1);
+    let m = vec3<i32>(c) + o;
+    let dims = vec3<i32>(i32(globals.dims_x), i32(globals.dims_y), i32(globals.dims_z));
+    if (any(m < vec3<i32>(0)) || any(m >= dims)) {
+        return 0xffffffffu;
+    }
+    return cell_index(vec3<u32>(m));
+}
+
+// physics::kernel::pair_h: the pair's smoothing length, the mean.
+fn pair_h(a: f32, b: f32) -> f32 {
+    return 0.5 * (a + b);
+}
+
+// physics::kernel::Kernel::w, W(r, h), support 2h.
+fn kernel_w(r: f32, h: f32) -> f32 {
+    let q = r / h;
+    if (globals.kernel == 0u) {
+        let s = 1.0 / (PI * h * h * h);
+        if (q < 1.0) {
+            return s * (1.0 - 1.5 * q * q + 0.75 * q * q * q);
+        } else if (q < 2.0) {
+            let t = 2.0 - q;
+            return s * 0.25 * t * t * t;
+        }
+        return 0.0;
+    }
+    if (q < 2.0) {
+        let s = 21.0 / (16.0 * PI * h * h * h);
+        let t = 1.0 - 0.5 * q;
+        return s * t * t * t * t * (2.0 * q + 1.0);
+    }
+    return 0.0;
+}
+
+// physics::kernel::Kernel::f, F = W'(r) / r <= 0, finite at r = 0.
+fn kernel_f(r: f32, h: f32) -> f32 {
+    let q = r / h;
+    let h2 = h * h;
+    if (globals.kernel == 0u) {
+        let s = 1.0 / (PI * h * h2);
+        if (q < 1.0) {
+            return s * (-3.0 + 2.25 * q) / h2;
+        } else if (q < 2.0) {
+            let t = 2.0 - q;
+            return -s * 0.75 * t * t / (h2 * q);
+        }
+        return 0.0;
+    }
+    if (q < 2.0) {
+        let s = 21.0 / (16.0 * PI * h * h2);
+        let t = 1.0 - 0.5 * q;
+        return -5.0 * s * t * t * t / h2;
+    }
+    return 0.0;
+}
+
+// Two-float arithmetic (hi + lo, about 48 significant bits): temperatures and energy
+// accumulators keep increments far below an f32 ulp, so the flux bar gains q A t to ~1e-7
+// instead of losing them to rounding. Knuth's TwoSum uses additions only (no contraction).
+fn two_sum(a: f32, b: f32) -> vec2<f32> {
+    let s = a + b;
+    let bb = s - a;
+    let e = (a - (s - bb)) + (b - bb);
+    return vec2<f32>(s, e);
+}
+
+fn quick_two_sum(a: f32, b: f32) -> vec2<f32> {
+    let s = a + b;
+    let e = b - (s - a);
+    return vec2<f32>(s, e);
+}
+
+// (hi, lo) + b.
+fn df_add(a: vec2<f32>, b: f32) -> vec2<f32> {
+    let s = two_sum(a.x, b);
+    return quick_two_sum(s.x, s.y + a.y);
+}
+
+// (hi, lo) + (hi, lo).
+fn df_add2(a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
+    let s = two_sum(a.x, b.x);
+    return quick_two_sum(s.x, s.y + (a.y + b.y));
+}
+
+// Whether an f32 is infinite or NaN, by its exponent bits (comparisons with NaN may be
+// optimised away).
+fn not_finite(x: f32) -> bool {
+    return (bitcast<u32>(x) & 0x7f800000u) == 0x7f800000u;
+}

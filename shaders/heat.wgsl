@@ -1,0 +1,168 @@
+// heat exchange, PHYSICS.md eq 11 in gather form, one thread per particle:
+//   P_i = m_i c_i dT_i/dt = sum_j g_ij (T_j - T_i),
+//   g_ij = -V_i V_j K_ij r^2 F_ij / (r^2 + eta^2) >= 0   (physics::heat::pair_conductance).
+// g_ij is evaluated with the side of lower scene index first, so (i, j) and (j, i) get the
+// same bits and sum_i P_i vanishes up to summation round-off (energy is conserved).
+// CPU twin: cpu::heat (heat_exchange, Conductances, heat_exchange_precomputed).
+// Rust owner: src/gpu/heat.rs. Arrays are in cell order; orig maps to scene order.
+
+@group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> mat: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> cells: array<vec2<u32>>;
+@group(0) @binding(4) var<storage, read> orig: array<u32>;
+@group(0) @binding(5) var<storage, read> temp: array<vec2<f32>>;
+@group(0) @binding(6) var<storage, read_write> power: array<f32>;
+// The precomputed form's CSR: nb_start (counts, then their exclusive prefix sum), neighbour
+// index and conductance per entry.
+@group(1) @binding(0) var<storage, read_write> nb_start: array<u32>;
+@group(1) @binding(1) var<storage, read_write> nb_index: array<u32>;
+@group(1) @binding(2) var<storage, read_write> nb_g: array<f32>;
+
+// physics::kernel::ConductivityMean::pair, K_ij.
+fn mean_k(ka: f32, kb: f32) -> f32 {
+    if (globals.mean == 0u) {
+        return 4.0 * ka * kb / (ka + kb);
+    }
+    return ka + kb;
+}
+
+// (r^2, (2 h_ij)^2) of the pair, operands in scene-index order.
+fn pair_geometry(lo: u32, hi: u32) -> vec2<f32> {
+    let a = pos[lo];
+    let b = pos[hi];
+    let d = a.xyz - b.xyz;
+    let h = pair_h(a.w, b.w);
+    return vec2<f32>(d.x * d.x + d.y * d.y + d.z * d.z, 4.0 * h * h);
+}
+
+// physics::heat::pair_conductance with lo the side of lower scene index; 0 outside the
+// pair's support (the neighbour test of cpu::neighbours).
+fn conductance(i: u32, j: u32) -> f32 {
+    let first = orig[i] < orig[j];
+    let lo = select(j, i, first);
+    let hi = select(i, j, first);
+    let rs = pair_geometry(lo, hi);
+    if (rs.x >= rs.y) {
+        return 0.0;
+    }
+    let a = pos[lo];
+    let b = pos[hi];
+    let ma = mat[lo];
+    let mb = mat[hi];
+    let h = pair_h(a.w, b.w);
+    let eta2 = globals.eta_over_h * globals.eta_over_h * h * h;
+    let f = kernel_f(sqrt(rs.x), h);
+    let k = mean_k(ma.z, mb.z);
+    // m_i m_j / (rho_i rho_j) = V_i V_j
+    return -((ma.x / ma.w) * (mb.x / mb.w)) * k * rs.x * f / (rs.x + eta2);
+}
+
+fn in_support(i: u32, j: u32) -> bool {
+    let first = orig[i] < orig[j];
+    let rs = pair_geometry(select(j, i, first), select(i, j, first));
+    return rs.x < rs.y;
+}
+
+// T_j - T_i from the two-float temperatures.
+fn temp_diff(i: u32, j: u32) -> f32 {
+    let a = temp[i];
+    let b = temp[j];
+    return (b.x - a.x) + (b.y - a.y);
+}
+
+// Eq 11, the on-the-fly form: kernel recomputed for every pair from the 27 cells around i.
+@compute @workgroup_size(WG)
+fn exchange(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+            @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i >= globals.n) {
+        return;
+    }
+    let c = cell_coord(pos[i].xyz);
+    var sum = 0.0;
+    for (var q = 0u; q < 27u; q++) {
+        let cell = neighbour_cell(c, q);
+        if (cell == 0xffffffffu) {
+            continue;
+        }
+        let range = cells[cell];
+        for (var j = range.x; j < range.y; j++) {
+            if (j != i && in_support(i, j)) {
+                sum += conductance(i, j) * temp_diff(i, j);
+            }
+        }
+    }
+    power[i] = sum;
+}
+
+// Neighbours per particle (CSR counts; also the mean-neighbours diagnostic).
+@compute @workgroup_size(WG)
+fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+         @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i > globals.n) {
+        return;
+    }
+    // The extra entry n makes the exclusive prefix sum end with the total.
+    if (i == globals.n) {
+        nb_start[i] = 0u;
+        return;
+    }
+    let c = cell_coord(pos[i].xyz);
+    var k = 0u;
+    for (var q = 0u; q < 27u; q++) {
+        let cell = neighbour_cell(c, q);
+        if (cell == 0xffffffffu) {
+            continue;
+        }
+        let range = cells[cell];
+        for (var j = range.x; j < range.y; j++) {
+            if (j != i && in_support(i, j)) {
+                k++;
+            }
+        }
+    }
+    nb_start[i] = k;
+}
+
+// The precomputed form's setup: conductances of every neighbour entry, in the order the
+// on-the-fly form visits them (so both forms give the same bits).
+@compute @workgroup_size(WG)
+fn build(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+         @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i >= globals.n) {
+        return;
+    }
+    let c = cell_coord(pos[i].xyz);
+    var k = nb_start[i];
+    for (var q = 0u; q < 27u; q++) {
+        let cell = neighbour_cell(c, q);
+        if (cell == 0xffffffffu) {
+            continue;
+        }
+        let range = cells[cell];
+        for (var j = range.x; j < range.y; j++) {
+            if (j != i && in_support(i, j)) {
+                nb_index[k] = j;
+                nb_g[k] = conductance(i, j);
+                k++;
+            }
+        }
+    }
+}
+
+// Eq 11, the precomputed form: a sparse matrix-vector product over the CSR.
+@compute @workgroup_size(WG)
+fn exchange_precomputed(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                        @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i >= globals.n) {
+        return;
+    }
+    var sum = 0.0;
+    for (var k = nb_start[i]; k < nb_start[i + 1u]; k++) {
+        sum += nb_g[k] * temp_diff(i, nb_index[k]);
+    }
+    power[i] = sum;
+}

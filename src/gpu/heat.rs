@@ -1,0 +1,136 @@
+//! The `heat_exchange` pass (`shaders/heat.wgsl`), PHYSICS.md eq 11 in gather form: the
+//! on-the-fly form (kernel per pair each step) or the precomputed one (a CSR of f32 pair
+//! conductances built once on the GPU, then a sparse matrix-vector product per step).
+//! CPU twin: `cpu::heat`.
+
+use super::buffers::{read, Alloc, Bind, Pipe, Plan};
+use super::scan::Scan;
+use super::{GpuContext, Particles};
+use crate::error::Result;
+
+pub struct Heat {
+    exchange: Pipe,
+    precomputed: Option<(Pipe, wgpu::BindGroup, wgpu::BindGroup)>,
+    bg_exchange: wgpu::BindGroup,
+    n: u64,
+    /// Neighbour entries (both directions), from the GPU's count.
+    pub pairs: u64,
+    /// CSR buffers (start, index, conductance), for tests and diagnostics.
+    pub csr: Option<(wgpu::Buffer, wgpu::Buffer, wgpu::Buffer)>,
+}
+
+impl Heat {
+    /// Counts neighbours (always: the mean-neighbours diagnostic) and, for the precomputed
+    /// form, builds the conductance table. Runs its setup dispatches right away.
+    pub fn new(
+        ctx: &GpuContext,
+        alloc: &mut Alloc,
+        p: &Particles,
+        precomputed: bool,
+        max_per_dim: u32,
+    ) -> Result<Heat> {
+        let m = super::buffers::module(ctx, "heat.wgsl", &super::source("heat"))?;
+        use Bind::*;
+        let geometry: [(u32, Bind); 5] = [(0, Uniform), (1, Read), (2, Read), (3, Read), (4, Read)];
+        let mut g0 = geometry.to_vec();
+        g0.extend([(5, Read), (6, ReadWrite)]);
+        let exchange = Pipe::new(ctx, &m, "exchange", &[&g0]);
+        let count = Pipe::new(ctx, &m, "count", &[&geometry, &[(0, ReadWrite)]]);
+        let n = p.n as u64;
+        let g = &p.globals;
+        let geo_bufs = [
+            (0, g, None),
+            (1, &p.pos, None),
+            (2, &p.mat, None),
+            (3, &p.cells, None),
+            (4, &p.orig, None),
+        ];
+        let mut ex_bufs = geo_bufs.to_vec();
+        ex_bufs.extend([(5, &p.temp, None), (6, &p.power, None)]);
+        let bg_exchange = exchange.bind(ctx, 0, &ex_bufs);
+
+        let nb_start = alloc.zeroed("neighbour offsets", (n + 1) * 4, true)?;
+        let scan = Scan::new(ctx, alloc, &nb_start, n + 1)?;
+        let mut plan = Plan::new(max_per_dim);
+        let bg_geo_count = count.bind(ctx, 0, &geo_bufs);
+        let bg_count = count.bind(ctx, 1, &[(0, &nb_start, None)]);
+        plan.dispatch(
+            "heat_setup",
+            &count,
+            &[(&bg_geo_count, &[]), (&bg_count, &[])],
+            n + 1,
+        );
+        scan.record(&mut plan);
+        plan.submit(ctx, None)?;
+        let start: Vec<u32> = read(ctx, &nb_start, n as usize + 1)?;
+        let pairs = start[n as usize] as u64;
+
+        if !precomputed {
+            return Ok(Heat {
+                exchange,
+                precomputed: None,
+                bg_exchange,
+                n,
+                pairs,
+                csr: None,
+            });
+        }
+        let nb_index = alloc.zeroed("neighbour index", pairs * 4, true)?;
+        let nb_g = alloc.zeroed("pair conductances", pairs * 4, true)?;
+        let build = Pipe::new(
+            ctx,
+            &m,
+            "build",
+            &[&geometry, &[(0, ReadWrite), (1, ReadWrite), (2, ReadWrite)]],
+        );
+        let csr_bufs = [(0, &nb_start, None), (1, &nb_index, None), (2, &nb_g, None)];
+        let bg_geo_build = build.bind(ctx, 0, &geo_bufs);
+        let bg_build = build.bind(ctx, 1, &csr_bufs);
+        let mut plan = Plan::new(max_per_dim);
+        plan.dispatch(
+            "heat_setup",
+            &build,
+            &[(&bg_geo_build, &[]), (&bg_build, &[])],
+            n,
+        );
+        plan.submit(ctx, None)?;
+        let pre = Pipe::new(
+            ctx,
+            &m,
+            "exchange_precomputed",
+            &[
+                &[(0, Uniform), (5, Read), (6, ReadWrite)],
+                &[(0, ReadWrite), (1, ReadWrite), (2, ReadWrite)],
+            ],
+        );
+        let bg_pre0 = pre.bind(
+            ctx,
+            0,
+            &[(0, g, None), (5, &p.temp, None), (6, &p.power, None)],
+        );
+        let bg_pre1 = pre.bind(ctx, 1, &csr_bufs);
+        Ok(Heat {
+            exchange,
+            precomputed: Some((pre, bg_pre0, bg_pre1)),
+            bg_exchange,
+            n,
+            pairs,
+            csr: Some((nb_start, nb_index, nb_g)),
+        })
+    }
+
+    /// `P_i` of eq 11 into `power` (overwritten).
+    pub fn record(&self, plan: &mut Plan) {
+        match &self.precomputed {
+            Some((pre, bg0, bg1)) => {
+                plan.dispatch("heat_exchange", pre, &[(bg0, &[]), (bg1, &[])], self.n)
+            }
+            None => plan.dispatch(
+                "heat_exchange",
+                &self.exchange,
+                &[(&self.bg_exchange, &[])],
+                self.n,
+            ),
+        }
+    }
+}

@@ -1,0 +1,87 @@
+//! The parameter and record structs the shaders read, `#[repr(C)]` with explicit padding and
+//! mirrored field by field in WGSL (`shaders/common.wgsl` and the pass files);
+//! `tests/shaders.rs` checks sizes and offsets against naga's layout.
+
+use bytemuck::{Pod, Zeroable};
+
+/// Scene-wide constants (WGSL `Globals`, `common.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct Globals {
+    pub n: u32,
+    pub n_pad: u32,
+    pub cells: u32,
+    pub kernel: u32,
+    pub dims_x: u32,
+    pub dims_y: u32,
+    pub dims_z: u32,
+    pub mean: u32,
+    pub inv_cell: f32,
+    pub eta_over_h: f32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+}
+
+/// One dispatch of a step (WGSL `Step`, `common.wgsl`), bound with a dynamic offset.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct Step {
+    pub dt: f32,
+    pub value: f32,
+    pub value_lo: f32,
+    pub coef: f32,
+    pub t_abs: f32,
+    pub first: u32,
+    pub count: u32,
+    pub kind: u32,
+}
+
+/// `Step::kind` values.
+pub mod kind {
+    pub const FLUX: u32 = 0;
+    pub const CONVECTION: u32 = 1;
+    pub const RADIATION: u32 = 2;
+    pub const SOURCE: u32 = 3;
+    pub const PRESCRIBED: u32 = 4;
+}
+
+/// One stage of the bitonic network (WGSL `SortStage`, `cell_sort.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct SortStage {
+    pub k: u32,
+    pub j: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+}
+
+/// One particle of a boundary condition's set (WGSL `Entry`, `boundary.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct Entry {
+    pub particle: u32,
+    pub holder: u32,
+    pub area: f32,
+    pub _pad: u32,
+}
+
+/// One level of the prefix sum (WGSL `ScanLevel`, `scan.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct ScanLevel {
+    pub n: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+/// An f64 as two f32 whose sum carries about 48 significant bits (`common.wgsl` two-float).
+pub fn split(x: f64) -> [f32; 2] {
+    let hi = x as f32;
+    [hi, (x - hi as f64) as f32]
+}
+
+/// The f64 value of a two-float.
+pub fn join(v: [f32; 2]) -> f64 {
+    v[0] as f64 + v[1] as f64
+}
