@@ -24,7 +24,9 @@ struct Globals {
     // 1 / cell side; positions are stored relative to the grid origin.
     inv_cell: f32,
     eta_over_h: f32,
-    _pad0: u32,
+    // Always 1.0: multiplying by a value the compiler cannot see keeps it from
+    // reassociating the two-float sums below (which would cancel their error terms to 0).
+    one: f32,
     _pad1: u32,
 }
 
@@ -130,17 +132,23 @@ fn kernel_f(r: f32, h: f32) -> f32 {
 
 // Two-float arithmetic (hi + lo, about 48 significant bits): temperatures and energy
 // accumulators keep increments far below an f32 ulp, so the flux bar gains q A t to ~1e-7
-// instead of losing them to rounding. Knuth's TwoSum uses additions only (no contraction).
+// instead of losing them to rounding. Knuth's TwoSum uses additions only (no contraction);
+// every intermediate goes through `* globals.one` so that a shader compiler allowed to
+// reassociate (Mesa's is, for SPIR-V without NoContraction) cannot fold e = b - ((a + b) - a)
+// to 0: measured on lavapipe, the plain form lost every lo part.
 fn two_sum(a: f32, b: f32) -> vec2<f32> {
-    let s = a + b;
-    let bb = s - a;
-    let e = (a - (s - bb)) + (b - bb);
+    let one = globals.one;
+    let s = (a + b) * one;
+    let bb = (s - a) * one;
+    let av = (s - bb) * one;
+    let e = ((a - av) * one) + ((b - bb) * one);
     return vec2<f32>(s, e);
 }
 
 fn quick_two_sum(a: f32, b: f32) -> vec2<f32> {
-    let s = a + b;
-    let e = b - (s - a);
+    let one = globals.one;
+    let s = (a + b) * one;
+    let e = (b - ((s - a) * one)) * one;
     return vec2<f32>(s, e);
 }
 

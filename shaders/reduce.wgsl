@@ -45,7 +45,7 @@ fn energy(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
     if (i < globals.n) {
         let mc = mat[i].x * mat[i].y;
         let t = temp[i];
-        let hi = mc * t.x;
+        let hi = (mc * t.x) * globals.one;
         let lo = fma(mc, t.x, -hi) + mc * t.y;
         v = vec4<f32>(quick_two_sum(hi, lo), 0.0, 0.0);
     }

@@ -13,6 +13,7 @@ use crate::gpu::{GpuBackend, GpuContext, GpuOptions};
 use crate::physics::heat::HeatParams;
 use crate::scene::{BoundaryKind, ValidScene};
 use crate::schedule::Schedule;
+use crate::setup::{Setup, State};
 
 /// f32 unit round-off.
 pub const EPS32: f64 = f32::EPSILON as f64 * 0.5;
@@ -91,17 +92,19 @@ fn row(field: String, diff: f64, scale: f64, tolerance: f64, what: &str) -> Row 
 /// Relative error f32 positions put into a pair's r^2: coordinates are stored relative to
 /// the grid origin, so each carries up to `EPS32 * extent` absolute error, and
 /// `r^2 = |x_i - x_j|^2` over the smallest spacing magnifies that by `2 extent / dx`.
-pub fn position_error(scene: &ValidScene) -> f64 {
+pub fn position_error(state: &State) -> f64 {
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    let mut dx = f64::INFINITY;
-    for b in &scene.blocks {
+    for p in &state.position {
         for a in 0..3 {
-            lo[a] = lo[a].min(b.origin[a]);
-            hi[a] = hi[a].max(b.origin[a] + b.counts[a] as f64 * b.dx);
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
         }
-        dx = dx.min(b.dx);
     }
+    let dx = state.spacing.iter().cloned().fold(f64::INFINITY, f64::min);
     let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0, f64::max);
+    if state.is_empty() || extent <= 0.0 {
+        return 0.0;
+    }
     2.0 * EPS32 * extent / dx
 }
 
@@ -109,8 +112,8 @@ pub fn position_error(scene: &ValidScene) -> f64 {
 /// pair conductance in f32 carries the position error above (through r^2 and F(r), at most
 /// twice) plus about 20 rounded operations (kernel, mean, volumes: 32 EPS32 with margin),
 /// and the f32 sum over up to ~100 neighbours adds 100 EPS32 of the summed magnitudes.
-pub fn power_tolerance(scene: &ValidScene) -> f64 {
-    4.0 * position_error(scene) + 132.0 * EPS32
+pub fn power_tolerance(state: &State) -> f64 {
+    4.0 * position_error(state) + 132.0 * EPS32
 }
 
 /// Compare the backends on `scene` over `steps` steps.
@@ -120,7 +123,17 @@ pub fn check(
     ctx: &GpuContext,
     opts: &GpuOptions,
 ) -> Result<Report> {
-    let setup = crate::setup::build(scene)?;
+    check_setup(scene, crate::setup::build(scene)?, steps, ctx, opts)
+}
+
+/// Compare the backends on a given set of particles (e.g. a disordered cloud) of `scene`.
+pub fn check_setup(
+    scene: &ValidScene,
+    setup: Setup,
+    steps: u64,
+    ctx: &GpuContext,
+    opts: &GpuOptions,
+) -> Result<Report> {
     let schedule = Schedule::build(scene);
     let mut cpu = CpuBackend::new(scene, setup.clone(), &schedule);
     let mut gpu = GpuBackend::new(ctx, scene, &setup, &schedule, opts)?;
@@ -160,7 +173,7 @@ pub fn check(
         "heat exchange power (eq 11)".into(),
         max_abs_diff(&p_cpu, &p_gpu),
         terms,
-        power_tolerance(scene),
+        power_tolerance(&setup.state),
         "max_i sum_j |g_ij (T_j - T_i)|",
     ));
 
@@ -243,9 +256,9 @@ pub fn check(
     rows.push(row(
         format!("temperature after {steps} steps"),
         max_abs_diff(&tc, &tg),
-        max_abs(&change).max(f64::MIN_POSITIVE),
-        4.0 * power_tolerance(scene),
-        "max |T(N) - T(0)| (CPU)",
+        max_abs(&change).max(EPS32 * max_abs(&tc)),
+        4.0 * power_tolerance(&setup.state),
+        "max(|T(N) - T(0)|, EPS32 |T|) (CPU)",
     ));
 
     // The heat exchange again, on the evolved (no longer uniform) temperatures: the CPU's,
@@ -266,7 +279,7 @@ pub fn check(
         format!("heat exchange power at step {steps}"),
         max_abs_diff(&p_cpu, &p_gpu),
         pair_term_scale(&cpu, &params),
-        power_tolerance(scene),
+        power_tolerance(&setup.state),
         "max_i sum_j |g_ij (T_j - T_i)|",
     ));
 
@@ -302,7 +315,7 @@ pub fn check(
         "boundary energy in".into(),
         (in_g - in_c).abs(),
         scale,
-        4.0 * power_tolerance(scene),
+        4.0 * power_tolerance(&setup.state),
         "energy moved (CPU)",
     ));
     Ok(Report {

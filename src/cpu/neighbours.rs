@@ -86,19 +86,7 @@ impl CellList {
             .par_iter()
             .map(|&p| grid.index(grid.coord(p)))
             .collect();
-        let mut cell_start = vec![0u32; grid.cells() + 1];
-        for &c in &cell_of {
-            cell_start[c as usize + 1] += 1;
-        }
-        for c in 0..grid.cells() {
-            cell_start[c + 1] += cell_start[c];
-        }
-        let mut fill = cell_start.clone();
-        let mut sorted = vec![0u32; position.len()];
-        for (i, &c) in cell_of.iter().enumerate() {
-            sorted[fill[c as usize] as usize] = i as u32;
-            fill[c as usize] += 1;
-        }
+        let (cell_start, sorted) = counting_sort(&cell_of, grid.cells());
         CellList {
             grid,
             cell_of,
@@ -106,6 +94,26 @@ impl CellList {
             sorted,
         }
     }
+}
+
+/// Stable counting sort of particles by cell index: count, exclusive prefix sum, scatter.
+/// Returns `(cell_start, sorted)`; `sorted` lists each cell's particles in ascending index.
+/// The GPU's `cell_sort` must give exactly this order for the same cell indices.
+pub fn counting_sort(cell_of: &[u32], cells: usize) -> (Vec<u32>, Vec<u32>) {
+    let mut cell_start = vec![0u32; cells + 1];
+    for &c in cell_of {
+        cell_start[c as usize + 1] += 1;
+    }
+    for c in 0..cells {
+        cell_start[c + 1] += cell_start[c];
+    }
+    let mut fill = cell_start.clone();
+    let mut sorted = vec![0u32; cell_of.len()];
+    for (i, &c) in cell_of.iter().enumerate() {
+        sorted[fill[c as usize] as usize] = i as u32;
+        fill[c as usize] += 1;
+    }
+    (cell_start, sorted)
 }
 
 /// Compressed neighbour lists: `index[start[i]..start[i + 1]]` are the particles within the

@@ -99,6 +99,9 @@ pub struct Particles {
     pub keys: wgpu::Buffer,
 }
 
+/// The precomputed CSR read back: `(start, neighbour, conductance)`, cell order.
+pub type ConductanceTable = (Vec<u32>, Vec<u32>, Vec<f32>);
+
 #[derive(Clone, Debug, Default)]
 pub struct GpuOptions {
     /// Time every dispatch with timestamp queries (`calor run --profile`).
@@ -194,6 +197,7 @@ impl<'a> GpuBackend<'a> {
             mean: mean_code(scene.conductivity_mean),
             inv_cell: (1.0 / grid.cell) as f32,
             eta_over_h: scene.eta_over_h as f32,
+            one: 1.0,
             ..Default::default()
         };
         // Fail early, with sizes, when the conductance table cannot fit.
@@ -535,6 +539,19 @@ impl<'a> GpuBackend<'a> {
         Err(Error::Gpu(
             "the guard tripped but replaying the steps did not reproduce it".into(),
         ))
+    }
+
+    /// The precomputed form's CSR in cell order: `(start, neighbour, conductance)`.
+    pub fn conductance_table(&self) -> Result<Option<ConductanceTable>> {
+        let Some((start, index, g)) = &self.heat.csr else {
+            return Ok(None);
+        };
+        let m = self.heat.pairs as usize;
+        Ok(Some((
+            read(self.ctx, start, self.orig.len() + 1)?,
+            read(self.ctx, index, m)?,
+            read(self.ctx, g, m)?,
+        )))
     }
 
     /// Scene index of each cell-order particle (the sort's result).

@@ -18,7 +18,8 @@ pub struct Globals {
     pub mean: u32,
     pub inv_cell: f32,
     pub eta_over_h: f32,
-    pub _pad0: u32,
+    /// Always 1.0 (keeps the two-float sums from being reassociated, `common.wgsl`).
+    pub one: f32,
     pub _pad1: u32,
 }
 

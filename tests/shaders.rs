@@ -1,0 +1,123 @@
+//! Every shader parses and validates with naga, and every struct a shader reads from a
+//! uniform or storage buffer has the same size and member offsets in Rust and in naga's
+//! layout. No GPU needed.
+
+use std::mem::{offset_of, size_of};
+
+use calor::gpu::params::{Entry, Globals, ScanLevel, SortStage, Step};
+
+fn parse(name: &str, src: &str) -> naga::Module {
+    let module = naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::default(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
+    module
+}
+
+/// `(size, [(member, offset)])` of a Rust struct, by field name.
+macro_rules! rust_layout {
+    ($t:ty, $($f:ident),* $(,)?) => {
+        (
+            size_of::<$t>() as u32,
+            vec![$((stringify!($f).to_string(), offset_of!($t, $f) as u32)),*],
+        )
+    };
+}
+
+/// `(size, [(member, offset)])`.
+type Layout = (u32, Vec<(String, u32)>);
+
+fn rust_structs() -> Vec<(&'static str, Layout)> {
+    vec![
+        (
+            "Globals",
+            rust_layout!(
+                Globals, n, n_pad, cells, kernel, dims_x, dims_y, dims_z, mean, inv_cell,
+                eta_over_h, one, _pad1
+            ),
+        ),
+        (
+            "Step",
+            rust_layout!(Step, dt, value, value_lo, coef, t_abs, first, count, kind),
+        ),
+        ("SortStage", rust_layout!(SortStage, k, j, _pad0, _pad1)),
+        ("Entry", rust_layout!(Entry, particle, holder, area, _pad)),
+        ("ScanLevel", rust_layout!(ScanLevel, n, _pad0, _pad1, _pad2)),
+    ]
+}
+
+/// The struct (if any) a buffer binding of this type is made of.
+fn struct_of(
+    module: &naga::Module,
+    ty: naga::Handle<naga::Type>,
+) -> Option<naga::Handle<naga::Type>> {
+    match &module.types[ty].inner {
+        naga::TypeInner::Struct { .. } => Some(ty),
+        naga::TypeInner::Array { base, .. } => struct_of(module, *base),
+        _ => None,
+    }
+}
+
+#[test]
+fn every_shader_parses_and_validates() {
+    let sources = calor::gpu::shader_sources();
+    // The six particle passes, common.wgsl alone, and the scan.
+    assert_eq!(sources.len(), 8);
+    for (name, src) in &sources {
+        parse(name, src);
+    }
+    // Every file in shaders/ is one the backend compiles.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    for f in std::fs::read_dir(dir).unwrap() {
+        let f = f.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(
+            sources.iter().any(|(n, _)| *n == f),
+            "shaders/{f} is not compiled by the backend"
+        );
+    }
+}
+
+#[test]
+fn buffer_structs_match_rust_layout() {
+    let rust = rust_structs();
+    let mut seen = std::collections::BTreeSet::new();
+    for (name, src) in calor::gpu::shader_sources() {
+        let module = parse(&name, &src);
+        for (_, var) in module.global_variables.iter() {
+            let bound = matches!(
+                var.space,
+                naga::AddressSpace::Uniform | naga::AddressSpace::Storage { .. }
+            );
+            if !bound {
+                continue;
+            }
+            let Some(ty) = struct_of(&module, var.ty) else {
+                continue;
+            };
+            let t = &module.types[ty];
+            let sname = t.name.clone().unwrap_or_default();
+            let naga::TypeInner::Struct { members, span } = &t.inner else {
+                unreachable!()
+            };
+            let (_, (size, fields)) = rust
+                .iter()
+                .find(|(n, _)| *n == sname)
+                .unwrap_or_else(|| panic!("{name}: struct {sname} has no Rust mirror in the test"));
+            assert_eq!(*span, *size, "{name}: size of {sname}");
+            let naga_fields: Vec<(String, u32)> = members
+                .iter()
+                .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                .collect();
+            assert_eq!(&naga_fields, fields, "{name}: members of {sname}");
+            seen.insert(sname);
+        }
+    }
+    // Every Rust record is bound by some shader (so none escapes the check).
+    for (n, _) in &rust {
+        assert!(seen.contains(*n), "{n} is bound by no shader");
+    }
+}
