@@ -538,3 +538,47 @@ seed = 3
     );
     assert!(((e1 - e0) / e0).abs() <= 1e-6);
 }
+
+#[test]
+fn guard_trips_at_the_cpus_step_and_keeps_the_last_good_state() {
+    let Some(ctx) = common::gpu() else { return };
+    // The Gaussian pulse at C_th = 0.5, past forward Euler's limit (~0.33): the shortest
+    // modes grow every step and leave the maximum-principle bounds after a few (mid-chunk,
+    // so the GPU's step-by-step replay is what finds the step).
+    let scene = calor::load_scene(
+        "gaussian",
+        &[
+            "time.c_th=0.5".to_string(),
+            "time.end=0.05".to_string(),
+            "blocks.0.dx=0.08".to_string(),
+        ],
+    )
+    .unwrap();
+    let s = setup::build(&scene).unwrap();
+    let schedule = Schedule::build(&scene);
+    let dir = tempfile::tempdir().unwrap();
+    let opts = |sub: &str| RunOptions {
+        out_dir: dir.path().join(sub),
+        progress: false,
+    };
+    let step_of = |e: calor::Error| match e {
+        calor::Error::Unstable { step, .. } => step,
+        other => panic!("expected an instability, got {other}"),
+    };
+    let mut cpu = CpuBackend::new(&scene, s.clone(), &schedule);
+    let cpu_step = step_of(calor::driver::run(&scene, &s, &mut cpu, &opts("cpu")).unwrap_err());
+    let mut gpu = gpu_of(ctx, &scene, &s);
+    let gpu_step = step_of(calor::driver::run(&scene, &s, &mut gpu, &opts("gpu")).unwrap_err());
+    // The growth is exponential, so f32 against f64 crosses the bound at the same step, or
+    // one off when a value lands within round-off of it.
+    assert!(cpu_step > 1 && cpu_step < 200, "cpu step {cpu_step}");
+    assert!(
+        cpu_step.abs_diff(gpu_step) <= 1,
+        "cpu {cpu_step}, gpu {gpu_step}"
+    );
+    // The GPU kept the last good state: every temperature within the guard's bounds.
+    let bounds =
+        calor::driver::max_principle_bounds(&scene, &s.state.temperature, gpu.epsilon()).unwrap();
+    let t = gpu.temperatures().unwrap();
+    assert!(t.iter().all(|&x| x >= bounds.0 && x <= bounds.1));
+}
