@@ -63,22 +63,32 @@ fn bitonic(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     }
 }
 
-// cells[c] = (first, one past last) sorted position of cell c; empty cells stay (0, 0)
-// from the clear before. Each entry is written by exactly one thread.
+// First sorted position whose cell is >= c (keys are sorted, padding sorts last).
+fn lower_bound(c: u32) -> u32 {
+    var lo = 0u;
+    var hi = globals.n;
+    while (lo < hi) {
+        let mid = (lo + hi) / 2u;
+        if (keys[mid].x < c) {
+            lo = mid + 1u;
+        } else {
+            hi = mid;
+        }
+    }
+    return lo;
+}
+
+// cells[c] = (first, one past last) sorted position of cell c, by binary search, one thread
+// per cell: empty cells get (s, s) at the right place, so consecutive cells' particles
+// form one contiguous range (CellList::cell_start, exactly).
 @compute @workgroup_size(WG)
 fn cell_ranges(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                @builtin(local_invocation_index) lid: u32) {
-    let s = thread_index(wid, nwg, lid);
-    if (s >= globals.n) {
+    let c = thread_index(wid, nwg, lid);
+    if (c >= globals.cells) {
         return;
     }
-    let c = keys[s].x;
-    if (s == 0u || keys[s - 1u].x != c) {
-        cells[c].x = s;
-    }
-    if (s == globals.n - 1u || keys[s + 1u].x != c) {
-        cells[c].y = s + 1u;
-    }
+    cells[c] = vec2<u32>(lower_bound(c), lower_bound(c + 1u));
 }
 
 // Gather positions and material constants into cell order; orig maps back to scene order.

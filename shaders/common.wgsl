@@ -71,15 +71,20 @@ fn cell_index(c: vec3<u32>) -> u32 {
     return c.x + globals.dims_x * (c.y + globals.dims_y * c.z);
 }
 
-// The q-th (0..27) cell around cell c, or 0xffffffff outside the grid.
-fn neighbour_cell(c: vec3<u32>, q: u32) -> u32 {
-    let o = vec3<i32>(i32(q % 3u) - 1, i32((q / 3u) % 3u) - 1, i32(q / 9u) - 1);
-    let m = vec3<i32>(c) + o;
-    let dims = vec3<i32>(i32(globals.dims_x), i32(globals.dims_y), i32(globals.dims_z));
-    if (any(m < vec3<i32>(0)) || any(m >= dims)) {
-        return 0xffffffffu;
+// Row q (0..9) of the 27 cells around cell c: the cells (x - 1 ..= x + 1, y + dy, z + dz)
+// clipped to the grid, as (first, last) cell index, or 0xffffffff outside the grid. A row's
+// cells are consecutive in the sort, so its particles are one contiguous range
+// cells[first].x .. cells[last].y, visited in the same order as cell by cell.
+fn neighbour_row(c: vec3<u32>, q: u32) -> vec2<u32> {
+    let y = i32(c.y) + i32(q % 3u) - 1;
+    let z = i32(c.z) + i32(q / 3u) - 1;
+    if (y < 0 || z < 0 || y >= i32(globals.dims_y) || z >= i32(globals.dims_z)) {
+        return vec2<u32>(0xffffffffu);
     }
-    return cell_index(vec3<u32>(m));
+    let x0 = max(i32(c.x) - 1, 0);
+    let x1 = min(i32(c.x) + 1, i32(globals.dims_x) - 1);
+    let base = globals.dims_x * (u32(y) + globals.dims_y * u32(z));
+    return vec2<u32>(base + u32(x0), base + u32(x1));
 }
 
 // physics::kernel::pair_h: the pair's smoothing length, the mean.

@@ -17,12 +17,12 @@ fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     let pi = pos[i];
     var sum = mat[i].x * kernel_w(0.0, pi.w);
     let c = cell_coord(pi.xyz);
-    for (var q = 0u; q < 27u; q++) {
-        let cell = neighbour_cell(c, q);
-        if (cell == 0xffffffffu) {
+    for (var q = 0u; q < 9u; q++) {
+        let row = neighbour_row(c, q);
+        if (row.x == 0xffffffffu) {
             continue;
         }
-        let range = cells[cell];
+        let range = vec2<u32>(cells[row.x].x, cells[row.y].y);
         for (var j = range.x; j < range.y; j++) {
             if (j == i) {
                 continue;

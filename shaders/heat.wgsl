@@ -26,41 +26,30 @@ fn mean_k(ka: f32, kb: f32) -> f32 {
     return ka + kb;
 }
 
-// (r^2, (2 h_ij)^2) of the pair, operands in scene-index order.
-fn pair_geometry(lo: u32, hi: u32) -> vec2<f32> {
-    let a = pos[lo];
-    let b = pos[hi];
+// r^2 of the pair if it is within the pair support 2 h_ij, else -1 (the neighbour test of
+// cpu::neighbours). Symmetric to the bit: (a - b)^2 == (b - a)^2 and pair_h commutes, so
+// the cheap test needs no scene-index ordering and rejects most of the 27 cells' candidates.
+fn pair_r2(a: vec4<f32>, b: vec4<f32>) -> f32 {
     let d = a.xyz - b.xyz;
+    let r2 = d.x * d.x + d.y * d.y + d.z * d.z;
     let h = pair_h(a.w, b.w);
-    return vec2<f32>(d.x * d.x + d.y * d.y + d.z * d.z, 4.0 * h * h);
+    return select(-1.0, r2, r2 < 4.0 * h * h);
 }
 
-// physics::heat::pair_conductance with lo the side of lower scene index; 0 outside the
-// pair's support (the neighbour test of cpu::neighbours).
-fn conductance(i: u32, j: u32) -> f32 {
+// physics::heat::pair_conductance for a pair within the support (r2 from pair_r2), with
+// every operand ordered by scene index: lo is the side of lower scene index.
+fn conductance(i: u32, j: u32, r2: f32) -> f32 {
     let first = orig[i] < orig[j];
     let lo = select(j, i, first);
     let hi = select(i, j, first);
-    let rs = pair_geometry(lo, hi);
-    if (rs.x >= rs.y) {
-        return 0.0;
-    }
-    let a = pos[lo];
-    let b = pos[hi];
     let ma = mat[lo];
     let mb = mat[hi];
-    let h = pair_h(a.w, b.w);
+    let h = pair_h(pos[lo].w, pos[hi].w);
     let eta2 = globals.eta_over_h * globals.eta_over_h * h * h;
-    let f = kernel_f(sqrt(rs.x), h);
+    let f = kernel_f(sqrt(r2), h);
     let k = mean_k(ma.z, mb.z);
     // m_i m_j / (rho_i rho_j) = V_i V_j
-    return -((ma.x / ma.w) * (mb.x / mb.w)) * k * rs.x * f / (rs.x + eta2);
-}
-
-fn in_support(i: u32, j: u32) -> bool {
-    let first = orig[i] < orig[j];
-    let rs = pair_geometry(select(j, i, first), select(i, j, first));
-    return rs.x < rs.y;
+    return -((ma.x / ma.w) * (mb.x / mb.w)) * k * r2 * f / (r2 + eta2);
 }
 
 // T_j - T_i from the two-float temperatures.
@@ -78,17 +67,19 @@ fn exchange(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
     if (i >= globals.n) {
         return;
     }
-    let c = cell_coord(pos[i].xyz);
+    let pi = pos[i];
+    let c = cell_coord(pi.xyz);
     var sum = 0.0;
-    for (var q = 0u; q < 27u; q++) {
-        let cell = neighbour_cell(c, q);
-        if (cell == 0xffffffffu) {
+    for (var q = 0u; q < 9u; q++) {
+        let row = neighbour_row(c, q);
+        if (row.x == 0xffffffffu) {
             continue;
         }
-        let range = cells[cell];
+        let range = vec2<u32>(cells[row.x].x, cells[row.y].y);
         for (var j = range.x; j < range.y; j++) {
-            if (j != i && in_support(i, j)) {
-                sum += conductance(i, j) * temp_diff(i, j);
+            let r2 = pair_r2(pi, pos[j]);
+            if (j != i && r2 >= 0.0) {
+                sum += conductance(i, j, r2) * temp_diff(i, j);
             }
         }
     }
@@ -108,16 +99,17 @@ fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
         nb_start[i] = 0u;
         return;
     }
-    let c = cell_coord(pos[i].xyz);
+    let pi = pos[i];
+    let c = cell_coord(pi.xyz);
     var k = 0u;
-    for (var q = 0u; q < 27u; q++) {
-        let cell = neighbour_cell(c, q);
-        if (cell == 0xffffffffu) {
+    for (var q = 0u; q < 9u; q++) {
+        let row = neighbour_row(c, q);
+        if (row.x == 0xffffffffu) {
             continue;
         }
-        let range = cells[cell];
+        let range = vec2<u32>(cells[row.x].x, cells[row.y].y);
         for (var j = range.x; j < range.y; j++) {
-            if (j != i && in_support(i, j)) {
+            if (j != i && pair_r2(pi, pos[j]) >= 0.0) {
                 k++;
             }
         }
@@ -134,18 +126,22 @@ fn build(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
     if (i >= globals.n) {
         return;
     }
-    let c = cell_coord(pos[i].xyz);
+    let pi = pos[i];
+    let c = cell_coord(pi.xyz);
     var k = nb_start[i];
-    for (var q = 0u; q < 27u; q++) {
-        let cell = neighbour_cell(c, q);
-        if (cell == 0xffffffffu) {
+    // Never past the row count (defensive: count and build use the same test).
+    let end = nb_start[i + 1u];
+    for (var q = 0u; q < 9u; q++) {
+        let row = neighbour_row(c, q);
+        if (row.x == 0xffffffffu) {
             continue;
         }
-        let range = cells[cell];
+        let range = vec2<u32>(cells[row.x].x, cells[row.y].y);
         for (var j = range.x; j < range.y; j++) {
-            if (j != i && in_support(i, j)) {
+            let r2 = pair_r2(pi, pos[j]);
+            if (j != i && r2 >= 0.0 && k < end) {
                 nb_index[k] = j;
-                nb_g[k] = conductance(i, j);
+                nb_g[k] = conductance(i, j, r2);
                 k++;
             }
         }

@@ -146,12 +146,8 @@ fn sort_matches_cpu_counting_sort_exactly() {
         let table = gpu.cell_table().unwrap();
         let mut empty = 0;
         for c in 0..g.cells as usize {
-            if start[c + 1] > start[c] {
-                assert_eq!(table[c], [start[c], start[c + 1]], "n = {n}: cell {c}");
-            } else {
-                assert_eq!(table[c], [0, 0], "n = {n}: empty cell {c}");
-                empty += 1;
-            }
+            assert_eq!(table[c], [start[c], start[c + 1]], "n = {n}: cell {c}");
+            empty += (start[c + 1] == start[c]) as usize;
         }
         if n >= 255 {
             assert!(empty > 0, "n = {n}: the cloud should have empty cells");

@@ -57,7 +57,7 @@ pub struct CellSort {
     stride: u64,
     n: u64,
     n_pad: u64,
-    cells: wgpu::Buffer,
+    cells: u64,
 }
 
 impl CellSort {
@@ -199,7 +199,7 @@ impl CellSort {
             stride,
             n: p.n as u64,
             n_pad: p.n_pad,
-            cells: p.cells.clone(),
+            cells: p.cells_count,
         })
     }
 
@@ -215,8 +215,12 @@ impl CellSort {
                 self.n_pad / 2,
             );
         }
-        plan.clear(&self.cells);
-        plan.dispatch("cell_sort", &self.ranges, &[(&self.bg_ranges, &[])], self.n);
+        plan.dispatch(
+            "cell_sort",
+            &self.ranges,
+            &[(&self.bg_ranges, &[])],
+            self.cells,
+        );
         plan.dispatch(
             "cell_sort",
             &self.geometry,

@@ -95,6 +95,7 @@ pub struct Particles {
     pub orig: wgpu::Buffer,
     /// `(start, end)` per cell.
     pub cells: wgpu::Buffer,
+    pub cells_count: u64,
     /// The sorted `(cell, scene index)` keys.
     pub keys: wgpu::Buffer,
 }
@@ -249,6 +250,7 @@ impl<'a> GpuBackend<'a> {
             held: alloc.zeroed("held", nb * 4, true)?,
             orig: alloc.zeroed("order", nb * 4, true)?,
             cells: alloc.zeroed("cell table", cells as u64 * 8, true)?,
+            cells_count: cells as u64,
             keys: alloc.zeroed("sort keys", n_pad * 8, true)?,
         };
 
