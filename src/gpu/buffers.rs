@@ -140,8 +140,8 @@ pub fn wait(ctx: &GpuContext) -> Result<()> {
             submission_index: None,
             timeout: None,
         })
-        .map(|_| ())
-        .map_err(|e| Error::Gpu(format!("device lost or timed out: {e}")))
+        .map_err(|e| Error::Gpu(format!("device lost or timed out: {e}")))?;
+    ctx.check_error()
 }
 
 /// How a binding is declared in a bind-group layout.

@@ -50,6 +50,9 @@ pub struct GpuContext {
     pub report: AdapterReport,
     /// `TIMESTAMP_QUERY` was available and is enabled.
     pub timestamps: bool,
+    /// The first device error wgpu reported (out of memory, validation), instead of its
+    /// default panic; `check_error` turns it into `Error::Gpu`.
+    errors: std::sync::Arc<std::sync::Mutex<Option<String>>>,
 }
 
 fn instance() -> wgpu::Instance {
@@ -117,7 +120,15 @@ impl GpuContext {
             trace: wgpu::Trace::Off,
         }))
         .map_err(|e| Error::Gpu(format!("cannot open a device on {}: {e}", report.name)))?;
+        let errors = std::sync::Arc::new(std::sync::Mutex::new(None::<String>));
+        let slot = errors.clone();
+        device.on_uncaptured_error(std::sync::Arc::new(move |e: wgpu::Error| {
+            if let Ok(mut s) = slot.lock() {
+                s.get_or_insert_with(|| e.to_string());
+            }
+        }));
         Ok(GpuContext {
+            errors,
             instance,
             adapter,
             device,
@@ -125,6 +136,15 @@ impl GpuContext {
             report,
             timestamps,
         })
+    }
+
+    /// `Err` with wgpu's message if the device reported an error since the last check.
+    pub fn check_error(&self) -> Result<()> {
+        let taken = self.errors.lock().ok().and_then(|mut s| s.take());
+        match taken {
+            Some(e) => Err(Error::Gpu(format!("{}: {e}", self.report.name))),
+            None => Ok(()),
+        }
     }
 
     pub fn limits(&self) -> wgpu::Limits {

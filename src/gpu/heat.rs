@@ -3,7 +3,7 @@
 //! conductances built once on the GPU, then a sparse matrix-vector product per step).
 //! CPU twin: `cpu::heat`.
 
-use super::buffers::{read, Alloc, Bind, Pipe, Plan};
+use super::buffers::{read, Alloc, Bind, Pipe, Plan, Profiler};
 use super::scan::Scan;
 use super::{GpuContext, Particles};
 use crate::error::Result;
@@ -28,6 +28,7 @@ impl Heat {
         p: &Particles,
         precomputed: bool,
         max_per_dim: u32,
+        mut profiler: Option<&mut Profiler>,
     ) -> Result<Heat> {
         let m = super::buffers::module(ctx, "heat.wgsl", &super::source("heat"))?;
         use Bind::*;
@@ -61,7 +62,7 @@ impl Heat {
             n + 1,
         );
         scan.record(&mut plan);
-        plan.submit(ctx, None)?;
+        plan.submit(ctx, profiler.as_deref_mut())?;
         let start: Vec<u32> = read(ctx, &nb_start, n as usize + 1)?;
         let pairs = start[n as usize] as u64;
 
@@ -93,7 +94,7 @@ impl Heat {
             &[(&bg_geo_build, &[]), (&bg_build, &[])],
             n,
         );
-        plan.submit(ctx, None)?;
+        plan.submit(ctx, profiler)?;
         let pre = Pipe::new(
             ctx,
             &m,

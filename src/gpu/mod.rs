@@ -254,20 +254,32 @@ impl<'a> GpuBackend<'a> {
             keys: alloc.zeroed("sort keys", n_pad * 8, true)?,
         };
 
-        // Setup passes, in the schedule's order.
+        // Setup passes, in the schedule's order (profiled too).
+        let mut profiler = if opts.profile {
+            Profiler::new(ctx)
+        } else {
+            None
+        };
         let sort = cell_sort::CellSort::new(ctx, &mut alloc, &p, &inputs)?;
         let mut plan = Plan::new(max_per_dim);
         sort.record(&mut plan);
-        plan.submit(ctx, None)?;
+        plan.submit(ctx, profiler.as_mut())?;
         drop(inputs);
         let orig: Vec<u32> = read(ctx, &p.orig, n)?;
         if scene.density == DensityMode::Summation {
             let d = density::Density::new(ctx, &mut alloc, &p)?;
             let mut plan = Plan::new(max_per_dim);
             d.record(&mut plan);
-            plan.submit(ctx, None)?;
+            plan.submit(ctx, profiler.as_mut())?;
         }
-        let heat = heat::Heat::new(ctx, &mut alloc, &p, schedule.precomputed, max_per_dim)?;
+        let heat = heat::Heat::new(
+            ctx,
+            &mut alloc,
+            &p,
+            schedule.precomputed,
+            max_per_dim,
+            profiler.as_mut(),
+        )?;
 
         // Boundary entries, in each set's order; power conditions skip held particles.
         let mut sorted_of = vec![0u32; n];
@@ -303,11 +315,7 @@ impl<'a> GpuBackend<'a> {
         let reduce = reduce::Reduce::new(ctx, &mut alloc, &p)?;
         let temp_backup = alloc.zeroed("temperature backup", nb * 8, true)?;
         let acc_backup = alloc.zeroed("boundary energy backup", entries.len() as u64 * 8, true)?;
-        let profiler = if opts.profile {
-            Profiler::new(ctx)
-        } else {
-            None
-        };
+        ctx.check_error()?;
         Ok(GpuBackend {
             ctx,
             p,
