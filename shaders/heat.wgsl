@@ -36,20 +36,35 @@ fn pair_r2(a: vec4<f32>, b: vec4<f32>) -> f32 {
     return select(-1.0, r2, r2 < 4.0 * h * h);
 }
 
+// One side of a pair (physics::heat::PairSide): scene index, V = m / rho, k, h.
+struct Side {
+    index: u32,
+    volume: f32,
+    k: f32,
+    h: f32,
+}
+
+fn side(i: u32) -> Side {
+    let m = mat[i];
+    return Side(orig[i], m.x / m.w, m.z, pos[i].w);
+}
+
 // physics::heat::pair_conductance for a pair within the support (r2 from pair_r2), with
-// every operand ordered by scene index: lo is the side of lower scene index.
-fn conductance(i: u32, j: u32, r2: f32) -> f32 {
-    let first = orig[i] < orig[j];
-    let lo = select(j, i, first);
-    let hi = select(i, j, first);
-    let ma = mat[lo];
-    let mb = mat[hi];
-    let h = pair_h(pos[lo].w, pos[hi].w);
+// every operand ordered by scene index (lo: the side of lower scene index), so (i, j) and
+// (j, i) give the same bits.
+fn conductance(a: Side, b: Side, r2: f32) -> f32 {
+    var lo = b;
+    var hi = a;
+    if (a.index < b.index) {
+        lo = a;
+        hi = b;
+    }
+    let h = pair_h(lo.h, hi.h);
     let eta2 = globals.eta_over_h * globals.eta_over_h * h * h;
     let f = kernel_f(sqrt(r2), h);
-    let k = mean_k(ma.z, mb.z);
+    let k = mean_k(lo.k, hi.k);
     // m_i m_j / (rho_i rho_j) = V_i V_j
-    return -((ma.x / ma.w) * (mb.x / mb.w)) * k * r2 * f / (r2 + eta2);
+    return -(lo.volume * hi.volume) * k * r2 * f / (r2 + eta2);
 }
 
 // T_j - T_i from the two-float temperatures.
@@ -68,6 +83,8 @@ fn exchange(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
         return;
     }
     let pi = pos[i];
+    let si = side(i);
+    let ti = temp[i];
     let c = cell_coord(pi.xyz);
     var sum = 0.0;
     for (var q = 0u; q < 9u; q++) {
@@ -79,7 +96,8 @@ fn exchange(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
         for (var j = range.x; j < range.y; j++) {
             let r2 = pair_r2(pi, pos[j]);
             if (j != i && r2 >= 0.0) {
-                sum += conductance(i, j, r2) * temp_diff(i, j);
+                let tj = temp[j];
+                sum += conductance(si, side(j), r2) * ((tj.x - ti.x) + (tj.y - ti.y));
             }
         }
     }
@@ -127,6 +145,7 @@ fn build(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
         return;
     }
     let pi = pos[i];
+    let si = side(i);
     let c = cell_coord(pi.xyz);
     var k = nb_start[i];
     // Never past the row count (defensive: count and build use the same test).
@@ -141,7 +160,7 @@ fn build(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
             let r2 = pair_r2(pi, pos[j]);
             if (j != i && r2 >= 0.0 && k < end) {
                 nb_index[k] = j;
-                nb_g[k] = conductance(i, j, r2);
+                nb_g[k] = conductance(si, side(j), r2);
                 k++;
             }
         }
