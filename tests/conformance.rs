@@ -486,7 +486,7 @@ fn a_scene_too_big_for_the_device_is_a_clear_error() {
 }
 
 #[test]
-#[ignore = "1e6 particles: about a minute on lavapipe"]
+#[ignore = "1e6 particles, on-the-fly form: about 2.5 minutes on lavapipe (2 cores)"]
 fn a_million_particles_on_lavapipe() {
     let Some(ctx) = common::gpu() else { return };
     let scene = load(
