@@ -1,0 +1,183 @@
+// heat exchange, PHYSICS.md eq 11 in gather form, one thread per particle:
+//   P_i = m_i c_i dT_i/dt = sum_j g_ij (T_j - T_i),
+//   g_ij = -V_i V_j K_ij r^2 F_ij / (r^2 + eta^2) >= 0   (physics::heat::pair_conductance).
+// g_ij is evaluated with the side of lower scene index first, so (i, j) and (j, i) get the
+// same bits and sum_i P_i vanishes up to summation round-off (energy is conserved).
+// CPU twin: cpu::heat (heat_exchange, Conductances, heat_exchange_precomputed).
+// Rust owner: src/gpu/heat.rs. Arrays are in cell order; orig maps to scene order.
+
+@group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> mat: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> cells: array<vec2<u32>>;
+@group(0) @binding(4) var<storage, read> orig: array<u32>;
+@group(0) @binding(5) var<storage, read> temp: array<vec2<f32>>;
+@group(0) @binding(6) var<storage, read_write> power: array<f32>;
+// The precomputed form's CSR: nb_start (counts, then their exclusive prefix sum), neighbour
+// index and conductance per entry.
+@group(1) @binding(0) var<storage, read_write> nb_start: array<u32>;
+@group(1) @binding(1) var<storage, read_write> nb_index: array<u32>;
+@group(1) @binding(2) var<storage, read_write> nb_g: array<f32>;
+
+// physics::kernel::ConductivityMean::pair, K_ij.
+fn mean_k(ka: f32, kb: f32) -> f32 {
+    if (globals.mean == 0u) {
+        return 4.0 * ka * kb / (ka + kb);
+    }
+    return ka + kb;
+}
+
+// r^2 of the pair if it is within the pair support 2 h_ij, else -1 (the neighbour test of
+// cpu::neighbours). Symmetric to the bit: (a - b)^2 == (b - a)^2 and pair_h commutes, so
+// the cheap test needs no scene-index ordering and rejects most of the 27 cells' candidates.
+fn pair_r2(a: vec4<f32>, b: vec4<f32>) -> f32 {
+    let d = a.xyz - b.xyz;
+    let r2 = d.x * d.x + d.y * d.y + d.z * d.z;
+    let h = pair_h(a.w, b.w);
+    return select(-1.0, r2, r2 < 4.0 * h * h);
+}
+
+// One side of a pair (physics::heat::PairSide): scene index, V = m / rho, k, h.
+struct Side {
+    index: u32,
+    volume: f32,
+    k: f32,
+    h: f32,
+}
+
+fn side(i: u32) -> Side {
+    let m = mat[i];
+    return Side(orig[i], m.x / m.w, m.z, pos[i].w);
+}
+
+// physics::heat::pair_conductance for a pair within the support (r2 from pair_r2), with
+// every operand ordered by scene index (lo: the side of lower scene index), so (i, j) and
+// (j, i) give the same bits.
+fn conductance(a: Side, b: Side, r2: f32) -> f32 {
+    var lo = b;
+    var hi = a;
+    if (a.index < b.index) {
+        lo = a;
+        hi = b;
+    }
+    let h = pair_h(lo.h, hi.h);
+    let eta2 = globals.eta_over_h * globals.eta_over_h * h * h;
+    let f = kernel_f(sqrt(r2), h);
+    let k = mean_k(lo.k, hi.k);
+    // m_i m_j / (rho_i rho_j) = V_i V_j
+    return -(lo.volume * hi.volume) * k * r2 * f / (r2 + eta2);
+}
+
+// T_j - T_i from the two-float temperatures.
+fn temp_diff(i: u32, j: u32) -> f32 {
+    let a = temp[i];
+    let b = temp[j];
+    return (b.x - a.x) + (b.y - a.y);
+}
+
+// Eq 11, the on-the-fly form: kernel recomputed for every pair from the 27 cells around i.
+@compute @workgroup_size(WG)
+fn exchange(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+            @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i >= globals.n) {
+        return;
+    }
+    let pi = pos[i];
+    let si = side(i);
+    let ti = temp[i];
+    let c = cell_coord(pi.xyz);
+    var sum = 0.0;
+    for (var q = 0u; q < 9u; q++) {
+        let row = neighbour_row(c, q);
+        if (row.x == 0xffffffffu) {
+            continue;
+        }
+        let range = vec2<u32>(cells[row.x].x, cells[row.y].y);
+        for (var j = range.x; j < range.y; j++) {
+            let r2 = pair_r2(pi, pos[j]);
+            if (j != i && r2 >= 0.0) {
+                let tj = temp[j];
+                sum += conductance(si, side(j), r2) * ((tj.x - ti.x) + (tj.y - ti.y));
+            }
+        }
+    }
+    power[i] = sum;
+}
+
+// Neighbours per particle (CSR counts; also the mean-neighbours diagnostic).
+@compute @workgroup_size(WG)
+fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+         @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i > globals.n) {
+        return;
+    }
+    // The extra entry n makes the exclusive prefix sum end with the total.
+    if (i == globals.n) {
+        nb_start[i] = 0u;
+        return;
+    }
+    let pi = pos[i];
+    let c = cell_coord(pi.xyz);
+    var k = 0u;
+    for (var q = 0u; q < 9u; q++) {
+        let row = neighbour_row(c, q);
+        if (row.x == 0xffffffffu) {
+            continue;
+        }
+        let range = vec2<u32>(cells[row.x].x, cells[row.y].y);
+        for (var j = range.x; j < range.y; j++) {
+            if (j != i && pair_r2(pi, pos[j]) >= 0.0) {
+                k++;
+            }
+        }
+    }
+    nb_start[i] = k;
+}
+
+// The precomputed form's setup: conductances of every neighbour entry, in the order the
+// on-the-fly form visits them (so both forms give the same bits).
+@compute @workgroup_size(WG)
+fn build(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+         @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i >= globals.n) {
+        return;
+    }
+    let pi = pos[i];
+    let si = side(i);
+    let c = cell_coord(pi.xyz);
+    var k = nb_start[i];
+    // Never past the row count (defensive: count and build use the same test).
+    let end = nb_start[i + 1u];
+    for (var q = 0u; q < 9u; q++) {
+        let row = neighbour_row(c, q);
+        if (row.x == 0xffffffffu) {
+            continue;
+        }
+        let range = vec2<u32>(cells[row.x].x, cells[row.y].y);
+        for (var j = range.x; j < range.y; j++) {
+            let r2 = pair_r2(pi, pos[j]);
+            if (j != i && r2 >= 0.0 && k < end) {
+                nb_index[k] = j;
+                nb_g[k] = conductance(si, side(j), r2);
+                k++;
+            }
+        }
+    }
+}
+
+// Eq 11, the precomputed form: a sparse matrix-vector product over the CSR.
+@compute @workgroup_size(WG)
+fn exchange_precomputed(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                        @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i >= globals.n) {
+        return;
+    }
+    var sum = 0.0;
+    for (var k = nb_start[i]; k < nb_start[i + 1u]; k++) {
+        sum += nb_g[k] * temp_diff(i, nb_index[k]);
+    }
+    power[i] = sum;
+}
