@@ -27,7 +27,8 @@ struct Globals {
     // Always 1.0: multiplying by a value the compiler cannot see keeps it from
     // reassociating the two-float sums below (which would cancel their error terms to 0).
     one: f32,
-    _pad1: u32,
+    // 1 / c_inf for the corrected Laplacian (physics::heat::lattice_constant), else 1.
+    inv_c_inf: f32,
 }
 
 // What one dispatch of a step needs (Rust: gpu::params::Step); bound with a dynamic offset,

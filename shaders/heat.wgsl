@@ -17,6 +17,12 @@
 @group(1) @binding(0) var<storage, read_write> nb_start: array<u32>;
 @group(1) @binding(1) var<storage, read_write> nb_index: array<u32>;
 @group(1) @binding(2) var<storage, read_write> nb_g: array<f32>;
+// The corrected Laplacian's setup inputs (build only): each particle's block, and per block
+// two records: (lower planes x, y, z, mask of mirrored faces) and (upper planes, unused). The
+// mask has bit a for the lower face of axis a and bit 3 + a for the upper one; all zero for
+// the standard Laplacian.
+@group(1) @binding(3) var<storage, read> block_of: array<u32>;
+@group(1) @binding(4) var<storage, read> mirror: array<vec4<f32>>;
 
 // physics::kernel::ConductivityMean::pair, K_ij.
 fn mean_k(ka: f32, kb: f32) -> f32 {
@@ -65,6 +71,83 @@ fn conductance(a: Side, b: Side, r2: f32) -> f32 {
     let k = mean_k(lo.k, hi.k);
     // m_i m_j / (rho_i rho_j) = V_i V_j
     return -(lo.volume * hi.volume) * k * r2 * f / (r2 + eta2);
+}
+
+// physics::heat::pair_shape: phi(r^2) = -r^2 F(r) / (r^2 + eta^2).
+fn pair_shape(r2: f32, h: f32) -> f32 {
+    let eta2 = globals.eta_over_h * globals.eta_over_h * h * h;
+    return -r2 * kernel_f(sqrt(r2), h) / (r2 + eta2);
+}
+
+// Squared offsets along one axis: the pair's own (x), its images across the lower (y) and
+// upper (z) mirror planes when mirrored, and how many there are (w).
+fn axis_images(d: f32, s: f32, lo: f32, hi: f32, use_lo: bool, use_hi: bool) -> vec4<f32> {
+    var n = 1u;
+    var a = 0.0;
+    var b = 0.0;
+    if (use_lo) {
+        let e = s - 2.0 * lo;
+        a = e * e;
+        n = 2u;
+    }
+    if (use_hi) {
+        let e = s - 2.0 * hi;
+        if (n == 1u) {
+            a = e * e;
+        } else {
+            b = e * e;
+        }
+        n += 1u;
+    }
+    return vec4<f32>(d * d, a, b, f32(n));
+}
+
+fn pick(v: vec4<f32>, k: u32) -> f32 {
+    return select(select(v.z, v.y, k == 1u), v.x, k == 0u);
+}
+
+// physics::heat::mirrored_shape: the pair shape summed over the pair and its images across
+// block blk's mirror planes (products of reflections near edges and corners). |a - R b| is
+// symmetric in a and b and so is every operation here, so both sides get the same bits.
+fn mirrored_shape(a: vec3<f32>, b: vec3<f32>, h: f32, blk: u32) -> f32 {
+    let lo = mirror[2u * blk];
+    let hi = mirror[2u * blk + 1u];
+    let mask = u32(lo.w);
+    let d = a - b;
+    let s = a + b;
+    let ox = axis_images(d.x, s.x, lo.x, hi.x, (mask & 1u) != 0u, (mask & 8u) != 0u);
+    let oy = axis_images(d.y, s.y, lo.y, hi.y, (mask & 2u) != 0u, (mask & 16u) != 0u);
+    let oz = axis_images(d.z, s.z, lo.z, hi.z, (mask & 4u) != 0u, (mask & 32u) != 0u);
+    let support2 = 4.0 * h * h;
+    var sum = 0.0;
+    for (var ix = 0u; ix < u32(ox.w); ix++) {
+        for (var iy = 0u; iy < u32(oy.w); iy++) {
+            for (var iz = 0u; iz < u32(oz.w); iz++) {
+                let r2 = pick(ox, ix) + pick(oy, iy) + pick(oz, iz);
+                if (r2 < support2) {
+                    sum += pair_shape(r2, h);
+                }
+            }
+        }
+    }
+    return sum;
+}
+
+// The corrected Laplacian's conductance (cpu::heat::Conductances::build_corrected) for a pair
+// of one block, operands ordered by scene index; the caller divides by c_inf.
+fn conductance_mirrored(a: Side, b: Side, pa: vec3<f32>, pb: vec3<f32>, blk: u32) -> f32 {
+    var lo = b;
+    var hi = a;
+    var plo = pb;
+    var phi = pa;
+    if (a.index < b.index) {
+        lo = a;
+        hi = b;
+        plo = pa;
+        phi = pb;
+    }
+    let h = pair_h(lo.h, hi.h);
+    return lo.volume * hi.volume * mean_k(lo.k, hi.k) * mirrored_shape(plo, phi, h, blk);
 }
 
 // T_j - T_i from the two-float temperatures.
@@ -159,8 +242,16 @@ fn build(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
         for (var j = range.x; j < range.y; j++) {
             let r2 = pair_r2(pi, pos[j]);
             if (j != i && r2 >= 0.0 && k < end) {
+                let sj = side(j);
+                var g = conductance(si, sj, r2);
+                let blk = block_of[i];
+                if (blk == block_of[j] && mirror[2u * blk].w > 0.0) {
+                    g = conductance_mirrored(si, sj, pi.xyz, pos[j].xyz, blk);
+                }
                 nb_index[k] = j;
-                nb_g[k] = conductance(si, side(j), r2);
+                // inv_c_inf is exactly 1 for the standard Laplacian: the same bits as the
+                // on-the-fly form.
+                nb_g[k] = g * globals.inv_c_inf;
                 k++;
             }
         }

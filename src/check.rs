@@ -158,14 +158,7 @@ pub fn check_setup(
         eta_over_h: scene.eta_over_h,
     };
     let n = cpu.state.len();
-    let mut p_cpu = vec![0.0; n];
-    cpu_heat::heat_exchange(
-        &cpu.state,
-        cpu.materials(),
-        cpu.neighbours(),
-        &params,
-        &mut p_cpu,
-    );
+    let p_cpu = cpu.heat_power();
     let terms = pair_term_scale(&cpu, &params);
     let terms_sum0 = pair_term_sum(&cpu, &params);
     let p_gpu = gpu.heat_power()?;
@@ -263,14 +256,7 @@ pub fn check_setup(
 
     // The heat exchange again, on the evolved (no longer uniform) temperatures: the CPU's,
     // given to both, so the pass is compared on the same input.
-    let mut p_cpu = vec![0.0; n];
-    cpu_heat::heat_exchange(
-        &cpu.state,
-        cpu.materials(),
-        cpu.neighbours(),
-        &params,
-        &mut p_cpu,
-    );
+    let p_cpu = cpu.heat_power();
     let t_gpu = gpu.temperatures()?;
     gpu.set_temperatures(&tc)?;
     let p_gpu = gpu.heat_power()?;

@@ -147,3 +147,49 @@ fn touching_and_held_faces_are_not_mirrored() {
     .unwrap_err();
     assert!(e.to_string().contains("heat.form"), "{e}");
 }
+
+#[test]
+fn corrected_laplacian_on_the_gpu_matches_the_cpu() {
+    let Some(ctx) = gpu() else { return };
+    // Every pass, on a jittered two-material scene (mirrors on the free faces, none at the
+    // interface), within check's f32-vs-f64 tolerances.
+    let scene = load(
+        "two-blocks",
+        &[
+            "heat.laplacian=\"corrected\"",
+            "blocks.0.jitter=0.3",
+            "blocks.1.jitter=0.3",
+            "blocks.0.size=[0.4, 0.08, 0.08]",
+            "blocks.0.origin=[-0.4, 0.0, 0.0]",
+        ],
+    );
+    let report = calor::check::check(&scene, 40, ctx, &Default::default()).unwrap();
+    assert!(report.ok(), "{}", report.table());
+    // The seed bar at dx 0.02: the same error as the CPU's 3.75e-3, to f32 round-off.
+    let scene = load(
+        "bar-dirichlet",
+        &[
+            "blocks.0.dx=0.02",
+            "heat.laplacian=\"corrected\"",
+            "output.images=[]",
+        ],
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let opts = calor::driver::RunOptions {
+        out_dir: dir.path().to_path_buf(),
+        progress: false,
+    };
+    let (summary, _) = calor::run_gpu(&scene, &opts, ctx, &Default::default()).unwrap();
+    assert_eq!(summary.backend, "gpu");
+    let table = calor::output::csv::read_particles(&dir.path().join("final.csv")).unwrap();
+    let cpu = run_cpu(
+        "bar-dirichlet",
+        &["blocks.0.dx=0.02", "heat.laplacian=\"corrected\""],
+    );
+    let (_, linf_cpu) = reference_errors(&cpu);
+    let (_, linf_gpu) = errors(&table.temperature, &reference_field(&cpu));
+    assert!(
+        (linf_gpu - linf_cpu).abs() < 1e-5,
+        "gpu {linf_gpu} cpu {linf_cpu}"
+    );
+}

@@ -37,7 +37,7 @@ fn rust_structs() -> Vec<(&'static str, Layout)> {
             "Globals",
             rust_layout!(
                 Globals, n, n_pad, cells, kernel, dims_x, dims_y, dims_z, mean, inv_cell,
-                eta_over_h, one, _pad1
+                eta_over_h, one, inv_c_inf
             ),
         ),
         (

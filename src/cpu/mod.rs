@@ -104,6 +104,23 @@ impl CpuBackend {
         be
     }
 
+    /// The heat exchange power on the current temperatures, computed as a step computes it
+    /// (stored or recomputed weights, standard or corrected Laplacian).
+    pub fn heat_power(&self) -> Vec<f64> {
+        let mut p = vec![0.0; self.state.len()];
+        match &self.conductances {
+            Some(c) => heat::heat_exchange_precomputed(&self.state, &self.neighbours, c, &mut p),
+            None => heat::heat_exchange(
+                &self.state,
+                &self.materials,
+                &self.neighbours,
+                &self.params,
+                &mut p,
+            ),
+        }
+        p
+    }
+
     pub fn neighbours(&self) -> &Neighbours {
         &self.neighbours
     }

@@ -8,6 +8,49 @@ use super::scan::Scan;
 use super::{GpuContext, Particles};
 use crate::error::Result;
 
+/// The corrected Laplacian's setup inputs (`shaders/heat.wgsl`, build): each cell-order
+/// particle's block, and two records per block, `(lower planes, mask)` and `(upper planes, 0)`,
+/// planes relative to the grid origin. All masks are zero for the standard Laplacian.
+pub struct MirrorInputs {
+    pub block_of: Vec<u32>,
+    pub planes: Vec<[f32; 4]>,
+}
+
+impl MirrorInputs {
+    pub fn new(
+        scene: &crate::scene::ValidScene,
+        setup: &crate::setup::Setup,
+        orig: &[u32],
+        origin: [f64; 3],
+    ) -> MirrorInputs {
+        let corrected = scene.laplacian == crate::physics::heat::Laplacian::Corrected;
+        let block_of = orig
+            .iter()
+            .map(|&o| setup.state.block[o as usize])
+            .collect();
+        let mut planes = Vec::with_capacity(2 * setup.mirrors.len());
+        for m in &setup.mirrors {
+            let mut lo = [0.0f32; 4];
+            let mut hi = [0.0f32; 4];
+            let mut mask = 0u32;
+            for a in 0..3 {
+                if let (Some(p), true) = (m.0[a][0], corrected) {
+                    lo[a] = (p - origin[a]) as f32;
+                    mask |= 1 << a;
+                }
+                if let (Some(p), true) = (m.0[a][1], corrected) {
+                    hi[a] = (p - origin[a]) as f32;
+                    mask |= 1 << (3 + a);
+                }
+            }
+            lo[3] = mask as f32;
+            planes.push(lo);
+            planes.push(hi);
+        }
+        MirrorInputs { block_of, planes }
+    }
+}
+
 pub struct Heat {
     exchange: Pipe,
     precomputed: Option<(Pipe, wgpu::BindGroup, wgpu::BindGroup)>,
@@ -27,6 +70,7 @@ impl Heat {
         alloc: &mut Alloc,
         p: &Particles,
         precomputed: bool,
+        mirrors: &MirrorInputs,
         max_per_dim: u32,
         mut profiler: Option<&mut Profiler>,
     ) -> Result<Heat> {
@@ -82,11 +126,25 @@ impl Heat {
             ctx,
             &m,
             "build",
-            &[&geometry, &[(0, ReadWrite), (1, ReadWrite), (2, ReadWrite)]],
+            &[
+                &geometry,
+                &[
+                    (0, ReadWrite),
+                    (1, ReadWrite),
+                    (2, ReadWrite),
+                    (3, Read),
+                    (4, Read),
+                ],
+            ],
         );
         let csr_bufs = [(0, &nb_start, None), (1, &nb_index, None), (2, &nb_g, None)];
+        // Needed only while the table is built; dropped with this scope.
+        let block_of = alloc.init("block of each particle (setup)", &mirrors.block_of, true)?;
+        let planes = alloc.init("mirror planes (setup)", &mirrors.planes, true)?;
+        let mut build_bufs = csr_bufs.to_vec();
+        build_bufs.extend([(3, &block_of, None), (4, &planes, None)]);
         let bg_geo_build = build.bind(ctx, 0, &geo_bufs);
-        let bg_build = build.bind(ctx, 1, &csr_bufs);
+        let bg_build = build.bind(ctx, 1, &build_bufs);
         let mut plan = Plan::new(max_per_dim);
         plan.dispatch(
             "heat_setup",

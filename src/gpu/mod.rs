@@ -35,6 +35,7 @@ use crate::backend::{Backend, Breach, Guard};
 use crate::driver::CHUNK_STEPS;
 use crate::error::{Error, Result};
 use crate::physics::heat::ConductivityMean;
+use crate::physics::heat::Laplacian;
 use crate::physics::Kernel;
 use crate::scene::{BoundaryKind, DensityMode, ValidScene};
 use crate::schedule::{PassKind, Schedule};
@@ -199,7 +200,17 @@ impl<'a> GpuBackend<'a> {
             inv_cell: (1.0 / grid.cell) as f32,
             eta_over_h: scene.eta_over_h as f32,
             one: 1.0,
-            ..Default::default()
+            inv_c_inf: match scene.laplacian {
+                Laplacian::Standard => 1.0,
+                Laplacian::Corrected => {
+                    let p = crate::physics::heat::HeatParams {
+                        kernel: scene.kernel,
+                        mean: scene.conductivity_mean,
+                        eta_over_h: scene.eta_over_h,
+                    };
+                    (1.0 / crate::physics::heat::lattice_constant(&p, scene.h_over_dx)) as f32
+                }
+            },
         };
         // Fail early, with sizes, when the conductance table cannot fit.
         if schedule.precomputed {
@@ -272,11 +283,13 @@ impl<'a> GpuBackend<'a> {
             d.record(&mut plan);
             plan.submit(ctx, profiler.as_mut())?;
         }
+        let mirrors = heat::MirrorInputs::new(scene, setup, &orig, grid.origin);
         let heat = heat::Heat::new(
             ctx,
             &mut alloc,
             &p,
             schedule.precomputed,
+            &mirrors,
             max_per_dim,
             profiler.as_mut(),
         )?;

@@ -20,7 +20,8 @@ pub struct Globals {
     pub eta_over_h: f32,
     /// Always 1.0 (keeps the two-float sums from being reassociated, `common.wgsl`).
     pub one: f32,
-    pub _pad1: u32,
+    /// `1 / c_inf` for the corrected Laplacian (`physics::heat::lattice_constant`), else 1.
+    pub inv_c_inf: f32,
 }
 
 /// One dispatch of a step (WGSL `Step`, `common.wgsl`), bound with a dynamic offset.
