@@ -1,13 +1,16 @@
-//! Pass throughput on the CPU reference path: particles/s and neighbour interactions/s for
-//! each pass, on cubic lattices (cubic spline, h = 1.3 dx). Prints a table and writes
+//! Pass throughput: particles/s and neighbour interactions/s for each CPU pass, and the GPU's
+//! whole step for both heat forms (with its per-pass timestamp profile), on cubic lattices
+//! (cubic spline, h = 1.3 dx), plus bytes per particle. Prints a table and writes
 //! `target/bench.csv`. `CALOR_BENCH_SIZES=10000,100000,1000000` picks the particle counts
-//! (default 10^4 and 10^5).
+//! (default 10^4 and 10^5); `CALOR_BENCH_BACKENDS=cpu,gpu` the backends (default both, GPU
+//! when an adapter exists).
 
 use std::io::Write;
 use std::time::Instant;
 
 use calor::backend::{Backend, Guard};
 use calor::cpu::{density, heat, integrate, CpuBackend, Neighbours};
+use calor::gpu::{GpuBackend, GpuContext, GpuOptions};
 use calor::physics::heat::{ConductivityMean, HeatParams};
 use calor::physics::Kernel;
 use calor::schedule::Schedule;
@@ -44,6 +47,18 @@ fn main() {
         .ok()
         .map(|s| s.split(',').filter_map(|v| v.trim().parse().ok()).collect())
         .unwrap_or_else(|| vec![10_000, 100_000]);
+    let backends = std::env::var("CALOR_BENCH_BACKENDS").unwrap_or_else(|_| "cpu,gpu".into());
+    let ctx = if backends.contains("gpu") {
+        match GpuContext::new(None) {
+            Ok(c) => Some(c),
+            Err(e) => {
+                eprintln!("no GPU benchmarks: {e}");
+                None
+            }
+        }
+    } else {
+        None
+    };
     let mut rows = Vec::new();
     println!(
         "{:<10} {:<26} {:>10} {:>14} {:>16} {:>12}",
@@ -52,6 +67,12 @@ fn main() {
     for &n in &sizes {
         let side = (n as f64).cbrt().round() as usize;
         let scene = cube_scene(side);
+        if let Some(ctx) = &ctx {
+            rows.extend(gpu_rows(ctx, side));
+        }
+        if !backends.contains("cpu") {
+            continue;
+        }
         let setup = calor::setup::build(&scene).expect("setup");
         let st = &setup.state;
         let np = st.len();
@@ -109,6 +130,9 @@ fn main() {
             rows.push(format!("cpu,{pass},{np},{t:e},{ps:e},{is:e}"));
         }
     }
+    if let Some(ctx) = &ctx {
+        println!("gpu adapter: {} ({})", ctx.report.name, ctx.report.backend);
+    }
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target");
     let _ = std::fs::create_dir_all(&dir);
     let path = dir.join("bench.csv");
@@ -122,4 +146,89 @@ fn main() {
         writeln!(f, "{r}").unwrap();
     }
     println!("wrote {}", path.display());
+}
+
+/// The GPU's whole step for both heat forms: particle-steps/s, interactions/s and the device
+/// bytes per particle; the per-pass timestamp profile is printed for each.
+fn gpu_rows(ctx: &GpuContext, side: usize) -> Vec<String> {
+    let mut rows = Vec::new();
+    for form in ["on_the_fly", "precomputed"] {
+        let mut scene = cube_scene(side);
+        scene.heat_form = if form == "precomputed" {
+            calor::scene::HeatForm::Precomputed
+        } else {
+            calor::scene::HeatForm::OnTheFly
+        };
+        let setup = calor::setup::build(&scene).expect("setup");
+        let schedule = Schedule::build(&scene);
+        let np = setup.state.len();
+        let t0 = Instant::now();
+        let mut be = match GpuBackend::new(
+            ctx,
+            &scene,
+            &setup,
+            &schedule,
+            &GpuOptions {
+                profile: true,
+                ..Default::default()
+            },
+        ) {
+            Ok(b) => b,
+            Err(e) => {
+                println!(
+                    "{:<10} {:<26} {:>10} {e}",
+                    "gpu",
+                    format!("whole step {form}"),
+                    np
+                );
+                continue;
+            }
+        };
+        let t_setup = t0.elapsed().as_secs_f64();
+        let dt = be.stable_dt(0.1).unwrap();
+        let steps = if np > 2_000_000 {
+            3
+        } else if np > 200_000 {
+            10
+        } else {
+            50
+        };
+        let guard = Guard { bounds: None };
+        be.advance(0.0, dt, 1, &guard).unwrap();
+        let _ = be.energy();
+        let t = time(2, || {
+            be.advance(0.0, dt, steps, &guard).unwrap();
+            let _ = be.energy();
+        }) / steps as f64;
+        let pairs = be.mean_neighbours() * np as f64;
+        let bytes = be.gpu_bytes() as f64 / np as f64;
+        let ps = np as f64 / t;
+        let pass = format!("whole step {form}");
+        println!(
+            "{:<10} {:<26} {:>10} {:>14.3e} {:>16.3e} {:>12.0}",
+            "gpu",
+            pass,
+            np,
+            ps,
+            pairs / t,
+            bytes
+        );
+        println!(
+            "{:<10} {:<26} {:>10} {:>14.3e}",
+            "gpu",
+            format!("setup {form} (s)"),
+            np,
+            t_setup
+        );
+        if let Some(p) = be.profile_table() {
+            for line in p.lines() {
+                println!("    {line}");
+            }
+        }
+        rows.push(format!(
+            "gpu,{pass},{np},{t:e},{ps:e},{:e},{bytes}",
+            pairs / t
+        ));
+    }
+    rows
 }

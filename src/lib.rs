@@ -41,11 +41,11 @@ pub fn run_gpu(
     opts: &driver::RunOptions,
     ctx: &gpu::GpuContext,
     gpu_opts: &gpu::GpuOptions,
-) -> Result<(output::summary::Summary, Option<String>)> {
+) -> Result<(driver::RunResult, Option<String>)> {
     let setup = setup::build(scene)?;
     let schedule = schedule::Schedule::build(scene);
     let mut backend = gpu::GpuBackend::new(ctx, scene, &setup, &schedule, gpu_opts)?;
-    let summary = driver::run(scene, &setup, &mut backend, opts)?.summary;
+    let result = driver::run(scene, &setup, &mut backend, opts)?;
     let profile = gpu_opts.profile.then(|| {
         backend.profile_table().unwrap_or_else(|| {
             format!(
@@ -54,5 +54,5 @@ pub fn run_gpu(
             )
         })
     });
-    Ok((summary, profile))
+    Ok((result, profile))
 }

@@ -289,11 +289,11 @@ fn run(cli: Cli) -> calor::Result<bool> {
                         profile,
                         ..Default::default()
                     };
-                    let (s, table) = calor::run_gpu(&scene, &opts, ctx, &gpu_opts)?;
+                    let (r, table) = calor::run_gpu(&scene, &opts, ctx, &gpu_opts)?;
                     if let Some(t) = table {
                         print!("{t}");
                     }
-                    s
+                    r.summary
                 }
             };
             // Warnings raised during the run (e.g. images skipped for want of an adapter).

@@ -179,8 +179,8 @@ fn corrected_laplacian_on_the_gpu_matches_the_cpu() {
         out_dir: dir.path().to_path_buf(),
         progress: false,
     };
-    let (summary, _) = calor::run_gpu(&scene, &opts, ctx, &Default::default()).unwrap();
-    assert_eq!(summary.backend, "gpu");
+    let (result, _) = calor::run_gpu(&scene, &opts, ctx, &Default::default()).unwrap();
+    assert_eq!(result.summary.backend, "gpu");
     let table = calor::output::csv::read_particles(&dir.path().join("final.csv")).unwrap();
     let cpu = run_cpu(
         "bar-dirichlet",

@@ -285,3 +285,135 @@ fn overflow_to_infinity_is_caught_as_an_instability() {
     assert_eq!(e.exit_code(), 3);
     assert!(e.to_string().contains("inf"), "{e}");
 }
+
+// The same hard cases on the GPU (f32 arithmetic, two-float temperatures and accumulators).
+
+fn gpu_run(scene: &calor::scene::ValidScene) -> calor::Result<calor::driver::RunResult> {
+    let ctx = gpu().expect("checked by the caller");
+    let dir = tempfile::tempdir().unwrap();
+    let opts = calor::driver::RunOptions {
+        out_dir: dir.path().to_path_buf(),
+        progress: false,
+    };
+    calor::run_gpu(scene, &opts, ctx, &Default::default()).map(|(r, _)| r)
+}
+
+#[test]
+fn gpu_temperature_offset_does_not_change_diffusion() {
+    if gpu().is_none() {
+        return;
+    }
+    let small = [
+        "blocks.0.size=[0.08, 0.08, 0.08]",
+        "initial.0.amplitude=0.01",
+        "time.end=0.004",
+        "output.images=[]",
+    ];
+    let with = |t0: &str| {
+        let mut o: Vec<&str> = small.to_vec();
+        o.push(t0);
+        gpu_run(&load("noise", &o)).unwrap()
+    };
+    let a = with("blocks.0.temperature=0.0");
+    let b = with("blocks.0.temperature=1000.0");
+    // Temperatures are two f32s (~48 bits), and T_j - T_i is formed from them before any
+    // rounding to f32, so the offset of 1000 costs about 1e5 x 2^-48 ~ 4e-10 of the 0.01
+    // amplitude; the f32 conductances err alike for both. Bound: 1e-6 of the amplitude.
+    let worst = a
+        .temperatures
+        .iter()
+        .zip(&b.temperatures)
+        .map(|(x, y)| (y - 1000.0 - x).abs())
+        .fold(0.0, f64::max);
+    println!("offset difference {worst:e}");
+    assert!(worst < 1e-8, "{worst}");
+    // And both match the CPU's f64 run.
+    let c = run_cpu(
+        "noise",
+        &[
+            "blocks.0.size=[0.08, 0.08, 0.08]",
+            "initial.0.amplitude=0.01",
+            "time.end=0.004",
+            "blocks.0.temperature=1000.0",
+        ],
+    );
+    let dev = b
+        .temperatures
+        .iter()
+        .zip(&c.result.temperatures)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(dev < 1e-8, "gpu vs cpu at T = 1000: {dev}");
+}
+
+#[test]
+fn gpu_conductivity_contrast_1e6_keeps_the_maximum_principle() {
+    let Some(ctx) = gpu() else { return };
+    for ratio in [1e4, 1e6] {
+        let scene = scene_from("contrast", &contrast_scene(ratio));
+        let setup = calor::setup::build(&scene).unwrap();
+        let schedule = Schedule::build(&scene);
+        let mut be =
+            calor::gpu::GpuBackend::new(ctx, &scene, &setup, &schedule, &Default::default())
+                .unwrap();
+        let dt = be.stable_dt(scene.c_th).unwrap();
+        let e0 = be.energy().unwrap();
+        // 400 steps at the automatic dt (set by the conductive side), the guard checking
+        // [0, 1] (with f32 slack) after every chunk.
+        let guard =
+            calor::driver::Watchdog::new(&scene, &setup, &setup.state.temperature, be.epsilon())
+                .guard(0.0);
+        for chunk in 0..4 {
+            let b = be
+                .advance(chunk as f64 * 100.0 * dt, dt, 100, &guard)
+                .unwrap();
+            assert!(b.is_none(), "ratio {ratio}: {b:?}");
+        }
+        let t = be.temperatures().unwrap();
+        assert!(
+            t.iter().all(|v| (-1e-6..=1.0 + 1e-6).contains(v)),
+            "ratio {ratio}"
+        );
+        assert!(
+            ((be.energy().unwrap() - e0) / e0).abs() < 1e-6,
+            "ratio {ratio}"
+        );
+    }
+}
+
+#[test]
+fn gpu_jittered_bar_matches_the_cpu() {
+    if gpu().is_none() {
+        return;
+    }
+    let o = [
+        "blocks.0.dx=0.02",
+        "blocks.0.jitter=0.3",
+        "output.images=[]",
+        "output.times=[]",
+    ];
+    let g = gpu_run(&load("bar-dirichlet", &o)).unwrap();
+    let c = run_cpu("bar-dirichlet", &o);
+    let (_, linf_c) = reference_errors(&c);
+    let (_, linf_g) = errors(&g.temperatures, &reference_field(&c));
+    assert!((linf_g - linf_c).abs() < 1e-5, "gpu {linf_g}, cpu {linf_c}");
+}
+
+#[test]
+fn gpu_overflow_to_infinity_is_caught_as_an_instability() {
+    if gpu().is_none() {
+        return;
+    }
+    let scene = load(
+        "bar-flux",
+        &[
+            "blocks.0.dx=0.02",
+            "boundary.0.q=1e30",
+            "materials.bar.specific_heat=1e-10",
+            "materials.bar.conductivity=1e-10",
+            "output.images=[]",
+        ],
+    );
+    let e = gpu_run(&scene).unwrap_err();
+    assert_eq!(e.exit_code(), 3, "{e}");
+}

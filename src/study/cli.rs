@@ -23,15 +23,18 @@ pub fn run(scene: &str, vary: &[String], backends: &[String], out: &Path) -> Res
     if chosen.is_empty() {
         chosen = vec![StudyBackend::Cpu, StudyBackend::Gpu];
     }
-    let available =
-        |b: StudyBackend| b == StudyBackend::Cpu || crate::gpu::GpuContext::new(None).is_ok();
-    if chosen.contains(&StudyBackend::Gpu) && !available(StudyBackend::Gpu) {
-        eprintln!(
-            "notice: no GPU adapter, the study runs the CPU backend only ({})",
-            crate::gpu::context::NO_ADAPTER_HELP
-        );
-        chosen.retain(|b| *b == StudyBackend::Cpu);
-    }
+    let ctx = if chosen.contains(&StudyBackend::Gpu) {
+        match crate::gpu::GpuContext::new(None) {
+            Ok(c) => Some(c),
+            Err(e) => {
+                eprintln!("notice: the study runs the CPU backend only: {e}");
+                chosen.retain(|b| *b == StudyBackend::Cpu);
+                None
+            }
+        }
+    } else {
+        None
+    };
     let mut grids = if vary.is_empty() {
         preset()
     } else {
@@ -55,7 +58,10 @@ pub fn run(scene: &str, vary: &[String], backends: &[String], out: &Path) -> Res
                       backend: StudyBackend,
                       opts: &RunOptions| match backend {
         StudyBackend::Cpu => crate::run_cpu(scene, opts),
-        StudyBackend::Gpu => Err(Error::Gpu("this build has no GPU study backend".into())),
+        StudyBackend::Gpu => match &ctx {
+            Some(ctx) => crate::run_gpu(scene, opts, ctx, &Default::default()).map(|(r, _)| r),
+            None => Err(Error::Gpu(crate::gpu::context::NO_ADAPTER_HELP.into())),
+        },
     };
     let rows = super::run(&src, &grids, &mut runner, |n, total, label| {
         if n < total {
