@@ -282,6 +282,13 @@ pub fn run(
         kernel: scene.kernel.name().into(),
         h_over_dx: scene.h_over_dx,
         conductivity_mean: scene.conductivity_mean.name().into(),
+        heat_form: if crate::schedule::choose_precomputed(scene).0 {
+            "precomputed"
+        } else {
+            "on_the_fly"
+        }
+        .into(),
+        laplacian: scene.laplacian.name().into(),
         energy_initial,
         energy_final,
         energy_boundary_in: energy_in,

@@ -42,6 +42,10 @@ pub struct Summary {
     pub kernel: String,
     pub h_over_dx: f64,
     pub conductivity_mean: String,
+    /// `precomputed` or `on_the_fly` (the schedule's `heat.form` decision).
+    pub heat_form: String,
+    /// `standard` or `corrected`.
+    pub laplacian: String,
     pub energy_initial: f64,
     pub energy_final: f64,
     /// Net heat that entered through boundary conditions and sources.
