@@ -57,6 +57,12 @@ impl<'a> Alloc<'a> {
         }
     }
 
+    /// Frees a buffer needed only during setup, so `bytes` counts what stays resident.
+    pub fn release(&mut self, buffer: wgpu::Buffer) {
+        self.bytes -= buffer.size();
+        drop(buffer);
+    }
+
     /// A zeroed buffer of at least `size` bytes (rounded up to 16).
     pub fn zeroed(&mut self, label: &str, size: u64, storage: bool) -> Result<wgpu::Buffer> {
         let size = size.max(16).div_ceil(16) * 16;

@@ -153,6 +153,9 @@ impl Heat {
             n,
         );
         plan.submit(ctx, profiler)?;
+        drop((bg_geo_build, bg_build));
+        alloc.release(block_of);
+        alloc.release(planes);
         let pre = Pipe::new(
             ctx,
             &m,

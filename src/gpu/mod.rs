@@ -275,7 +275,9 @@ impl<'a> GpuBackend<'a> {
         let mut plan = Plan::new(max_per_dim);
         sort.record(&mut plan);
         plan.submit(ctx, profiler.as_mut())?;
-        drop(inputs);
+        for b in [inputs.pos, inputs.mat, inputs.temp, inputs.held] {
+            alloc.release(b);
+        }
         let orig: Vec<u32> = read(ctx, &p.orig, n)?;
         if scene.density == DensityMode::Summation {
             let d = density::Density::new(ctx, &mut alloc, &p)?;
