@@ -112,22 +112,32 @@ fn main() {
         let t_step = time(2, || {
             be.advance(0.0, dt, steps, &guard).unwrap();
         }) / steps as f64;
-        for (pass, t, with_pairs) in [
-            ("neighbours (cell sort)", t_nb, true),
-            ("density", t_density, true),
-            ("conductances (once)", t_cond, true),
-            ("heat_exchange on_the_fly", t_fly, true),
-            ("heat_exchange precomputed", t_pre, true),
-            ("integrate", t_int, false),
-            ("whole step", t_step, true),
+        // Memory the heat step touches per particle: state (position, mass, density, T,
+        // material, h, dx, block: 72 B), power and next T (16 B), neighbour offsets (8 B) and
+        // indices (4 B per entry), and for the precomputed form 8 B per stored weight.
+        let state_bytes = 72.0 + 16.0 + 8.0 + 4.0 * pairs / np as f64;
+        let weight_bytes = cond.bytes() as f64 / np as f64;
+        for (pass, t, with_pairs, bytes) in [
+            ("neighbours (cell sort)", t_nb, true, f64::NAN),
+            ("density", t_density, true, f64::NAN),
+            ("conductances (once)", t_cond, true, f64::NAN),
+            ("heat_exchange on_the_fly", t_fly, true, state_bytes),
+            (
+                "heat_exchange precomputed",
+                t_pre,
+                true,
+                state_bytes + weight_bytes,
+            ),
+            ("integrate", t_int, false, f64::NAN),
+            ("whole step", t_step, true, state_bytes + weight_bytes),
         ] {
             let ps = np as f64 / t;
             let is = if with_pairs { pairs / t } else { f64::NAN };
             println!(
-                "{:<10} {:<24} {:>10} {:>14.3e} {:>16.3e}",
-                "cpu", pass, np, ps, is
+                "{:<10} {:<26} {:>10} {:>14.3e} {:>16.3e} {:>12.0}",
+                "cpu", pass, np, ps, is, bytes
             );
-            rows.push(format!("cpu,{pass},{np},{t:e},{ps:e},{is:e}"));
+            rows.push(format!("cpu,{pass},{np},{t:e},{ps:e},{is:e},{bytes}"));
         }
     }
     if let Some(ctx) = &ctx {
@@ -139,7 +149,7 @@ fn main() {
     let mut f = std::fs::File::create(&path).expect("bench.csv");
     writeln!(
         f,
-        "backend,pass,particles,seconds,particles_per_second,interactions_per_second"
+        "backend,pass,particles,seconds,particles_per_second,interactions_per_second,bytes_per_particle"
     )
     .unwrap();
     for r in rows {
