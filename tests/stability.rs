@@ -417,3 +417,88 @@ fn gpu_overflow_to_infinity_is_caught_as_an_instability() {
     let e = gpu_run(&scene).unwrap_err();
     assert_eq!(e.exit_code(), 3, "{e}");
 }
+
+/// A scene run on both backends: the GPU's temperatures against the CPU's, relative to the
+/// largest temperature change (f32 arithmetic on two-float temperatures: 1e-5 is ~100 EPS32).
+fn gpu_matches_cpu(scene: calor::scene::ValidScene, what: &str) {
+    let g = gpu_run(&scene).unwrap_or_else(|e| panic!("{what}: {e}"));
+    let c = run_scene_cpu(scene);
+    let t0 = &c.setup.state.temperature;
+    let change = c
+        .result
+        .temperatures
+        .iter()
+        .zip(t0)
+        .map(|(a, b)| (a - b).abs())
+        .fold(1e-300, f64::max);
+    let dev = g
+        .temperatures
+        .iter()
+        .zip(&c.result.temperatures)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        dev <= 1e-5 * change,
+        "{what}: gpu vs cpu {dev:e} of a change {change:e}"
+    );
+    assert_eq!(g.summary.steps, c.result.summary.steps, "{what}");
+}
+
+#[test]
+fn gpu_degenerate_bodies_and_unit_systems_match_the_cpu() {
+    if gpu().is_none() {
+        return;
+    }
+    let one = "[[blocks]]\nname = \"p\"\nmaterial = \"m\"\norigin = [0.0, 0.0, 0.0]\nsize = [0.1, 0.1, 0.1]\ndx = 0.1\n";
+    let flux =
+        "[[boundary]]\nkind = \"flux\"\nselect = { block = \"p\", face = \"xmin\" }\nq = 5.0\n";
+    gpu_matches_cpu(scene_from("one", &tiny(one, flux)), "isolated particle");
+    let two = "[[blocks]]\nname = \"a\"\nmaterial = \"m\"\norigin = [0.0, 0.0, 0.0]\nsize = [0.1, 0.1, 0.1]\ndx = 0.1\ntemperature = 1.0\n\
+               [[blocks]]\nname = \"b\"\nmaterial = \"m\"\norigin = [0.1, 0.0, 0.0]\nsize = [0.1, 0.1, 0.1]\ndx = 0.1\n";
+    gpu_matches_cpu(scene_from("two", &tiny(two, "")), "two particles");
+    let plate = "[[blocks]]\nname = \"plate\"\nmaterial = \"m\"\norigin = [0.0, 0.0, 0.0]\nsize = [0.4, 0.4, 0.02]\ndx = 0.02\n";
+    gpu_matches_cpu(
+        scene_from(
+            "plate",
+            &tiny(
+                plate,
+                "[[initial]]\nkind = \"noise\"\namplitude = 1.0\nseed = 3\n",
+            ),
+        ),
+        "plate",
+    );
+    // The bar in SI and in mm-ms-tonne-K (see si_and_mm_ms_tonne_give_the_same_profile),
+    // shortened: the same dimensionless profile on the GPU too.
+    let common = [
+        "blocks.0.dx=0.02",
+        "output.times=[]",
+        "output.images=[]",
+        "materials.bar.specific_heat=460.0",
+    ];
+    let mut si: Vec<&str> = common.to_vec();
+    si.extend([
+        "materials.bar.density=7850.0",
+        "materials.bar.conductivity=50.0",
+        "blocks.0.size=[1.0, 0.1, 0.1]",
+        "time.end=722.0",
+    ]);
+    let mut mm: Vec<&str> = common.to_vec();
+    mm.extend([
+        "materials.bar.density=7.85e-9",
+        "materials.bar.conductivity=5e-8",
+        "blocks.0.size=[1000.0, 100.0, 100.0]",
+        "blocks.0.dx=20.0",
+        "time.end=722000.0",
+    ]);
+    let a = gpu_run(&load("bar-dirichlet", &si)).unwrap();
+    let b = gpu_run(&load("bar-dirichlet", &mm)).unwrap();
+    assert_eq!(a.summary.steps, b.summary.steps);
+    let worst = a
+        .temperatures
+        .iter()
+        .zip(&b.temperatures)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    // f32 positions and material constants round differently in the two unit systems.
+    assert!(worst < 1e-5, "SI vs mm: {worst}");
+}
