@@ -33,6 +33,8 @@ pub struct CpuBackend {
     power: Vec<f64>,
     next: Vec<f64>,
     energy_in: Vec<f64>,
+    /// Per-step scratch for the heat each condition puts in (no allocation per step).
+    gained: Vec<f64>,
 }
 
 impl CpuBackend {
@@ -67,6 +69,7 @@ impl CpuBackend {
             power: vec![0.0; n],
             next: vec![0.0; n],
             energy_in: vec![0.0; scene.boundaries.len()],
+            gained: vec![0.0; scene.boundaries.len()],
         };
         for pass in schedule.passes.iter().filter(|p| p.when == When::Setup) {
             match pass.kind {
@@ -147,7 +150,9 @@ impl CpuBackend {
 
     /// One forward-Euler step from `t` to `t + dt`; `Some(particle)` if the guard tripped.
     fn step(&mut self, t: f64, dt: f64, guard: &Guard) -> Option<usize> {
-        let mut gained = vec![0.0; self.kinds.len()];
+        // Heat each condition puts in this step; committed only if the step is good.
+        let mut gained = std::mem::take(&mut self.gained);
+        gained.iter_mut().for_each(|g| *g = 0.0);
         for k in 0..self.every_step.len() {
             let pass = self.every_step[k];
             match pass {
@@ -199,6 +204,7 @@ impl CpuBackend {
                         guard.bounds,
                         &mut self.next,
                     ) {
+                        self.gained = gained;
                         return Some(bad);
                     }
                     std::mem::swap(&mut self.state.temperature, &mut self.next);
@@ -207,9 +213,10 @@ impl CpuBackend {
                 PassKind::Neighbours | PassKind::Density | PassKind::Conductances => {}
             }
         }
-        for (e, g) in self.energy_in.iter_mut().zip(gained) {
+        for (e, g) in self.energy_in.iter_mut().zip(&gained) {
             *e += g;
         }
+        self.gained = gained;
         None
     }
 }

@@ -69,8 +69,8 @@ impl Heat {
         ctx: &GpuContext,
         alloc: &mut Alloc,
         p: &Particles,
-        precomputed: bool,
-        mirrors: &MirrorInputs,
+        // `Some` for the precomputed form: its table is built with these mirror inputs.
+        mirrors: Option<&MirrorInputs>,
         max_per_dim: u32,
         mut profiler: Option<&mut Profiler>,
     ) -> Result<Heat> {
@@ -110,7 +110,7 @@ impl Heat {
         let start: Vec<u32> = read(ctx, &nb_start, n as usize + 1)?;
         let pairs = start[n as usize] as u64;
 
-        if !precomputed {
+        let Some(mirrors) = mirrors else {
             return Ok(Heat {
                 exchange,
                 precomputed: None,
@@ -119,7 +119,7 @@ impl Heat {
                 pairs,
                 csr: None,
             });
-        }
+        };
         let nb_index = alloc.zeroed("neighbour index", pairs * 4, true)?;
         let nb_g = alloc.zeroed("pair conductances", pairs * 4, true)?;
         let build = Pipe::new(

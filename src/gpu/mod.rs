@@ -285,13 +285,15 @@ impl<'a> GpuBackend<'a> {
             d.record(&mut plan);
             plan.submit(ctx, profiler.as_mut())?;
         }
-        let mirrors = heat::MirrorInputs::new(scene, setup, &orig, grid.origin);
+        // Only the precomputed form builds a table, and only its build reads the mirrors.
+        let mirrors = schedule
+            .precomputed
+            .then(|| heat::MirrorInputs::new(scene, setup, &orig, grid.origin));
         let heat = heat::Heat::new(
             ctx,
             &mut alloc,
             &p,
-            schedule.precomputed,
-            &mirrors,
+            mirrors.as_ref(),
             max_per_dim,
             profiler.as_mut(),
         )?;

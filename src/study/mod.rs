@@ -289,7 +289,7 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
     })
 }
 
-/// The Markdown table, sorted by error.
+/// The Markdown table, in run order.
 pub fn markdown(rows: &[Row]) -> String {
     let keys = keys(rows);
     let mut s = String::new();
