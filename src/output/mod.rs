@@ -1,5 +1,6 @@
 //! Output files, all written atomically (a temporary file in the same folder, then a rename),
-//! so a reader never sees a partial file.
+//! so a reader never sees a partial file. They get the mode any tool's output gets (0666 less
+//! the umask), not the temporary file's private 0600.
 
 pub mod csv;
 pub mod summary;
@@ -23,11 +24,12 @@ pub fn write_atomic(
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    let tmp = tempfile::Builder::new()
-        .prefix(".calor-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(io)?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".calor-").suffix(".tmp");
+    // open(2) applies the umask to this mode, as it does for any newly created file.
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    let tmp = builder.tempfile_in(dir).map_err(io)?;
     {
         let mut w = BufWriter::new(tmp.as_file());
         fill(&mut w).map_err(io)?;
