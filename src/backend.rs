@@ -38,6 +38,12 @@ pub trait Backend {
     fn mean_neighbours(&self) -> f64;
     /// Relative round-off of the backend's arithmetic (f64 or f32 epsilon).
     fn epsilon(&self) -> f64;
+    /// The state that evolves (temperatures and energy books), as bytes that
+    /// [`Backend::restore_state`] on a backend of the same kind and scene restores bit for bit
+    /// (a checkpoint).
+    fn save_state(&mut self) -> Result<Vec<u8>>;
+    /// Replaces the evolving state with one [`Backend::save_state`] wrote.
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<()>;
     /// The GPU adapter's name (`None` on the CPU).
     fn adapter(&self) -> Option<String> {
         None

@@ -1,11 +1,14 @@
 //! The driver loop, once for every backend: steps between output times, progress, the
-//! instability watchdog, and the atomic output files.
+//! instability watchdog, the atomic output files, and for long runs a clean stop on a
+//! signal, periodic checkpoints and resuming from one (`LongRun`).
 
 use std::path::PathBuf;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use crate::backend::{Backend, Guard};
+use crate::checkpoint::{Checkpoint, SceneOrigin};
 use crate::error::{Error, Result};
+use crate::interrupt::Stop;
 use crate::output::summary::{BoundaryEnergy, Summary};
 use crate::output::{self, csv, vtu};
 use crate::scene::{BoundaryKind, ValidScene};
@@ -109,9 +112,13 @@ impl Watchdog {
 
 /// The `C_th` to suggest after an instability: half the one that failed, at most 0.1.
 fn safe_c_th(c_th_used: f64) -> f64 {
-    let s = (0.5 * c_th_used).min(0.1);
-    let mag = 10f64.powf(s.log10().floor() - 1.0);
-    (s / mag).floor() * mag
+    floor_2_digits((0.5 * c_th_used).min(0.1))
+}
+
+/// `x` rounded down to two significant digits (advice a user can type).
+fn floor_2_digits(x: f64) -> f64 {
+    let mag = 10f64.powf(x.log10().floor() - 1.0);
+    (x / mag).floor() * mag
 }
 
 /// What a finished run leaves besides its files.
@@ -122,6 +129,28 @@ pub struct RunResult {
     pub temperatures: Vec<f64>,
 }
 
+/// Periodic checkpoints (`--checkpoint-every`).
+#[derive(Clone, Debug)]
+pub struct CheckpointPlan {
+    pub every: Duration,
+    pub origin: SceneOrigin,
+    pub scene_hash: String,
+}
+
+/// What a long run adds to the loop; the default is none of it.
+#[derive(Default)]
+pub struct LongRun<'a> {
+    /// Stop cleanly when this asks to (SIGINT/SIGTERM).
+    pub stop: Option<&'a Stop>,
+    pub checkpoint: Option<CheckpointPlan>,
+    /// Continue from this checkpoint instead of t = 0.
+    pub resume: Option<Checkpoint>,
+    /// Told each warning as soon as it is known (the CLI prints them up front).
+    pub warn: Option<&'a dyn Fn(&str)>,
+    /// The estimate `resources::MemoryEstimate` made, for `summary.json`.
+    pub memory_estimate: Option<u64>,
+}
+
 /// Run a scene on a ready backend and write its outputs into `opts.out_dir`.
 pub fn run(
     scene: &ValidScene,
@@ -129,20 +158,58 @@ pub fn run(
     backend: &mut dyn Backend,
     opts: &RunOptions,
 ) -> Result<RunResult> {
+    run_long(scene, setup, backend, opts, &LongRun::default())
+}
+
+/// [`run`], with a stop request, checkpoints and resuming (`LongRun`).
+pub fn run_long(
+    scene: &ValidScene,
+    setup: &Setup,
+    backend: &mut dyn Backend,
+    opts: &RunOptions,
+    long: &LongRun,
+) -> Result<RunResult> {
     let started = Instant::now();
-    let dt_stable = backend.stable_dt(scene.c_th)?;
-    let dt = scene.fixed_dt.unwrap_or(dt_stable);
+    let resume = long.resume.as_ref();
+    let (dt_stable, dt) = match resume {
+        // The checkpoint's step, bit for bit (another adapter may round its minimum apart).
+        Some(c) => (c.dt_stable, c.dt),
+        None => {
+            let s = backend.stable_dt(scene.c_th)?;
+            (s, scene.fixed_dt.unwrap_or(s))
+        }
+    };
     // The C_th the chosen dt amounts to (differs from the scene's when dt is fixed).
     let c_th_used = scene.c_th * dt / dt_stable;
+    // min(rho c h^2 / k): the dt of C_th = 1 (PHYSICS.md eq 12).
+    let thermal_time = dt_stable / scene.c_th;
     let mut warnings = scene.warnings.clone();
     if let Some(fixed) = scene.fixed_dt {
-        if fixed > dt_stable * crate::physics::timestep::C_TH_WARN / scene.c_th {
-            warnings.push(format!(
-                "time.dt = {fixed:e} amounts to C_th = {c_th_used:.3}, above {}: forward Euler may be unstable",
-                crate::physics::timestep::C_TH_WARN
-            ));
+        let limit = crate::physics::timestep::C_TH_WARN * thermal_time;
+        if fixed > limit {
+            let w = format!(
+                "time.dt = {fixed:e} is above the stable limit: it amounts to C_th = {c_th_used:.3}, above {} (dt = {limit:.3e}), and forward Euler may go unstable; time.dt <= {:e} is safe",
+                crate::physics::timestep::C_TH_WARN,
+                floor_2_digits(safe_c_th(c_th_used) * thermal_time)
+            );
+            if let Some(f) = long.warn {
+                f(&w);
+            }
+            warnings.push(w);
         }
     }
+    let advice = |c_th_used: f64| match scene.fixed_dt {
+        Some(_) => {
+            let safe = floor_2_digits(safe_c_th(c_th_used) * thermal_time);
+            format!(
+                "the scene fixes time.dt, so C_th does not apply: rerun with time.dt <= {safe:e} (`--set time.dt={safe:e}`)"
+            )
+        }
+        None => {
+            let safe = safe_c_th(c_th_used);
+            format!("rerun with C_th <= {safe} (`--set time.c_th={safe}`)")
+        }
+    };
 
     output::create_dir(&opts.out_dir)?;
     let frames_dir = opts.out_dir.join("frames");
@@ -150,9 +217,21 @@ pub fn run(
         output::create_dir(&frames_dir)?;
     }
 
-    let energy_initial = backend.energy()?;
-    let mut temps = backend.temperatures()?;
-    let watchdog = Watchdog::new(scene, setup, &temps, backend.epsilon());
+    // A fresh backend holds the run's initial state, also when resuming: the watchdog and
+    // the images' colour range are the initial state's.
+    let initial = backend.temperatures()?;
+    let energy_initial = match resume {
+        Some(c) => c.energy_initial,
+        None => backend.energy()?,
+    };
+    let mut temps = match resume {
+        Some(c) => {
+            backend.restore_state(&c.state)?;
+            backend.temperatures()?
+        }
+        None => initial.clone(),
+    };
+    let watchdog = Watchdog::new(scene, setup, &initial, backend.epsilon());
     let probe_names: Vec<String> = scene.probes.iter().map(|p| p.name.clone()).collect();
     let probe_row = |t: &[f64]| {
         setup
@@ -161,8 +240,6 @@ pub fn run(
             .map(|&i| t[i])
             .collect::<Vec<f64>>()
     };
-    let mut probe_rows = vec![(0.0, probe_row(&temps))];
-    let mut frames = Vec::new();
     let write_frame = |frames: &mut Vec<(f64, String)>, t: f64, temps: &[f64]| -> Result<()> {
         if scene.vtu {
             let name = format!("{:05}.vtu", frames.len());
@@ -172,9 +249,19 @@ pub fn run(
         }
         Ok(())
     };
-    write_frame(&mut frames, 0.0, &temps)?;
-    let mut images = crate::render::RunImages::new(scene, &setup.state, &temps, &opts.out_dir)?;
-    images.frame(0.0, &temps)?;
+    let mut images = crate::render::RunImages::new(scene, &setup.state, &initial, &opts.out_dir)?;
+    let (mut probe_rows, mut frames) = match resume {
+        Some(c) => {
+            images.restore(&c.images_written, &c.image_ranges);
+            (c.probe_rows.clone(), c.frames.clone())
+        }
+        None => {
+            let mut frames = Vec::new();
+            write_frame(&mut frames, 0.0, &temps)?;
+            images.frame(0.0, &temps)?;
+            (vec![(0.0, probe_row(&temps))], frames)
+        }
+    };
 
     let total_steps: u64 = {
         let mut t = 0.0;
@@ -200,14 +287,59 @@ pub fn run(
     );
     bar.set_message(scene.name.clone());
 
-    let mut steps = 0u64;
-    let mut t_done = 0.0;
+    let (seg0, k0) = resume.map_or((0, 0), |c| (c.segment, c.step_in_segment));
+    let mut steps = resume.map_or(0, |c| c.steps);
+    bar.set_position(steps);
+    let wall_before = resume.map_or(0.0, |c| c.wall_seconds);
+    let mut t_done = match seg0 {
+        0 => 0.0,
+        s => scene.output_times[s - 1],
+    };
     let mut failure = None;
-    'outer: for &t_out in &scene.output_times {
+    // The signal that stopped the run, and the time reached.
+    let mut stopped: Option<(i32, f64)> = None;
+    let mut checkpointed = false;
+    let mut last_checkpoint = Instant::now();
+    'outer: for (seg, &t_out) in scene.output_times.iter().enumerate().skip(seg0) {
         let (n, h) = segment_steps(t_done, t_out, dt);
         let t_seg = t_done;
-        let mut k = 0;
+        let mut k = if seg == seg0 { k0 } else { 0 };
         while k < n {
+            // Between advances the state is a step boundary: a checkpoint taken here resumes
+            // into the same sequence of advances (and step times) as an uninterrupted run.
+            let signal = long.stop.and_then(Stop::requested);
+            if let Some(plan) = &long.checkpoint {
+                if signal.is_some() || last_checkpoint.elapsed() >= plan.every {
+                    let (images_written, image_ranges) = images.progress();
+                    Checkpoint {
+                        calor_version: env!("CARGO_PKG_VERSION").into(),
+                        scene_hash: plan.scene_hash.clone(),
+                        origin: plan.origin.clone(),
+                        backend: backend.name().into(),
+                        adapter: backend.adapter(),
+                        every_seconds: plan.every.as_secs_f64(),
+                        segment: seg,
+                        step_in_segment: k,
+                        steps,
+                        dt,
+                        dt_stable,
+                        energy_initial,
+                        wall_seconds: wall_before + started.elapsed().as_secs_f64(),
+                        probe_rows: probe_rows.clone(),
+                        frames: frames.clone(),
+                        images_written,
+                        image_ranges,
+                        state: backend.save_state()?,
+                    }
+                    .write(&opts.out_dir)?;
+                    checkpointed = true;
+                    last_checkpoint = Instant::now();
+                }
+            }
+            if let Some(sig) = signal {
+                stopped = Some((sig, t_seg + k as f64 * h));
+                break 'outer;
+            }
             let chunk = CHUNK_STEPS.min(n - k);
             if let Some(breach) = backend.advance(
                 t_seg + k as f64 * h,
@@ -221,6 +353,7 @@ pub fn run(
                     time: t_seg + (k + breach.step + 1) as f64 * h,
                     message: breach.message,
                     safe_c_th: safe_c_th(c_th_used),
+                    advice: advice(c_th_used),
                 });
                 break 'outer;
             }
@@ -238,6 +371,14 @@ pub fn run(
     bar.finish_and_clear();
     warnings.extend(images.into_warnings());
 
+    if let Some((_, t)) = stopped {
+        // The outputs of the time reached: final.csv, and a last probe row at that time.
+        temps = backend.temperatures()?;
+        if probe_rows.last().is_none_or(|r| r.0 < t) {
+            probe_rows.push((t, probe_row(&temps)));
+        }
+        t_done = t;
+    }
     csv::write_probes(&opts.out_dir.join("probes.csv"), &probe_names, &probe_rows)?;
     csv::write_particles(&opts.out_dir.join("final.csv"), &setup.state, &temps)?;
 
@@ -253,15 +394,41 @@ pub fn run(
     } else {
         0.0
     };
+    if let Some((sig, t)) = stopped {
+        failure = Some(Error::Interrupted {
+            signal: crate::interrupt::signal_name(sig),
+            code: 128 + sig,
+            step: steps,
+            time: t,
+            resume: if checkpointed {
+                format!(
+                    "; a checkpoint was written: `calor resume {}` continues",
+                    opts.out_dir.display()
+                )
+            } else {
+                String::new()
+            },
+        });
+    }
+    // The time the resumed checkpoint was at, as the loop computed it.
+    let resumed_from = resume.map(|c| {
+        let t0 = match c.segment {
+            0 => 0.0,
+            s => scene.output_times[s - 1],
+        };
+        let (_, h) = segment_steps(t0, scene.output_times[c.segment], dt);
+        t0 + c.step_in_segment as f64 * h
+    });
     let wall = started.elapsed().as_secs_f64();
     let summary = Summary {
         scene: scene.name.clone(),
         file: scene.file.clone(),
-        status: if failure.is_some() {
-            "unstable".into()
-        } else {
-            "ok".into()
-        },
+        status: match &failure {
+            None => "ok",
+            Some(Error::Interrupted { .. }) => "interrupted",
+            Some(_) => "unstable",
+        }
+        .into(),
         backend: backend.name().into(),
         device: backend.device(),
         adapter: backend.adapter(),
@@ -276,8 +443,10 @@ pub fn run(
         c_th: c_th_used,
         end_time: scene.end_time,
         time: t_done,
-        wall_seconds: wall,
-        particle_steps_per_second: setup.state.len() as f64 * steps as f64 / wall.max(1e-9),
+        wall_seconds: wall_before + wall,
+        particle_steps_per_second: setup.state.len() as f64
+            * (steps - resume.map_or(0, |c| c.steps)) as f64
+            / wall.max(1e-9),
         mean_neighbours: backend.mean_neighbours(),
         kernel: scene.kernel.name().into(),
         h_over_dx: scene.h_over_dx,
@@ -305,14 +474,23 @@ pub fn run(
             .collect(),
         warnings,
         error: failure.as_ref().map(|e| e.to_string()),
+        resumed_from,
+        memory_estimate_bytes: long.memory_estimate,
+        memory_peak_bytes: crate::resources::peak_rss(),
         calor_version: env!("CARGO_PKG_VERSION").into(),
     };
     output::summary::write(&opts.out_dir.join("summary.json"), &summary)?;
     match failure {
         Some(e) => Err(e),
-        None => Ok(RunResult {
-            summary,
-            temperatures: temps,
-        }),
+        None => {
+            // The run is complete: nothing is left to resume.
+            if long.checkpoint.is_some() {
+                let _ = std::fs::remove_file(opts.out_dir.join(crate::checkpoint::FILE));
+            }
+            Ok(RunResult {
+                summary,
+                temperatures: temps,
+            })
+        }
     }
 }

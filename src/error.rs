@@ -1,5 +1,6 @@
 //! The library's one error type. Scene errors carry the file, the key and what is allowed;
-//! the CLI maps kinds to exit codes (2 bad input, 3 instability, 1 other).
+//! the CLI maps kinds to exit codes (2 bad input, 3 instability, 128 + signal when
+//! interrupted, 1 other).
 
 use std::path::PathBuf;
 
@@ -24,13 +25,29 @@ pub enum Error {
         source: std::io::Error,
     },
 
-    /// The time integration went unstable.
-    #[error("unstable at step {step} (t = {time:e}): {message}; rerun with C_th <= {safe_c_th} (`--set time.c_th={safe_c_th}`)")]
+    /// The time integration went unstable. `advice` names what to change: `time.c_th`, or
+    /// `time.dt` when the scene fixes the step (a fixed dt ignores `C_th`).
+    #[error("unstable at step {step} (t = {time:e}): {message}; {advice}")]
     Unstable {
         step: u64,
         time: f64,
         message: String,
         safe_c_th: f64,
+        advice: String,
+    },
+
+    /// The run was stopped by a signal after finishing its step; the outputs hold `time`.
+    #[error(
+        "interrupted by {signal} at step {step} (t = {time:e}): the outputs hold that time{resume}"
+    )]
+    Interrupted {
+        signal: String,
+        /// The exit code: 128 + the signal number (130 for SIGINT, 143 for SIGTERM).
+        code: i32,
+        step: u64,
+        time: f64,
+        /// How to continue, when a checkpoint was written.
+        resume: String,
     },
 
     /// Writing an output failed.
@@ -61,6 +78,7 @@ impl Error {
         match self {
             Error::Scene { .. } | Error::Input { .. } | Error::SceneRead { .. } => 2,
             Error::Unstable { .. } => 3,
+            Error::Interrupted { code, .. } => *code,
             Error::Io { .. } | Error::Gpu(_) => 1,
         }
     }

@@ -6,14 +6,18 @@
 
 pub mod backend;
 pub mod check;
+pub mod checkpoint;
 pub mod cpu;
 pub mod driver;
 pub mod error;
 pub mod gpu;
+pub mod interrupt;
+pub mod longrun;
 pub mod output;
 pub mod physics;
 pub mod reference;
 pub mod render;
+pub mod resources;
 pub mod scene;
 pub mod schedule;
 pub mod setup;

@@ -1,5 +1,5 @@
 //! The `calor` command line: parses arguments, calls the library, maps errors to exit codes
-//! (2 bad input, 3 instability, 1 other).
+//! (2 bad input, 3 instability, 128 + signal when interrupted, 1 other).
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -57,6 +57,22 @@ enum Command {
         /// Per-pass GPU timing with timestamp queries (GPU backend).
         #[arg(long)]
         profile: bool,
+        /// Write the full state to OUT/checkpoint.bin this often (wall time: 30s, 10m, 2h),
+        /// and on SIGINT/SIGTERM; `calor resume OUT` continues from it.
+        #[arg(long, value_name = "DURATION", allow_hyphen_values = true)]
+        checkpoint_every: Option<String>,
+    },
+    /// Continue an interrupted run from the checkpoint in its output folder; the results are
+    /// those of an uninterrupted run (bit for bit on the CPU).
+    Resume {
+        /// The run's output folder (holding checkpoint.bin).
+        out_dir: PathBuf,
+        /// GPU adapter by (part of) its name, for a GPU run.
+        #[arg(long)]
+        adapter: Option<String>,
+        /// Checkpoint interval from here on [default: the run's].
+        #[arg(long, value_name = "DURATION", allow_hyphen_values = true)]
+        checkpoint_every: Option<String>,
     },
     /// Draw a saved `final.csv` or `.vtu` frame as a PNG image, without re-running.
     Render {
@@ -236,8 +252,14 @@ fn run(cli: Cli) -> calor::Result<bool> {
             explain,
             adapter,
             profile,
+            checkpoint_every,
         } => {
-            let scene = calor::load_scene(&scene, &set)?;
+            let every = checkpoint_every
+                .as_deref()
+                .map(calor::checkpoint::parse_duration)
+                .transpose()?;
+            let src = calor::scene::SceneSource::resolve(&scene)?;
+            let scene = calor::scene::load(&src, &set)?;
             for w in &scene.warnings {
                 eprintln!("warning: {w}");
             }
@@ -258,14 +280,19 @@ fn run(cli: Cli) -> calor::Result<bool> {
                         scene.c_th
                     ),
                 }
+                let est = calor::resources::MemoryEstimate::new(&scene, backend == BackendArg::Gpu);
+                println!("memory: {}", est.describe());
+                match calor::resources::available() {
+                    Some((a, from)) => println!(
+                        "available: {} ({from}); a run needing more is refused",
+                        calor::resources::bytes(a)
+                    ),
+                    None => println!("available: not known on this system (no check)"),
+                }
                 print!("{}", Schedule::build(&scene).explain());
                 return Ok(true);
             }
             let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
-            let opts = RunOptions {
-                out_dir: out_dir.clone(),
-                progress: std::io::stderr().is_terminal(),
-            };
             let ctx = match backend {
                 BackendArg::Cpu => None,
                 BackendArg::Gpu => Some(calor::gpu::GpuContext::new(adapter.as_deref())?),
@@ -277,43 +304,106 @@ fn run(cli: Cli) -> calor::Result<bool> {
                     }
                 },
             };
-            let s = match &ctx {
-                None => {
-                    if profile {
-                        eprintln!("notice: --profile times GPU passes; the CPU backend has none");
-                    }
-                    calor::run_cpu(&scene, &opts)?.summary
-                }
-                Some(ctx) => {
-                    let gpu_opts = calor::gpu::GpuOptions {
-                        profile,
-                        ..Default::default()
-                    };
-                    let (r, table) = calor::run_gpu(&scene, &opts, ctx, &gpu_opts)?;
-                    if let Some(t) = table {
-                        print!("{t}");
-                    }
-                    r.summary
-                }
-            };
-            // Warnings raised during the run (e.g. images skipped for want of an adapter).
-            for w in s.warnings.iter().filter(|w| !scene.warnings.contains(w)) {
+            if ctx.is_none() && profile {
+                eprintln!("notice: --profile times GPU passes; the CPU backend has none");
+            }
+            let origin = calor::checkpoint::SceneOrigin::new(&src, &set);
+            launch(&scene, origin, out_dir, ctx.as_ref(), profile, every, None)
+        }
+        Command::Resume {
+            out_dir,
+            adapter,
+            checkpoint_every,
+        } => {
+            let every = checkpoint_every
+                .as_deref()
+                .map(calor::checkpoint::parse_duration)
+                .transpose()?;
+            let (ckpt, scene) = calor::longrun::open_checkpoint(&out_dir)?;
+            for w in &scene.warnings {
                 eprintln!("warning: {w}");
             }
-            println!(
-                "{}: {} particles, {} steps of dt {:.3e} to t = {} on {} in {:.2} s ({:.2e} particle-steps/s); energy error {:.1e} -> {}",
-                s.scene,
-                s.particles,
-                s.steps,
-                s.dt,
-                s.time,
-                s.backend,
-                s.wall_seconds,
-                s.particle_steps_per_second,
-                s.energy_error_relative,
-                out_dir.display()
-            );
-            Ok(true)
+            let ctx = match ckpt.backend.as_str() {
+                "gpu" => Some(calor::gpu::GpuContext::new(adapter.as_deref())?),
+                _ => None,
+            };
+            let every = every.or(Some(std::time::Duration::from_secs_f64(ckpt.every_seconds)));
+            let origin = ckpt.origin.clone();
+            launch(
+                &scene,
+                origin,
+                out_dir,
+                ctx.as_ref(),
+                false,
+                every,
+                Some(ckpt),
+            )
         }
     }
+}
+
+/// `calor run` and `calor resume` after their arguments: run, print the summary line.
+fn launch(
+    scene: &calor::scene::ValidScene,
+    origin: calor::checkpoint::SceneOrigin,
+    out_dir: PathBuf,
+    ctx: Option<&calor::gpu::GpuContext>,
+    profile: bool,
+    every: Option<std::time::Duration>,
+    resume: Option<calor::checkpoint::Checkpoint>,
+) -> calor::Result<bool> {
+    let stop = calor::interrupt::Stop::install()?;
+    // Warnings known before the first step are printed at once, not after the run.
+    let printed = std::cell::RefCell::new(Vec::<String>::new());
+    let warn = |w: &str| {
+        eprintln!("warning: {w}");
+        printed.borrow_mut().push(w.to_string());
+    };
+    let (r, table) = calor::longrun::launch(calor::longrun::Launch {
+        scene,
+        origin,
+        opts: RunOptions {
+            out_dir: out_dir.clone(),
+            progress: std::io::stderr().is_terminal(),
+        },
+        gpu: ctx.map(|c| {
+            (
+                c,
+                calor::gpu::GpuOptions {
+                    profile,
+                    ..Default::default()
+                },
+            )
+        }),
+        checkpoint_every: every,
+        resume,
+        stop: Some(&stop),
+        warn: Some(&warn),
+    })?;
+    if let Some(t) = table {
+        print!("{t}");
+    }
+    let s = r.summary;
+    // Warnings raised during the run (e.g. images skipped for want of an adapter).
+    for w in s
+        .warnings
+        .iter()
+        .filter(|w| !scene.warnings.contains(w) && !printed.borrow().contains(w))
+    {
+        eprintln!("warning: {w}");
+    }
+    println!(
+        "{}: {} particles, {} steps of dt {:.3e} to t = {} on {} in {:.2} s ({:.2e} particle-steps/s); energy error {:.1e} -> {}",
+        s.scene,
+        s.particles,
+        s.steps,
+        s.dt,
+        s.time,
+        s.backend,
+        s.wall_seconds,
+        s.particle_steps_per_second,
+        s.energy_error_relative,
+        out_dir.display()
+    );
+    Ok(true)
 }

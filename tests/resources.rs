@@ -34,11 +34,190 @@ fn output_files_honour_the_umask() {
             .current_dir(dir.path())
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let o = dir.path().join("o");
-        for f in ["final.csv", "probes.csv", "summary.json", "frames.pvd", "frames/00000.vtu"] {
+        for f in [
+            "final.csv",
+            "probes.csv",
+            "summary.json",
+            "frames.pvd",
+            "frames/00000.vtu",
+        ] {
             let mode = std::fs::metadata(o.join(f)).unwrap().permissions().mode() & 0o777;
             assert_eq!(mode, want, "{f} with umask {umask}: {mode:o}");
         }
+    }
+}
+
+#[test]
+fn a_fixed_dt_above_the_stable_limit_is_warned_up_front_and_the_advice_is_a_dt() {
+    let dir = tempfile::tempdir().unwrap();
+    // dx 0.02: min(rho c h^2 / k) = (1.3 x 0.02)^2 = 6.76e-4; dt 4e-4 is C_th 0.59.
+    let (code, _, stderr) = calor(
+        dir.path(),
+        &[
+            "run",
+            "bar-dirichlet",
+            "--set",
+            "blocks.0.dx=0.02",
+            "--set",
+            "time.dt=4e-4",
+            "--out",
+            "o",
+        ],
+    );
+    assert_eq!(code, 3, "{stderr}");
+    let warn = stderr
+        .find("warning: time.dt = 4e-4 is above the stable limit")
+        .expect(&stderr);
+    let error = stderr.find("error: unstable").expect(&stderr);
+    assert!(warn < error, "the warning comes before the run: {stderr}");
+    let err_line = &stderr[error..];
+    assert!(
+        !err_line.contains("c_th"),
+        "a fixed dt ignores C_th: {err_line}"
+    );
+    // The advice: C_th 0.1 of the thermal time, 6.76e-5, to two digits.
+    assert!(err_line.contains("--set time.dt=6.7e-5"), "{err_line}");
+    // Following it gives a stable run.
+    let (code, _, stderr) = calor(
+        dir.path(),
+        &[
+            "run",
+            "bar-dirichlet",
+            "--set",
+            "blocks.0.dx=0.02",
+            "--set",
+            "time.dt=6.7e-5",
+            "--out",
+            "p",
+        ],
+    );
+    assert_eq!(code, 0, "{stderr}");
+    assert!(!stderr.contains("warning: time.dt"), "{stderr}");
+    // Without a fixed dt the advice stays C_th.
+    let (code, _, stderr) = calor(
+        dir.path(),
+        &[
+            "run",
+            "bar-dirichlet",
+            "--set",
+            "blocks.0.dx=0.02",
+            "--set",
+            "time.c_th=0.6",
+            "--out",
+            "q",
+        ],
+    );
+    assert_eq!(code, 3, "{stderr}");
+    assert!(stderr.contains("--set time.c_th="), "{stderr}");
+}
+
+#[test]
+fn a_scene_too_large_for_the_machine_is_refused_before_allocating() {
+    let dir = tempfile::tempdir().unwrap();
+    // The seed bar at dx = 0.00022: 9.4e8 particles, about a terabyte.
+    let t0 = std::time::Instant::now();
+    let (code, _, stderr) = calor(
+        dir.path(),
+        &[
+            "run",
+            "bar-dirichlet",
+            "--set",
+            "blocks.0.dx=0.00022",
+            "--out",
+            "o",
+        ],
+    );
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        t0.elapsed().as_secs_f64() < 20.0,
+        "refused only after {:?}",
+        t0.elapsed()
+    );
+    let e = stderr.lines().find(|l| l.starts_with("error:")).unwrap();
+    assert!(
+        e.contains("`blocks.0.dx`") && e.contains("940928625 particles"),
+        "{e}"
+    );
+    assert!(
+        e.contains("GiB of host memory") && e.contains("is available (MemAvailable"),
+        "{e}"
+    );
+    assert!(!dir.path().join("o").exists(), "nothing written");
+    // --explain prints the same estimate, and what is available.
+    let (code, stdout, _) = calor(
+        dir.path(),
+        &[
+            "run",
+            "bar-dirichlet",
+            "--set",
+            "blocks.0.dx=0.00022",
+            "--explain",
+        ],
+    );
+    assert_eq!(code, 0);
+    let est = calor::resources::MemoryEstimate::new(
+        &calor::load_scene("bar-dirichlet", &["blocks.0.dx=0.00022".into()]).unwrap(),
+        false,
+    );
+    assert!(
+        stdout.contains(&format!("memory: {}", est.describe())),
+        "{stdout}"
+    );
+    assert!(stdout.contains("available: "), "{stdout}");
+}
+
+/// The estimate against the measured peak (VmHWM) of real runs: within a factor that keeps
+/// the refusal honest (refuses nothing that needs less than 0.8x, lets nothing through that
+/// needs more than 1.3x its estimate). 2.5e5 particles, both heat forms.
+#[cfg(target_os = "linux")]
+#[test]
+fn the_memory_estimate_matches_the_measured_peak() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("slab.toml");
+    std::fs::write(
+        &scene,
+        include_str!("../scenes/bar-flux.toml")
+            .replace("size = [1.0, 0.1, 0.1]", "size = [0.4, 0.2, 0.2]"),
+    )
+    .unwrap();
+    for form in ["precomputed", "on_the_fly"] {
+        let (code, _, stderr) = calor(
+            dir.path(),
+            &[
+                "run",
+                scene.to_str().unwrap(),
+                "--set",
+                "blocks.0.dx=0.004",
+                "--set",
+                "time.end=1e-5",
+                "--set",
+                &format!("heat.form={form}"),
+                "--set",
+                "output.times=[]",
+                "--set",
+                "output.images=[]",
+                "--out",
+                form,
+            ],
+        );
+        assert_eq!(code, 0, "{stderr}");
+        let s: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join(form).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(s["particles"], 250_000);
+        let est = s["memory_estimate_bytes"].as_f64().unwrap();
+        let peak = s["memory_peak_bytes"].as_f64().unwrap();
+        let r = est / peak;
+        assert!(
+            (0.8..=1.3).contains(&r),
+            "{form}: estimate {est:e} B, peak {peak:e} B ({r:.2})"
+        );
     }
 }

@@ -275,6 +275,26 @@ impl Backend for CpuBackend {
         self.neighbours.pairs() as f64 / self.state.len().max(1) as f64
     }
 
+    fn save_state(&mut self) -> Result<Vec<u8>> {
+        Ok(crate::checkpoint::pack::<f64>(&[
+            &self.state.temperature,
+            &self.energy_in,
+        ]))
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
+        let mut parts = crate::checkpoint::unpack::<f64>(
+            bytes,
+            &[
+                (self.state.len(), "temperatures"),
+                (self.energy_in.len(), "condition energy books"),
+            ],
+        )?;
+        self.energy_in = parts.pop().unwrap_or_default();
+        self.state.temperature = parts.pop().unwrap_or_default();
+        Ok(())
+    }
+
     fn epsilon(&self) -> f64 {
         f64::EPSILON
     }

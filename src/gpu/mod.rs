@@ -726,6 +726,32 @@ impl Backend for GpuBackend<'_> {
         self.heat.pairs as f64 / (self.p.n.max(1)) as f64
     }
 
+    /// The device's own bits: two-float temperatures and per-entry accumulators, cell order
+    /// (the sort is deterministic, so a rebuilt backend has the same order).
+    fn save_state(&mut self) -> Result<Vec<u8>> {
+        let t: Vec<[f32; 2]> = read(self.ctx, &self.p.temp, self.p.n as usize)?;
+        let acc: Vec<[f32; 2]> = read(self.ctx, &self.boundary.acc, self.boundary.entries)?;
+        Ok(crate::checkpoint::pack::<[f32; 2]>(&[&t, &acc]))
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
+        let parts = crate::checkpoint::unpack::<[f32; 2]>(
+            bytes,
+            &[
+                (self.p.n as usize, "temperatures"),
+                (self.boundary.entries, "condition accumulators"),
+            ],
+        )?;
+        for (buf, data) in [(&self.p.temp, &parts[0]), (&self.boundary.acc, &parts[1])] {
+            if !data.is_empty() {
+                self.ctx
+                    .queue
+                    .write_buffer(buf, 0, bytemuck::cast_slice(data));
+            }
+        }
+        self.ctx.check_error()
+    }
+
     fn epsilon(&self) -> f64 {
         f32::EPSILON as f64
     }

@@ -18,8 +18,8 @@ pub struct BoundaryEnergy {
 pub struct Summary {
     pub scene: String,
     pub file: String,
-    /// `"ok"`, or `"unstable"` when the run stopped early (the outputs then hold the last
-    /// good state, at `time`).
+    /// `"ok"`; `"unstable"` when the run stopped early (the outputs then hold the last good
+    /// state, at `time`); `"interrupted"` when a signal stopped it (the outputs hold `time`).
     pub status: String,
     pub backend: String,
     pub device: String,
@@ -55,6 +55,12 @@ pub struct Summary {
     pub boundaries: Vec<BoundaryEnergy>,
     pub warnings: Vec<String>,
     pub error: Option<String>,
+    /// The time of the checkpoint this run resumed from (`calor resume`), else `null`.
+    pub resumed_from: Option<f64>,
+    /// The memory estimate made before allocating, and the measured peak (resident set, where
+    /// the OS reports it), in bytes.
+    pub memory_estimate_bytes: Option<u64>,
+    pub memory_peak_bytes: Option<u64>,
     pub calor_version: String,
 }
 

@@ -445,6 +445,20 @@ impl<'a> RunImages<'a> {
         Ok(())
     }
 
+    /// How far the images have got, for a checkpoint: images written per request, and each
+    /// request's colour range (fixed once taken, so resumed images share it).
+    pub fn progress(&self) -> (Vec<usize>, Vec<Option<(f64, f64)>>) {
+        (self.written.clone(), self.ranges.clone())
+    }
+
+    /// Continue numbering and colouring where a checkpoint's [`RunImages::progress`] was.
+    pub fn restore(&mut self, written: &[usize], ranges: &[Option<(f64, f64)>]) {
+        if written.len() == self.written.len() && ranges.len() == self.ranges.len() {
+            self.written = written.to_vec();
+            self.ranges = ranges.to_vec();
+        }
+    }
+
     /// Warnings for `summary.json` (images skipped, and why).
     pub fn into_warnings(self) -> Vec<String> {
         self.warnings

@@ -1,0 +1,398 @@
+//! Nothing lost on a long run (issue 10): a run stopped by SIGINT/SIGTERM writes the outputs
+//! of the time reached and says so; a run killed outright after a checkpoint resumes to
+//! exactly the uninterrupted results; a checkpoint of another scene or version is refused.
+//! Each test drives the binary as a user would: spawn, wait for a file, signal or kill.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+/// bar-flux at dx = 0.02 to t = 1 (14794 steps) with a flux ramping in time, so every step's
+/// time enters the result, probes at four output times and VTU frames.
+const SCENE: [&str; 10] = [
+    "--set",
+    "blocks.0.dx=0.02",
+    "--set",
+    "time.end=1.0",
+    "--set",
+    "boundary.0.q=[[0.0, 0.0], [1.0, 2.0]]",
+    "--set",
+    "output.vtu=true",
+    "--set",
+    "output.images=[]",
+];
+
+fn calor() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_calor"))
+}
+
+fn run_args<'a>(scene: &'a str, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec!["run", scene, "--out", out.to_str().unwrap()];
+    a.extend(SCENE);
+    a.extend(extra);
+    a
+}
+
+/// The uninterrupted run's output folder, made once per test binary.
+fn reference() -> &'static Path {
+    static REF: OnceLock<PathBuf> = OnceLock::new();
+    REF.get_or_init(|| {
+        let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("long_run_reference");
+        let _ = std::fs::remove_dir_all(&out);
+        let o = calor()
+            .args(run_args("bar-flux", &out, &[]))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    })
+}
+
+/// Waits until `path` exists (panics if the child ends first or after a minute).
+fn wait_for(child: &mut Child, path: &Path) {
+    let t0 = Instant::now();
+    while !path.exists() {
+        if let Some(s) = child.try_wait().unwrap() {
+            panic!(
+                "the run ended ({s}) before {} appeared: make the scene longer",
+                path.display()
+            );
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "no {}",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn signal(child: &Child, sig: &str) {
+    let ok = Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// Every output file of `a` (but summary.json, which holds wall times) equals `b`'s byte for
+/// byte: final.csv, probes.csv, frames.pvd and each frame.
+fn assert_same_outputs(a: &Path, b: &Path) {
+    let mut files = vec![
+        "final.csv".to_string(),
+        "probes.csv".into(),
+        "frames.pvd".into(),
+    ];
+    for e in std::fs::read_dir(b.join("frames")).unwrap() {
+        files.push(format!(
+            "frames/{}",
+            e.unwrap().file_name().to_string_lossy()
+        ));
+    }
+    assert!(files.len() > 4, "{files:?}");
+    for f in &files {
+        let x = std::fs::read(a.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        let y = std::fs::read(b.join(f)).unwrap();
+        assert!(x == y, "{f} differs from the uninterrupted run's");
+    }
+    assert_eq!(
+        std::fs::read_dir(a.join("frames")).unwrap().count(),
+        files.len() - 3,
+        "frame count"
+    );
+}
+
+fn resume(dir: &Path, extra: &[&str]) -> std::process::Output {
+    calor().arg("resume").arg(dir).args(extra).output().unwrap()
+}
+
+#[cfg(unix)]
+fn killed_by(status: ExitStatus, sig: i32) -> bool {
+    use std::os::unix::process::ExitStatusExt;
+    status.signal() == Some(sig)
+}
+
+#[cfg(unix)]
+#[test]
+fn a_run_killed_after_a_checkpoint_resumes_to_the_same_bytes() {
+    let want = reference();
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("run");
+    let mut child = calor()
+        .args(run_args("bar-flux", &out, &["--checkpoint-every", "0.3s"]))
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_for(&mut child, &out.join("checkpoint.bin"));
+    std::thread::sleep(Duration::from_millis(400));
+    signal(&child, "-KILL");
+    assert!(
+        killed_by(child.wait().unwrap(), 9),
+        "the run finished before the kill"
+    );
+    assert!(
+        !out.join("final.csv").exists(),
+        "a killed run writes no final.csv"
+    );
+
+    let o = resume(&out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_same_outputs(&out, want);
+    let s = summary(&out);
+    let r = summary(want);
+    let from = s["resumed_from"].as_f64().unwrap();
+    assert!(from > 0.0 && from < 1.0, "resumed from t = {from}");
+    assert_eq!(s["status"], "ok");
+    assert_eq!(s["steps"], r["steps"]);
+    for k in [
+        "energy_final",
+        "energy_boundary_in",
+        "energy_error_relative",
+    ] {
+        assert_eq!(s[k], r[k], "{k}");
+    }
+    assert!(r["resumed_from"].is_null());
+    // Finished: nothing is left to resume.
+    assert!(!out.join("checkpoint.bin").exists());
+    let o = resume(&out, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no checkpoint"));
+}
+
+#[cfg(unix)]
+#[test]
+fn sigint_writes_the_time_reached_exits_130_and_resumes() {
+    let want = reference();
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("run");
+    let mut child = calor()
+        .args(run_args("bar-flux", &out, &["--checkpoint-every", "10m"]))
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // probes.csv appears at the first output time, t = 0.025: well inside the run.
+    wait_for(&mut child, &out.join("probes.csv"));
+    signal(&child, "-INT");
+    let o = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{stderr}");
+    assert!(
+        stderr.contains("interrupted by SIGINT") && stderr.contains("calor resume"),
+        "{stderr}"
+    );
+    let s = summary(&out);
+    assert_eq!(s["status"], "interrupted");
+    assert!(s["error"].as_str().unwrap().contains("SIGINT"));
+    let t = s["time"].as_f64().unwrap();
+    assert!(t > 0.0 && t < 1.0, "t = {t}");
+    // The outputs are of the time reached: a consistent energy book at t, the last probe row
+    // at t, every particle in final.csv.
+    assert!(s["energy_error_relative"].as_f64().unwrap() < 1e-12, "{s}");
+    let energy_in = s["energy_boundary_in"].as_f64().unwrap();
+    // q = 2 t on A = 0.01 puts in 0.01 t^2 by time t; forward Euler's left sums fall short
+    // by 0.01 t dt.
+    let dt = s["dt"].as_f64().unwrap();
+    let err = 0.01 * t * t - energy_in;
+    assert!(err > 0.0 && err < 1.5 * 0.01 * t * dt, "{energy_in} at {t}");
+    let probes = std::fs::read_to_string(out.join("probes.csv")).unwrap();
+    let last: f64 = probes
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(last, t);
+    let rows = std::fs::read_to_string(out.join("final.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(rows, 1251);
+    // The stop wrote a checkpoint at the time reached (the interval alone would not have).
+    let o = resume(&out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(summary(&out)["resumed_from"].as_f64().unwrap(), t);
+    assert_same_outputs(&out, want);
+}
+
+#[cfg(unix)]
+#[test]
+fn sigterm_exits_143_with_the_outputs_of_the_time_reached() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("run");
+    let mut child = calor()
+        .args(run_args("bar-flux", &out, &[]))
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for(&mut child, &out.join("probes.csv"));
+    signal(&child, "-TERM");
+    let o = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(143), "{stderr}");
+    assert!(stderr.contains("interrupted by SIGTERM"), "{stderr}");
+    assert!(
+        !stderr.contains("calor resume"),
+        "no checkpoint was asked for: {stderr}"
+    );
+    assert!(!out.join("checkpoint.bin").exists());
+    let s = summary(&out);
+    assert_eq!(s["status"], "interrupted");
+    assert!(s["time"].as_f64().unwrap() < 1.0);
+    assert!(out.join("final.csv").exists());
+}
+
+#[cfg(unix)]
+#[test]
+fn a_checkpoint_of_another_scene_or_version_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let scene = d.path().join("bar.toml");
+    let text = include_str!("../scenes/bar-flux.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = d.path().join("run");
+    let mut child = calor()
+        .args(run_args(
+            scene.to_str().unwrap(),
+            &out,
+            &["--checkpoint-every", "0.2s"],
+        ))
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let ckpt = out.join("checkpoint.bin");
+    wait_for(&mut child, &ckpt);
+    signal(&child, "-KILL");
+    child.wait().unwrap();
+    let original = std::fs::read(&ckpt).unwrap();
+
+    // Another version wrote it.
+    let mut c = calor::checkpoint::Checkpoint::read(&out).unwrap();
+    c.calor_version = "0.0.1-other".into();
+    c.write(&out).unwrap();
+    let o = resume(&out, &[]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("written by calor 0.0.1-other") && e.contains(env!("CARGO_PKG_VERSION")),
+        "{e}"
+    );
+    std::fs::write(&ckpt, &original).unwrap();
+
+    // The scene file changed since: it resolves to another scene.
+    std::fs::write(
+        &scene,
+        text.replace("conductivity = 1.0", "conductivity = 2.0"),
+    )
+    .unwrap();
+    let o = resume(&out, &[]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("another scene") && e.contains("bar.toml"), "{e}");
+    assert!(
+        !out.join("final.csv").exists(),
+        "a refused resume writes nothing"
+    );
+
+    // A damaged file.
+    let mut bad = original.clone();
+    let mid = bad.len() / 2;
+    bad[mid] ^= 0x40;
+    std::fs::write(&ckpt, &bad).unwrap();
+    std::fs::write(&scene, text).unwrap();
+    let o = resume(&out, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("damaged"));
+
+    // The same scene and version again: it resumes.
+    std::fs::write(&ckpt, &original).unwrap();
+    let o = resume(&out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("final.csv").exists());
+}
+
+#[test]
+fn a_bad_checkpoint_interval_is_a_clear_error() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("run");
+    for bad in ["10", "5x", "-3s", "1d"] {
+        let o = calor()
+            .args(run_args("bar-flux", &out, &["--checkpoint-every", bad]))
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {e}");
+        assert!(
+            e.contains("--checkpoint-every") && e.contains("30s, 10m, 2h"),
+            "{e}"
+        );
+        assert!(!out.exists(), "nothing written for {bad}");
+    }
+}
+
+/// On the GPU the checkpoint holds the device's own bits, so the resumed run is bit-identical
+/// too. bar-flux at dx = 0.04 (225 particles), 1000 steps: four submissions of 256.
+#[cfg(unix)]
+#[test]
+fn a_gpu_run_killed_after_a_checkpoint_resumes_to_the_same_bytes() {
+    if common::gpu().is_none() {
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let args = |out: &Path, extra: &[&str]| -> Vec<String> {
+        let mut a: Vec<String> = ["run", "bar-flux", "--backend", "gpu", "--out"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        a.push(out.display().to_string());
+        for s in [
+            "--set",
+            "blocks.0.dx=0.04",
+            "--set",
+            "time.dt=2.5e-4",
+            "--set",
+            "time.end=0.25",
+            "--set",
+            "output.times=[0.0625]",
+            "--set",
+            "boundary.0.q=[[0.0, 0.0], [0.25, 2.0]]",
+            "--set",
+            "output.vtu=true",
+            "--set",
+            "output.images=[]",
+        ] {
+            a.push(s.into());
+        }
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    let want = d.path().join("ref");
+    let o = calor().args(args(&want, &[])).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = d.path().join("run");
+    let mut child = calor()
+        .args(args(&out, &["--checkpoint-every", "0.05s"]))
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_for(&mut child, &out.join("checkpoint.bin"));
+    signal(&child, "-KILL");
+    assert!(
+        killed_by(child.wait().unwrap(), 9),
+        "the run finished before the kill"
+    );
+    let o = resume(&out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&out);
+    assert_eq!(s["backend"], "gpu");
+    assert!(s["resumed_from"].as_f64().unwrap() < 0.25);
+    assert_same_outputs(&out, &want);
+}
