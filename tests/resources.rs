@@ -2,6 +2,8 @@
 //! the stable limit is warned about up front and the instability advice names a dt, and a
 //! scene too large for the machine is refused before anything is allocated.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -220,4 +222,37 @@ fn the_memory_estimate_matches_the_measured_peak() {
             "{form}: estimate {est:e} B, peak {peak:e} B ({r:.2})"
         );
     }
+}
+
+/// A GPU run whose pair table exceeds the adapter's storage-binding limit is refused up
+/// front with exit 2 naming `heat.form`, the sizes and the adapter (lavapipe: 128 MiB).
+#[test]
+fn a_gpu_run_beyond_the_adapter_limits_is_refused_up_front() {
+    let Some(ctx) = common::gpu() else { return };
+    let limits = ctx.limits();
+    let limit = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+    // The seed bar at dx = 0.0025: 6.4e5 particles, ~190 MB of pair conductances.
+    let set = ["blocks.0.dx=0.0025".to_string(), "heat.form=precomputed".into()];
+    let scene = calor::load_scene("bar-dirichlet", &set).unwrap();
+    let est = calor::resources::MemoryEstimate::new(&scene, true);
+    let g = est.gpu.as_ref().unwrap();
+    if g.largest <= limit {
+        eprintln!("the device allows {limit} bytes per binding; the table fits, nothing to check");
+        return;
+    }
+    assert_eq!(g.largest_label, "pair conductances");
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, stderr) = calor(
+        dir.path(),
+        &["run", "bar-dirichlet", "--backend", "gpu", "--set", &set[0], "--set", &set[1], "--out", "o"],
+    );
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("`heat.form`")
+            && stderr.contains("exceeds")
+            && stderr.contains(&ctx.report.name)
+            && stderr.contains(&calor::resources::bytes(limit)),
+        "{stderr}"
+    );
+    assert!(!dir.path().join("o").exists(), "nothing written");
 }
