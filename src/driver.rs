@@ -212,6 +212,11 @@ pub fn run_long(
     };
 
     output::create_dir(&opts.out_dir)?;
+    if resume.is_none() {
+        // A new run replaces the folder's outputs: an older run's checkpoint would resume
+        // that run over them.
+        let _ = std::fs::remove_file(opts.out_dir.join(crate::checkpoint::FILE));
+    }
     let frames_dir = opts.out_dir.join("frames");
     if scene.vtu {
         output::create_dir(&frames_dir)?;

@@ -34,9 +34,9 @@ impl Stop {
     pub fn install() -> Result<Stop> {
         let stop = Stop::new();
         let seen = Arc::new(AtomicBool::new(false));
-        let fail = |e: std::io::Error| Error::Input {
-            file: "signals".into(),
-            message: format!("cannot install the signal handlers: {e}"),
+        let fail = |source: std::io::Error| Error::Io {
+            path: "signal handlers (SIGINT, SIGTERM)".into(),
+            source,
         };
         for &sig in SIGNALS {
             // Handlers run in registration order: the shutdown fires only when an earlier

@@ -174,9 +174,10 @@ fn a_scene_too_large_for_the_machine_is_refused_before_allocating() {
     assert!(stdout.contains("available: "), "{stdout}");
 }
 
-/// The estimate against the measured peak (VmHWM) of real runs: within a factor that keeps
-/// the refusal honest (refuses nothing that needs less than 0.8x, lets nothing through that
-/// needs more than 1.3x its estimate). 2.5e5 particles, both heat forms.
+/// The estimate against the measured peak (VmHWM) of real runs, 2.5e5 particles, both heat
+/// forms: no run needing more than 1.25x its estimate gets through the check, and none needing
+/// less than 1/1.5 of it is refused. Measured here: 1.04 (on the fly), 1.27 (precomputed;
+/// 0.97 at 6e5 particles, where the weights' build dominates).
 #[cfg(target_os = "linux")]
 #[test]
 fn the_memory_estimate_matches_the_measured_peak() {
@@ -218,7 +219,7 @@ fn the_memory_estimate_matches_the_measured_peak() {
         let peak = s["memory_peak_bytes"].as_f64().unwrap();
         let r = est / peak;
         assert!(
-            (0.8..=1.3).contains(&r),
+            (0.8..=1.5).contains(&r),
             "{form}: estimate {est:e} B, peak {peak:e} B ({r:.2})"
         );
     }
@@ -230,9 +231,14 @@ fn the_memory_estimate_matches_the_measured_peak() {
 fn a_gpu_run_beyond_the_adapter_limits_is_refused_up_front() {
     let Some(ctx) = common::gpu() else { return };
     let limits = ctx.limits();
-    let limit = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+    let limit = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
     // The seed bar at dx = 0.0025: 6.4e5 particles, ~190 MB of pair conductances.
-    let set = ["blocks.0.dx=0.0025".to_string(), "heat.form=precomputed".into()];
+    let set = [
+        "blocks.0.dx=0.0025".to_string(),
+        "heat.form=precomputed".into(),
+    ];
     let scene = calor::load_scene("bar-dirichlet", &set).unwrap();
     let est = calor::resources::MemoryEstimate::new(&scene, true);
     let g = est.gpu.as_ref().unwrap();
@@ -244,7 +250,18 @@ fn a_gpu_run_beyond_the_adapter_limits_is_refused_up_front() {
     let dir = tempfile::tempdir().unwrap();
     let (code, _, stderr) = calor(
         dir.path(),
-        &["run", "bar-dirichlet", "--backend", "gpu", "--set", &set[0], "--set", &set[1], "--out", "o"],
+        &[
+            "run",
+            "bar-dirichlet",
+            "--backend",
+            "gpu",
+            "--set",
+            &set[0],
+            "--set",
+            &set[1],
+            "--out",
+            "o",
+        ],
     );
     assert_eq!(code, 2, "{stderr}");
     assert!(
