@@ -393,6 +393,7 @@ fn a_gpu_run_killed_after_a_checkpoint_resumes_to_the_same_bytes() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = summary(&out);
     assert_eq!(s["backend"], "gpu");
-    assert!(s["resumed_from"].as_f64().unwrap() < 0.25);
+    let from = s["resumed_from"].as_f64().unwrap();
+    assert!(from > 0.0 && from < 0.25, "resumed from t = {from}");
     assert_same_outputs(&out, &want);
 }
