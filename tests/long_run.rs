@@ -339,7 +339,8 @@ fn a_bad_checkpoint_interval_is_a_clear_error() {
 }
 
 /// On the GPU the checkpoint holds the device's own bits, so the resumed run is bit-identical
-/// too. bar-flux at dx = 0.04 (225 particles), 1000 steps: four submissions of 256.
+/// too. bar-flux at dx = 0.04 (225 particles), 1000 steps (four submissions of 256) or, on a
+/// fast GPU, as many as take about 3 s.
 #[cfg(unix)]
 #[test]
 fn a_gpu_run_killed_after_a_checkpoint_resumes_to_the_same_bytes() {
@@ -347,39 +348,44 @@ fn a_gpu_run_killed_after_a_checkpoint_resumes_to_the_same_bytes() {
         return;
     }
     let d = tempfile::tempdir().unwrap();
-    let args = |out: &Path, extra: &[&str]| -> Vec<String> {
+    let args = |out: &Path, end: f64, extra: &[&str]| -> Vec<String> {
         let mut a: Vec<String> = ["run", "bar-flux", "--backend", "gpu", "--out"]
             .iter()
             .map(|s| s.to_string())
             .collect();
         a.push(out.display().to_string());
         for s in [
-            "--set",
-            "blocks.0.dx=0.04",
-            "--set",
-            "time.dt=2.5e-4",
-            "--set",
-            "time.end=0.25",
-            "--set",
-            "output.times=[0.0625]",
-            "--set",
-            "boundary.0.q=[[0.0, 0.0], [0.25, 2.0]]",
-            "--set",
-            "output.vtu=true",
-            "--set",
-            "output.images=[]",
+            "blocks.0.dx=0.04".to_string(),
+            "time.dt=2.5e-4".into(),
+            format!("time.end={end}"),
+            "output.times=[0.0625]".into(),
+            "boundary.0.q=[[0.0, 0.0], [0.25, 2.0]]".into(),
+            "output.vtu=true".into(),
+            "output.images=[]".into(),
         ] {
-            a.push(s.into());
+            a.push("--set".into());
+            a.push(s);
         }
         a.extend(extra.iter().map(|s| s.to_string()));
         a
     };
     let want = d.path().join("ref");
-    let o = calor().args(args(&want, &[])).output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let reference = |end: f64| {
+        let o = calor().args(args(&want, end, &[])).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        summary(&want)["wall_seconds"].as_f64().unwrap()
+    };
+    // 1000 steps take seconds on lavapipe; a fast GPU gets enough steps to last about 3 s,
+    // so the kill lands mid-run there too.
+    let mut end = 0.25;
+    let wall = reference(end);
+    if wall < 3.0 {
+        end = ((end * 3.0 / wall.max(1e-3)).clamp(0.25, 250.0) * 100.0).ceil() / 100.0;
+        reference(end);
+    }
     let out = d.path().join("run");
     let mut child = calor()
-        .args(args(&out, &["--checkpoint-every", "0.05s"]))
+        .args(args(&out, end, &["--checkpoint-every", "0.05s"]))
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
@@ -394,6 +400,6 @@ fn a_gpu_run_killed_after_a_checkpoint_resumes_to_the_same_bytes() {
     let s = summary(&out);
     assert_eq!(s["backend"], "gpu");
     let from = s["resumed_from"].as_f64().unwrap();
-    assert!(from > 0.0 && from < 0.25, "resumed from t = {from}");
+    assert!(from > 0.0 && from < end, "resumed from t = {from}");
     assert_same_outputs(&out, &want);
 }
