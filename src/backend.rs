@@ -38,6 +38,12 @@ pub trait Backend {
     fn mean_neighbours(&self) -> f64;
     /// Relative round-off of the backend's arithmetic (f64 or f32 epsilon).
     fn epsilon(&self) -> f64;
+    /// Most steps the driver hands over in one advance: the GPU records up to
+    /// `CHUNK_STEPS` in one submission; the CPU takes one at a time, so a stop request is seen
+    /// after the step in progress and every step's time is the driver's `t_seg + k dt`.
+    fn steps_per_advance(&self) -> u64 {
+        crate::driver::CHUNK_STEPS
+    }
     /// The state that evolves (temperatures and energy books), as bytes that
     /// [`Backend::restore_state`] on a backend of the same kind and scene restores bit for bit
     /// (a checkpoint).

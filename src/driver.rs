@@ -345,7 +345,7 @@ pub fn run_long(
                 stopped = Some((sig, t_seg + k as f64 * h));
                 break 'outer;
             }
-            let chunk = CHUNK_STEPS.min(n - k);
+            let chunk = backend.steps_per_advance().clamp(1, CHUNK_STEPS).min(n - k);
             if let Some(breach) = backend.advance(
                 t_seg + k as f64 * h,
                 h,

@@ -1,5 +1,6 @@
 //! Stopping a run cleanly on SIGINT, SIGTERM or SIGHUP: the handler only records the signal;
-//! the driver sees it between advances, finishes the steps in flight, writes the outputs of
+//! the driver sees it between advances (each step on the CPU, each submission of up to 256
+//! steps on the GPU), finishes the steps in flight, writes the outputs of
 //! the time reached and exits with 128 + the signal number. A second signal ends the process
 //! at once (exit 128 + signal), for a run that must not wait.
 

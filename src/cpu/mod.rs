@@ -275,6 +275,10 @@ impl Backend for CpuBackend {
         self.neighbours.pairs() as f64 / self.state.len().max(1) as f64
     }
 
+    fn steps_per_advance(&self) -> u64 {
+        1
+    }
+
     fn save_state(&mut self) -> Result<Vec<u8>> {
         Ok(crate::checkpoint::pack::<f64>(&[
             &self.state.temperature,
