@@ -177,7 +177,7 @@ fn a_scene_too_large_for_the_machine_is_refused_before_allocating() {
 /// The estimate against the measured peak (VmHWM) of real runs, 2.5e5 particles, both heat
 /// forms: no run needing more than 1.25x its estimate gets through the check, and none needing
 /// less than 1/1.5 of it is refused. Measured here: 1.04 (on the fly), 1.27 (precomputed;
-/// 0.97 at 6e5 particles, where the weights' build dominates).
+/// 0.93 at 6e5 particles, where the weights' build dominates).
 #[cfg(target_os = "linux")]
 #[test]
 fn the_memory_estimate_matches_the_measured_peak() {
