@@ -21,8 +21,18 @@ pub mod study;
 
 pub use error::{Error, Result};
 
-/// Load a scene by path or built-in name, with `--set` overrides.
+/// Load a scene by path or built-in name, with `--set` overrides. A path ending in `.k`,
+/// `.key` or `.dyn` is read as an LS-DYNA keyword deck.
 pub fn load_scene(arg: &str, overrides: &[String]) -> Result<scene::ValidScene> {
+    load_scene_as(arg, overrides, false)
+}
+
+/// The same; `keyword` reads the file as a keyword deck whatever its extension.
+pub fn load_scene_as(arg: &str, overrides: &[String], keyword: bool) -> Result<scene::ValidScene> {
+    let path = std::path::Path::new(arg);
+    if keyword || scene::keyword::is_deck(path) {
+        return scene::keyword::load(path, overrides);
+    }
     scene::load(&scene::SceneSource::resolve(arg)?, overrides)
 }
 

@@ -32,13 +32,25 @@ enum BackendArg {
     Auto,
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum FormatArg {
+    /// A TOML scene file (docs/scenes.md).
+    Toml,
+    /// An LS-DYNA keyword deck (the default for .k, .key and .dyn).
+    Keyword,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run a scene and write final.csv, probes.csv and summary.json (and frames when asked).
     Run {
-        /// A scene file, or a built-in scene name (see `calor scenes`).
+        /// A scene file, an LS-DYNA keyword deck (.k, .key, .dyn), or a built-in scene name
+        /// (see `calor scenes`).
         #[arg(default_value = "bar-dirichlet")]
         scene: String,
+        /// How to read the scene file [default: keyword for .k, .key and .dyn, else TOML].
+        #[arg(long, value_enum)]
+        format: Option<FormatArg>,
         /// Which backend computes.
         #[arg(long, value_enum, default_value = "cpu")]
         backend: BackendArg,
@@ -102,6 +114,15 @@ enum Command {
         set: Vec<String>,
         #[arg(long)]
         adapter: Option<String>,
+    },
+    /// Convert an LS-DYNA keyword deck into a TOML scene plus the CSV of its particles
+    /// (`<out stem>.csv` beside it), so what was understood can be seen and edited.
+    Import {
+        /// The keyword deck (.k, .key, .dyn, or any name).
+        deck: PathBuf,
+        /// The TOML scene to write [default: the deck's path with the extension .toml].
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// List the GPU adapters with their backend, device type and limits.
     Info,
@@ -176,6 +197,15 @@ fn run(cli: Cli) -> calor::Result<bool> {
             calor::study::cli::run(&scene, &vary, &backend, &out)?;
             Ok(true)
         }
+        Command::Import { deck, out } => {
+            let out = out.unwrap_or_else(|| deck.with_extension("toml"));
+            let (csv, warnings) = calor::scene::keyword::import(&deck, &out)?;
+            for w in &warnings {
+                eprintln!("warning: {w}");
+            }
+            println!("{} -> {} + {}", deck.display(), out.display(), csv.display());
+            Ok(true)
+        }
         Command::Scenes => {
             let width = builtin::ALL.iter().map(|b| b.name.len()).max().unwrap_or(0);
             for b in builtin::ALL {
@@ -230,6 +260,7 @@ fn run(cli: Cli) -> calor::Result<bool> {
         }
         Command::Run {
             scene,
+            format,
             backend,
             out,
             set,
@@ -237,17 +268,24 @@ fn run(cli: Cli) -> calor::Result<bool> {
             adapter,
             profile,
         } => {
-            let scene = calor::load_scene(&scene, &set)?;
+            let scene = match format {
+                Some(FormatArg::Toml) => {
+                    calor::scene::load(&calor::scene::SceneSource::resolve(&scene)?, &set)?
+                }
+                Some(FormatArg::Keyword) => calor::load_scene_as(&scene, &set, true)?,
+                None => calor::load_scene(&scene, &set)?,
+            };
             for w in &scene.warnings {
                 eprintln!("warning: {w}");
             }
             if explain {
                 println!(
-                    "scene {} ({}): {} particles in {} block(s), end time {}, {} output time(s)",
+                    "scene {} ({}): {} particles in {} block(s) and {} particle list(s), end time {}, {} output time(s)",
                     scene.name,
                     scene.file,
                     scene.particles(),
                     scene.blocks.len(),
+                    scene.clouds.len(),
                     scene.end_time,
                     scene.output_times.len()
                 );

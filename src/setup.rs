@@ -16,10 +16,12 @@ pub struct State {
     pub density: Vec<f64>,
     pub temperature: Vec<f64>,
     pub material: Vec<u32>,
-    /// Smoothing length `h = h_over_dx * dx`.
+    /// Smoothing length `h = h_over_dx * dx` (particle lists: `h_over_spacing * V^(1/3)`).
     pub h: Vec<f64>,
-    /// Lattice spacing of the particle's block; `dx^2` is its share of a face.
+    /// Lattice spacing of the particle's block (particle lists: `V^(1/3)`); its square is
+    /// the particle's share of a surface.
     pub spacing: Vec<f64>,
+    /// Block index; particle list `c` is `blocks.len() + c`.
     pub block: Vec<u32>,
 }
 
@@ -82,10 +84,29 @@ pub fn block_ranges(scene: &ValidScene) -> Vec<(usize, usize)> {
         .collect()
 }
 
+/// Each particle list's index range `[start, end)`; lists follow the blocks.
+pub fn cloud_ranges(scene: &ValidScene) -> Vec<(usize, usize)> {
+    let mut start = scene.block_particles();
+    scene
+        .clouds
+        .iter()
+        .map(|c| {
+            let r = (start, start + c.particles());
+            start = r.1;
+            r
+        })
+        .collect()
+}
+
 /// Indices of the particles a selector picks, in ascending order.
 pub fn select(scene: &ValidScene, state: &State, sel: &Selector) -> Vec<u32> {
     let block_ranges = block_ranges(scene);
     match *sel {
+        Selector::Part(c) => {
+            let (lo, hi) = cloud_ranges(scene)[c];
+            (lo as u32..hi as u32).collect()
+        }
+        Selector::Nodes(ref idx) => idx.clone(),
         Selector::All => (0..state.len() as u32).collect(),
         Selector::Block(b) => (block_ranges[b].0 as u32..block_ranges[b].1 as u32).collect(),
         Selector::Face { block, face } => {
@@ -144,6 +165,21 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
             s.h.push(scene.h_over_dx * b.dx);
             s.spacing.push(b.dx);
             s.block.push(bi as u32);
+        }
+    }
+    // Particle lists: spacing s = V^(1/3), h = h_over_spacing s, m = rho V (scene/cloud.rs).
+    for (ci, c) in scene.clouds.iter().enumerate() {
+        let mat = &scene.materials[c.material];
+        for i in 0..c.particles() {
+            let spacing = c.spacing(i);
+            s.position.push(c.position[i]);
+            s.mass.push(mat.density * c.volume[i]);
+            s.density.push(mat.density);
+            s.temperature.push(c.temperature[i]);
+            s.material.push(c.material as u32);
+            s.h.push(c.h_over_spacing * spacing);
+            s.spacing.push(spacing);
+            s.block.push((scene.blocks.len() + ci) as u32);
         }
     }
 
@@ -220,7 +256,9 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
         })
         .collect();
 
-    let mirrors = mirror_planes(scene, &s, &sets);
+    let mut mirrors = mirror_planes(scene, &s, &sets);
+    // Particle lists have no planar faces (the corrected Laplacian refuses them).
+    mirrors.resize(scene.blocks.len() + scene.clouds.len(), MirrorPlanes::default());
     Ok(Setup {
         state: s,
         materials: scene.materials.clone(),

@@ -3,6 +3,8 @@
 //! and messages as the file.
 
 pub mod builtin;
+pub mod cloud;
+pub mod keyword;
 pub mod schema;
 pub mod valid;
 
@@ -63,12 +65,35 @@ impl SceneSource {
     }
 }
 
-/// Parse, apply `--set KEY=VALUE` overrides, deserialise and validate.
+/// Parse, apply `--set KEY=VALUE` overrides, deserialise and validate. `[[particles]]`
+/// files are read beside the scene file.
 pub fn load(src: &SceneSource, overrides: &[String]) -> Result<ValidScene> {
     let table: toml::Table = toml::from_str(&src.text).map_err(|e| Error::Input {
         file: src.label.clone(),
         message: format!("not valid TOML: {e}"),
     })?;
+    load_table(
+        table,
+        &src.label,
+        &src.stem,
+        &cloud::ParticleFiles::beside(&src.label),
+        overrides,
+    )
+}
+
+/// The same from a parsed table (a keyword deck's scene), with its particle files.
+pub fn load_table(
+    table: toml::Table,
+    label: &str,
+    stem: &str,
+    files: &cloud::ParticleFiles,
+    overrides: &[String],
+) -> Result<ValidScene> {
+    let src = SceneSource {
+        label: label.to_string(),
+        stem: stem.to_string(),
+        text: String::new(),
+    };
     let mut value = toml::Value::Table(table);
     for o in overrides {
         apply_override(&mut value, o, &src.label)?;
@@ -88,7 +113,7 @@ pub fn load(src: &SceneSource, overrides: &[String]) -> Result<ValidScene> {
             message,
         )
     })?;
-    valid::validate(scene, &src.label, &src.stem)
+    valid::validate(scene, &src.label, &src.stem, files)
 }
 
 fn dotted(path: &serde_path_to_error::Path) -> String {

@@ -20,7 +20,11 @@ pub struct Scene {
     #[serde(default)]
     pub heat: HeatSpec,
     pub materials: BTreeMap<String, MaterialSpec>,
+    #[serde(default)]
     pub blocks: Vec<BlockSpec>,
+    /// Particle lists read from CSV files (`scene/cloud.rs`).
+    #[serde(default)]
+    pub particles: Vec<super::cloud::ParticlesSpec>,
     #[serde(default)]
     pub initial: Vec<InitialSpec>,
     #[serde(default)]
@@ -210,7 +214,8 @@ impl Face {
     }
 }
 
-/// Which particles a condition acts on: a block (or one face of it), a box, or both.
+/// Which particles a condition acts on: a block (or one face of it), a box, or both; or a
+/// particle list (`part`) or node ids (`nodes`).
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SelectSpec {
@@ -218,6 +223,8 @@ pub struct SelectSpec {
     pub face: Option<Face>,
     pub min: Option<[f64; 3]>,
     pub max: Option<[f64; 3]>,
+    pub part: Option<String>,
+    pub nodes: Option<Vec<u64>>,
 }
 
 /// One entry of `[[initial]]`; which keys apply depends on `kind`.

@@ -58,6 +58,10 @@ pub enum Selector {
         min: [f64; 3],
         max: [f64; 3],
     },
+    /// Every particle of one particle list (`ValidScene::clouds` index).
+    Part(usize),
+    /// Particles by node id, resolved to particle indices (ascending, distinct).
+    Nodes(Vec<u32>),
 }
 
 #[derive(Clone, Debug)]
@@ -162,6 +166,8 @@ pub struct ValidScene {
     pub memory_budget_bytes: f64,
     pub materials: Vec<Material>,
     pub blocks: Vec<Block>,
+    /// `[[particles]]`: particle lists, numbered after every block's particles.
+    pub clouds: Vec<super::cloud::Cloud>,
     pub initial: Vec<Initial>,
     pub boundaries: Vec<Boundary>,
     pub probes: Vec<Probe>,
@@ -176,6 +182,10 @@ pub struct ValidScene {
 
 impl ValidScene {
     pub fn particles(&self) -> usize {
+        self.block_particles() + self.clouds.iter().map(|c| c.particles()).sum::<usize>()
+    }
+    /// Particles in blocks; particle lists follow them in scene order.
+    pub fn block_particles(&self) -> usize {
         self.blocks.iter().map(Block::particles).sum()
     }
 }
@@ -292,7 +302,12 @@ fn reject_unused(
 
 /// Check a parsed scene. `file` names it in messages; `default_name` is used when the scene
 /// has no `name`.
-pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidScene> {
+pub fn validate(
+    scene: Scene,
+    file: &str,
+    default_name: &str,
+    files: &super::cloud::ParticleFiles,
+) -> Result<ValidScene> {
     let ck = Checker { file };
     let mut warnings = Vec::new();
 
@@ -344,8 +359,11 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
         material_index.insert(name.clone(), materials.len() - 1);
     }
 
-    if scene.blocks.is_empty() {
-        return Err(ck.err("blocks", "at least one block is required"));
+    if scene.blocks.is_empty() && scene.particles.is_empty() {
+        return Err(ck.err(
+            "blocks",
+            "at least one block or [[particles]] list is required",
+        ));
     }
     let mut blocks = Vec::new();
     let mut block_index = BTreeMap::new();
@@ -415,7 +433,89 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
         });
     }
 
+    let clouds = super::cloud::validate(
+        &scene.particles,
+        file,
+        files,
+        &material_index,
+        h_over_dx,
+    )?;
+    total = clouds
+        .iter()
+        .fold(total, |t, c| t.saturating_add(c.particles()));
+    if total > MAX_PARTICLES {
+        return Err(ck.err(
+            "particles",
+            format!("the scene would hold {total} particles, more than the limit {MAX_PARTICLES}"),
+        ));
+    }
+    if !clouds.is_empty() && scene.heat.laplacian == Laplacian::Corrected {
+        return Err(ck.err(
+            "heat.laplacian",
+            "\"corrected\" needs the planar faces of box blocks; a scene with [[particles]] lists must use \"standard\"",
+        ));
+    }
+    let cloud_index: BTreeMap<&str, usize> = clouds
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (c.name.as_str(), i))
+        .collect();
+    let node_index = {
+        let mut m = std::collections::HashMap::new();
+        let mut k = blocks.iter().map(Block::particles).sum::<usize>();
+        for c in &clouds {
+            for &id in &c.id {
+                m.insert(id, k as u32);
+                k += 1;
+            }
+        }
+        m
+    };
+
     let select = |key: &str, s: &SelectSpec| -> Result<Selector> {
+        if s.part.is_some() || s.nodes.is_some() {
+            let others = [
+                ("block", s.block.is_some()),
+                ("face", s.face.is_some()),
+                ("min", s.min.is_some()),
+                ("max", s.max.is_some()),
+                ("nodes", s.part.is_some() && s.nodes.is_some()),
+            ];
+            if let Some((name, _)) = others.iter().find(|(_, set)| *set) {
+                return Err(ck.err(
+                    &format!("{key}.{name}"),
+                    "`part` and `nodes` each stand alone in a selector (particle lists have no faces)",
+                ));
+            }
+        }
+        if let Some(part) = &s.part {
+            return cloud_index
+                .get(part.as_str())
+                .map(|&c| Selector::Part(c))
+                .ok_or_else(|| {
+                    ck.err(
+                        &format!("{key}.part"),
+                        format!(
+                            "no [[particles]] list named \"{part}\" (lists: {})",
+                            cloud_index.keys().cloned().collect::<Vec<_>>().join(", ")
+                        ),
+                    )
+                });
+        }
+        if let Some(nodes) = &s.nodes {
+            let mut idx = Vec::with_capacity(nodes.len());
+            for (j, id) in nodes.iter().enumerate() {
+                idx.push(*node_index.get(id).ok_or_else(|| {
+                    ck.err(
+                        &format!("{key}.nodes.{j}"),
+                        format!("no particle has node id {id}"),
+                    )
+                })?);
+            }
+            idx.sort_unstable();
+            idx.dedup();
+            return Ok(Selector::Nodes(idx));
+        }
         let block = match &s.block {
             Some(name) => Some(*block_index.get(name).ok_or_else(|| {
                 let names: Vec<_> = blocks.iter().map(|b| b.name.clone()).collect();
@@ -708,6 +808,7 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
         *last = end_time;
     }
 
+    let no_blocks = blocks.is_empty();
     Ok(ValidScene {
         name: scene.name.unwrap_or_else(|| default_name.to_string()),
         description: scene.description.unwrap_or_default(),
@@ -725,12 +826,19 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
         memory_budget_bytes: memory_budget_mib * 1024.0 * 1024.0,
         materials,
         blocks,
+        clouds,
         initial,
         boundaries,
         probes,
         output_times,
         vtu: scene.output.vtu,
         analytic: match scene.analytic {
+            Some(_) if no_blocks => {
+                return Err(ck.err(
+                    "analytic",
+                    "the closed forms take their geometry from blocks; this scene has none",
+                ));
+            }
             Some(a) if !matches!(a.axis, 'x' | 'y' | 'z') => {
                 return Err(ck.err(
                     "analytic.axis",

@@ -1,0 +1,388 @@
+//! From the deck model to the scene: references resolved (each miss is an error at the
+//! line and column that made it), particles into a table for the side CSV, everything else
+//! into the same TOML table a scene file holds (`docs/scenes.md`, "Keyword decks").
+
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+
+use toml::{Table, Value};
+
+use super::cards::{BcKind, CurveRef, Deck, Target};
+use super::lexer::{error, Loc};
+use crate::error::{Error, Result};
+use crate::scene::cloud::{ParticleTable, Row};
+
+/// A deck turned into a scene table and its particle table.
+#[derive(Clone, Debug)]
+pub struct Imported {
+    pub table: Table,
+    pub particles: ParticleTable,
+    /// The file name `[[particles]]` entries reference.
+    pub csv_name: String,
+    pub warnings: Vec<String>,
+}
+
+fn float_array(v: &[f64]) -> Value {
+    Value::Array(v.iter().map(|&x| Value::Float(x)).collect())
+}
+
+struct Resolver<'a> {
+    deck: &'a Deck,
+    node_index: HashMap<u64, usize>,
+    end_time: f64,
+    warnings: Vec<String>,
+}
+
+impl Resolver<'_> {
+    fn node(&self, id: u64, at: &Loc) -> Result<usize> {
+        self.node_index
+            .get(&id)
+            .copied()
+            .ok_or_else(|| error(at, format!("node {id} is not defined by any *NODE card")))
+    }
+
+    /// Node ids of a target, in first-appearance order without repeats (`None`: all).
+    fn nodes(&self, t: &Target) -> Result<Option<Vec<u64>>> {
+        let list: Vec<(u64, Loc)> = match t {
+            Target::All => return Ok(None),
+            Target::Nodes(n) => n.clone(),
+            Target::NodeSet(s, at) => self
+                .deck
+                .node_sets
+                .get(s)
+                .ok_or_else(|| error(at, format!("no *SET_NODE_LIST with SID {s}")))?
+                .0
+                .clone(),
+            Target::SegmentSet(s, at) => self
+                .deck
+                .segment_sets
+                .get(s)
+                .ok_or_else(|| error(at, format!("no *SET_SEGMENT with SID {s}")))?
+                .0
+                .clone(),
+        };
+        let mut seen = BTreeSet::new();
+        let mut out = Vec::new();
+        for (id, at) in list {
+            self.node(id, &at)?;
+            if seen.insert(id) {
+                out.push(id);
+            }
+        }
+        Ok(Some(out))
+    }
+
+    fn curve(&mut self, c: &CurveRef) -> Result<Value> {
+        match c {
+            CurveRef::Constant(v) => Ok(Value::Float(*v)),
+            CurveRef::Curve { id, scale, at } => {
+                let def = self
+                    .deck
+                    .curves
+                    .get(id)
+                    .ok_or_else(|| error(at, format!("no *DEFINE_CURVE with LCID {id}")))?;
+                if def.points.len() == 1 {
+                    return Ok(Value::Float(scale * def.points[0].1));
+                }
+                let last = def.points[def.points.len() - 1].0;
+                if last < self.end_time {
+                    self.warnings.push(format!(
+                        "{}: curve {id} ends at t = {last}, before ENDTIM = {}: calor holds its last value beyond it",
+                        def.at, self.end_time
+                    ));
+                }
+                Ok(Value::Array(
+                    def.points
+                        .iter()
+                        .map(|&(t, v)| float_array(&[t, scale * v]))
+                        .collect(),
+                ))
+            }
+        }
+    }
+}
+
+fn select(nodes: Option<Vec<u64>>) -> Value {
+    let mut t = Table::new();
+    if let Some(n) = nodes {
+        t.insert(
+            "nodes".into(),
+            Value::Array(n.into_iter().map(|i| Value::Integer(i as i64)).collect()),
+        );
+    }
+    Value::Table(t)
+}
+
+/// Build the scene table. `label` names the deck in messages, `stem` is the scene name.
+pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Imported> {
+    let whole = |message: String| Error::Input {
+        file: label.to_string(),
+        message,
+    };
+    let mut warnings = d.warnings.clone();
+    let (end_time, _) = d.end_time.clone().ok_or_else(|| {
+        whole("no *CONTROL_TERMINATION card: its ENDTIM is the end time, required".into())
+    })?;
+    if d.solution.is_none() {
+        warnings.push(format!(
+            "{label}: no *CONTROL_SOLUTION: read as a thermal-only analysis (SOLN = 1)"
+        ));
+    }
+    if d.nodes.is_empty() {
+        return Err(whole("no *NODE cards: a deck needs particles".into()));
+    }
+    let mut node_index = HashMap::new();
+    for (i, n) in d.nodes.iter().enumerate() {
+        if node_index.insert(n.id, i).is_some() {
+            return Err(error(&n.at, format!("node {} is defined twice", n.id)));
+        }
+    }
+    let mut element: Vec<Option<usize>> = vec![None; d.nodes.len()];
+    for (e, s) in d.sph.iter().enumerate() {
+        let Some(&i) = node_index.get(&s.node) else {
+            return Err(error(
+                &s.at,
+                format!("*ELEMENT_SPH {}: node {} is not defined by any *NODE card", s.node, s.node),
+            ));
+        };
+        if element[i].is_some() {
+            return Err(error(&s.at, format!("node {} has two *ELEMENT_SPH", s.node)));
+        }
+        element[i] = Some(e);
+    }
+    if let Some(i) = element.iter().position(Option::is_none) {
+        return Err(error(
+            &d.nodes[i].at,
+            format!(
+                "node {} has no *ELEMENT_SPH: a node without a particle",
+                d.nodes[i].id
+            ),
+        ));
+    }
+
+    // Materials by TMID, named by their title when it is unique.
+    let mut mat_names: BTreeMap<i64, String> = BTreeMap::new();
+    let mut taken = BTreeSet::new();
+    for (&id, m) in &d.thermal_mats {
+        let name = m
+            .title
+            .clone()
+            .filter(|t| !taken.contains(t) && !t.starts_with("tmat"))
+            .unwrap_or_else(|| format!("tmat{id}"));
+        taken.insert(name.clone());
+        mat_names.insert(id, name);
+    }
+    // Parts in use, checked.
+    let mut used_parts: BTreeSet<i64> = BTreeSet::new();
+    for s in &d.sph {
+        let part = d.parts.get(&s.part).ok_or_else(|| {
+            error(&s.at, format!("*ELEMENT_SPH {}: no *PART with PID {}", s.node, s.part))
+        })?;
+        if used_parts.insert(s.part) {
+            if !d.sections.contains_key(&part.section) {
+                return Err(error(
+                    &part.section_at,
+                    format!("part {}: no *SECTION_SPH with SECID {}", s.part, part.section),
+                ));
+            }
+            if part.tmid == 0 {
+                return Err(error(
+                    &part.tmid_at,
+                    format!("part {}: TMID is blank; a thermal material is required", s.part),
+                ));
+            }
+            if !d.thermal_mats.contains_key(&part.tmid) {
+                return Err(error(
+                    &part.tmid_at,
+                    format!("part {}: no *MAT_THERMAL_ISOTROPIC with TMID {}", s.part, part.tmid),
+                ));
+            }
+        }
+    }
+    for (pid, p) in &d.parts {
+        if !used_parts.contains(pid) {
+            warnings.push(format!("{}: part {pid} has no particles", p.at));
+        }
+    }
+    for (sid, (parts, _)) in &d.part_sets {
+        for (pid, at) in parts {
+            if !d.parts.contains_key(pid) {
+                return Err(error(at, format!("*SET_PART_LIST {sid}: no *PART with PID {pid}")));
+            }
+        }
+    }
+
+    let mut r = Resolver {
+        deck: &d,
+        node_index,
+        end_time,
+        warnings: Vec::new(),
+    };
+    for (sid, (nodes, _)) in d.node_sets.iter().chain(&d.segment_sets) {
+        for (id, at) in nodes {
+            r.node(*id, at).map_err(|_| {
+                error(at, format!("set {sid}: node {id} is not defined by any *NODE card"))
+            })?;
+        }
+    }
+
+    // Initial temperatures, in deck order (a later card overrides an earlier one).
+    let mut temperature: Vec<Option<f64>> = vec![None; d.nodes.len()];
+    for (target, t, _) in &d.initial {
+        match r.nodes(target)? {
+            None => temperature.iter_mut().for_each(|x| *x = Some(*t)),
+            Some(ids) => {
+                for id in ids {
+                    temperature[r.node_index[&id]] = Some(*t);
+                }
+            }
+        }
+    }
+
+    let mut rows = Vec::with_capacity(d.nodes.len());
+    for (i, n) in d.nodes.iter().enumerate() {
+        let s = &d.sph[element[i].expect("checked above")];
+        let rho = d.thermal_mats[&d.parts[&s.part].tmid].density;
+        rows.push(Row {
+            id: n.id,
+            position: n.position,
+            volume: if s.mass < 0.0 { -s.mass } else { s.mass / rho },
+            part: Some(s.part),
+            temperature: temperature[i],
+            line: i + 2,
+        });
+    }
+
+    let mut table = Table::new();
+    table.insert("name".into(), Value::String(stem.to_string()));
+    if let Some(t) = d.title.clone().filter(|t| !t.is_empty()) {
+        table.insert("description".into(), Value::String(t));
+    }
+    let mut time = Table::new();
+    time.insert("end".into(), Value::Float(end_time));
+    table.insert("time".into(), Value::Table(time));
+
+    let mut materials = Table::new();
+    for (id, m) in &d.thermal_mats {
+        let mut t = Table::new();
+        t.insert("density".into(), Value::Float(m.density));
+        t.insert("specific_heat".into(), Value::Float(m.specific_heat));
+        t.insert("conductivity".into(), Value::Float(m.conductivity));
+        materials.insert(mat_names[id].clone(), Value::Table(t));
+    }
+    table.insert("materials".into(), Value::Table(materials));
+
+    let mut part_names: BTreeMap<i64, String> = BTreeMap::new();
+    let mut particles = Vec::new();
+    for pid in &used_parts {
+        let p = &d.parts[pid];
+        let name = if !p.heading.is_empty() && !part_names.values().any(|n| *n == p.heading) {
+            p.heading.clone()
+        } else {
+            format!("part{pid}")
+        };
+        part_names.insert(*pid, name.clone());
+        let mut t = Table::new();
+        t.insert("name".into(), Value::String(name));
+        t.insert("file".into(), Value::String(csv_name.to_string()));
+        t.insert("part".into(), Value::Integer(*pid));
+        t.insert("material".into(), Value::String(mat_names[&p.tmid].clone()));
+        t.insert("h_over_spacing".into(), Value::Float(d.sections[&p.section].0));
+        particles.push(Value::Table(t));
+    }
+    table.insert("particles".into(), Value::Array(particles));
+
+    let mut boundary = Vec::new();
+    for bc in &d.bcs {
+        let mut t = Table::new();
+        if let Some(n) = &bc.name {
+            t.insert("name".into(), Value::String(n.clone()));
+        }
+        let (kind, keys): (&str, Vec<(&str, Value)>) = match &bc.kind {
+            BcKind::Temperature(c) => ("temperature", vec![("temperature", r.curve(c)?)]),
+            BcKind::LoadCurve(c) => ("load_curve", vec![("temperature", r.curve(c)?)]),
+            BcKind::Flux(c) => ("flux", vec![("q", r.curve(c)?)]),
+            BcKind::Source(c) => ("source", vec![("power", r.curve(c)?)]),
+            BcKind::Convection { h, t_inf } => (
+                "convection",
+                vec![("h", Value::Float(*h)), ("t_inf", r.curve(t_inf)?)],
+            ),
+            // f = eps sigma in one factor: emissivity 1 and sigma = f reproduce it exactly.
+            BcKind::Radiation { f, t_inf } => (
+                "radiation",
+                if *f > 0.0 {
+                    vec![
+                        ("emissivity", Value::Float(1.0)),
+                        ("stefan_boltzmann", Value::Float(*f)),
+                        ("t_inf", r.curve(t_inf)?),
+                    ]
+                } else {
+                    vec![("emissivity", Value::Float(0.0)), ("t_inf", r.curve(t_inf)?)]
+                },
+            ),
+        };
+        t.insert("kind".into(), Value::String(kind.into()));
+        t.insert("select".into(), select(r.nodes(&bc.target)?));
+        for (k, v) in keys {
+            t.insert(k.into(), v);
+        }
+        boundary.push(Value::Table(t));
+    }
+    // Heat generation of a thermal material: a volumetric source on each of its parts.
+    for pid in &used_parts {
+        let m = &d.thermal_mats[&d.parts[pid].tmid];
+        if let Some(g) = &m.generation {
+            let mut t = Table::new();
+            t.insert("kind".into(), Value::String("source".into()));
+            let mut sel = Table::new();
+            sel.insert("part".into(), Value::String(part_names[pid].clone()));
+            t.insert("select".into(), Value::Table(sel));
+            t.insert("power".into(), r.curve(g)?);
+            boundary.push(Value::Table(t));
+        }
+    }
+    table.insert("boundary".into(), Value::Array(boundary));
+
+    let mut probes = Vec::new();
+    let mut probe_names = BTreeSet::new();
+    for p in &d.probes {
+        let i = r.node(p.node, &p.at)?;
+        let name = p.name.clone().unwrap_or_else(|| format!("n{}", p.node));
+        if name == "time" || name.contains([',', '"']) {
+            return Err(error(
+                &p.at,
+                format!("probe heading {name:?}: must not be \"time\" nor hold commas or quotes"),
+            ));
+        }
+        if !probe_names.insert(name.clone()) {
+            return Err(error(&p.at, format!("probe \"{name}\" is given twice")));
+        }
+        let mut t = Table::new();
+        t.insert("name".into(), Value::String(name));
+        t.insert("at".into(), float_array(&d.nodes[i].position));
+        probes.push(Value::Table(t));
+    }
+    table.insert("probes".into(), Value::Array(probes));
+
+    let every = d
+        .plot_interval
+        .or(d.plot_count.map(|n| end_time / n as f64));
+    if let Some(every) = every {
+        let mut t = Table::new();
+        t.insert("every".into(), Value::Float(every));
+        table.insert("output".into(), Value::Table(t));
+    }
+
+    warnings.append(&mut r.warnings);
+    for (k, lines) in &d.ignored {
+        warnings.push(format!(
+            "ignored keyword {k} (calor does not read it): {}",
+            lines.join(", ")
+        ));
+    }
+    Ok(Imported {
+        table,
+        particles: ParticleTable { rows },
+        csv_name: csv_name.to_string(),
+        warnings,
+    })
+}
