@@ -203,7 +203,12 @@ fn run(cli: Cli) -> calor::Result<bool> {
             for w in &warnings {
                 eprintln!("warning: {w}");
             }
-            println!("{} -> {} + {}", deck.display(), out.display(), csv.display());
+            println!(
+                "{} -> {} + {}",
+                deck.display(),
+                out.display(),
+                csv.display()
+            );
             Ok(true)
         }
         Command::Scenes => {

@@ -258,7 +258,10 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
 
     let mut mirrors = mirror_planes(scene, &s, &sets);
     // Particle lists have no planar faces (the corrected Laplacian refuses them).
-    mirrors.resize(scene.blocks.len() + scene.clouds.len(), MirrorPlanes::default());
+    mirrors.resize(
+        scene.blocks.len() + scene.clouds.len(),
+        MirrorPlanes::default(),
+    );
     Ok(Setup {
         state: s,
         materials: scene.materials.clone(),

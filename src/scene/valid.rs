@@ -433,13 +433,7 @@ pub fn validate(
         });
     }
 
-    let clouds = super::cloud::validate(
-        &scene.particles,
-        file,
-        files,
-        &material_index,
-        h_over_dx,
-    )?;
+    let clouds = super::cloud::validate(&scene.particles, file, files, &material_index, h_over_dx)?;
     total = clouds
         .iter()
         .fold(total, |t, c| t.saturating_add(c.particles()));

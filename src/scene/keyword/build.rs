@@ -141,11 +141,17 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
         let Some(&i) = node_index.get(&s.node) else {
             return Err(error(
                 &s.at,
-                format!("*ELEMENT_SPH {}: node {} is not defined by any *NODE card", s.node, s.node),
+                format!(
+                    "*ELEMENT_SPH {}: node {} is not defined by any *NODE card",
+                    s.node, s.node
+                ),
             ));
         };
         if element[i].is_some() {
-            return Err(error(&s.at, format!("node {} has two *ELEMENT_SPH", s.node)));
+            return Err(error(
+                &s.at,
+                format!("node {} has two *ELEMENT_SPH", s.node),
+            ));
         }
         element[i] = Some(e);
     }
@@ -175,25 +181,37 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
     let mut used_parts: BTreeSet<i64> = BTreeSet::new();
     for s in &d.sph {
         let part = d.parts.get(&s.part).ok_or_else(|| {
-            error(&s.at, format!("*ELEMENT_SPH {}: no *PART with PID {}", s.node, s.part))
+            error(
+                &s.at,
+                format!("*ELEMENT_SPH {}: no *PART with PID {}", s.node, s.part),
+            )
         })?;
         if used_parts.insert(s.part) {
             if !d.sections.contains_key(&part.section) {
                 return Err(error(
                     &part.section_at,
-                    format!("part {}: no *SECTION_SPH with SECID {}", s.part, part.section),
+                    format!(
+                        "part {}: no *SECTION_SPH with SECID {}",
+                        s.part, part.section
+                    ),
                 ));
             }
             if part.tmid == 0 {
                 return Err(error(
                     &part.tmid_at,
-                    format!("part {}: TMID is blank; a thermal material is required", s.part),
+                    format!(
+                        "part {}: TMID is blank; a thermal material is required",
+                        s.part
+                    ),
                 ));
             }
             if !d.thermal_mats.contains_key(&part.tmid) {
                 return Err(error(
                     &part.tmid_at,
-                    format!("part {}: no *MAT_THERMAL_ISOTROPIC with TMID {}", s.part, part.tmid),
+                    format!(
+                        "part {}: no *MAT_THERMAL_ISOTROPIC with TMID {}",
+                        s.part, part.tmid
+                    ),
                 ));
             }
         }
@@ -206,7 +224,10 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
     for (sid, (parts, _)) in &d.part_sets {
         for (pid, at) in parts {
             if !d.parts.contains_key(pid) {
-                return Err(error(at, format!("*SET_PART_LIST {sid}: no *PART with PID {pid}")));
+                return Err(error(
+                    at,
+                    format!("*SET_PART_LIST {sid}: no *PART with PID {pid}"),
+                ));
             }
         }
     }
@@ -220,7 +241,10 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
     for (sid, (nodes, _)) in d.node_sets.iter().chain(&d.segment_sets) {
         for (id, at) in nodes {
             r.node(*id, at).map_err(|_| {
-                error(at, format!("set {sid}: node {id} is not defined by any *NODE card"))
+                error(
+                    at,
+                    format!("set {sid}: node {id} is not defined by any *NODE card"),
+                )
             })?;
         }
     }
@@ -286,7 +310,10 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
         t.insert("file".into(), Value::String(csv_name.to_string()));
         t.insert("part".into(), Value::Integer(*pid));
         t.insert("material".into(), Value::String(mat_names[&p.tmid].clone()));
-        t.insert("h_over_spacing".into(), Value::Float(d.sections[&p.section].0));
+        t.insert(
+            "h_over_spacing".into(),
+            Value::Float(d.sections[&p.section].0),
+        );
         particles.push(Value::Table(t));
     }
     table.insert("particles".into(), Value::Array(particles));
@@ -316,7 +343,10 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
                         ("t_inf", r.curve(t_inf)?),
                     ]
                 } else {
-                    vec![("emissivity", Value::Float(0.0)), ("t_inf", r.curve(t_inf)?)]
+                    vec![
+                        ("emissivity", Value::Float(0.0)),
+                        ("t_inf", r.curve(t_inf)?),
+                    ]
                 },
             ),
         };

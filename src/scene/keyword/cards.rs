@@ -264,7 +264,11 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                         let (kind, name) = head.split_at(1);
                         let name = name.trim().to_ascii_uppercase();
                         if name.is_empty() {
-                            return Err(c.bad(k, "PRMR", "a parameter needs a name after its type letter"));
+                            return Err(c.bad(
+                                k,
+                                "PRMR",
+                                "a parameter needs a name after its type letter",
+                            ));
                         }
                         let value = match kind.to_ascii_uppercase().as_str() {
                             "R" => Param::Real(c.real(k + 1, "VAL", 0.0, &params)?),
@@ -318,7 +322,11 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                     let nend = c.int(3, "NEND", 0, p)?;
                     let last = if nend == 0 { nid } else { nend };
                     if last < nid {
-                        return Err(c.bad(3, "NEND", format!("must be >= NID = {nid}, got {nend}")));
+                        return Err(c.bad(
+                            3,
+                            "NEND",
+                            format!("must be >= NID = {nid}, got {nend}"),
+                        ));
                     }
                     for n in nid..=last {
                         d.sph.push(Sph {
@@ -377,10 +385,18 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                 }
                 let death = c.real(5, "DEATH", 1e20, p)?;
                 if death < 1e20 {
-                    return Err(c.bad(5, "DEATH", "particle deactivation is not supported (leave blank)"));
+                    return Err(c.bad(
+                        5,
+                        "DEATH",
+                        "particle deactivation is not supported (leave blank)",
+                    ));
                 }
                 if c.real(6, "START", 0.0, p)? != 0.0 {
-                    return Err(c.bad(6, "START", "a delayed start is not supported (leave blank)"));
+                    return Err(c.bad(
+                        6,
+                        "START",
+                        "a delayed start is not supported (leave blank)",
+                    ));
                 }
                 let kern = c.int(7, "SPHKERN", 0, p)?;
                 if kern != 0 {
@@ -404,7 +420,7 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                 let c2 = r.need(Layout::Standard, "HC/TC")?;
                 let tmid = c1.id(0, "TMID", p)?;
                 let tro = c1.real(1, "TRO", 0.0, p)?;
-                if !(tro > 0.0) {
+                if tro <= 0.0 {
                     return Err(c1.bad(
                         1,
                         "TRO",
@@ -427,14 +443,17 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                 }
                 let hc = c2.real(0, "HC", 0.0, p)?;
                 let tc = c2.real(1, "TC", 0.0, p)?;
-                if !(hc > 0.0) {
-                    return Err(c2.bad(0, "HC", format!("the heat capacity must be > 0, got {hc}")));
+                if hc <= 0.0 {
+                    return Err(c2.bad(
+                        0,
+                        "HC",
+                        format!("the heat capacity must be > 0, got {hc}"),
+                    ));
                 }
-                if !(tc > 0.0) {
+                if tc <= 0.0 {
                     return Err(c2.bad(1, "TC", format!("the conductivity must be > 0, got {tc}")));
                 }
-                let generation =
-                    (tgmult != 0.0).then(|| CurveRef::new(tgrlc, tgmult, c1.loc(2)));
+                let generation = (tgmult != 0.0).then(|| CurveRef::new(tgrlc, tgmult, c1.loc(2)));
                 let m = ThermalMat {
                     title: t.filter(|s| !s.is_empty()),
                     density: tro,
@@ -444,7 +463,11 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                     at: c1.loc(0),
                 };
                 if d.thermal_mats.insert(tmid, m).is_some() {
-                    return Err(c1.bad(0, "TMID", format!("thermal material {tmid} is defined twice")));
+                    return Err(c1.bad(
+                        0,
+                        "TMID",
+                        format!("thermal material {tmid} is defined twice"),
+                    ));
                 }
             }
             "SET_NODE_LIST" | "SET_PART_LIST" | "SET_SEGMENT" => {
@@ -459,7 +482,16 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                 while let Some(c) = r.repeat(Layout::Standard) {
                     let count = if base == "SET_SEGMENT" { 4 } else { 8 };
                     for k in 0..count {
-                        let v = c.int(k, if base == "SET_PART_LIST" { "PID" } else { "NID" }, 0, p)?;
+                        let v = c.int(
+                            k,
+                            if base == "SET_PART_LIST" {
+                                "PID"
+                            } else {
+                                "NID"
+                            },
+                            0,
+                            p,
+                        )?;
                         if v < 0 {
                             return Err(c.bad(k, "NID", format!("must be an id > 0, got {v}")));
                         }
@@ -506,10 +538,18 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                     let lcid = c.int(1, "LCID", 0, p)?;
                     let cmult = c.real(2, "CMULT", 1.0, p)?;
                     if c.real(4, "TDEATH", 1e20, p)? < 1e20 {
-                        return Err(c.bad(4, "TDEATH", "a death time is not supported (leave blank)"));
+                        return Err(c.bad(
+                            4,
+                            "TDEATH",
+                            "a death time is not supported (leave blank)",
+                        ));
                     }
                     if c.real(5, "TBIRTH", 0.0, p)? != 0.0 {
-                        return Err(c.bad(5, "TBIRTH", "a birth time is not supported (leave blank)"));
+                        return Err(c.bad(
+                            5,
+                            "TBIRTH",
+                            "a birth time is not supported (leave blank)",
+                        ));
                     }
                     let kind = BcKind::Temperature(CurveRef::new(lcid, cmult, c.loc(1)));
                     push_bc(&mut d, name, target, kind, c.loc(0));
@@ -532,7 +572,11 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                     let c2 = r.need(Layout::Standard, "LCID")?;
                     let lcid = c2.int(0, "LCID", 0, p)?;
                     if lcid < 0 {
-                        return Err(c2.bad(0, "LCID", "a flux as a function of temperature is not supported"));
+                        return Err(c2.bad(
+                            0,
+                            "LCID",
+                            "a flux as a function of temperature is not supported",
+                        ));
                     }
                     let m: Vec<f64> = (1..=4)
                         .map(|k| c2.real(k, &format!("MLC{k}"), 0.0, p))
@@ -557,7 +601,13 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                     } else {
                         let ty = c1.int(1, "TYPE", 1, p)?;
                         if ty != 1 {
-                            return Err(c1.bad(1, "TYPE", format!("only radiation to the environment (1) is supported, got {ty}")));
+                            return Err(c1.bad(
+                                1,
+                                "TYPE",
+                                format!(
+                                    "only radiation to the environment (1) is supported, got {ty}"
+                                ),
+                            ));
                         }
                         ("FLCID", "FMULT")
                     };
@@ -608,7 +658,11 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                 let lcid = c.id(0, "LCID", p)?;
                 let sidr = c.int(1, "SIDR", 0, p)?;
                 if sidr == 1 {
-                    return Err(c.bad(1, "SIDR", "a curve for dynamic relaxation only (1) has no meaning here; use 0 or 2"));
+                    return Err(c.bad(
+                        1,
+                        "SIDR",
+                        "a curve for dynamic relaxation only (1) has no meaning here; use 0 or 2",
+                    ));
                 }
                 let one = |v: f64| if v == 0.0 { 1.0 } else { v };
                 let sfa = one(c.real(2, "SFA", 1.0, p)?);
@@ -617,7 +671,11 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                 let offo = c.real(5, "OFFO", 0.0, p)?;
                 let dattyp = c.int(6, "DATTYP", 0, p)?;
                 if dattyp != 0 {
-                    return Err(c.bad(6, "DATTYP", format!("only time curves (0) are supported, got {dattyp}")));
+                    return Err(c.bad(
+                        6,
+                        "DATTYP",
+                        format!("only time curves (0) are supported, got {dattyp}"),
+                    ));
                 }
                 let mut points: Vec<(f64, f64)> = Vec::new();
                 while let Some(pc) = r.repeat(Layout::CurvePoint) {
@@ -625,7 +683,11 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                     let o = sfo * pc.real(1, "O", 0.0, p)? + offo;
                     if let Some(&(prev, _)) = points.last() {
                         if a <= prev {
-                            return Err(pc.bad(0, "A", format!("abscissas must increase strictly, got {a} after {prev}")));
+                            return Err(pc.bad(
+                                0,
+                                "A",
+                                format!("abscissas must increase strictly, got {a} after {prev}"),
+                            ));
                         }
                     }
                     points.push((a, o));
@@ -665,7 +727,9 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                     return Err(c.bad(
                         0,
                         "ATYPE",
-                        format!("calor solves transient problems (1); got {atype} (0 is steady state)"),
+                        format!(
+                            "calor solves transient problems (1); got {atype} (0 is steady state)"
+                        ),
                     ));
                 }
                 // EQHEAT and FWORK scale plastic work into heat: no plastic work without
@@ -689,7 +753,7 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
             "CONTROL_TERMINATION" => {
                 let c = r.need(Layout::Standard, "ENDTIM")?;
                 let end = c.real(0, "ENDTIM", 0.0, p)?;
-                if !(end > 0.0) {
+                if end <= 0.0 {
                     return Err(c.bad(0, "ENDTIM", format!("must be > 0, got {end}")));
                 }
                 if c.int(1, "ENDCYC", 0, p)? != 0 {
@@ -784,8 +848,12 @@ fn same_curve(a: &CurveRef, b: &CurveRef) -> bool {
     match (a, b) {
         (CurveRef::Constant(x), CurveRef::Constant(y)) => x == y,
         (
-            CurveRef::Curve { id: i, scale: s, .. },
-            CurveRef::Curve { id: j, scale: t, .. },
+            CurveRef::Curve {
+                id: i, scale: s, ..
+            },
+            CurveRef::Curve {
+                id: j, scale: t, ..
+            },
         ) => i == j && s == t,
         _ => false,
     }

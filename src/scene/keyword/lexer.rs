@@ -124,7 +124,10 @@ fn read_file(
     out: &mut Vec<Block>,
 ) -> Result<()> {
     let text = std::fs::read_to_string(path).map_err(|e| match from {
-        Some(loc) => error(loc, format!("*INCLUDE: cannot read {}: {e}", path.display())),
+        Some(loc) => error(
+            loc,
+            format!("*INCLUDE: cannot read {}: {e}", path.display()),
+        ),
         None => Error::SceneRead {
             path: path.to_path_buf(),
             source: e,
@@ -309,7 +312,10 @@ impl Card {
     }
 
     fn err(&self, i: usize, name: &str, message: impl std::fmt::Display) -> Error {
-        error(&self.loc(i), format!("*{} field {name}: {message}", self.keyword))
+        error(
+            &self.loc(i),
+            format!("*{} field {name}: {message}", self.keyword),
+        )
     }
 
     /// Field text with `&name` parameters replaced; `None` when blank.
@@ -341,7 +347,11 @@ impl Card {
             (Param::Real(v), true) => Param::Real(-v),
             (Param::Int(v), true) => Param::Int(-v),
             (Param::Text(_), true) => {
-                return Err(self.err(i, name, format!("cannot negate the text parameter &{pname}")))
+                return Err(self.err(
+                    i,
+                    name,
+                    format!("cannot negate the text parameter &{pname}"),
+                ))
             }
             (v, false) => match v {
                 // A real or integer parameter stands for its value.
@@ -358,8 +368,9 @@ impl Card {
             None => Ok(default),
             Some(Param::Real(v)) => Ok(v),
             Some(Param::Int(v)) => Ok(v as f64),
-            Some(Param::Text(t)) => fortran_real(&t)
-                .ok_or_else(|| self.err(i, name, format!("not a number: \"{t}\""))),
+            Some(Param::Text(t)) => {
+                fortran_real(&t).ok_or_else(|| self.err(i, name, format!("not a number: \"{t}\"")))
+            }
         }
     }
 
@@ -413,9 +424,9 @@ pub fn fortran_real(s: &str) -> Option<f64> {
     if !t.contains(['e', 'E']) {
         // A sign after a digit or point starts the exponent.
         let b = t.as_bytes();
-        if let Some(k) = (1..b.len())
-            .find(|&k| matches!(b[k], b'+' | b'-') && (b[k - 1].is_ascii_digit() || b[k - 1] == b'.'))
-        {
+        if let Some(k) = (1..b.len()).find(|&k| {
+            matches!(b[k], b'+' | b'-') && (b[k - 1].is_ascii_digit() || b[k - 1] == b'.')
+        }) {
             t.insert(k, 'e');
         }
     }

@@ -49,13 +49,8 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<ValidScene> {
         memory: [(csv, imported.particles)].into_iter().collect(),
     };
     let label = path.display().to_string();
-    let mut scene = crate::scene::load_table(
-        imported.table,
-        &label,
-        &stem(path),
-        &files,
-        overrides,
-    )?;
+    let mut scene =
+        crate::scene::load_table(imported.table, &label, &stem(path), &files, overrides)?;
     let mut w = imported.warnings;
     w.append(&mut scene.warnings);
     scene.warnings = w;

@@ -1,0 +1,753 @@
+//! LS-DYNA keyword decks (issue 12): the four card formats give the same scene, blank fields
+//! take the card defaults, `*INCLUDE` and `*PARAMETER`, warnings for ignored keywords, bad
+//! decks exit 2 naming file:line:column, the seed's bar decks give the same results as their
+//! TOML scenes, `calor import` round-trips, and a Gaussian pulse in a jittered particle cloud
+//! read from a deck follows the closed form on both backends.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use calor::scene::keyword;
+use common::*;
+
+/// Card layouts as the keyword manual gives them (restated here, not taken from the reader).
+#[derive(Clone, Copy, PartialEq)]
+enum L {
+    Std,
+    Node,
+    Sph,
+    Curve,
+    Text,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Form {
+    Fixed,
+    Free,
+    I10,
+    Long,
+    /// `+` on every keyword instead of `*KEYWORD LONG=Y`.
+    Plus,
+}
+
+fn widths(l: L, f: Form) -> Vec<usize> {
+    let long = matches!(f, Form::Long | Form::Plus);
+    match l {
+        L::Std if long => vec![20; 8],
+        L::Std => vec![10; 8],
+        L::Node if long => vec![20; 6],
+        L::Node if f == Form::I10 => vec![10, 16, 16, 16, 10, 10],
+        L::Node => vec![8, 16, 16, 16, 8, 8],
+        L::Sph if long => vec![20; 4],
+        L::Sph if f == Form::I10 => vec![10, 10, 16, 10],
+        L::Sph => vec![8, 8, 16, 8],
+        L::Curve => vec![20, 20],
+        L::Text => vec![80],
+    }
+}
+
+type Cards = Vec<(&'static str, Vec<(L, Vec<&'static str>)>)>;
+
+fn render(cards: &Cards, f: Form) -> String {
+    let mut s = String::from(match f {
+        Form::I10 => "*KEYWORD I10=Y\n",
+        Form::Long => "*KEYWORD LONG=Y\n",
+        _ => "*KEYWORD\n",
+    });
+    for (kw, lines) in cards {
+        s.push_str(&format!(
+            "*{kw}{}\n",
+            if f == Form::Plus { "+" } else { "" }
+        ));
+        s.push_str("$ a comment line\n");
+        for (l, vals) in lines {
+            if *l == L::Text {
+                s.push_str(vals[0]);
+            } else if f == Form::Free {
+                s.push_str(&vals.join(","));
+            } else {
+                for (v, w) in vals.iter().zip(widths(*l, f)) {
+                    s.push_str(&format!("{v:>w$}"));
+                }
+            }
+            s.push('\n');
+        }
+    }
+    s.push_str("*END\n");
+    s
+}
+
+fn all_cards() -> Cards {
+    use L::*;
+    let nodes: Vec<(L, Vec<&'static str>)> = (0..8)
+        .map(|i| {
+            let c = |b: usize| if (i >> b) & 1 == 1 { "0.15" } else { "0.05" };
+            let id: &'static str = Box::leak((i + 1).to_string().into_boxed_str());
+            (Node, vec![id, c(0), c(1), c(2), "", ""])
+        })
+        .collect();
+    vec![
+        ("TITLE", vec![(Text, vec!["every card"])]),
+        ("CONTROL_SOLUTION", vec![(Std, vec!["1"])]),
+        (
+            "CONTROL_THERMAL_SOLVER",
+            vec![(Std, vec!["1", "0", "", "", "", "1.0", "0.9"])],
+        ),
+        (
+            "CONTROL_THERMAL_TIMESTEP",
+            vec![(Std, vec!["0", "0.5", "1.0-3"])],
+        ),
+        ("CONTROL_TERMINATION", vec![(Std, vec!["0.01"])]),
+        ("DATABASE_BINARY_D3PLOT", vec![(Std, vec!["5.0E-3"])]),
+        ("DATABASE_HISTORY_NODE", vec![(Std, vec!["1", "8"])]),
+        (
+            "PART",
+            vec![
+                (Text, vec!["cube"]),
+                (Std, vec!["1", "1", "", "", "", "", "", "1"]),
+            ],
+        ),
+        ("SECTION_SPH", vec![(Std, vec!["1", "1.25"])]),
+        (
+            "MAT_THERMAL_ISOTROPIC",
+            vec![
+                (Std, vec!["1", "2.0", "0", "0.5"]),
+                (Std, vec!["3.0", "4.0"]),
+            ],
+        ),
+        ("NODE", nodes),
+        ("ELEMENT_SPH", vec![(Sph, vec!["1", "1", "-1.0D-3", "8"])]),
+        (
+            "SET_NODE_LIST",
+            vec![(Std, vec!["1"]), (Std, vec!["1", "2", "3", "4"])],
+        ),
+        (
+            "SET_SEGMENT",
+            vec![
+                (Std, vec!["2"]),
+                (Std, vec!["1", "3", "7", "5"]),
+                (Std, vec!["2", "4", "8", "6"]),
+            ],
+        ),
+        ("SET_PART_LIST", vec![(Std, vec!["3"]), (Std, vec!["1"])]),
+        ("INITIAL_TEMPERATURE_SET", vec![(Std, vec!["0", "10.0"])]),
+        ("INITIAL_TEMPERATURE_NODE", vec![(Std, vec!["8", "20.0"])]),
+        (
+            "DEFINE_CURVE",
+            vec![
+                (Std, vec!["7", "0", "2.0", "3.0"]),
+                (Curve, vec!["0.0", "1.0"]),
+                (Curve, vec!["0.01", "2.0"]),
+            ],
+        ),
+        (
+            "BOUNDARY_TEMPERATURE_SET",
+            vec![(Std, vec!["1", "7", "0.5"])],
+        ),
+        (
+            "BOUNDARY_TEMPERATURE_NODE",
+            vec![(Std, vec!["5", "0", "30.0"]), (Std, vec!["6", "0", "30.0"])],
+        ),
+        (
+            "BOUNDARY_FLUX_SET",
+            vec![
+                (Std, vec!["2"]),
+                (Std, vec!["7", "2.0", "2.0", "2.0", "2.0"]),
+            ],
+        ),
+        (
+            "BOUNDARY_FLUX_SEGMENT",
+            vec![
+                (Std, vec!["1", "2", "4", "3"]),
+                (Std, vec!["0", "1.5", "1.5", "1.5", "1.5"]),
+            ],
+        ),
+        (
+            "BOUNDARY_CONVECTION_SET",
+            vec![(Std, vec!["2"]), (Std, vec!["0", "5.0", "7", "1.0"])],
+        ),
+        (
+            "BOUNDARY_RADIATION_SET",
+            vec![
+                (Std, vec!["2", "1"]),
+                (Std, vec!["0", "1.5-8", "0", "300.0"]),
+            ],
+        ),
+        ("LOAD_THERMAL_LOAD_CURVE", vec![(Std, vec!["7"])]),
+    ]
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    if let Some(parent) = p.parent() {
+        std::fs::create_dir_all(parent).unwrap();
+    }
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn read(path: &Path) -> keyword::Imported {
+    keyword::read(path, "cloud.csv").unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The scene table without its `name` (the deck's file stem).
+fn unnamed(d: &keyword::Imported) -> toml::Table {
+    let mut t = d.table.clone();
+    t.remove("name");
+    t
+}
+
+fn get<'a>(t: &'a toml::Value, path: &str) -> &'a toml::Value {
+    path.split('.').fold(t, |v, k| match k.parse::<usize>() {
+        Ok(i) => &v[i],
+        Err(_) => &v[k],
+    })
+}
+
+#[test]
+fn every_card_in_fixed_free_i10_long_and_plus_forms_gives_the_same_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let cards = all_cards();
+    let forms = [Form::Fixed, Form::Free, Form::I10, Form::Long, Form::Plus];
+    let decks: Vec<_> = forms
+        .iter()
+        .enumerate()
+        .map(|(i, &f)| read(&write(dir.path(), &format!("d{i}.k"), &render(&cards, f))))
+        .collect();
+    for (i, d) in decks.iter().enumerate().skip(1) {
+        assert_eq!(
+            unnamed(d),
+            unnamed(&decks[0]),
+            "form {i} differs from fixed"
+        );
+        assert_eq!(d.particles, decks[0].particles, "form {i} particles");
+    }
+    // What was read, field by field (so a reader that drops everything cannot pass).
+    let t = toml::Value::Table(decks[0].table.clone());
+    assert_eq!(get(&t, "description").as_str(), Some("every card"));
+    assert_eq!(get(&t, "time.end").as_float(), Some(0.01));
+    assert_eq!(get(&t, "output.every").as_float(), Some(5e-3));
+    assert_eq!(get(&t, "materials.tmat1.density").as_float(), Some(2.0));
+    assert_eq!(
+        get(&t, "materials.tmat1.specific_heat").as_float(),
+        Some(3.0)
+    );
+    assert_eq!(
+        get(&t, "materials.tmat1.conductivity").as_float(),
+        Some(4.0)
+    );
+    assert_eq!(get(&t, "particles.0.name").as_str(), Some("cube"));
+    assert_eq!(get(&t, "particles.0.h_over_spacing").as_float(), Some(1.25));
+    let b = get(&t, "boundary").as_array().unwrap();
+    let kinds: Vec<_> = b.iter().map(|x| x["kind"].as_str().unwrap()).collect();
+    assert_eq!(
+        kinds,
+        [
+            "temperature",
+            "temperature",
+            "flux",
+            "flux",
+            "convection",
+            "radiation",
+            "load_curve",
+            "source"
+        ]
+    );
+    // Curve 7 scaled: abscissa SFA = 2, ordinate SFO = 3, then CMULT = 0.5.
+    assert_eq!(
+        b[0]["temperature"],
+        toml::Value::try_from([[0.0, 1.5], [0.02, 3.0]]).unwrap()
+    );
+    assert_eq!(
+        b[0]["select"]["nodes"],
+        toml::Value::try_from([1, 2, 3, 4]).unwrap()
+    );
+    // Two _NODE cards with one condition are one condition.
+    assert_eq!(
+        b[1]["select"]["nodes"],
+        toml::Value::try_from([5, 6]).unwrap()
+    );
+    assert_eq!(b[1]["temperature"].as_float(), Some(30.0));
+    assert_eq!(
+        b[2]["select"]["nodes"],
+        toml::Value::try_from([1, 3, 7, 5, 2, 4, 8, 6]).unwrap()
+    );
+    assert_eq!(b[3]["q"].as_float(), Some(1.5));
+    assert_eq!(b[4]["h"].as_float(), Some(5.0));
+    assert_eq!(b[5]["stefan_boltzmann"].as_float(), Some(1.5e-8));
+    assert_eq!(b[5]["t_inf"].as_float(), Some(300.0));
+    assert_eq!(b[7]["power"].as_float(), Some(0.5));
+    assert_eq!(get(&t, "probes.1.name").as_str(), Some("n8"));
+    assert_eq!(
+        get(&t, "probes.1.at"),
+        &toml::Value::try_from([0.15, 0.15, 0.15]).unwrap()
+    );
+    let rows = &decks[0].particles.rows;
+    assert_eq!(rows.len(), 8);
+    assert!(rows.iter().all(|r| r.volume == 1e-3 && r.part == Some(1)));
+    let temps: Vec<_> = rows.iter().map(|r| r.temperature.unwrap()).collect();
+    assert_eq!(temps, [10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 20.0]);
+    // The scene it makes validates.
+    let scene = keyword::load(&dir.path().join("d0.k"), &[]).unwrap();
+    assert_eq!(scene.particles(), 8);
+    assert_eq!(scene.boundaries.len(), 8);
+}
+
+#[test]
+fn blank_fields_take_the_card_defaults() {
+    let dir = tempfile::tempdir().unwrap();
+    let part = format!("{:>10}{:>10}{}{:>10}", 1, 1, " ".repeat(50), 1);
+    let deck = format!(
+        "*KEYWORD
+*CONTROL_SOLUTION
+         1
+*CONTROL_TERMINATION
+       1.0
+*PART
+p
+{part}
+*SECTION_SPH
+         1
+*MAT_THERMAL_ISOTROPIC
+         1       1.0
+       1.0       1.0
+*NODE
+       1             0.0             0.0             0.0
+       2             0.1
+*ELEMENT_SPH
+       1       1           1.0-3       2
+*SET_NODE_LIST
+         1
+         1
+*DEFINE_CURVE
+         3                   0.0
+                 0.0                 5.0
+                 2.0                 6.0
+*BOUNDARY_TEMPERATURE_SET
+         1         3
+*SET_SEGMENT
+         2
+         2         2         2         2
+*BOUNDARY_RADIATION_SET
+         2
+                 0.5
+*END
+"
+    );
+    let d = read(&write(dir.path(), "d.k", &deck));
+    let t = toml::Value::Table(d.table);
+    // CSLH 1.2; SFA blank and SFO 0.0 both mean 1; CMULT 1; radiation TYPE 1, TMULT 0.
+    assert_eq!(get(&t, "particles.0.h_over_spacing").as_float(), Some(1.2));
+    assert_eq!(
+        get(&t, "boundary.0.temperature"),
+        &toml::Value::try_from([[0.0, 5.0], [2.0, 6.0]]).unwrap()
+    );
+    assert_eq!(get(&t, "boundary.1.kind").as_str(), Some("radiation"));
+    assert_eq!(get(&t, "boundary.1.t_inf").as_float(), Some(0.0));
+    // Blank coordinates are 0; MASS > 0 is a mass: volume = MASS / TRO.
+    assert_eq!(d.particles.rows[1].position, [0.1, 0.0, 0.0]);
+    assert_eq!(d.particles.rows[1].volume, 1e-3);
+    assert_eq!(d.particles.rows[0].temperature, None);
+    // No *CONTROL_THERMAL_* cards and no warning about them; no ignored keywords.
+    assert!(
+        d.warnings.iter().all(|w| !w.contains("ignored")),
+        "{:?}",
+        d.warnings
+    );
+}
+
+#[test]
+fn include_and_parameter_give_the_same_scene_as_the_inline_deck() {
+    let dir = tempfile::tempdir().unwrap();
+    let inline = render(&all_cards(), Form::Fixed);
+    let reference = read(&write(dir.path(), "inline.k", &inline));
+    // Nodes in an include (which includes another, relative to itself); numbers by parameter.
+    let node_block_start = inline.find("*NODE").unwrap();
+    let node_block_end = inline.find("*SET_NODE_LIST").unwrap();
+    let nodes = &inline[node_block_start..node_block_end];
+    let (node_cards, element_cards) = nodes.split_at(nodes.find("*ELEMENT_SPH").unwrap());
+    write(
+        dir.path(),
+        "sub/nodes.k",
+        &format!("{node_cards}*INCLUDE\nmore/elements.k\n"),
+    );
+    write(dir.path(), "sub/more/elements.k", element_cards);
+    let with_params = inline
+        .replace(nodes, "*INCLUDE\nsub/nodes.k\n")
+        .replace(
+            "*KEYWORD\n",
+            "*KEYWORD\n*PARAMETER\nR     tend      0.01I      sec         1\nR       cs      1.25R     flux      -1.5\n",
+        )
+        .replace("*CONTROL_TERMINATION\n$ a comment line\n      0.01", "*CONTROL_TERMINATION\n$ a comment line\n     &tend")
+        .replace("         1      1.25", "      &sec       &cs")
+        .replace(
+            "         0       1.5       1.5       1.5       1.5",
+            "         0    -&flux    -&flux    -&flux    -&flux",
+        );
+    assert!(
+        with_params.contains("&cs")
+            && with_params.contains("-&flux")
+            && with_params.contains("&tend")
+    );
+    let d = read(&write(dir.path(), "params.k", &with_params));
+    assert_eq!(unnamed(&d), unnamed(&reference));
+    assert_eq!(d.particles, reference.particles);
+    // An undefined parameter is an error at its field.
+    let bad = with_params.replace("&tend", "&tnd");
+    let e = keyword::read(&write(dir.path(), "bad.k", &bad), "c.csv").unwrap_err();
+    assert!(e.to_string().contains("&tnd"), "{e}");
+    assert_eq!(e.exit_code(), 2);
+}
+
+#[test]
+fn ignored_keywords_are_listed_once_with_their_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = render(&all_cards(), Form::Fixed).replace(
+        "*END\n",
+        "*DATABASE_GLSTAT\n       0.1\n*CONTROL_ENERGY\n*DATABASE_GLSTAT\n       0.2\n*END\n",
+    );
+    let p = write(dir.path(), "w.k", &text);
+    let d = read(&p);
+    let n = text.lines().count();
+    let glstat: Vec<_> = d
+        .warnings
+        .iter()
+        .filter(|w| w.contains("*DATABASE_GLSTAT"))
+        .collect();
+    assert_eq!(glstat.len(), 1, "{:?}", d.warnings);
+    let f = p.display();
+    assert!(
+        glstat[0].contains(&format!("{f}:{}, {f}:{}", n - 5, n - 2)),
+        "{}",
+        glstat[0]
+    );
+    assert!(d.warnings.iter().any(|w| w.contains("*CONTROL_ENERGY")));
+}
+
+/// Run the CLI on a deck; returns (exit code, stderr) and checks that nothing was written.
+fn cli_fails(dir: &Path, text: &str) -> (i32, String) {
+    let deck = write(dir, "deck.k", text);
+    let out = dir.join("out");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_calor"))
+        .args([
+            "run",
+            deck.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.exists(), "a bad deck wrote {}", out.display());
+    (
+        o.status.code().unwrap(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn bad_decks_exit_2_naming_file_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = render(&all_cards(), Form::Fixed);
+    let line_of =
+        |text: &str, needle: &str| text.lines().position(|l| l.contains(needle)).unwrap() + 1;
+    let deck = dir.path().join("deck.k").display().to_string();
+    let cases: Vec<(String, String, &str)> = vec![
+        // A malformed number in *NODE's X field (columns 9-24).
+        {
+            let t = good.replacen(
+                "            0.05            0.05            0.05",
+                "           1.5.3            0.05            0.05",
+                1,
+            );
+            let l = line_of(&t, "1.5.3");
+            (t, format!("{deck}:{l}:9:"), "not a number")
+        },
+        // A missing node set, curve and thermal material.
+        {
+            let t = good.replace(
+                "         1         7       0.5",
+                "        99         7       0.5",
+            );
+            let l = line_of(&t, "        99         7");
+            (t, format!("{deck}:{l}:1:"), "no *SET_NODE_LIST with SID 99")
+        },
+        {
+            let t = good.replace(
+                "         1         7       0.5",
+                "         1        42       0.5",
+            );
+            let l = line_of(&t, "        42       0.5");
+            (
+                t,
+                format!("{deck}:{l}:11:"),
+                "no *DEFINE_CURVE with LCID 42",
+            )
+        },
+        {
+            let part = |tmid: i32| format!("{:>10}{:>10}{}{:>10}", 1, 1, " ".repeat(50), tmid);
+            let t = good.replace(&part(1), &part(5));
+            let l = line_of(&t, &part(5));
+            (
+                t,
+                format!("{deck}:{l}:71:"),
+                "no *MAT_THERMAL_ISOTROPIC with TMID 5",
+            )
+        },
+        // A node without a particle.
+        {
+            let t = good.replace(
+                "*ELEMENT_SPH",
+                "       9             0.5             0.5             0.5\n*ELEMENT_SPH",
+            );
+            let l = line_of(&t, "       9             0.5");
+            (t, format!("{deck}:{l}:1:"), "a node without a particle")
+        },
+        // A physics option calor does not have: latent heat.
+        {
+            let t = good.replace(
+                "         1       2.0         0       0.5",
+                "         1       2.0         0       0.5     100.0",
+            );
+            let l = line_of(&t, "     100.0");
+            (t, format!("{deck}:{l}:41:"), "TLAT")
+        },
+        // Mechanics cards: refused, not ignored.
+        {
+            let t = good.replace(
+                "*END",
+                "*MAT_ELASTIC\n         2    7800.0     2.1E11       0.3\n*END",
+            );
+            let l = line_of(&t, "*MAT_ELASTIC");
+            (
+                t,
+                format!("{deck}:{l}:1:"),
+                "needs motion, not yet implemented",
+            )
+        },
+        {
+            let t = good.replace(
+                "*END",
+                "*INITIAL_VELOCITY_GENERATION\n         1         2       0.0     -50.0\n*END",
+            );
+            let l = line_of(&t, "*INITIAL_VELOCITY_GENERATION");
+            (
+                t,
+                format!("{deck}:{l}:1:"),
+                "needs motion, not yet implemented",
+            )
+        },
+        {
+            let t = good.replace(
+                "*CONTROL_SOLUTION\n$ a comment line\n         1",
+                "*CONTROL_SOLUTION\n$ a comment line\n         2",
+            );
+            let l = line_of(&t, "*CONTROL_SOLUTION") + 2;
+            (t, format!("{deck}:{l}:1:"), "needs motion")
+        },
+    ];
+    for (text, at, what) in cases {
+        let (code, err) = cli_fails(dir.path(), &text);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(&at), "expected {at} in: {err}");
+        assert!(err.contains(what), "expected {what:?} in: {err}");
+    }
+}
+
+#[test]
+fn the_corrected_laplacian_refuses_particle_lists() {
+    let e = keyword::load(
+        Path::new("scenes/bar-dirichlet.k"),
+        &["heat.laplacian=corrected".into()],
+    )
+    .unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(
+        matches!(&e, calor::Error::Scene { key, .. } if key == "heat.laplacian"),
+        "{e}"
+    );
+}
+
+fn run_deck_and_toml(deck: &str, toml: &str, o: &[&str]) -> (CpuRun, CpuRun) {
+    let owned: Vec<String> = o.iter().map(|s| s.to_string()).collect();
+    let k = run_scene_cpu(keyword::load(Path::new(deck), &owned).unwrap());
+    let t = run_cpu(toml, o);
+    (k, t)
+}
+
+#[test]
+fn the_bar_decks_give_the_same_results_as_their_toml_scenes() {
+    // A tenth of the run keeps the test short; the decks' full runs are checked the same way
+    // by hand (`calor run scenes/bar-flux.k`, identical final.csv).
+    for (deck, toml) in [
+        ("scenes/bar-dirichlet.k", "scenes/bar-dirichlet.toml"),
+        ("scenes/bar-flux.k", "scenes/bar-flux.toml"),
+    ] {
+        let (k, t) = run_deck_and_toml(deck, toml, &["time.end=0.005", "output.times=[]"]);
+        assert_eq!(k.scene.particles(), 10_000);
+        assert_eq!(k.setup.state.position, t.setup.state.position);
+        let (_, linf) = errors(&k.result.temperatures, &t.result.temperatures);
+        let e_in = |r: &CpuRun| r.result.summary.energy_boundary_in;
+        println!(
+            "{deck}: Linf vs TOML {linf:e}, energy in {} vs {}",
+            e_in(&k),
+            e_in(&t)
+        );
+        assert!(linf <= 1e-13, "{deck}: {linf}");
+        assert!((e_in(&k) - e_in(&t)).abs() <= 1e-15 * e_in(&t).abs().max(1e-300));
+        assert!(e_in(&t) > 0.0);
+        assert_eq!(k.result.summary.steps, t.result.summary.steps);
+        // The probes by their _ID headings read the same particles.
+        assert_eq!(k.setup.probe_particles, t.setup.probe_particles);
+        let names: Vec<_> = k.scene.probes.iter().map(|p| p.name.clone()).collect();
+        let tnames: Vec<_> = t.scene.probes.iter().map(|p| p.name.clone()).collect();
+        assert_eq!(names, tnames);
+    }
+    // The flux deck's segments (of four surface particles) give each of the 100 face
+    // particles its spacing squared: the face area 0.01 exactly.
+    let s = keyword::load(Path::new("scenes/bar-flux.k"), &[]).unwrap();
+    let set = &calor::setup::build(&s).unwrap().sets[0];
+    assert_eq!(set.indices.len(), 100);
+    let area: f64 = set.area.iter().sum();
+    assert!((area - 0.01).abs() < 1e-15, "{area}");
+}
+
+#[test]
+fn import_writes_a_toml_scene_and_csv_that_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("flux.toml");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_calor"))
+        .args([
+            "import",
+            "scenes/bar-flux.k",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = dir.path().join("flux.csv");
+    assert!(csv.exists());
+    // The written files read back as exactly what the deck reader made.
+    let direct = keyword::read(Path::new("scenes/bar-flux.k"), "flux.csv").unwrap();
+    let text = std::fs::read_to_string(&out).unwrap();
+    let table: toml::Table = toml::from_str(&text).unwrap();
+    assert_eq!(table, direct.table);
+    let parsed = calor::scene::cloud::ParticleTable::parse(
+        &std::fs::read_to_string(&csv).unwrap(),
+        "flux.csv",
+    )
+    .unwrap();
+    assert_eq!(parsed, direct.particles);
+    // And both run to the same temperatures, bit for bit.
+    let o = ["time.end=0.002".to_string()];
+    let a = run_scene_cpu(keyword::load(Path::new("scenes/bar-flux.k"), &o).unwrap());
+    let b = run_scene_cpu(calor::load_scene(out.to_str().unwrap(), &o).unwrap());
+    assert_eq!(a.result.temperatures, b.result.temperatures);
+    assert_eq!(
+        a.result.summary.energy_boundary_in,
+        b.result.summary.energy_boundary_in
+    );
+}
+
+/// A jittered cube (side 1, dx 0.04, 30% jitter) with a Gaussian pulse: positions from
+/// calor's own jittered block, written as a deck with free-format (full precision) nodes
+/// and one `*INITIAL_TEMPERATURE_NODE` per particle.
+fn gaussian_cloud_deck(dir: &Path) -> (PathBuf, calor::scene::ValidScene) {
+    let block = load(
+        "gaussian",
+        &[
+            "blocks.0.jitter=0.3",
+            "blocks.0.seed=7",
+            "output.images=[]",
+            "output.times=[]",
+        ],
+    );
+    let state = calor::setup::build(&block).unwrap().state;
+    let dx: f64 = 0.04;
+    let mut s = String::from(
+        "*KEYWORD\n*TITLE\njittered Gaussian cloud\n*CONTROL_SOLUTION\n1\n*CONTROL_TERMINATION\n0.005\n\
+         *PART\ncloud\n1,1,,,,,,1\n*SECTION_SPH\n1,1.3\n*MAT_THERMAL_ISOTROPIC\n1,1.0\n1.0,1.0\n*NODE\n",
+    );
+    for (i, p) in state.position.iter().enumerate() {
+        s.push_str(&format!("{},{:?},{:?},{:?}\n", i + 1, p[0], p[1], p[2]));
+    }
+    s.push_str(&format!(
+        "*ELEMENT_SPH\n1,1,{:?},{}\n",
+        -(dx * dx * dx),
+        state.len()
+    ));
+    s.push_str("*INITIAL_TEMPERATURE_NODE\n");
+    for (i, t) in state.temperature.iter().enumerate() {
+        s.push_str(&format!("{},{t:?}\n", i + 1));
+    }
+    s.push_str("*END\n");
+    (write(dir, "cloud.k", &s), block)
+}
+
+fn gaussian_errors(
+    scene: &calor::scene::ValidScene,
+    state: &calor::setup::State,
+    t: f64,
+    temps: &[f64],
+) -> f64 {
+    let a = scene.materials[0].diffusivity();
+    let reference: Vec<f64> = state
+        .position
+        .iter()
+        .map(|p| {
+            let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+            calor::physics::analytic::gaussian_pulse(r, t, 1.0, 0.1, a, 0.0)
+        })
+        .collect();
+    let (_, linf) = errors(temps, &reference);
+    linf
+}
+
+#[test]
+fn gaussian_pulse_in_a_jittered_cloud_from_a_deck_follows_the_closed_form() {
+    let dir = tempfile::tempdir().unwrap();
+    let (deck, block) = gaussian_cloud_deck(dir.path());
+    let cloud = run_scene_cpu(keyword::load(&deck, &[]).unwrap());
+    assert!(cloud.scene.blocks.is_empty() && cloud.scene.clouds.len() == 1);
+    let t = cloud.result.summary.time;
+    let linf = gaussian_errors(
+        &cloud.scene,
+        &cloud.setup.state,
+        t,
+        &cloud.result.temperatures,
+    );
+    println!("jittered cloud: Linf {linf:.4e} of peak 1 at t = {t}");
+    // The lattice gives 2.8% of the peak (sigma = 2.5 dx, eta = 0.1 h); this 30% jitter
+    // measured 2.18%.
+    assert!(linf < 0.03, "Linf {linf}");
+    assert!(cloud.result.summary.energy_error_relative < 1e-12);
+    // The same particles as a jittered block: the same run to round-off.
+    let b = run_scene_cpu(block);
+    let (_, d) = errors(&cloud.result.temperatures, &b.result.temperatures);
+    assert!(d < 1e-13, "cloud vs block {d}");
+}
+
+#[test]
+fn gpu_gaussian_pulse_in_a_jittered_cloud_from_a_deck() {
+    let Some(ctx) = gpu() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (deck, _) = gaussian_cloud_deck(dir.path());
+    let scene = keyword::load(&deck, &[]).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let opts = calor::driver::RunOptions {
+        out_dir: out.path().to_path_buf(),
+        progress: false,
+    };
+    let (g, _) = calor::run_gpu(&scene, &opts, ctx, &Default::default()).unwrap();
+    let setup = calor::setup::build(&scene).unwrap();
+    let linf = gaussian_errors(&scene, &setup.state, g.summary.time, &g.temperatures);
+    let c = run_scene_cpu(scene);
+    let (_, d) = errors(&g.temperatures, &c.result.temperatures);
+    println!("gpu jittered cloud: Linf {linf:.4e}, vs cpu {d:.2e}");
+    assert!(linf < 0.03, "Linf {linf}");
+    // f32 positions and weights: lavapipe measured 8.7e-8 of the peak from the CPU.
+    assert!(d < 1e-6, "gpu vs cpu {d}");
+}
