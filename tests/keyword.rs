@@ -372,7 +372,12 @@ fn include_and_parameter_give_the_same_scene_as_the_inline_deck() {
         "sub/nodes.k",
         &format!("{node_cards}*INCLUDE\nmore/elements.k\n"),
     );
-    write(dir.path(), "sub/more/elements.k", element_cards);
+    // An included file's *END ends that file only: what follows it is not read.
+    write(
+        dir.path(),
+        "sub/more/elements.k",
+        &format!("{element_cards}*END\n*NODE\nnot a card\n"),
+    );
     let with_params = inline
         .replace(nodes, "*INCLUDE\nsub/nodes.k\n")
         .replace(
@@ -511,6 +516,15 @@ fn bad_decks_exit_2_naming_file_line_and_column() {
             );
             let l = line_of(&t, "     100.0");
             (t, format!("{deck}:{l}:41:"), "TLAT")
+        },
+        // A temperature-dependent thermal material: refused, not ignored.
+        {
+            let t = good.replace(
+                "*END",
+                "*MAT_THERMAL_ISOTROPIC_TD\n         2       1.0\n*END",
+            );
+            let l = line_of(&t, "*MAT_THERMAL_ISOTROPIC_TD");
+            (t, format!("{deck}:{l}:1:"), "only *MAT_THERMAL_ISOTROPIC")
         },
         // Mechanics cards: refused, not ignored.
         {
@@ -750,4 +764,151 @@ fn gpu_gaussian_pulse_in_a_jittered_cloud_from_a_deck() {
     assert!(linf < 0.03, "Linf {linf}");
     // f32 positions and weights: lavapipe measured 8.7e-8 of the peak from the CPU.
     assert!(d < 1e-6, "gpu vs cpu {d}");
+}
+
+const CLOUD_SCENE: &str = r#"
+[time]
+end = 0.001
+
+[materials.m]
+density = 2.0
+specific_heat = 1.0
+conductivity = 1.0
+
+[[particles]]
+name = "a"
+file = "cloud.csv"
+part = 1
+material = "m"
+temperature = 5.0
+
+[[particles]]
+name = "b"
+file = "cloud.csv"
+part = 2
+material = "m"
+h_over_spacing = 1.5
+
+[[boundary]]
+kind = "flux"
+select = { nodes = [30, 10] }
+q = 2.0
+"#;
+
+const CLOUD_CSV: &str = "id,x,y,z,volume,part,temperature
+10,0.0,0.0,0.0,0.008,1,
+20,0.2,0.0,0.0,0.008,1,7.5
+30,0.4,0.0,0.0,0.001,2,
+";
+
+fn cloud_scene(dir: &Path, scene: &str, csv: &str) -> calor::Result<calor::scene::ValidScene> {
+    write(dir, "cloud.csv", csv);
+    let p = write(dir, "cloud.toml", scene);
+    calor::load_scene(p.to_str().unwrap(), &[])
+}
+
+#[test]
+fn particle_lists_in_a_toml_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = cloud_scene(dir.path(), CLOUD_SCENE, CLOUD_CSV).unwrap();
+    let s = calor::setup::build(&scene).unwrap();
+    // Spacing V^(1/3), h = h_over_spacing s (default sph.h_over_dx = 1.3), m = rho V.
+    assert_eq!(s.state.len(), 3);
+    assert!((s.state.spacing[0] - 0.2).abs() < 1e-15);
+    assert!((s.state.h[0] - 1.3 * 0.2).abs() < 1e-15);
+    assert!((s.state.h[2] - 1.5 * 0.1).abs() < 1e-15);
+    assert!((s.state.mass[0] - 2.0 * 0.008).abs() < 1e-18);
+    // An empty temperature cell takes the entry's temperature.
+    assert_eq!(s.state.temperature, [5.0, 7.5, 0.0]);
+    // Nodes 30 and 10 are particles 2 and 0, each with its spacing squared as area.
+    assert_eq!(s.sets[0].indices, [0, 2]);
+    assert!((s.sets[0].area[0] - 0.04).abs() < 1e-15 && (s.sets[0].area[1] - 0.01).abs() < 1e-15);
+    // A flux puts exactly q sum(A_i) t into the cloud.
+    let run = run_scene_cpu(scene);
+    let e = run.result.summary.energy_final - run.result.summary.energy_initial;
+    assert!((e - 2.0 * 0.05 * 0.001).abs() < 1e-15, "{e}");
+}
+
+#[test]
+fn bad_particle_lists_exit_2_naming_the_file_line_or_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = |f: &str| dir.path().join("cloud.csv").display().to_string() + f;
+    let cases: Vec<(String, String, String)> = vec![
+        (
+            CLOUD_SCENE.into(),
+            CLOUD_CSV.replace("0.2,0.0,0.0", "0.2,x,0.0"),
+            csv(":3"),
+        ),
+        (
+            CLOUD_SCENE.into(),
+            CLOUD_CSV.replace("0.001,2", "-0.001,2"),
+            csv(":4"),
+        ),
+        (
+            CLOUD_SCENE.into(),
+            CLOUD_CSV.replace("30,", "10,"),
+            csv(":4"),
+        ),
+        // A row no entry takes.
+        (
+            CLOUD_SCENE.into(),
+            format!("{CLOUD_CSV}40,0.6,0.0,0.0,0.001,3,\n"),
+            csv(":5"),
+        ),
+        (
+            CLOUD_SCENE.into(),
+            CLOUD_CSV.replace("volume", "vol"),
+            csv(":1"),
+        ),
+        (
+            CLOUD_SCENE.replace("[30, 10]", "[30, 11]"),
+            CLOUD_CSV.into(),
+            "`boundary.0.select.nodes.1`".into(),
+        ),
+        (
+            CLOUD_SCENE.replace("{ nodes = [30, 10] }", "{ part = \"c\" }"),
+            CLOUD_CSV.into(),
+            "`boundary.0.select.part`".into(),
+        ),
+        (
+            CLOUD_SCENE.replace("{ nodes = [30, 10] }", "{ part = \"a\", face = \"xmin\" }"),
+            CLOUD_CSV.into(),
+            "`boundary.0.select.face`".into(),
+        ),
+        (
+            CLOUD_SCENE.replace("h_over_spacing = 1.5", "h_over_spacing = 5.0"),
+            CLOUD_CSV.into(),
+            "`particles.1.h_over_spacing`".into(),
+        ),
+        (
+            CLOUD_SCENE.replace("\"cloud.csv\"\npart = 2", "\"nowhere.csv\"\npart = 2"),
+            CLOUD_CSV.into(),
+            "`particles.1.file`".into(),
+        ),
+    ];
+    for (scene, text, want) in cases {
+        let e = cloud_scene(dir.path(), &scene, &text).unwrap_err();
+        assert_eq!(e.exit_code(), 2, "{e}");
+        assert!(e.to_string().contains(&want), "expected {want} in: {e}");
+    }
+}
+
+#[test]
+fn the_format_flag_reads_any_file_name_as_a_deck() {
+    let dir = tempfile::tempdir().unwrap();
+    let deck = write(dir.path(), "model.txt", &render(&all_cards(), Form::Free));
+    let run = |extra: &[&str]| {
+        let mut args = vec!["run", deck.to_str().unwrap(), "--explain"];
+        args.extend_from_slice(extra);
+        std::process::Command::new(env!("CARGO_BIN_EXE_calor"))
+            .args(&args)
+            .output()
+            .unwrap()
+    };
+    let o = run(&["--format", "keyword"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout)
+        .contains("8 particles in 0 block(s) and 1 particle list(s)"));
+    // Read as TOML it is not valid TOML: exit 2.
+    assert_eq!(run(&[]).status.code(), Some(2));
 }

@@ -247,10 +247,22 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                 ),
             ));
         }
+        let thermal_mat = base.starts_with("MAT_THERMAL_")
+            || (base.len() == 7
+                && base.starts_with("MAT_T")
+                && base[5..].chars().all(|c| c.is_ascii_digit()));
+        if thermal_mat && !matches!(base, "MAT_THERMAL_ISOTROPIC" | "MAT_T01") {
+            return Err(error(
+                &b.at,
+                format!(
+                    "*{}: only *MAT_THERMAL_ISOTROPIC is supported (temperature-dependent, anisotropic or phase-change thermal properties are not)",
+                    b.keyword
+                ),
+            ));
+        }
         let mut r = Reader { block: b, next: 0 };
         let p = &params;
         match base {
-            "END" => break,
             "TITLE" => {
                 d.title = r.card(Layout::Text).map(|c| c.text(0));
             }

@@ -162,6 +162,8 @@ fn read_file(
         let (keyword, suffix, options) = split_keyword(&line.text);
         let at = line.loc(1);
         match keyword.as_str() {
+            // The end of this file (an included file's `*END` ends only that file).
+            "END" => return Ok(()),
             "KEYWORD" => {
                 for opt in options.split_whitespace() {
                     match opt.to_ascii_uppercase().as_str() {
