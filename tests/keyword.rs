@@ -239,6 +239,8 @@ fn every_card_in_fixed_free_i10_long_and_plus_forms_gives_the_same_scene() {
     );
     assert_eq!(get(&t, "particles.0.name").as_str(), Some("cube"));
     assert_eq!(get(&t, "particles.0.h_over_spacing").as_float(), Some(1.25));
+    // One CSLH for every part: also the scene's sph.h_over_dx (what summary.json reports).
+    assert_eq!(get(&t, "sph.h_over_dx").as_float(), Some(1.25));
     let b = get(&t, "boundary").as_array().unwrap();
     let kinds: Vec<_> = b.iter().map(|x| x["kind"].as_str().unwrap()).collect();
     assert_eq!(

@@ -317,6 +317,17 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
         particles.push(Value::Table(t));
     }
     table.insert("particles".into(), Value::Array(particles));
+    // One CSLH for every part is also the scene's h / spacing (what --explain and
+    // summary.json report).
+    let cslh: BTreeSet<u64> = used_parts
+        .iter()
+        .map(|p| d.sections[&d.parts[p].section].0.to_bits())
+        .collect();
+    if let [one] = cslh.into_iter().collect::<Vec<_>>()[..] {
+        let mut sph = Table::new();
+        sph.insert("h_over_dx".into(), Value::Float(f64::from_bits(one)));
+        table.insert("sph".into(), Value::Table(sph));
+    }
 
     let mut boundary = Vec::new();
     for bc in &d.bcs {

@@ -493,19 +493,15 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                 let mut parts = Vec::new();
                 while let Some(c) = r.repeat(Layout::Standard) {
                     let count = if base == "SET_SEGMENT" { 4 } else { 8 };
+                    let field = match base {
+                        "SET_PART_LIST" => "PID",
+                        "SET_SEGMENT" => "N",
+                        _ => "NID",
+                    };
                     for k in 0..count {
-                        let v = c.int(
-                            k,
-                            if base == "SET_PART_LIST" {
-                                "PID"
-                            } else {
-                                "NID"
-                            },
-                            0,
-                            p,
-                        )?;
+                        let v = c.int(k, field, 0, p)?;
                         if v < 0 {
-                            return Err(c.bad(k, "NID", format!("must be an id > 0, got {v}")));
+                            return Err(c.bad(k, field, format!("must be an id > 0, got {v}")));
                         }
                         if v == 0 {
                             continue;

@@ -355,12 +355,7 @@ impl Card {
                     format!("cannot negate the text parameter &{pname}"),
                 ))
             }
-            (v, false) => match v {
-                // A real or integer parameter stands for its value.
-                Param::Real(x) => Param::Real(*x),
-                Param::Int(x) => Param::Int(*x),
-                Param::Text(s) => Param::Text(s.clone()),
-            },
+            (v, false) => v.clone(),
         }))
     }
 
