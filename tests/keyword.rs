@@ -19,6 +19,8 @@ enum L {
     Sph,
     Curve,
     Text,
+    /// An `_ID` card: I10 id, A70 heading.
+    Id,
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -44,6 +46,8 @@ fn widths(l: L, f: Form) -> Vec<usize> {
         L::Sph => vec![8, 8, 16, 8],
         L::Curve => vec![20, 20],
         L::Text => vec![80],
+        L::Id if long => vec![20, 80],
+        L::Id => vec![10, 70],
     }
 }
 
@@ -66,6 +70,9 @@ fn render(cards: &Cards, f: Form) -> String {
                 s.push_str(vals[0]);
             } else if f == Form::Free {
                 s.push_str(&vals.join(","));
+            } else if *l == L::Id {
+                let w = widths(*l, f)[0];
+                s.push_str(&format!("{:>w$}{}", vals[0], vals[1]));
             } else {
                 for (v, w) in vals.iter().zip(widths(*l, f)) {
                     s.push_str(&format!("{v:>w$}"));
@@ -108,7 +115,10 @@ fn all_cards() -> Cards {
                 (Std, vec!["1", "1", "", "", "", "", "", "1"]),
             ],
         ),
-        ("SECTION_SPH", vec![(Std, vec!["1", "1.25"])]),
+        (
+            "SECTION_SPH_TITLE",
+            vec![(Text, vec!["sph section"]), (Std, vec!["1", "1.25"])],
+        ),
         (
             "MAT_THERMAL_ISOTROPIC",
             vec![
@@ -134,8 +144,9 @@ fn all_cards() -> Cards {
         ("INITIAL_TEMPERATURE_SET", vec![(Std, vec!["0", "10.0"])]),
         ("INITIAL_TEMPERATURE_NODE", vec![(Std, vec!["8", "20.0"])]),
         (
-            "DEFINE_CURVE",
+            "DEFINE_CURVE_TITLE",
             vec![
+                (Text, vec!["ramp"]),
                 (Std, vec!["7", "0", "2.0", "3.0"]),
                 (Curve, vec!["0.0", "1.0"]),
                 (Curve, vec!["0.01", "2.0"]),
@@ -164,8 +175,12 @@ fn all_cards() -> Cards {
             ],
         ),
         (
-            "BOUNDARY_CONVECTION_SET",
-            vec![(Std, vec!["2"]), (Std, vec!["0", "5.0", "7", "1.0"])],
+            "BOUNDARY_CONVECTION_SET_ID",
+            vec![
+                (Id, vec!["4", "air cooling"]),
+                (Std, vec!["2"]),
+                (Std, vec!["0", "5.0", "7", "1.0"]),
+            ],
         ),
         (
             "BOUNDARY_RADIATION_SET",
@@ -277,6 +292,7 @@ fn every_card_in_fixed_free_i10_long_and_plus_forms_gives_the_same_scene() {
     );
     assert_eq!(b[3]["q"].as_float(), Some(1.5));
     assert_eq!(b[4]["h"].as_float(), Some(5.0));
+    assert_eq!(b[4]["name"].as_str(), Some("air cooling"));
     assert_eq!(b[5]["stefan_boltzmann"].as_float(), Some(1.5e-8));
     assert_eq!(b[5]["t_inf"].as_float(), Some(300.0));
     assert_eq!(b[7]["power"].as_float(), Some(0.5));
@@ -618,6 +634,9 @@ fn the_bar_decks_give_the_same_results_as_their_toml_scenes() {
         let names: Vec<_> = k.scene.probes.iter().map(|p| p.name.clone()).collect();
         let tnames: Vec<_> = t.scene.probes.iter().map(|p| p.name.clone()).collect();
         assert_eq!(names, tnames);
+        // _ID headings name the conditions, _TITLE the material, as in the TOML scenes.
+        assert_eq!(k.scene.boundaries[0].name, t.scene.boundaries[0].name);
+        assert_eq!(k.scene.materials[0].name, t.scene.materials[0].name);
     }
     // The flux deck's segments (of four surface particles) give each of the 100 face
     // particles its spacing squared: the face area 0.01 exactly.
@@ -825,6 +844,16 @@ fn particle_lists_in_a_toml_scene() {
     // Nodes 30 and 10 are particles 2 and 0, each with its spacing squared as area.
     assert_eq!(s.sets[0].indices, [0, 2]);
     assert!((s.sets[0].area[0] - 0.04).abs() < 1e-15 && (s.sets[0].area[1] - 0.01).abs() < 1e-15);
+    // With a block in front, the lists' particles (and node ids) follow the block's.
+    let with_block = CLOUD_SCENE.replace(
+        "[[particles]]\nname = \"a\"",
+        "[[blocks]]\nmaterial = \"m\"\norigin = [5.0, 0.0, 0.0]\nsize = [0.2, 0.2, 0.2]\ndx = 0.1\n\n[[particles]]\nname = \"a\"",
+    );
+    let mixed = cloud_scene(dir.path(), &with_block, CLOUD_CSV).unwrap();
+    let m = calor::setup::build(&mixed).unwrap();
+    assert_eq!(m.state.len(), 11);
+    assert_eq!(m.sets[0].indices, [8, 10]);
+    assert_eq!(m.state.position[10], [0.4, 0.0, 0.0]);
     // A flux puts exactly q sum(A_i) t into the cloud.
     let run = run_scene_cpu(scene);
     let e = run.result.summary.energy_final - run.result.summary.energy_initial;
