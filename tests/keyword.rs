@@ -350,6 +350,9 @@ p
 *BOUNDARY_RADIATION_SET
          2
                  0.5
+*BOUNDARY_FLUX_SET
+         2
+         3
 *END
 "
     );
@@ -367,6 +370,16 @@ p
     assert_eq!(d.particles.rows[1].position, [0.1, 0.0, 0.0]);
     assert_eq!(d.particles.rows[1].volume, 1e-3);
     assert_eq!(d.particles.rows[0].temperature, None);
+    // MLC1..MLC4 blank: 0, a zero flux, and a warning that says so.
+    assert_eq!(
+        get(&t, "boundary.2.q"),
+        &toml::Value::try_from([[0.0, 0.0], [2.0, 0.0]]).unwrap()
+    );
+    assert!(
+        d.warnings.iter().any(|w| w.contains("this flux is zero")),
+        "{:?}",
+        d.warnings
+    );
     // No *CONTROL_THERMAL_* cards and no warning about them; no ignored keywords.
     assert!(
         d.warnings.iter().all(|w| !w.contains("ignored")),

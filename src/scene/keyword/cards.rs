@@ -596,6 +596,13 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                             "per-node multipliers must be equal (calor applies one flux per area over a set)",
                         ));
                     }
+                    if m[0] == 0.0 {
+                        d.warnings.push(format!(
+                            "{}: *{} MLC1..MLC4 are 0 (blank fields default to 0): this flux is zero",
+                            c2.loc(1),
+                            b.keyword
+                        ));
+                    }
                     let kind = BcKind::Flux(CurveRef::new(lcid, m[0], c2.loc(0)));
                     push_bc(&mut d, name, target, kind, c1.loc(0));
                 }
