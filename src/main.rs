@@ -120,7 +120,8 @@ enum Command {
     Import {
         /// The keyword deck (.k, .key, .dyn, or any name).
         deck: PathBuf,
-        /// The TOML scene to write [default: the deck's path with the extension .toml].
+        /// The TOML scene to write [default: the deck's path with the extension .toml, which
+        /// must not exist yet].
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -198,7 +199,24 @@ fn run(cli: Cli) -> calor::Result<bool> {
             Ok(true)
         }
         Command::Import { deck, out } => {
-            let out = out.unwrap_or_else(|| deck.with_extension("toml"));
+            let out = match out {
+                Some(o) => o,
+                None => {
+                    // The default never replaces a file: a deck often sits beside its TOML twin.
+                    let o = deck.with_extension("toml");
+                    let csv = o.with_extension("csv");
+                    if let Some(p) = [&o, &csv].into_iter().find(|p| p.exists()) {
+                        return Err(calor::Error::Input {
+                            file: deck.display().to_string(),
+                            message: format!(
+                                "{} exists; name the scene to write with --out (an explicit --out replaces its files)",
+                                p.display()
+                            ),
+                        });
+                    }
+                    o
+                }
+            };
             let (csv, warnings) = calor::scene::keyword::import(&deck, &out)?;
             for w in &warnings {
                 eprintln!("warning: {w}");

@@ -687,6 +687,13 @@ fn import_writes_a_toml_scene_and_csv_that_round_trip() {
     )
     .unwrap();
     assert_eq!(parsed, direct.particles);
+    // Without --out the default (the deck's path as .toml) never replaces a file.
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_calor"))
+        .args(["import", "scenes/bar-flux.k"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("bar-flux.toml exists"));
     // And both run to the same temperatures, bit for bit.
     let o = ["time.end=0.002".to_string()];
     let a = run_scene_cpu(keyword::load(Path::new("scenes/bar-flux.k"), &o).unwrap());
