@@ -499,6 +499,12 @@ fn bad_decks_exit_2_naming_file_line_and_column() {
             let l = line_of(&t, "1.5.3");
             (t, format!("{deck}:{l}:9:"), "not a number")
         },
+        // A tab in a fixed-column card.
+        {
+            let t = good.replacen("       1            0.05", "       1\t0.05", 1);
+            let l = line_of(&t, "\t");
+            (t, format!("{deck}:{l}:9:"), "a tab in a fixed-column card")
+        },
         // A missing node set, curve and thermal material.
         {
             let t = good.replace(

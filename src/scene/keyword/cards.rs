@@ -175,12 +175,14 @@ struct Reader<'a> {
     next: usize,
 }
 
-impl<'a> Reader<'a> {
+impl Reader<'_> {
     /// The next card (a blank line is a card of blank fields).
-    fn card(&mut self, layout: Layout) -> Option<Card> {
-        let line = self.block.cards.get(self.next)?;
+    fn card(&mut self, layout: Layout) -> Result<Option<Card>> {
+        let Some(line) = self.block.cards.get(self.next) else {
+            return Ok(None);
+        };
         self.next += 1;
-        Some(split(line, layout, self.block.width, &self.block.keyword))
+        split(line, layout, self.block.width, &self.block.keyword).map(Some)
     }
     /// The next card, which the keyword requires.
     fn need(&mut self, layout: Layout, what: &str) -> Result<Card> {
@@ -190,7 +192,7 @@ impl<'a> Reader<'a> {
             .last()
             .map(|l| l.loc(1))
             .unwrap_or(self.block.at.clone());
-        self.card(layout).ok_or_else(|| {
+        self.card(layout)?.ok_or_else(|| {
             error(
                 &at,
                 format!("*{}: the {what} card is missing", self.block.keyword),
@@ -203,22 +205,22 @@ impl<'a> Reader<'a> {
             .any(|l| !l.text.trim().is_empty())
     }
     /// The next non-blank card, if any (for keywords whose cards repeat).
-    fn repeat(&mut self, layout: Layout) -> Option<Card> {
-        while let Some(c) = self.card(layout) {
+    fn repeat(&mut self, layout: Layout) -> Result<Option<Card>> {
+        while let Some(c) = self.card(layout)? {
             if !c.is_blank() {
-                return Some(c);
+                return Ok(Some(c));
             }
         }
-        None
+        Ok(None)
     }
 }
 
 /// The next condition: with `_ID`, an ID/HEADING card and then the first card.
 fn condition(r: &mut Reader, id: bool, params: &Params) -> Result<Option<(Option<String>, Card)>> {
     if !id {
-        return Ok(r.repeat(Layout::Standard).map(|c| (None, c)));
+        return Ok(r.repeat(Layout::Standard)?.map(|c| (None, c)));
     }
-    let Some(h) = r.repeat(Layout::IdHeading) else {
+    let Some(h) = r.repeat(Layout::IdHeading)? else {
         return Ok(None);
     };
     h.int(0, "ID", 0, params)?;
@@ -264,10 +266,10 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
         let p = &params;
         match base {
             "TITLE" => {
-                d.title = r.card(Layout::Text).map(|c| c.text(0));
+                d.title = r.card(Layout::Text)?.map(|c| c.text(0));
             }
             "PARAMETER" => {
-                while let Some(c) = r.repeat(Layout::Standard) {
+                while let Some(c) = r.repeat(Layout::Standard)? {
                     for k in (0..c.fields.len()).step_by(2) {
                         let head = c.text(k);
                         if head.is_empty() {
@@ -299,7 +301,7 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                 }
             }
             "NODE" => {
-                while let Some(c) = r.repeat(Layout::Node) {
+                while let Some(c) = r.repeat(Layout::Node)? {
                     let nid = c.id(0, "NID", p)?;
                     let position = [
                         c.real(1, "X", 0.0, p)?,
@@ -320,7 +322,7 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                 }
             }
             "ELEMENT_SPH" => {
-                while let Some(c) = r.repeat(Layout::ElementSph) {
+                while let Some(c) = r.repeat(Layout::ElementSph)? {
                     let nid = c.id(0, "NID", p)?;
                     let pid = c.id(1, "PID", p)?;
                     let mass = c.real(2, "MASS", 0.0, p)?;
@@ -491,7 +493,7 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                 let at = c.loc(0);
                 let mut nodes = Vec::new();
                 let mut parts = Vec::new();
-                while let Some(c) = r.repeat(Layout::Standard) {
+                while let Some(c) = r.repeat(Layout::Standard)? {
                     let count = if base == "SET_SEGMENT" { 4 } else { 8 };
                     let field = match base {
                         "SET_PART_LIST" => "PID",
@@ -523,7 +525,7 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                 }
             }
             "INITIAL_TEMPERATURE_SET" | "INITIAL_TEMPERATURE_NODE" => {
-                while let Some(c) = r.repeat(Layout::Standard) {
+                while let Some(c) = r.repeat(Layout::Standard)? {
                     let temp = c.real(1, "TEMP", 0.0, p)?;
                     let target = if base == "INITIAL_TEMPERATURE_SET" {
                         match c.int(0, "NSID", 0, p)? {
@@ -693,7 +695,7 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                     ));
                 }
                 let mut points: Vec<(f64, f64)> = Vec::new();
-                while let Some(pc) = r.repeat(Layout::CurvePoint) {
+                while let Some(pc) = r.repeat(Layout::CurvePoint)? {
                     let a = sfa * pc.real(0, "A", 0.0, p)? + offa;
                     let o = sfo * pc.real(1, "O", 0.0, p)? + offo;
                     if let Some(&(prev, _)) = points.last() {
@@ -781,7 +783,7 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
             }
             "DATABASE_HISTORY_NODE" => {
                 if id {
-                    while let Some(c) = r.repeat(Layout::IdHeading) {
+                    while let Some(c) = r.repeat(Layout::IdHeading)? {
                         let nid = c.id(0, "ID", p)? as u64;
                         let h = c.text(1);
                         d.probes.push(Probe {
@@ -791,7 +793,7 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                         });
                     }
                 } else {
-                    while let Some(c) = r.repeat(Layout::Standard) {
+                    while let Some(c) = r.repeat(Layout::Standard)? {
                         for k in 0..8 {
                             let v = c.int(k, "NID", 0, p)?;
                             if v > 0 {

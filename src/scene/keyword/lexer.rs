@@ -257,8 +257,19 @@ pub struct Card {
     pub keyword: String,
 }
 
-/// Split a card line by the layout (or by commas when it has any).
-pub fn split(line: &Line, layout: Layout, width: Width, keyword: &str) -> Card {
+/// Split a card line by the layout (or by commas when it has any). A tab in a fixed-column
+/// card would shift every column after it: an error at the tab.
+pub fn split(line: &Line, layout: Layout, width: Width, keyword: &str) -> Result<Card> {
+    if layout != Layout::Text && !line.text.contains(',') {
+        if let Some(i) = line.text.chars().position(|c| c == '\t') {
+            return Err(error(
+                &line.loc(i + 1),
+                format!(
+                    "*{keyword}: a tab in a fixed-column card; use spaces, or commas (free format)"
+                ),
+            ));
+        }
+    }
     let text = &line.text;
     let mut fields = Vec::new();
     if layout == Layout::Text {
@@ -292,11 +303,11 @@ pub fn split(line: &Line, layout: Layout, width: Width, keyword: &str) -> Card {
             start += w;
         }
     }
-    Card {
+    Ok(Card {
         line: line.clone(),
         fields,
         keyword: keyword.to_string(),
-    }
+    })
 }
 
 impl Card {
