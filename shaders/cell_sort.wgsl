@@ -1,94 +1,127 @@
-// cell_sort: cell index per particle, a bitonic sort of (cell, particle) keys, the cell
-// start/end tables, and the physical reordering of the particle arrays by cell.
-// CPU twin: cpu::neighbours::CellList (a stable counting sort by cell, so sorting by the
-// pair (cell, index) gives the same order). No atomics: the order is fully determined.
+// cell_sort: a stable counting sort of particles by cell, O(n) work in a fixed number of
+// dispatches: cell per particle and counts per cell (atomic adds: the counts do not depend
+// on their order), exclusive scan of the counts (scan.wgsl) into cell starts, the cell
+// start/end table, an atomic scatter into each cell's slice (slots in arbitrary order), and
+// a rank pass that puts every slice in ascending particle index. The result is exactly the
+// CPU's stable counting sort (cpu::neighbours::counting_sort) and the same on every run.
+// Then the gather of the particle arrays into cell order.
 // Rust owner: src/gpu/cell_sort.rs.
 
-// One compare-exchange stage of the bitonic network (Rust: gpu::params::SortStage).
-struct SortStage {
-    k: u32,
-    j: u32,
+// The grid the sort bins by (Rust: gpu::params::SortGrid): written by the host, or later by
+// a device pass, so the sort can rerun with a new box without rebuilding anything.
+struct SortGrid {
+    // Lower corner of the grid in the positions' frame.
+    lo_x: f32,
+    lo_y: f32,
+    lo_z: f32,
+    // 1 / cell side.
+    inv_cell: f32,
+    dims_x: u32,
+    dims_y: u32,
+    dims_z: u32,
+    // dims_x * dims_y * dims_z, at most the cell table's length.
+    cells: u32,
+    // Particles to sort.
+    n: u32,
     _pad0: u32,
     _pad1: u32,
+    _pad2: u32,
 }
 
-// Scene-order inputs, uploaded once.
-@group(0) @binding(1) var<storage, read> pos_in: array<vec4<f32>>;
-@group(0) @binding(2) var<storage, read_write> keys: array<vec2<u32>>;
-@group(0) @binding(3) var<storage, read_write> cells: array<vec2<u32>>;
-@group(0) @binding(4) var<storage, read> mat_in: array<vec4<f32>>;
-@group(0) @binding(5) var<storage, read> temp_in: array<vec2<f32>>;
-@group(0) @binding(6) var<storage, read> held_in: array<u32>;
+@group(0) @binding(1) var<uniform> grid: SortGrid;
+// The positions sorted by (xyz; w unused here).
+@group(0) @binding(2) var<storage, read> sort_pos: array<vec4<f32>>;
+// Cell of each input particle.
+@group(0) @binding(3) var<storage, read_write> cell_of: array<u32>;
+// Particles per cell, then (scanned in place) the first sorted position of each; entry
+// `cells` ends as n.
+@group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
+// Next free slot of each cell during the scatter.
+@group(0) @binding(5) var<storage, read_write> cursor: array<atomic<u32>>;
+// Input index of each slot after the scatter (each cell's slice in arbitrary order).
+@group(0) @binding(6) var<storage, read_write> slots: array<u32>;
+// The result: (cell, input index) per sorted position.
+@group(0) @binding(7) var<storage, read_write> keys: array<vec2<u32>>;
+// (first, one past last) sorted position per cell.
+@group(0) @binding(8) var<storage, read_write> cells: array<vec2<u32>>;
+
+// Scene-order inputs of the gather (setup).
+@group(0) @binding(9) var<storage, read> pos_in: array<vec4<f32>>;
+@group(0) @binding(10) var<storage, read> mat_in: array<vec4<f32>>;
+@group(0) @binding(11) var<storage, read> temp_in: array<vec2<f32>>;
+@group(0) @binding(12) var<storage, read> held_in: array<u32>;
 // Cell-order particle arrays, the ones every later pass uses.
-@group(0) @binding(7) var<storage, read_write> pos: array<vec4<f32>>;
-@group(0) @binding(8) var<storage, read_write> mat: array<vec4<f32>>;
-@group(0) @binding(9) var<storage, read_write> temp: array<vec2<f32>>;
-@group(0) @binding(10) var<storage, read_write> held: array<u32>;
-@group(0) @binding(11) var<storage, read_write> orig: array<u32>;
-@group(1) @binding(0) var<uniform> stage: SortStage;
+@group(0) @binding(13) var<storage, read_write> pos: array<vec4<f32>>;
+@group(0) @binding(14) var<storage, read_write> mat: array<vec4<f32>>;
+@group(0) @binding(15) var<storage, read_write> temp: array<vec2<f32>>;
+@group(0) @binding(16) var<storage, read_write> held: array<u32>;
+@group(0) @binding(17) var<storage, read_write> orig: array<u32>;
 
-// keys[i] = (cell of particle i, i); the padding up to n_pad sorts last.
+// The cell of a position: floor((p - lo) / cell) clamped into the grid (the CPU's
+// CellGrid::coord; Rust's f32 twin: gpu::params::SortGrid::cell_of, same operations).
+fn grid_cell(p: vec3<f32>) -> u32 {
+    let lo = vec3<f32>(grid.lo_x, grid.lo_y, grid.lo_z);
+    let q = floor(max((p - lo) * grid.inv_cell, vec3<f32>(0.0)));
+    let dims = vec3<u32>(grid.dims_x, grid.dims_y, grid.dims_z);
+    let c = min(vec3<u32>(q), dims - vec3<u32>(1u));
+    return c.x + grid.dims_x * (c.y + grid.dims_y * c.z);
+}
+
+// cell_of[i] and counts[cell] += 1 (counts cleared before).
 @compute @workgroup_size(WG)
-fn cell_keys(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
-             @builtin(local_invocation_index) lid: u32) {
+fn count_cells(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+               @builtin(local_invocation_index) lid: u32) {
     let i = thread_index(wid, nwg, lid);
-    if (i >= globals.n_pad) {
+    if (i >= grid.n) {
         return;
     }
-    if (i < globals.n) {
-        keys[i] = vec2<u32>(cell_index(cell_coord(pos_in[i].xyz)), i);
-    } else {
-        keys[i] = vec2<u32>(0xffffffffu, 0xffffffffu);
-    }
+    let c = grid_cell(sort_pos[i].xyz);
+    cell_of[i] = c;
+    atomicAdd(&counts[c], 1u);
 }
 
-// One stage (k, j) of the bitonic sorting network, one thread per compared pair.
-@compute @workgroup_size(WG)
-fn bitonic(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
-           @builtin(local_invocation_index) lid: u32) {
-    let t = thread_index(wid, nwg, lid);
-    if (t >= globals.n_pad / 2u) {
-        return;
-    }
-    let j = stage.j;
-    let i = ((t & ~(j - 1u)) << 1u) | (t & (j - 1u));
-    let l = i | j;
-    let a = keys[i];
-    let b = keys[l];
-    let ascending = (i & stage.k) == 0u;
-    let a_after_b = a.x > b.x || (a.x == b.x && a.y > b.y);
-    if (a_after_b == ascending) {
-        keys[i] = b;
-        keys[l] = a;
-    }
-}
-
-// First sorted position whose cell is >= c (keys are sorted, padding sorts last).
-fn lower_bound(c: u32) -> u32 {
-    var lo = 0u;
-    var hi = globals.n;
-    while (lo < hi) {
-        let mid = (lo + hi) / 2u;
-        if (keys[mid].x < c) {
-            lo = mid + 1u;
-        } else {
-            hi = mid;
-        }
-    }
-    return lo;
-}
-
-// cells[c] = (first, one past last) sorted position of cell c, by binary search, one thread
-// per cell: empty cells get (s, s) at the right place, so consecutive cells' particles
-// form one contiguous range (CellList::cell_start, exactly).
+// After the scan: cells[c] = (start c, start c + 1), and the scatter cursors at the starts.
 @compute @workgroup_size(WG)
 fn cell_ranges(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                @builtin(local_invocation_index) lid: u32) {
     let c = thread_index(wid, nwg, lid);
-    if (c >= globals.cells) {
+    if (c >= grid.cells) {
         return;
     }
-    cells[c] = vec2<u32>(lower_bound(c), lower_bound(c + 1u));
+    let first = atomicLoad(&counts[c]);
+    cells[c] = vec2<u32>(first, atomicLoad(&counts[c + 1u]));
+    atomicStore(&cursor[c], first);
+}
+
+// Each particle takes a slot in its cell's slice (which slot depends on timing).
+@compute @workgroup_size(WG)
+fn scatter(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+           @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i >= grid.n) {
+        return;
+    }
+    slots[atomicAdd(&cursor[cell_of[i]], 1u)] = i;
+}
+
+// The particle in slot s goes to its cell's start plus the number of particles of lower
+// index in the same cell: a stable order whatever the scatter did. O(particles per cell)
+// per particle; cells are one pair support wide, so that is the neighbour count's order.
+@compute @workgroup_size(WG)
+fn rank_in_cell(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                @builtin(local_invocation_index) lid: u32) {
+    let s = thread_index(wid, nwg, lid);
+    if (s >= grid.n) {
+        return;
+    }
+    let i = slots[s];
+    let c = cell_of[i];
+    let range = cells[c];
+    var rank = 0u;
+    for (var t = range.x; t < range.y; t++) {
+        rank += u32(slots[t] < i);
+    }
+    keys[range.x + rank] = vec2<u32>(c, i);
 }
 
 // Gather positions and material constants into cell order; orig maps back to scene order.

@@ -10,8 +10,6 @@ const PI: f32 = 3.14159265358979;
 struct Globals {
     // Particles.
     n: u32,
-    // n rounded up to a power of two (the bitonic sort's length).
-    n_pad: u32,
     // Cells in the grid, dims_x * dims_y * dims_z.
     cells: u32,
     // 0: cubic spline, 1: Wendland C2 (physics::Kernel).
@@ -29,6 +27,7 @@ struct Globals {
     one: f32,
     // 1 / c_inf for the corrected Laplacian (physics::heat::lattice_constant), else 1.
     inv_c_inf: f32,
+    _pad0: u32,
 }
 
 // What one dispatch of a step needs (Rust: gpu::params::Step); bound with a dynamic offset,

@@ -9,6 +9,7 @@ use calor::check::{power_tolerance, EPS32};
 use calor::cpu::neighbours::counting_sort;
 use calor::cpu::CpuBackend;
 use calor::driver::{RunOptions, CHUNK_STEPS};
+use calor::gpu::params::SortGrid;
 use calor::gpu::{cell_sort, GpuBackend, GpuContext, GpuOptions};
 use calor::scene::{SceneSource, ValidScene};
 use calor::schedule::Schedule;
@@ -123,6 +124,18 @@ fn gpu_of<'a>(ctx: &'a GpuContext, scene: &ValidScene, s: &Setup) -> GpuBackend<
 
 const SIZES: [usize; 5] = [1, 7, 255, 257, 4099];
 
+/// The CPU's stable counting sort of the cells `grid` gives `pos` (f32, as the WGSL):
+/// `(cells of each input, cell start table, sorted keys)`.
+fn cpu_sort(grid: &SortGrid, pos: &[[f32; 4]]) -> (Vec<u32>, Vec<u32>, Vec<[u32; 2]>) {
+    let cells: Vec<u32> = pos
+        .iter()
+        .map(|p| grid.cell_of([p[0], p[1], p[2]]))
+        .collect();
+    let (start, sorted) = counting_sort(&cells, grid.cells as usize);
+    let keys = sorted.iter().map(|&i| [cells[i as usize], i]).collect();
+    (cells, start, keys)
+}
+
 #[test]
 fn sort_matches_cpu_counting_sort_exactly() {
     let Some(ctx) = common::gpu() else { return };
@@ -131,17 +144,29 @@ fn sort_matches_cpu_counting_sort_exactly() {
         let gpu = gpu_of(ctx, &scene, &s);
         // The CPU's counting sort of the same f32 cell indices (cell_of mirrors the WGSL).
         let grid = cell_sort::grid(&s.state);
-        let g = gpu.globals;
-        let cells: Vec<u32> = s
+        let g = cell_sort::sort_grid(&grid, n as u32);
+        assert_eq!(
+            (g.dims_x, g.dims_y, g.dims_z, g.cells, g.inv_cell),
+            (
+                gpu.globals.dims_x,
+                gpu.globals.dims_y,
+                gpu.globals.dims_z,
+                gpu.globals.cells,
+                gpu.globals.inv_cell
+            ),
+            "the sort bins by the grid the passes search"
+        );
+        let pos: Vec<[f32; 4]> = s
             .state
             .position
             .iter()
-            .map(|p| cell_sort::cell_of(&g, [0, 1, 2].map(|a| (p[a] - grid.origin[a]) as f32)))
+            .map(|p| {
+                let r = [0, 1, 2].map(|a| (p[a] - grid.origin[a]) as f32);
+                [r[0], r[1], r[2], 0.0]
+            })
             .collect();
-        let (start, sorted) = counting_sort(&cells, g.cells as usize);
-        let keys = gpu.sorted_keys().unwrap();
-        let expect: Vec<[u32; 2]> = sorted.iter().map(|&i| [cells[i as usize], i]).collect();
-        assert_eq!(keys, expect, "n = {n}: sorted keys");
+        let (_, start, expect) = cpu_sort(&g, &pos);
+        let sorted: Vec<u32> = expect.iter().map(|k| k[1]).collect();
         assert_eq!(gpu.order(), &sorted[..], "n = {n}: particle order");
         let table = gpu.cell_table().unwrap();
         let mut empty = 0;
@@ -152,6 +177,71 @@ fn sort_matches_cpu_counting_sort_exactly() {
         if n >= 255 {
             assert!(empty > 0, "n = {n}: the cloud should have empty cells");
         }
+        // The sort alone, three times in one submission (it reruns with no host step in
+        // between): the same keys as the CPU's.
+        let (keys, table) = cell_sort::sort_on_device(ctx, &pos, &[g], 3)
+            .unwrap()
+            .remove(0);
+        assert_eq!(keys, expect, "n = {n}: sorted keys after three runs");
+        assert_eq!(table, gpu.cell_table().unwrap(), "n = {n}: cell table");
+        // Re-sorting particles already in cell order is the identity (what a re-sort after
+        // a step that moved nothing across a cell face must give).
+        let in_order: Vec<[f32; 4]> = sorted.iter().map(|&i| pos[i as usize]).collect();
+        let (again, _) = cell_sort::sort_on_device(ctx, &in_order, &[g], 1)
+            .unwrap()
+            .remove(0);
+        assert!(
+            again.iter().enumerate().all(|(s, k)| k[1] == s as u32),
+            "n = {n}: re-sorting a sorted cloud moved particles"
+        );
+    }
+}
+
+#[test]
+fn sort_takes_its_grid_box_as_a_parameter() {
+    let Some(ctx) = common::gpu() else { return };
+    // Positions in the scene's own frame and a box that does not start at 0, with particles
+    // outside it on both sides (they clamp into the edge cells, as on the CPU), then the
+    // box moved by a third of a cell and narrowed: every case is the CPU's order exactly.
+    let n = 3000;
+    let (_, s) = cloud(n, 5, "rest", "on_the_fly");
+    let pos: Vec<[f32; 4]> = s
+        .state
+        .position
+        .iter()
+        .map(|p| [p[0] as f32 - 0.37, p[1] as f32 + 1.25, p[2] as f32, 0.0])
+        .collect();
+    let base = SortGrid {
+        lo_x: -0.36,
+        lo_y: 1.26,
+        lo_z: 0.013,
+        inv_cell: 1.0 / 0.031,
+        dims_x: 9,
+        dims_y: 4,
+        dims_z: 5,
+        cells: 180,
+        n: n as u32,
+        ..Default::default()
+    };
+    let shifted = SortGrid {
+        lo_x: base.lo_x + 0.01,
+        dims_x: 5,
+        cells: 100,
+        ..base
+    };
+    // One sort object, rerun with each box (set on the device, nothing rebuilt).
+    let results = cell_sort::sort_on_device(ctx, &pos, &[base, shifted, base], 2).unwrap();
+    for (g, (keys, table)) in [base, shifted, base].into_iter().zip(results) {
+        let (_, start, expect) = cpu_sort(&g, &pos);
+        assert_eq!(keys, expect, "{g:?}");
+        let want: Vec<[u32; 2]> = (0..g.cells as usize)
+            .map(|c| [start[c], start[c + 1]])
+            .collect();
+        assert_eq!(table, want, "{g:?}");
+        assert!(
+            start.windows(2).any(|w| w[1] - w[0] > 20),
+            "some cells should hold many particles (clamped)"
+        );
     }
 }
 
@@ -380,7 +470,7 @@ fn gpu_results_are_bit_identical_run_after_run() {
             .iter()
             .map(|x| x.to_bits())
             .collect();
-        (t, g.energy().unwrap().to_bits(), g.sorted_keys().unwrap())
+        (t, g.energy().unwrap().to_bits(), g.order().to_vec())
     };
     let a = run(&GpuOptions::default());
     let b = run(&GpuOptions::default());
@@ -584,4 +674,117 @@ fn guard_trips_at_the_cpus_step_and_keeps_the_last_good_state() {
         .unwrap();
     let t = gpu.temperatures().unwrap();
     assert!(t.iter().all(|&x| x >= bounds.0 && x <= bounds.1));
+}
+
+#[test]
+#[ignore = "timing at 1e5 particles on lavapipe: run alone (`-- --ignored resort_cost`)"]
+fn resort_costs_less_than_a_heat_pass() {
+    use calor::gpu::buffers::{wait, Alloc, Plan};
+    let Some(ctx) = common::gpu() else { return };
+    let best = |reps: usize, f: &mut dyn FnMut()| {
+        (0..reps)
+            .map(|_| {
+                let t = std::time::Instant::now();
+                f();
+                t.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let scene = load(
+        &scene_text([46; 3], 1.0 / 46.0, "rest", "on_the_fly", ""),
+        &[],
+    );
+    let s = setup::build(&scene).unwrap();
+    let n = s.state.len();
+    let mut gpu = gpu_of(ctx, &scene, &s);
+    let dt = gpu.stable_dt(0.1).unwrap();
+    let step = best(3, &mut || {
+        gpu.advance(0.0, dt, 1, &Guard { bounds: None }).unwrap();
+        gpu.energy().unwrap();
+    });
+    let heat = best(3, &mut || {
+        gpu.heat_power().unwrap();
+    });
+    // The sort and the gather of the four particle arrays, as a re-sort would run them.
+    let grid = cell_sort::grid(&s.state);
+    let g = cell_sort::sort_grid(&grid, n as u32);
+    let mut alloc = Alloc::new(ctx);
+    let pos: Vec<[f32; 4]> = s
+        .state
+        .position
+        .iter()
+        .map(|p| {
+            let r = [0, 1, 2].map(|a| (p[a] - grid.origin[a]) as f32);
+            [r[0], r[1], r[2], s.state.h[0] as f32]
+        })
+        .collect();
+    let nb = n as u64;
+    let inputs = cell_sort::Inputs {
+        pos: alloc.init("p", &pos, true).unwrap(),
+        mat: alloc.zeroed("m", nb * 16, true).unwrap(),
+        temp: alloc.zeroed("t", nb * 8, true).unwrap(),
+        held: alloc.zeroed("h", nb * 4, true).unwrap(),
+    };
+    let p = calor::gpu::Particles {
+        n: n as u32,
+        globals: alloc.init("g", &[gpu.globals], false).unwrap(),
+        pos: alloc.zeroed("a", nb * 16, true).unwrap(),
+        mat: alloc.zeroed("b", nb * 16, true).unwrap(),
+        temp: alloc.zeroed("c", nb * 8, true).unwrap(),
+        power: alloc.zeroed("d", nb * 4, true).unwrap(),
+        held: alloc.zeroed("e", nb * 4, true).unwrap(),
+        orig: alloc.zeroed("f", nb * 4, true).unwrap(),
+        cells: alloc.zeroed("g", g.cells as u64 * 8, true).unwrap(),
+        cells_count: g.cells as u64,
+    };
+    let sort = cell_sort::CellSort::new(ctx, &mut alloc, &inputs.pos, &g, &p.cells, p.cells_count)
+        .unwrap();
+    let gather = cell_sort::Gather::new(ctx, &p, &inputs, &sort.keys).unwrap();
+    let max = ctx.limits().max_compute_workgroups_per_dimension;
+    let sort_only = best(3, &mut || {
+        let mut plan = Plan::new(max);
+        sort.record(&mut plan);
+        plan.submit(ctx, None).unwrap();
+        wait(ctx).unwrap();
+    });
+    let resort = best(3, &mut || {
+        let mut plan = Plan::new(max);
+        sort.record(&mut plan);
+        gather.record(&mut plan);
+        plan.submit(ctx, None).unwrap();
+        wait(ctx).unwrap();
+    });
+    println!(
+        "N {n}, {} cells: counting sort {:.1} ms, sort + gather {:.1} ms, heat pass {:.1} ms, whole step {:.1} ms",
+        g.cells,
+        sort_only * 1e3,
+        resort * 1e3,
+        heat * 1e3,
+        step * 1e3
+    );
+    assert!(resort < heat, "a re-sort costs more than the heat pass");
+}
+
+#[test]
+fn on_the_fly_form_keeps_at_most_64_bytes_per_particle() {
+    let Some(ctx) = common::gpu() else { return };
+    // 1e5 particles (fixed-size buffers such as the step records are then ~1 B/particle):
+    // positions 16, materials 16, two-float T 8, power 4, held 4, order 4, guard backup 8,
+    // the cell table and reduction partials; the sort's and the neighbour count's buffers
+    // are freed after setup.
+    let scene = load(
+        &scene_text([46; 3], 1.0 / 46.0, "rest", "on_the_fly", ""),
+        &[],
+    );
+    let s = setup::build(&scene).unwrap();
+    let n = s.state.len();
+    let gpu = gpu_of(ctx, &scene, &s);
+    assert!(!gpu.precomputed());
+    let per = gpu.gpu_bytes() as f64 / n as f64;
+    println!("on_the_fly, {n} particles: {per:.2} bytes/particle resident");
+    assert!(per <= 64.0, "{per:.2} bytes/particle");
+    assert!(
+        per >= 60.0,
+        "{per:.2} bytes/particle: some resident field is not counted"
+    );
 }

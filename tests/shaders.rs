@@ -4,7 +4,7 @@
 
 use std::mem::{offset_of, size_of};
 
-use calor::gpu::params::{Entry, Globals, ScanLevel, SortStage, Step};
+use calor::gpu::params::{Entry, Globals, ScanLevel, SortGrid, Step};
 
 fn parse(name: &str, src: &str) -> naga::Module {
     let module = naga::front::wgsl::parse_str(src)
@@ -36,15 +36,21 @@ fn rust_structs() -> Vec<(&'static str, Layout)> {
         (
             "Globals",
             rust_layout!(
-                Globals, n, n_pad, cells, kernel, dims_x, dims_y, dims_z, mean, inv_cell,
-                eta_over_h, one, inv_c_inf
+                Globals, n, cells, kernel, dims_x, dims_y, dims_z, mean, inv_cell, eta_over_h, one,
+                inv_c_inf, _pad0
             ),
         ),
         (
             "Step",
             rust_layout!(Step, dt, value, value_lo, coef, t_abs, first, count, kind),
         ),
-        ("SortStage", rust_layout!(SortStage, k, j, _pad0, _pad1)),
+        (
+            "SortGrid",
+            rust_layout!(
+                SortGrid, lo_x, lo_y, lo_z, inv_cell, dims_x, dims_y, dims_z, cells, n, _pad0,
+                _pad1, _pad2
+            ),
+        ),
         ("Entry", rust_layout!(Entry, particle, holder, area, _pad)),
         ("ScanLevel", rust_layout!(ScanLevel, n, _pad0, _pad1, _pad2)),
     ]

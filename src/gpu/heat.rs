@@ -111,6 +111,10 @@ impl Heat {
         let pairs = start[n as usize] as u64;
 
         let Some(mirrors) = mirrors else {
+            // The on-the-fly form keeps no table: the counts were only the diagnostic.
+            drop((bg_geo_count, bg_count));
+            scan.release(alloc);
+            alloc.release(nb_start);
             return Ok(Heat {
                 exchange,
                 precomputed: None,

@@ -81,7 +81,6 @@ pub fn shader_sources() -> Vec<(String, String)> {
 /// The cell-order particle arrays every pass binds.
 pub struct Particles {
     pub n: u32,
-    pub n_pad: u64,
     pub globals: wgpu::Buffer,
     /// `(x, y, z, h)`, positions relative to the grid origin.
     pub pos: wgpu::Buffer,
@@ -97,8 +96,6 @@ pub struct Particles {
     /// `(start, end)` per cell.
     pub cells: wgpu::Buffer,
     pub cells_count: u64,
-    /// The sorted `(cell, scene index)` keys.
-    pub keys: wgpu::Buffer,
 }
 
 /// The precomputed CSR read back: `(start, neighbour, conductance)`, cell order.
@@ -184,10 +181,8 @@ impl<'a> GpuBackend<'a> {
 
         let grid = cell_sort::grid(&state);
         let cells = grid.cells();
-        let n_pad = (n.max(1) as u64).next_power_of_two();
         let globals = Globals {
             n: n as u32,
-            n_pad: n_pad as u32,
             cells: cells as u32,
             kernel: match scene.kernel {
                 Kernel::Cubic => 0,
@@ -211,6 +206,7 @@ impl<'a> GpuBackend<'a> {
                     (1.0 / crate::physics::heat::lattice_constant(&p, scene.h_over_dx)) as f32
                 }
             },
+            _pad0: 0,
         };
         // Fail early, with sizes, when the conductance table cannot fit.
         if schedule.precomputed {
@@ -252,7 +248,6 @@ impl<'a> GpuBackend<'a> {
         let nb = n as u64;
         let p = Particles {
             n: n as u32,
-            n_pad,
             globals: alloc.init("globals", &[globals], false)?,
             pos: alloc.zeroed("positions", nb * 16, true)?,
             mat: alloc.zeroed("materials", nb * 16, true)?,
@@ -262,7 +257,6 @@ impl<'a> GpuBackend<'a> {
             orig: alloc.zeroed("order", nb * 4, true)?,
             cells: alloc.zeroed("cell table", cells as u64 * 8, true)?,
             cells_count: cells as u64,
-            keys: alloc.zeroed("sort keys", n_pad * 8, true)?,
         };
 
         // Setup passes, in the schedule's order (profiled too).
@@ -271,10 +265,22 @@ impl<'a> GpuBackend<'a> {
         } else {
             None
         };
-        let sort = cell_sort::CellSort::new(ctx, &mut alloc, &p, &inputs)?;
+        // Particles never move in these scenes: sort once, then free the sort's buffers.
+        let sort = cell_sort::CellSort::new(
+            ctx,
+            &mut alloc,
+            &inputs.pos,
+            &cell_sort::sort_grid(&grid, n as u32),
+            &p.cells,
+            cells as u64,
+        )?;
+        let gather = cell_sort::Gather::new(ctx, &p, &inputs, &sort.keys)?;
         let mut plan = Plan::new(max_per_dim);
         sort.record(&mut plan);
+        gather.record(&mut plan);
         plan.submit(ctx, profiler.as_mut())?;
+        drop(gather);
+        sort.release(&mut alloc);
         for b in [inputs.pos, inputs.mat, inputs.temp, inputs.held] {
             alloc.release(b);
         }
@@ -584,11 +590,6 @@ impl<'a> GpuBackend<'a> {
     /// Scene index of each cell-order particle (the sort's result).
     pub fn order(&self) -> &[u32] {
         &self.orig
-    }
-
-    /// The sorted `(cell, scene index)` keys (first `n`).
-    pub fn sorted_keys(&self) -> Result<Vec<[u32; 2]>> {
-        read(self.ctx, &self.p.keys, self.p.n as usize)
     }
 
     /// `(start, end)` per cell.

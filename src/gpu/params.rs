@@ -9,7 +9,6 @@ use bytemuck::{Pod, Zeroable};
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct Globals {
     pub n: u32,
-    pub n_pad: u32,
     pub cells: u32,
     pub kernel: u32,
     pub dims_x: u32,
@@ -22,6 +21,7 @@ pub struct Globals {
     pub one: f32,
     /// `1 / c_inf` for the corrected Laplacian (`physics::heat::lattice_constant`), else 1.
     pub inv_c_inf: f32,
+    pub _pad0: u32,
 }
 
 /// One dispatch of a step (WGSL `Step`, `common.wgsl`), bound with a dynamic offset.
@@ -47,14 +47,37 @@ pub mod kind {
     pub const PRESCRIBED: u32 = 4;
 }
 
-/// One stage of the bitonic network (WGSL `SortStage`, `cell_sort.wgsl`).
+/// The grid box the cell sort bins by (WGSL `SortGrid`, `cell_sort.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct SortStage {
-    pub k: u32,
-    pub j: u32,
+pub struct SortGrid {
+    /// Lower corner in the positions' frame.
+    pub lo_x: f32,
+    pub lo_y: f32,
+    pub lo_z: f32,
+    pub inv_cell: f32,
+    pub dims_x: u32,
+    pub dims_y: u32,
+    pub dims_z: u32,
+    /// `dims_x * dims_y * dims_z`.
+    pub cells: u32,
+    /// Particles to sort.
+    pub n: u32,
     pub _pad0: u32,
     pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+impl SortGrid {
+    /// The f32 twin of WGSL `grid_cell`, with the same correctly rounded operations, so the
+    /// GPU's sort can be checked exactly against the CPU's counting sort of these cells.
+    pub fn cell_of(&self, p: [f32; 3]) -> u32 {
+        let lo = [self.lo_x, self.lo_y, self.lo_z];
+        let dims = [self.dims_x, self.dims_y, self.dims_z];
+        let c: [u32; 3] = [0, 1, 2]
+            .map(|a| (((p[a] - lo[a]) * self.inv_cell).max(0.0).floor() as u32).min(dims[a] - 1));
+        c[0] + self.dims_x * (c[1] + self.dims_y * c[2])
+    }
 }
 
 /// One particle of a boundary condition's set (WGSL `Entry`, `boundary.wgsl`).

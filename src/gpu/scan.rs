@@ -12,6 +12,8 @@ pub struct Scan {
     add: Pipe,
     /// Per level: its bind group and length; level 0 is the data itself.
     levels: Vec<(wgpu::BindGroup, u64)>,
+    /// The block sums and parameters of every level, its own buffers.
+    owned: Vec<wgpu::Buffer>,
 }
 
 impl Scan {
@@ -23,6 +25,7 @@ impl Scan {
         let blocks = Pipe::new(ctx, &m, "scan_blocks", &[layout]);
         let add = Pipe::with_layouts(ctx, &m, "add_sums", blocks.layouts.clone());
         let mut levels = Vec::new();
+        let mut owned = Vec::new();
         let mut cur = data.clone();
         let mut len = n;
         loop {
@@ -42,6 +45,8 @@ impl Scan {
                 &[(0, &params, None), (1, &cur, None), (2, &sums, None)],
             );
             levels.push((bg, len));
+            owned.push(params);
+            owned.push(sums.clone());
             if sums_len <= 1 {
                 break;
             }
@@ -52,7 +57,15 @@ impl Scan {
             blocks,
             add,
             levels,
+            owned,
         })
+    }
+
+    /// Frees the scan's own buffers (after its last run).
+    pub fn release(self, alloc: &mut Alloc) {
+        for b in self.owned {
+            alloc.release(b);
+        }
     }
 
     pub fn record(&self, plan: &mut Plan) {
