@@ -6,6 +6,8 @@ pub mod boundary;
 pub mod curve;
 pub mod heat;
 pub mod kernel;
+pub mod material;
+pub mod mechanics;
 pub mod timestep;
 
 pub use curve::Curve;

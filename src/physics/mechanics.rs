@@ -1,0 +1,440 @@
+//! SPH mechanics, backend-free f64 (PHYSICS.md "Density and motion", the seed's eqs 6–7):
+//! the pair terms of continuity and momentum, Monaghan's artificial viscosity, the
+//! artificial stress of Gray, Monaghan & Swift (2001), the velocity gradient and its strain
+//! rate and spin, the Hooke + Jaumann deviatoric stress rate, and the mechanical time-step
+//! limits. Stress is positive in tension (`sigma = -p I + S`). A matrix `L` holds
+//! `L[a][b] = d v_a / d x_b` (row a, column b; glam stores columns, so `L.col(b)[a]`).
+
+use glam::{DMat3, DVec3};
+
+use super::kernel::Kernel;
+
+/// `grad_i W_ij = x_ij F(r_ij, h)` for `x_ij = x_i - x_j` (PHYSICS.md, Notation), so
+/// `grad_j W_ji = -grad_i W_ij` to the bit.
+pub fn grad_w(kernel: Kernel, x_ij: DVec3, h: f64) -> DVec3 {
+    x_ij * kernel.f(x_ij.length(), h)
+}
+
+/// The outer product `a (x) b`, `[a][b] = a_a b_b`.
+pub fn outer(a: DVec3, b: DVec3) -> DMat3 {
+    DMat3::from_cols(a * b.x, a * b.y, a * b.z)
+}
+
+/// Continuity (eq 6), neighbour j's term of `d rho_i/dt = sum_j m_j v_ij . grad_i W_ij`.
+pub fn continuity_pair(m_j: f64, v_ij: DVec3, grad_i: DVec3) -> f64 {
+    m_j * v_ij.dot(grad_i)
+}
+
+/// One particle's side of the momentum pair term (eq 7): `sigma / rho^2` and its
+/// artificial stress `R` ([`artificial_stress`]; zero when the option is off).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MomentumSide {
+    pub sigma_over_rho2: DMat3,
+    pub artificial: DMat3,
+}
+
+impl MomentumSide {
+    pub fn new(sigma: DMat3, rho: f64, artificial: DMat3) -> MomentumSide {
+        MomentumSide {
+            sigma_over_rho2: sigma * (1.0 / (rho * rho)),
+            artificial,
+        }
+    }
+}
+
+/// Momentum (eq 7, symmetric), neighbour j's term of
+/// `dv_i/dt = sum_j m_j (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I + R_ij f_ij^n) . grad_i W_ij`
+/// with `R_ij = R_i + R_j` and `f_n = f_ij^n` ([`artificial_stress_factor`]). The bracket
+/// is symmetric in i and j to the bit, so `m_i (term for i) = -m_j (term for j)` up to the
+/// rounding of the mass products: momentum is conserved pair by pair.
+pub fn momentum_pair(
+    m_j: f64,
+    i: &MomentumSide,
+    j: &MomentumSide,
+    pi_ij: f64,
+    f_n: f64,
+    grad_i: DVec3,
+) -> DVec3 {
+    let bracket = (i.sigma_over_rho2 + j.sigma_over_rho2)
+        - DMat3::from_diagonal(DVec3::splat(pi_ij))
+        + (i.artificial + j.artificial) * f_n;
+    (bracket * grad_i) * m_j
+}
+
+/// Monaghan's artificial viscosity `Pi_ij` (>= 0): for an approaching pair
+/// (`v_ij . x_ij < 0`), `mu = h v_ij . x_ij / (r^2 + eta^2)`,
+/// `Pi = (-alpha c_ij mu + beta mu^2) / rho_ij` with the pair means `c_ij`, `rho_ij`; else 0.
+/// `eta^2 = 0.01 h^2` as in the heat operator.
+pub fn artificial_viscosity(
+    alpha: f64,
+    beta: f64,
+    h: f64,
+    v_ij: DVec3,
+    x_ij: DVec3,
+    c_ij: f64,
+    rho_ij: f64,
+) -> f64 {
+    let vx = v_ij.dot(x_ij);
+    if vx >= 0.0 {
+        return 0.0;
+    }
+    let mu = h * vx / (x_ij.length_squared() + 0.01 * h * h);
+    (-alpha * c_ij * mu + beta * mu * mu) / rho_ij
+}
+
+/// Gray, Monaghan & Swift (2001) defaults: `epsilon = 0.3`, `n = 4`.
+pub const ARTIFICIAL_STRESS_EPSILON: f64 = 0.3;
+pub const ARTIFICIAL_STRESS_EXPONENT: i32 = 4;
+
+/// Eigenvalues and orthonormal eigenvectors (columns) of a symmetric 3x3 by cyclic Jacobi
+/// rotations: `m = Q diag(l) Q^T`.
+pub fn symmetric_eigen(m: DMat3) -> (DVec3, DMat3) {
+    let mut a = m.transpose().to_cols_array_2d(); // a[row][col]
+    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let scale: f64 = a.iter().flatten().map(|x| x * x).sum();
+    for _ in 0..64 {
+        let off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+        if off <= 1e-32 * scale || off == 0.0 {
+            break;
+        }
+        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+            if a[p][q] == 0.0 {
+                continue;
+            }
+            // The rotation that zeroes a[p][q] (Numerical Recipes' jacobi).
+            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+            let c = 1.0 / (t * t + 1.0).sqrt();
+            let s = t * c;
+            for row in a.iter_mut() {
+                let (kp, kq) = (row[p], row[q]);
+                row[p] = c * kp - s * kq;
+                row[q] = s * kp + c * kq;
+            }
+            let (row_p, row_q) = (a[p], a[q]);
+            a[p] = [0, 1, 2].map(|k| c * row_p[k] - s * row_q[k]);
+            a[q] = [0, 1, 2].map(|k| s * row_p[k] + c * row_q[k]);
+            for row in v.iter_mut() {
+                let (kp, kq) = (row[p], row[q]);
+                row[p] = c * kp - s * kq;
+                row[q] = s * kp + c * kq;
+            }
+        }
+    }
+    let q = DMat3::from_cols_array_2d(&v).transpose();
+    (DVec3::new(a[0][0], a[1][1], a[2][2]), q)
+}
+
+/// A particle's artificial stress (Gray, Monaghan & Swift 2001; PHYSICS.md): in the frame of
+/// the principal stresses, `R'_aa = -epsilon sigma'_aa / rho^2` where `sigma'_aa > 0`
+/// (tension), else 0, rotated back, `R = Q R' Q^T`.
+pub fn artificial_stress(sigma: DMat3, rho: f64, epsilon: f64) -> DMat3 {
+    let (l, q) = symmetric_eigen(sigma);
+    let r = l.to_array().map(|s| {
+        if s > 0.0 {
+            -epsilon * s / (rho * rho)
+        } else {
+            0.0
+        }
+    });
+    q * DMat3::from_diagonal(DVec3::from_array(r)) * q.transpose()
+}
+
+/// `f_ij^n = (W(r_ij) / W(dp))^n`, `dp` the initial particle spacing.
+pub fn artificial_stress_factor(kernel: Kernel, r: f64, h: f64, dp: f64, n: i32) -> f64 {
+    (kernel.w(r, h) / kernel.w(dp, h)).powi(n)
+}
+
+/// Neighbour j's term of the velocity gradient
+/// `L_i = sum_j (m_j / rho_j) (v_j - v_i) (x) grad_i W_ij`.
+pub fn velocity_gradient_pair(m_j: f64, rho_j: f64, v_ji: DVec3, grad_i: DVec3) -> DMat3 {
+    outer(v_ji * (m_j / rho_j), grad_i)
+}
+
+/// Strain rate `eps_dot = (L + L^T) / 2` and spin `omega = (L - L^T) / 2`.
+pub fn strain_rate_and_spin(l: DMat3) -> (DMat3, DMat3) {
+    let lt = l.transpose();
+    ((l + lt) * 0.5, (l - lt) * 0.5)
+}
+
+/// Hooke's law with the Jaumann rate (PHYSICS.md, elastic solid):
+/// `dS/dt = 2G (eps_dot - tr(eps_dot)/3 I) + omega S - S omega` (`= ... + S omega^T + omega S`,
+/// omega antisymmetric), with `omega = (L - L^T)/2` from [`strain_rate_and_spin`]. That is
+/// the rate of a stress carried along by the spin: a rigid rotation `v = w x x` (omega the
+/// cross-product matrix of w) rotates S with the body and changes nothing in its frame.
+/// `eps_dot` is the mechanical strain rate (thermal rate already taken off:
+/// `material::mechanical_strain_rate`).
+pub fn jaumann_stress_rate(s: DMat3, eps_dot: DMat3, omega: DMat3, shear: f64) -> DMat3 {
+    super::material::deviator(eps_dot) * (2.0 * shear) + omega * s - s * omega
+}
+
+/// The CFL limit `C_cfl h / (c + |v|_max)` (PHYSICS.md, time step).
+pub fn cfl_dt(c_cfl: f64, h: f64, sound_speed: f64, v_max: f64) -> f64 {
+    c_cfl * h / (sound_speed + v_max)
+}
+
+/// The force limit `C_f sqrt(h / |a|_max)`; unlimited with no acceleration.
+pub fn force_dt(c_f: f64, h: f64, a_max: f64) -> f64 {
+    if a_max > 0.0 {
+        c_f * (h / a_max).sqrt()
+    } else {
+        f64::INFINITY
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::material::{deviator, double_dot, stress, Elastic};
+
+    fn rel(a: f64, b: f64) -> f64 {
+        (a - b).abs() / a.abs().max(b.abs()).max(f64::MIN_POSITIVE)
+    }
+
+    /// A lattice of spacing dx around the origin, out to the kernel's support.
+    fn lattice(dx: f64, h: f64) -> Vec<DVec3> {
+        let k = (2.0 * h / dx).ceil() as i32;
+        let mut v = Vec::new();
+        for x in -k..=k {
+            for y in -k..=k {
+                for z in -k..=k {
+                    let p = DVec3::new(x as f64, y as f64, z as f64) * dx;
+                    if p.length() < 2.0 * h && p != DVec3::ZERO {
+                        v.push(p);
+                    }
+                }
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn grad_w_is_antisymmetric_and_points_inward() {
+        let x = DVec3::new(0.3, -0.2, 0.5);
+        let g = grad_w(Kernel::Cubic, x, 0.4);
+        assert_eq!(grad_w(Kernel::Cubic, -x, 0.4), -g);
+        // W decreases with r: grad_i W_ij points from i towards j, i.e. against x_ij.
+        assert!(g.dot(x) < 0.0);
+        let [a, b, c] = Kernel::Cubic.grad(x.to_array(), 0.4);
+        assert_eq!(g, DVec3::new(a, b, c));
+    }
+
+    /// Interior particle of a cubic lattice, h = 1.3 dx, a linear velocity field `v = A x`:
+    /// the SPH sums are exactly `L = A M` and `d rho/dt = -rho tr(A M)` with the lattice's
+    /// second moment `M = -sum_j V_j F_ij x_ij (x) x_ij` (to round-off: that is the formula),
+    /// and `M` is close to I (measured 0.99348 I for the cubic spline, 0.97890 I for
+    /// Wendland C2 at this h: the first-order consistency error of the plain gradient).
+    #[test]
+    fn continuity_and_velocity_gradient_of_a_linear_field_on_a_lattice() {
+        for (kernel, moment) in [(Kernel::Cubic, 0.99348), (Kernel::Wendland, 0.97890)] {
+            let (dx, rho) = (0.01, 2700.0);
+            let h = 1.3 * dx;
+            let m = rho * dx * dx * dx;
+            // A general velocity gradient (stretch, shear and spin).
+            let a = DMat3::from_cols_array(&[0.3, 0.1, -0.2, 0.05, -0.1, 0.4, 0.2, 0.0, 0.15]);
+            let mut drho = 0.0;
+            let mut l = DMat3::ZERO;
+            let mut second = DMat3::ZERO;
+            for xj in lattice(dx, h) {
+                // x_i = 0, so x_ij = -x_j; v_i = 0, v_j = A x_j.
+                let x_ij = -xj;
+                let g = grad_w(kernel, x_ij, h);
+                let v_ji = a * xj;
+                drho += continuity_pair(m, -v_ji, g);
+                l += velocity_gradient_pair(m, rho, v_ji, g);
+                second -= outer(x_ij, x_ij) * (m / rho * kernel.f(x_ij.length(), h));
+            }
+            let am = a * second;
+            let tr = am.x_axis.x + am.y_axis.y + am.z_axis.z;
+            assert!(
+                rel(drho, -rho * tr) < 1e-12,
+                "{kernel:?}: {drho} vs {}",
+                -rho * tr
+            );
+            assert!(l.abs_diff_eq(am, 1e-12), "{kernel:?}: {l:?} vs {am:?}");
+            assert!(
+                second.abs_diff_eq(DMat3::from_diagonal(DVec3::splat(moment)), 1e-5),
+                "{kernel:?}: {second:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn momentum_pair_term_is_antisymmetric() {
+        let k = Kernel::Wendland;
+        let h = 0.013;
+        let (xi, xj) = (
+            DVec3::new(0.001, 0.002, -0.003),
+            DVec3::new(0.009, -0.004, 0.002),
+        );
+        let (mi, mj) = (2.7e-3, 1.1e-3);
+        let sig_i = stress(
+            3e6,
+            deviator(DMat3::from_cols_array(&[
+                1e6, 2e5, 0.0, 2e5, -3e5, 1e5, 0.0, 1e5, 4e5,
+            ])),
+        );
+        let sig_j = stress(-1e6, DMat3::from_diagonal(DVec3::new(2e5, -1e5, -1e5)));
+        let (rho_i, rho_j) = (2700.0, 1100.0);
+        let side_i = MomentumSide::new(sig_i, rho_i, artificial_stress(sig_i, rho_i, 0.3));
+        let side_j = MomentumSide::new(sig_j, rho_j, artificial_stress(sig_j, rho_j, 0.3));
+        let (vi, vj) = (DVec3::new(5.0, 0.0, 1.0), DVec3::new(-3.0, 2.0, 0.0));
+        let c = 0.5 * (5000.0 + 3000.0);
+        let pi_ij = artificial_viscosity(1.0, 1.0, h, vi - vj, xi - xj, c, 0.5 * (rho_i + rho_j));
+        let pi_ji = artificial_viscosity(1.0, 1.0, h, vj - vi, xj - xi, c, 0.5 * (rho_j + rho_i));
+        assert!(pi_ij > 0.0 && pi_ij == pi_ji);
+        let f = artificial_stress_factor(k, (xi - xj).length(), h, 0.01, 4);
+        let a_i = momentum_pair(mj, &side_i, &side_j, pi_ij, f, grad_w(k, xi - xj, h));
+        let a_j = momentum_pair(mi, &side_j, &side_i, pi_ji, f, grad_w(k, xj - xi, h));
+        let (pi, pj) = (a_i * mi, a_j * mj);
+        assert!(pi.length() > 0.0);
+        assert!(
+            (pi + pj).length() <= 4.0 * f64::EPSILON * pi.length(),
+            "{pi:?} vs {pj:?}"
+        );
+        // Pressure alone pushes the pair apart: a_i along x_ij.
+        let p_only = MomentumSide::new(stress(1e6, DMat3::ZERO), 1000.0, DMat3::ZERO);
+        let a = momentum_pair(1.0, &p_only, &p_only, 0.0, 0.0, grad_w(k, xi - xj, h));
+        assert!(a.dot(xi - xj) > 0.0);
+    }
+
+    #[test]
+    fn artificial_viscosity_closed_form_and_receding_pairs() {
+        let (h, c, rho) = (0.02, 1500.0, 1000.0);
+        let x = DVec3::new(0.01, 0.0, 0.0);
+        let v = DVec3::new(-2.0, 0.0, 0.0);
+        let mu = h * (-0.02) / (1e-4 + 0.01 * h * h);
+        let want = (-c * mu + 2.0 * mu * mu) / rho;
+        assert!(rel(artificial_viscosity(1.0, 2.0, h, v, x, c, rho), want) < 1e-15);
+        assert_eq!(artificial_viscosity(1.0, 2.0, h, -v, x, c, rho), 0.0);
+        // Sliding past each other (v perpendicular to x): no viscosity.
+        let slide = DVec3::new(0.0, 3.0, 0.0);
+        assert_eq!(artificial_viscosity(1.0, 2.0, h, slide, x, c, rho), 0.0);
+    }
+
+    #[test]
+    fn symmetric_eigen_decomposes_exactly() {
+        let m = DMat3::from_cols_array(&[4.0, 1.0, -2.0, 1.0, 2.0, 0.5, -2.0, 0.5, -3.0]);
+        let (l, q) = symmetric_eigen(m);
+        assert!((q * DMat3::from_diagonal(l) * q.transpose()).abs_diff_eq(m, 1e-13));
+        assert!((q.transpose() * q).abs_diff_eq(DMat3::IDENTITY, 1e-14));
+        // Trace and the sum of principal minors are invariants.
+        assert!(rel(l.x + l.y + l.z, 3.0) < 1e-14);
+        // Repeated eigenvalues and a diagonal matrix.
+        let d = DMat3::from_diagonal(DVec3::new(2.0, 2.0, -1.0));
+        let (l, q) = symmetric_eigen(d);
+        assert_eq!((l, q), (DVec3::new(2.0, 2.0, -1.0), DMat3::IDENTITY));
+    }
+
+    #[test]
+    fn artificial_stress_acts_on_tension_only_in_the_principal_frame() {
+        let (rho, eps) = (1000.0, ARTIFICIAL_STRESS_EPSILON);
+        // Rotated principal stresses (+s, -s, 0): only the tensile one gets R.
+        let s = 2e6;
+        let angle = 0.7f64;
+        let q = DMat3::from_rotation_z(angle) * DMat3::from_rotation_x(0.3);
+        let sigma = q * DMat3::from_diagonal(DVec3::new(s, -s, 0.0)) * q.transpose();
+        let r = artificial_stress(sigma, rho, eps);
+        let want =
+            q * DMat3::from_diagonal(DVec3::new(-eps * s / (rho * rho), 0.0, 0.0)) * q.transpose();
+        assert!(r.abs_diff_eq(want, 1e-12 * eps * s / (rho * rho)), "{r:?}");
+        // Pure compression: none.
+        let comp = DMat3::from_diagonal(DVec3::new(-1e6, -2e6, -3e6));
+        assert_eq!(artificial_stress(comp, rho, eps), DMat3::ZERO);
+        // f(dp) = 1, larger closer in, 0 beyond the support.
+        let (h, dp) = (0.013, 0.01);
+        let f = |r| artificial_stress_factor(Kernel::Cubic, r, h, dp, ARTIFICIAL_STRESS_EXPONENT);
+        assert!(rel(f(dp), 1.0) < 1e-15);
+        assert!(f(0.5 * dp) > 1.0 && f(1.5 * dp) < 1.0 && f(2.0 * h) == 0.0);
+    }
+
+    #[test]
+    fn pure_shear_rate_gives_2g_eps_dot_dt() {
+        let g = Elastic::from_youngs(2e6, 0.3975).shear;
+        let (gamma_dot, dt) = (0.4, 1e-5);
+        // v_x = 2 gamma_dot y, v_y = 2 gamma_dot x: L symmetric, eps_xy = 2 gamma_dot, no spin.
+        let mut l = DMat3::ZERO;
+        l.y_axis.x = 2.0 * gamma_dot;
+        l.x_axis.y = 2.0 * gamma_dot;
+        let (e, w) = strain_rate_and_spin(l);
+        assert_eq!(w, DMat3::ZERO);
+        let ds = jaumann_stress_rate(DMat3::ZERO, e, w, g) * dt;
+        assert!(rel(ds.y_axis.x, 2.0 * g * 2.0 * gamma_dot * dt) < 1e-15);
+        assert!(rel(ds.x_axis.y, ds.y_axis.x) < 1e-15);
+        assert_eq!((ds.x_axis.x, ds.y_axis.y, ds.z_axis.z), (0.0, 0.0, 0.0));
+        // Simple shear v_x = gamma y splits into the same strain rate plus a spin; from zero
+        // stress the spin does nothing.
+        let mut simple = DMat3::ZERO;
+        simple.y_axis.x = 4.0 * gamma_dot;
+        let (e2, w2) = strain_rate_and_spin(simple);
+        assert_eq!(e2, e);
+        assert_eq!(
+            jaumann_stress_rate(DMat3::ZERO, e2, w2, g),
+            jaumann_stress_rate(DMat3::ZERO, e, w, g)
+        );
+        // A volumetric rate makes no deviatoric stress.
+        let vol = DMat3::from_diagonal(DVec3::splat(0.1));
+        assert!(jaumann_stress_rate(DMat3::ZERO, vol, DMat3::ZERO, g)
+            .abs_diff_eq(DMat3::ZERO, 1e-15 * 2.0 * g * 0.1));
+    }
+
+    /// A stressed body in rigid rotation, `v = w x x`: L is the cross-product matrix of w,
+    /// no strain rate, and the Jaumann update carries S with the body: `R^T S(t) R = S0`
+    /// for `R = exp(t omega)`. Integrated with RK4 over a quarter turn.
+    #[test]
+    fn uniform_rotation_leaves_the_stress_unchanged_in_its_frame() {
+        let w = DVec3::new(0.3, -0.5, 1.1);
+        let cross = DMat3::from_cols(
+            DVec3::new(0.0, w.z, -w.y),
+            DVec3::new(-w.z, 0.0, w.x),
+            DVec3::new(w.y, -w.x, 0.0),
+        );
+        let x = DVec3::new(0.2, 0.7, -0.4);
+        assert!((cross * x - w.cross(x)).length() < 1e-15);
+        let (e, omega) = strain_rate_and_spin(cross);
+        assert!(e.abs_diff_eq(DMat3::ZERO, 1e-16));
+        let g = 4.3e10;
+        let s0 = deviator(DMat3::from_cols_array(&[
+            3e8, 1e8, -5e7, 1e8, -1e8, 2e7, -5e7, 2e7, 4e7,
+        ]));
+        // The rate at t = 0 is exactly d/dt (R S0 R^T) = omega S0 - S0 omega.
+        assert_eq!(
+            jaumann_stress_rate(s0, e, omega, g),
+            omega * s0 - s0 * omega
+        );
+        let turn = 0.5 * std::f64::consts::PI / w.length();
+        let steps = 2000;
+        let dt = turn / steps as f64;
+        let f = |s: DMat3| jaumann_stress_rate(s, e, omega, g);
+        let mut s = s0;
+        for _ in 0..steps {
+            let k1 = f(s);
+            let k2 = f(s + k1 * (0.5 * dt));
+            let k3 = f(s + k2 * (0.5 * dt));
+            let k4 = f(s + k3 * dt);
+            s += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+        }
+        let r = DMat3::from_axis_angle(w.normalize(), w.length() * turn);
+        let back = r.transpose() * s * r;
+        let size = double_dot(s0, s0).sqrt();
+        assert!(
+            back.abs_diff_eq(s0, 1e-12 * size),
+            "{:?}",
+            (back - s0) * (1.0 / size)
+        );
+        assert!(rel(double_dot(s, s), double_dot(s0, s0)) < 1e-12);
+        // And it did rotate in the lab frame.
+        assert!(!s.abs_diff_eq(s0, 0.1 * size));
+    }
+
+    #[test]
+    fn mechanical_time_step_limits() {
+        let el = Elastic::from_youngs(117e9, 0.35);
+        let c = el.sound_speed(8930.0);
+        let h = 1.3e-4;
+        assert!(rel(cfl_dt(0.3, h, c, 227.0), 0.3 * h / (c + 227.0)) < 1e-15);
+        assert!(cfl_dt(0.3, h, c, 227.0) < cfl_dt(0.3, h, c, 0.0));
+        assert_eq!(force_dt(0.25, h, 0.0), f64::INFINITY);
+        assert!(rel(force_dt(0.25, h, 1e9), 0.25 * (h / 1e9f64).sqrt()) < 1e-15);
+    }
+}
