@@ -679,6 +679,11 @@ fn guard_trips_at_the_cpus_step_and_keeps_the_last_good_state() {
 #[test]
 #[ignore = "timing at 1e5 particles on lavapipe: run alone (`-- --ignored resort_cost`)"]
 fn resort_costs_less_than_a_heat_pass() {
+    // A cubic lattice of side^3 particles: 46 (97,336) unless CALOR_RESORT_SIDE says (100 for 1e6).
+    let side: usize = std::env::var("CALOR_RESORT_SIDE")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(46);
     use calor::gpu::buffers::{wait, Alloc, Plan};
     let Some(ctx) = common::gpu() else { return };
     let best = |reps: usize, f: &mut dyn FnMut()| {
@@ -691,7 +696,7 @@ fn resort_costs_less_than_a_heat_pass() {
             .fold(f64::INFINITY, f64::min)
     };
     let scene = load(
-        &scene_text([46; 3], 1.0 / 46.0, "rest", "on_the_fly", ""),
+        &scene_text([side; 3], 1.0 / side as f64, "rest", "on_the_fly", ""),
         &[],
     );
     let s = setup::build(&scene).unwrap();

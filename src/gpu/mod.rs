@@ -9,7 +9,7 @@
 //! | boundary        | `boundary.wgsl`        | `boundary.rs`    | `cpu/boundary.rs`     |
 //! | integrate       | `integrate.wgsl`       | `integrate.rs`   | `cpu/integrate.rs`    |
 //! | reduce          | `reduce.wgsl`          | `reduce.rs`      | `CpuBackend` sums     |
-//! | scan (CSR)      | `scan.wgsl`            | `scan.rs`        | `Neighbours::build`   |
+//! | scan            | `scan.wgsl`            | `scan.rs`        | running sums          |
 //!
 //! The state is uploaded once, sorted by cell and reordered on the device; a whole advance
 //! (up to 256 steps) is one submission, with per-step parameters in a uniform buffer bound at
