@@ -83,6 +83,13 @@ impl CellSort {
                 grid.cells
             )));
         }
+        if (grid.n as u64) * 16 > positions.size() {
+            return Err(Error::Gpu(format!(
+                "cell_sort: {} particles but a positions buffer of {} bytes",
+                grid.n,
+                positions.size()
+            )));
+        }
         let m = super::buffers::module(ctx, "cell_sort.wgsl", &super::source("cell_sort"))?;
         use Bind::*;
         let count = Pipe::new(

@@ -373,8 +373,9 @@ mod tests {
             let sy = jc.yield_stress(ep0 + r.plastic_strain, r.plastic_strain / dt, t);
             assert!(close(r.yield_stress, sy, 1e-15));
             assert!(close(von_mises(r.deviator), sy, 1e-14));
+            // Measured: |residual| / J below 3e-16 (the solver stops at 1e-15).
             assert!(
-                (j - 3.0 * g * r.plastic_strain - sy).abs() <= 1e-9 * j,
+                (j - 3.0 * g * r.plastic_strain - sy).abs() <= 1e-14 * j,
                 "ep0 {ep0}: residual {}",
                 j - 3.0 * g * r.plastic_strain - sy
             );
