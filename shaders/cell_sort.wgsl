@@ -2,9 +2,10 @@
 // dispatches: cell per particle and counts per cell (atomic adds: the counts do not depend
 // on their order), exclusive scan of the counts (scan.wgsl) into cell starts, the cell
 // start/end table, an atomic scatter into each cell's slice (slots in arbitrary order), and
-// a rank pass that puts every slice in ascending particle index. The result is exactly the
-// CPU's stable counting sort (cpu::neighbours::counting_sort) and the same on every run.
-// Then the gather of the particle arrays into cell order.
+// a rank pass that puts every slice in ascending particle id (the input index, or the stable
+// ids a re-sort of already-permuted arrays passes in). The result is exactly the CPU's stable
+// counting sort of the scene-order particles (cpu::neighbours::counting_sort), the same on
+// every run and whatever order the input was in. Then the permutes of the particle arrays.
 // Rust owner: src/gpu/cell_sort.rs.
 
 // The grid the sort bins by (Rust: gpu::params::SortGrid): written by the host, or later by
@@ -23,7 +24,8 @@ struct SortGrid {
     cells: u32,
     // Particles to sort.
     n: u32,
-    _pad0: u32,
+    // 1: ties in a cell go by ids[i] (a re-sort), 0: by the input index i.
+    tie_by_id: u32,
     _pad1: u32,
     _pad2: u32,
 }
@@ -45,17 +47,15 @@ struct SortGrid {
 // (first, one past last) sorted position per cell.
 @group(0) @binding(8) var<storage, read_write> cells: array<vec2<u32>>;
 
-// Scene-order inputs of the gather (setup).
-@group(0) @binding(9) var<storage, read> pos_in: array<vec4<f32>>;
-@group(0) @binding(10) var<storage, read> mat_in: array<vec4<f32>>;
-@group(0) @binding(11) var<storage, read> temp_in: array<vec2<f32>>;
-@group(0) @binding(12) var<storage, read> held_in: array<u32>;
-// Cell-order particle arrays, the ones every later pass uses.
-@group(0) @binding(13) var<storage, read_write> pos: array<vec4<f32>>;
-@group(0) @binding(14) var<storage, read_write> mat: array<vec4<f32>>;
-@group(0) @binding(15) var<storage, read_write> temp: array<vec2<f32>>;
-@group(0) @binding(16) var<storage, read_write> held: array<u32>;
-@group(0) @binding(17) var<storage, read_write> orig: array<u32>;
+// Stable id of each input particle (tie_by_id = 1).
+@group(0) @binding(9) var<storage, read> ids: array<u32>;
+// The permutes: dst[s] = src[keys[s].y], one pair of arrays per dispatch.
+@group(0) @binding(10) var<storage, read> src4: array<vec4<f32>>;
+@group(0) @binding(11) var<storage, read_write> dst4: array<vec4<f32>>;
+@group(0) @binding(12) var<storage, read> src2: array<vec2<f32>>;
+@group(0) @binding(13) var<storage, read_write> dst2: array<vec2<f32>>;
+@group(0) @binding(14) var<storage, read> src1: array<u32>;
+@group(0) @binding(15) var<storage, read_write> dst1: array<u32>;
 
 // The cell of a position: floor((p - lo) / cell) clamped into the grid (the CPU's
 // CellGrid::coord; Rust's f32 twin: gpu::params::SortGrid::cell_of, same operations).
@@ -117,36 +117,56 @@ fn rank_in_cell(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) 
     let i = slots[s];
     let c = cell_of[i];
     let range = cells[c];
+    let own = tie_key(i);
     var rank = 0u;
     for (var t = range.x; t < range.y; t++) {
-        rank += u32(slots[t] < i);
+        rank += u32(tie_key(slots[t]) < own);
     }
     keys[range.x + rank] = vec2<u32>(c, i);
 }
 
-// Gather positions and material constants into cell order; orig maps back to scene order.
-@compute @workgroup_size(WG)
-fn reorder_geometry(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
-                    @builtin(local_invocation_index) lid: u32) {
-    let s = thread_index(wid, nwg, lid);
-    if (s >= globals.n) {
-        return;
+// What orders particles within a cell: the stable id, or the input index.
+fn tie_key(i: u32) -> u32 {
+    if (grid.tie_by_id != 0u) {
+        return ids[i];
     }
-    let o = keys[s].y;
-    orig[s] = o;
-    pos[s] = pos_in[o];
-    mat[s] = mat_in[o];
+    return i;
 }
 
-// Gather temperatures and held flags into cell order.
+// dst[s] = src[keys[s].y] for vec4, vec2 and u32 arrays.
 @compute @workgroup_size(WG)
-fn reorder_state(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+fn permute_vec4(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                @builtin(local_invocation_index) lid: u32) {
+    let s = thread_index(wid, nwg, lid);
+    if (s < grid.n) {
+        dst4[s] = src4[keys[s].y];
+    }
+}
+
+@compute @workgroup_size(WG)
+fn permute_vec2(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                @builtin(local_invocation_index) lid: u32) {
+    let s = thread_index(wid, nwg, lid);
+    if (s < grid.n) {
+        dst2[s] = src2[keys[s].y];
+    }
+}
+
+@compute @workgroup_size(WG)
+fn permute_u32(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+               @builtin(local_invocation_index) lid: u32) {
+    let s = thread_index(wid, nwg, lid);
+    if (s < grid.n) {
+        dst1[s] = src1[keys[s].y];
+    }
+}
+
+// The order of a first sort, whose inputs are in scene order: dst1[s] = keys[s].y.
+@compute @workgroup_size(WG)
+fn order_of_keys(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                  @builtin(local_invocation_index) lid: u32) {
     let s = thread_index(wid, nwg, lid);
-    if (s >= globals.n) {
-        return;
+    if (s < grid.n) {
+        dst1[s] = keys[s].y;
     }
-    let o = keys[s].y;
-    temp[s] = temp_in[o];
-    held[s] = held_in[o];
 }

@@ -246,6 +246,61 @@ fn sort_takes_its_grid_box_as_a_parameter() {
 }
 
 #[test]
+fn resort_after_motion_is_the_cpus_sort_of_the_moved_cloud() {
+    let Some(ctx) = common::gpu() else { return };
+    for n in [1, 255, 4099] {
+        let (_, s) = cloud(n, 7 + n as u64, "rest", "on_the_fly");
+        let grid = cell_sort::grid(&s.state);
+        let g = cell_sort::sort_grid(&grid, n as u32);
+        let cell = 1.0 / g.inv_cell;
+        let before: Vec<[f32; 4]> = s
+            .state
+            .position
+            .iter()
+            .map(|p| {
+                let r = [0, 1, 2].map(|a| (p[a] - grid.origin[a]) as f32);
+                [r[0], r[1], r[2], 0.0]
+            })
+            .collect();
+        // Every particle moves by up to 1.5 cells per axis (many change cells, some leave the
+        // box and clamp into its edge cells); w carries the scene index along.
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(n as u64);
+        let after: Vec<[f32; 4]> = before
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let d = [0, 1, 2].map(|_| 1.5 * cell * rng.random_range(-1.0f32..=1.0));
+                [p[0] + d[0], p[1] + d[1], p[2] + d[2], i as f32]
+            })
+            .collect();
+        let (ids, pos, table) = cell_sort::resort_on_device(ctx, &before, &after, &g).unwrap();
+        let (cells, start, expect) = cpu_sort(&g, &after);
+        let sorted: Vec<u32> = expect.iter().map(|k| k[1]).collect();
+        assert_eq!(ids, sorted, "n = {n}: ids after the re-sort");
+        for (s, &i) in sorted.iter().enumerate() {
+            assert_eq!(
+                pos[s], after[i as usize],
+                "n = {n}: position {s} moved with its id"
+            );
+        }
+        let want: Vec<[u32; 2]> = (0..g.cells as usize)
+            .map(|c| [start[c], start[c + 1]])
+            .collect();
+        assert_eq!(table, want, "n = {n}: cell table");
+        // The motion did reorder: the first sort's order is not the second's.
+        let (cells_before, _, first) = cpu_sort(&g, &before);
+        let changed = (0..n).filter(|&i| cells[i] != cells_before[i]).count();
+        if n > 1 {
+            assert!(
+                changed > n / 4,
+                "n = {n}: only {changed} particles changed cells"
+            );
+            assert_ne!(first, expect);
+        }
+    }
+}
+
+#[test]
 fn passes_match_cpu_on_disordered_clouds() {
     let Some(ctx) = common::gpu() else { return };
     for n in SIZES {
@@ -710,7 +765,8 @@ fn resort_costs_less_than_a_heat_pass() {
     let heat = best(3, &mut || {
         gpu.heat_power().unwrap();
     });
-    // The sort and the gather of the four particle arrays, as a re-sort would run them.
+    // The sort and the permutes of the four particle arrays and the ids, as a re-sort of
+    // cell-order arrays runs them (ties by id).
     let grid = cell_sort::grid(&s.state);
     let g = cell_sort::sort_grid(&grid, n as u32);
     let mut alloc = Alloc::new(ctx);
@@ -724,27 +780,42 @@ fn resort_costs_less_than_a_heat_pass() {
         })
         .collect();
     let nb = n as u64;
-    let inputs = cell_sort::Inputs {
-        pos: alloc.init("p", &pos, true).unwrap(),
-        mat: alloc.zeroed("m", nb * 16, true).unwrap(),
-        temp: alloc.zeroed("t", nb * 8, true).unwrap(),
-        held: alloc.zeroed("h", nb * 4, true).unwrap(),
-    };
-    let p = calor::gpu::Particles {
-        n: n as u32,
-        globals: alloc.init("g", &[gpu.globals], false).unwrap(),
-        pos: alloc.zeroed("a", nb * 16, true).unwrap(),
-        mat: alloc.zeroed("b", nb * 16, true).unwrap(),
-        temp: alloc.zeroed("c", nb * 8, true).unwrap(),
-        power: alloc.zeroed("d", nb * 4, true).unwrap(),
-        held: alloc.zeroed("e", nb * 4, true).unwrap(),
-        orig: alloc.zeroed("f", nb * 4, true).unwrap(),
-        cells: alloc.zeroed("g", g.cells as u64 * 8, true).unwrap(),
-        cells_count: g.cells as u64,
-    };
-    let sort = cell_sort::CellSort::new(ctx, &mut alloc, &inputs.pos, &g, &p.cells, p.cells_count)
-        .unwrap();
-    let gather = cell_sort::Gather::new(ctx, &p, &inputs, &sort.keys).unwrap();
+    let ids: Vec<u32> = (0..n as u32).collect();
+    let mut b = |label: &str, bytes: u64| alloc.zeroed(label, bytes, true).unwrap();
+    let (pos2, mat, mat2, temp, temp2, held, held2, ids2) = (
+        b("p", nb * 16),
+        b("m", nb * 16),
+        b("m2", nb * 16),
+        b("t", nb * 8),
+        b("t2", nb * 8),
+        b("h", nb * 4),
+        b("h2", nb * 4),
+        b("i2", nb * 4),
+    );
+    let cells = b("c", g.cells as u64 * 8);
+    let pos1 = alloc.init("p", &pos, true).unwrap();
+    let ids1 = alloc.init("i", &ids, true).unwrap();
+    let sort = cell_sort::CellSort::new(
+        ctx,
+        &mut alloc,
+        &pos1,
+        Some(&ids1),
+        &g,
+        &cells,
+        g.cells as u64,
+    )
+    .unwrap();
+    let permute = cell_sort::Permute::new(
+        ctx,
+        &sort,
+        &cell_sort::Arrays {
+            vec4: vec![(&pos1, &pos2), (&mat, &mat2)],
+            vec2: vec![(&temp, &temp2)],
+            u32s: vec![(&held, &held2), (&ids1, &ids2)],
+            order: None,
+        },
+    )
+    .unwrap();
     let max = ctx.limits().max_compute_workgroups_per_dimension;
     let sort_only = best(3, &mut || {
         let mut plan = Plan::new(max);
@@ -755,12 +826,12 @@ fn resort_costs_less_than_a_heat_pass() {
     let resort = best(3, &mut || {
         let mut plan = Plan::new(max);
         sort.record(&mut plan);
-        gather.record(&mut plan);
+        permute.record(&mut plan);
         plan.submit(ctx, None).unwrap();
         wait(ctx).unwrap();
     });
     println!(
-        "N {n}, {} cells: counting sort {:.1} ms, sort + gather {:.1} ms, heat pass {:.1} ms, whole step {:.1} ms",
+        "N {n}, {} cells: counting sort {:.1} ms, sort + permutes {:.1} ms, heat pass {:.1} ms, whole step {:.1} ms",
         g.cells,
         sort_only * 1e3,
         resort * 1e3,

@@ -47,7 +47,7 @@ fn rust_structs() -> Vec<(&'static str, Layout)> {
         (
             "SortGrid",
             rust_layout!(
-                SortGrid, lo_x, lo_y, lo_z, inv_cell, dims_x, dims_y, dims_z, cells, n, _pad0,
+                SortGrid, lo_x, lo_y, lo_z, inv_cell, dims_x, dims_y, dims_z, cells, n, tie_by_id,
                 _pad1, _pad2
             ),
         ),

@@ -1,17 +1,19 @@
 //! The `cell_sort` pass (`shaders/cell_sort.wgsl`): a stable counting sort of particles by
 //! cell in O(n) work and a fixed number of dispatches (count, scan, ranges, scatter, rank),
-//! the cell start/end table, and the gather of the particle arrays into cell order.
+//! the cell start/end table, and the permutes of the particle arrays into the new order.
 //! CPU twin: `cpu::neighbours::counting_sort` (the GPU gives exactly its permutation).
 //!
 //! Deterministic although it uses atomics: the counts are sums (order-free), and the
 //! scatter's arbitrary slot order inside each cell is undone by the rank pass, which places
-//! each particle by the number of lower indices in its cell. [`CellSort`] needs no host
-//! readback and reads its grid box from a uniform ([`SortGrid`]), so it can rerun every step.
+//! each particle by the number of lower ids in its cell. A re-sort of arrays already in cell
+//! order passes the particles' scene ids, so its result is the CPU's sort of the scene-order
+//! particles whatever order they were in before. [`CellSort`] needs no host readback and
+//! reads its grid box from a uniform ([`SortGrid`]), so it can rerun every step.
 
 use super::buffers::{read, Alloc, Bind, Pipe, Plan};
 use super::params::SortGrid;
 use super::scan::Scan;
-use super::{GpuContext, Particles};
+use super::GpuContext;
 use crate::cpu::neighbours::CellGrid;
 use crate::error::{Error, Result};
 use crate::physics::Kernel;
@@ -47,6 +49,7 @@ pub fn sort_grid(grid: &CellGrid, n: u32) -> SortGrid {
 /// The sort and its working buffers. `keys` holds `(cell, input index)` per sorted position
 /// after [`CellSort::record`]; the cell table is the caller's.
 pub struct CellSort {
+    module: wgpu::ShaderModule,
     count: Pipe,
     ranges: Pipe,
     scatter: Pipe,
@@ -57,6 +60,9 @@ pub struct CellSort {
     bg_scatter: wgpu::BindGroup,
     bg_rank: wgpu::BindGroup,
     grid: wgpu::Buffer,
+    /// The stable ids ties go by, or a placeholder when ties go by input index.
+    ids: Option<wgpu::Buffer>,
+    tie_by_id: u32,
     cell_of: wgpu::Buffer,
     counts: wgpu::Buffer,
     cursor: wgpu::Buffer,
@@ -68,11 +74,14 @@ pub struct CellSort {
 
 impl CellSort {
     /// A sort of the first `grid.n` entries of `positions` (`vec4<f32>`, xyz used) into a
-    /// cell table of `cell_capacity` entries (`(start, end)` per cell, `cells`).
+    /// cell table of `cell_capacity` entries (`(start, end)` per cell, `cells`). Within a
+    /// cell, particles go by `ids` (a `u32` per input, e.g. the scene index of arrays
+    /// already permuted) or, with `None`, by input index.
     pub fn new(
         ctx: &GpuContext,
         alloc: &mut Alloc,
         positions: &wgpu::Buffer,
+        ids: Option<&wgpu::Buffer>,
         grid: &SortGrid,
         cells: &wgpu::Buffer,
         cell_capacity: u64,
@@ -120,10 +129,17 @@ impl CellSort {
                 (6, ReadWrite),
                 (7, ReadWrite),
                 (8, ReadWrite),
+                (9, Read),
             ]],
         );
         let n = grid.n as u64;
-        let grid_buf = alloc.init("sort grid", &[*grid], false)?;
+        let tie_by_id = ids.is_some() as u32;
+        let grid_buf = alloc.init("sort grid", &[SortGrid { tie_by_id, ..*grid }], false)?;
+        let placeholder = match ids {
+            Some(_) => None,
+            None => Some(alloc.zeroed("ids placeholder (sort)", 16, true)?),
+        };
+        let ids_buf = ids.or(placeholder.as_ref()).expect("ids or placeholder");
         let cell_of = alloc.zeroed("cell of each particle (sort)", n * 4, true)?;
         // One entry past the last cell: the scan leaves n there, the end of the last cell.
         let counts = alloc.zeroed("cell counts (sort)", (cell_capacity + 1) * 4, true)?;
@@ -171,9 +187,11 @@ impl CellSort {
                 (6, &slots, None),
                 (7, &keys, None),
                 (8, cells, None),
+                (9, ids_buf, None),
             ],
         );
         Ok(CellSort {
+            module: m,
             count,
             ranges,
             scatter,
@@ -184,6 +202,8 @@ impl CellSort {
             bg_scatter,
             bg_rank,
             grid: grid_buf,
+            ids: placeholder,
+            tie_by_id,
             cell_of,
             counts,
             cursor,
@@ -202,8 +222,12 @@ impl CellSort {
                 grid.cells, grid.n, self.cell_capacity, self.n
             )));
         }
+        let grid = SortGrid {
+            tie_by_id: self.tie_by_id,
+            ..*grid
+        };
         ctx.queue
-            .write_buffer(&self.grid, 0, bytemuck::bytes_of(grid));
+            .write_buffer(&self.grid, 0, bytemuck::bytes_of(&grid));
         Ok(())
     }
 
@@ -232,6 +256,7 @@ impl CellSort {
         let CellSort {
             scan,
             grid,
+            ids,
             cell_of,
             counts,
             cursor,
@@ -240,7 +265,10 @@ impl CellSort {
             ..
         } = self;
         scan.release(alloc);
-        for b in [grid, cell_of, counts, cursor, slots, keys] {
+        for b in [grid, cell_of, counts, cursor, slots, keys]
+            .into_iter()
+            .chain(ids)
+        {
             alloc.release(b);
         }
     }
@@ -262,7 +290,7 @@ pub fn sort_on_device(
     let pos = alloc.init("positions", positions, true)?;
     let cap = grids.iter().map(|g| g.cells as u64).max().unwrap_or(1);
     let cells = alloc.zeroed("cell table", cap * 8, true)?;
-    let sort = CellSort::new(ctx, &mut alloc, &pos, first, &cells, cap)?;
+    let sort = CellSort::new(ctx, &mut alloc, &pos, None, first, &cells, cap)?;
     let mut out = Vec::new();
     for g in grids {
         sort.set_grid(ctx, g)?;
@@ -282,101 +310,161 @@ pub fn sort_on_device(
 /// The sorted `(cell, input index)` keys and the `(start, end)` table of one sort.
 pub type SortResult = (Vec<[u32; 2]>, Vec<[u32; 2]>);
 
-/// Scene-order inputs, uploaded once and gathered into cell order.
-pub struct Inputs {
-    pub pos: wgpu::Buffer,
-    pub mat: wgpu::Buffer,
-    pub temp: wgpu::Buffer,
-    pub held: wgpu::Buffer,
+/// Scene index per sorted particle, the sorted positions and the cell table of a re-sort.
+pub type Resorted = (Vec<u32>, Vec<[f32; 4]>, Vec<[u32; 2]>);
+
+/// For tests: a first sort of the scene-order `before` positions, the particles then moved
+/// to `after` (scene order; written over the cell-order positions, standing in for a step),
+/// and a re-sort of the cell-order arrays with their scene ids, all on the device. Returns
+/// the scene index of each sorted particle, the sorted positions and the cell table.
+pub fn resort_on_device(
+    ctx: &GpuContext,
+    before: &[[f32; 4]],
+    after: &[[f32; 4]],
+    grid: &SortGrid,
+) -> Result<Resorted> {
+    let n = grid.n as usize;
+    if before.len() != n || after.len() != n {
+        return Err(Error::Gpu(
+            "resort_on_device: one position per particle".into(),
+        ));
+    }
+    let mut alloc = Alloc::new(ctx);
+    let cap = grid.cells as u64;
+    let cells = alloc.zeroed("cell table", cap * 8, true)?;
+    let scene_pos = alloc.init("positions (scene order)", before, true)?;
+    let (pos_a, pos_b) = (
+        alloc.zeroed("positions a", n as u64 * 16, true)?,
+        alloc.zeroed("positions b", n as u64 * 16, true)?,
+    );
+    let (id_a, id_b) = (
+        alloc.zeroed("ids a", n as u64 * 4, true)?,
+        alloc.zeroed("ids b", n as u64 * 4, true)?,
+    );
+    let max = ctx.limits().max_compute_workgroups_per_dimension;
+    let first = CellSort::new(ctx, &mut alloc, &scene_pos, None, grid, &cells, cap)?;
+    let setup = Permute::new(
+        ctx,
+        &first,
+        &Arrays {
+            vec4: vec![(&scene_pos, &pos_a)],
+            order: Some(&id_a),
+            ..Default::default()
+        },
+    )?;
+    let mut plan = Plan::new(max);
+    first.record(&mut plan);
+    setup.record(&mut plan);
+    plan.submit(ctx, None)?;
+    let order: Vec<u32> = read(ctx, &id_a, n)?;
+    let moved: Vec<[f32; 4]> = order.iter().map(|&o| after[o as usize]).collect();
+    if n > 0 {
+        ctx.queue
+            .write_buffer(&pos_a, 0, bytemuck::cast_slice(&moved));
+    }
+    let again = CellSort::new(ctx, &mut alloc, &pos_a, Some(&id_a), grid, &cells, cap)?;
+    let resort = Permute::new(
+        ctx,
+        &again,
+        &Arrays {
+            vec4: vec![(&pos_a, &pos_b)],
+            u32s: vec![(&id_a, &id_b)],
+            ..Default::default()
+        },
+    )?;
+    let mut plan = Plan::new(max);
+    again.record(&mut plan);
+    resort.record(&mut plan);
+    plan.submit(ctx, None)?;
+    Ok((
+        read(ctx, &id_b, n)?,
+        read(ctx, &pos_b, n)?,
+        read(ctx, &cells, grid.cells as usize)?,
+    ))
 }
 
-/// The setup gather of the scene-order inputs into cell order, by the sort's keys.
-pub struct Gather {
-    geometry: Pipe,
-    state: Pipe,
-    bg_geometry: wgpu::BindGroup,
-    bg_state: wgpu::BindGroup,
+/// The arrays a [`Permute`] moves into the sort's order, `(source, destination)` by element
+/// type, and where the first sort's order goes (`keys.y`, the scene index when the inputs
+/// are in scene order).
+#[derive(Default)]
+pub struct Arrays<'b> {
+    pub vec4: Vec<(&'b wgpu::Buffer, &'b wgpu::Buffer)>,
+    pub vec2: Vec<(&'b wgpu::Buffer, &'b wgpu::Buffer)>,
+    pub u32s: Vec<(&'b wgpu::Buffer, &'b wgpu::Buffer)>,
+    pub order: Option<&'b wgpu::Buffer>,
+}
+
+/// `dst[s] = src[keys[s].y]` for each pair of arrays, after a [`CellSort`] run.
+pub struct Permute {
+    pipes: [Pipe; 4],
+    /// `(pipe, bind group)` per array.
+    ops: Vec<(usize, wgpu::BindGroup)>,
     n: u64,
 }
 
-impl Gather {
-    pub fn new(
-        ctx: &GpuContext,
-        p: &Particles,
-        inputs: &Inputs,
-        keys: &wgpu::Buffer,
-    ) -> Result<Gather> {
-        let m = super::buffers::module(ctx, "cell_sort.wgsl", &super::source("cell_sort"))?;
+impl Permute {
+    pub fn new(ctx: &GpuContext, sort: &CellSort, arrays: &Arrays) -> Result<Permute> {
         use Bind::*;
-        let geometry = Pipe::new(
-            ctx,
-            &m,
-            "reorder_geometry",
-            &[&[
-                (0, Uniform),
-                (7, ReadWrite),
-                (9, Read),
-                (10, Read),
-                (13, ReadWrite),
-                (14, ReadWrite),
-                (17, ReadWrite),
-            ]],
-        );
-        let state = Pipe::new(
-            ctx,
-            &m,
-            "reorder_state",
-            &[&[
-                (0, Uniform),
-                (7, ReadWrite),
-                (11, Read),
-                (12, Read),
-                (15, ReadWrite),
-                (16, ReadWrite),
-            ]],
-        );
-        let g = &p.globals;
-        let bg_geometry = geometry.bind(
-            ctx,
-            0,
-            &[
-                (0, g, None),
-                (7, keys, None),
-                (9, &inputs.pos, None),
-                (10, &inputs.mat, None),
-                (13, &p.pos, None),
-                (14, &p.mat, None),
-                (17, &p.orig, None),
-            ],
-        );
-        let bg_state = state.bind(
-            ctx,
-            0,
-            &[
-                (0, g, None),
-                (7, keys, None),
-                (11, &inputs.temp, None),
-                (12, &inputs.held, None),
-                (15, &p.temp, None),
-                (16, &p.held, None),
-            ],
-        );
-        Ok(Gather {
-            geometry,
-            state,
-            bg_geometry,
-            bg_state,
-            n: p.n as u64,
-        })
+        let m = &sort.module;
+        let layout = |src: u32, dst: u32| -> Vec<(u32, Bind)> {
+            vec![(1, Uniform), (7, ReadWrite), (src, Read), (dst, ReadWrite)]
+        };
+        let pipes = [
+            Pipe::new(ctx, m, "permute_vec4", &[&layout(10, 11)]),
+            Pipe::new(ctx, m, "permute_vec2", &[&layout(12, 13)]),
+            Pipe::new(ctx, m, "permute_u32", &[&layout(14, 15)]),
+            Pipe::new(
+                ctx,
+                m,
+                "order_of_keys",
+                &[&[(1, Uniform), (7, ReadWrite), (15, ReadWrite)]],
+            ),
+        ];
+        let n = sort.n;
+        let mut ops = Vec::new();
+        let groups = [(0, 10, 11, 16), (1, 12, 13, 8), (2, 14, 15, 4)];
+        for ((pipe, src_b, dst_b, elem), list) in
+            groups
+                .into_iter()
+                .zip([&arrays.vec4, &arrays.vec2, &arrays.u32s])
+        {
+            for &(src, dst) in list {
+                if src.size() < n * elem || dst.size() < n * elem {
+                    return Err(Error::Gpu(format!(
+                        "cell_sort: a permuted array is shorter than {n} elements"
+                    )));
+                }
+                let bg = pipes[pipe].bind(
+                    ctx,
+                    0,
+                    &[
+                        (1, &sort.grid, None),
+                        (7, &sort.keys, None),
+                        (src_b, src, None),
+                        (dst_b, dst, None),
+                    ],
+                );
+                ops.push((pipe, bg));
+            }
+        }
+        if let Some(order) = arrays.order {
+            let bg = pipes[3].bind(
+                ctx,
+                0,
+                &[
+                    (1, &sort.grid, None),
+                    (7, &sort.keys, None),
+                    (15, order, None),
+                ],
+            );
+            ops.push((3, bg));
+        }
+        Ok(Permute { pipes, ops, n })
     }
 
     pub fn record(&self, plan: &mut Plan) {
-        plan.dispatch(
-            "cell_sort",
-            &self.geometry,
-            &[(&self.bg_geometry, &[])],
-            self.n,
-        );
-        plan.dispatch("cell_sort", &self.state, &[(&self.bg_state, &[])], self.n);
+        for (pipe, bg) in &self.ops {
+            plan.dispatch("cell_sort", &self.pipes[*pipe], &[(bg, &[])], self.n);
+        }
     }
 }

@@ -239,12 +239,13 @@ impl<'a> GpuBackend<'a> {
             .collect();
         let temp_in: Vec<[f32; 2]> = state.temperature.iter().map(|&t| split(t)).collect();
         let held_in: Vec<u32> = holder.iter().map(|h| h.is_some() as u32).collect();
-        let inputs = cell_sort::Inputs {
-            pos: alloc.init("positions (scene order)", &pos_in, true)?,
-            mat: alloc.init("materials (scene order)", &mat_in, true)?,
-            temp: alloc.init("temperatures (scene order)", &temp_in, true)?,
-            held: alloc.init("held (scene order)", &held_in, true)?,
-        };
+        // Scene-order inputs, permuted into cell order on the device, then freed.
+        let inputs = [
+            alloc.init("positions (scene order)", &pos_in, true)?,
+            alloc.init("materials (scene order)", &mat_in, true)?,
+            alloc.init("temperatures (scene order)", &temp_in, true)?,
+            alloc.init("held (scene order)", &held_in, true)?,
+        ];
         let nb = n as u64;
         let p = Particles {
             n: n as u32,
@@ -269,19 +270,29 @@ impl<'a> GpuBackend<'a> {
         let sort = cell_sort::CellSort::new(
             ctx,
             &mut alloc,
-            &inputs.pos,
+            &inputs[0],
+            None,
             &cell_sort::sort_grid(&grid, n as u32),
             &p.cells,
             cells as u64,
         )?;
-        let gather = cell_sort::Gather::new(ctx, &p, &inputs, &sort.keys)?;
+        let permute = cell_sort::Permute::new(
+            ctx,
+            &sort,
+            &cell_sort::Arrays {
+                vec4: vec![(&inputs[0], &p.pos), (&inputs[1], &p.mat)],
+                vec2: vec![(&inputs[2], &p.temp)],
+                u32s: vec![(&inputs[3], &p.held)],
+                order: Some(&p.orig),
+            },
+        )?;
         let mut plan = Plan::new(max_per_dim);
         sort.record(&mut plan);
-        gather.record(&mut plan);
+        permute.record(&mut plan);
         plan.submit(ctx, profiler.as_mut())?;
-        drop(gather);
+        drop(permute);
         sort.release(&mut alloc);
-        for b in [inputs.pos, inputs.mat, inputs.temp, inputs.held] {
+        for b in inputs {
             alloc.release(b);
         }
         let orig: Vec<u32> = read(ctx, &p.orig, n)?;

@@ -63,7 +63,9 @@ pub struct SortGrid {
     pub cells: u32,
     /// Particles to sort.
     pub n: u32,
-    pub _pad0: u32,
+    /// 1: ties in a cell go by the stable ids the sort is given, 0: by input index
+    /// (`CellSort::new` sets it).
+    pub tie_by_id: u32,
     pub _pad1: u32,
     pub _pad2: u32,
 }
