@@ -147,7 +147,14 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
         }
     }
 
-    for init in &scene.initial {
+    // Which initial condition set each particle last, to name it if the field ends up below
+    // absolute zero (only kept when the scene has one).
+    let mut last_initial: Vec<u32> = if scene.absolute_zero.is_some() {
+        vec![u32::MAX; n]
+    } else {
+        Vec::new()
+    };
+    for (k, init) in scene.initial.iter().enumerate() {
         let idx = select(scene, &s, &init.select);
         if idx.is_empty() {
             return Err(Error::scene(
@@ -191,6 +198,27 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
                 }
             }
         }
+        if !last_initial.is_empty() {
+            idx.iter()
+                .for_each(|&i| last_initial[i as usize] = k as u32);
+        }
+    }
+    if let Some((zero, why)) = &scene.absolute_zero {
+        if let Some(i) = (0..n).find(|&i| s.temperature[i] < *zero) {
+            let key = match last_initial[i] {
+                u32::MAX => format!("blocks.{}.temperature", s.block[i]),
+                k => scene.initial[k as usize].key.clone(),
+            };
+            let p = s.position[i];
+            return Err(Error::scene(
+                &scene.file,
+                key,
+                format!(
+                    "sets particle {i} at ({:.4e}, {:.4e}, {:.4e}) to T = {:e}, below absolute zero ({zero}, {why}): allowed >= {zero}",
+                    p[0], p[1], p[2], s.temperature[i]
+                ),
+            ));
+        }
     }
 
     let mut sets = Vec::with_capacity(scene.boundaries.len());
@@ -210,15 +238,51 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
         sets.push(ParticleSet { indices, area });
     }
 
-    let probe_particles = scene
-        .probes
-        .iter()
-        .map(|p| {
-            (0..s.len())
-                .min_by(|&a, &b| dist2(s.position[a], p.at).total_cmp(&dist2(s.position[b], p.at)))
-                .unwrap_or(0)
-        })
-        .collect();
+    // One temperature condition per particle: with two, the last would win and the other
+    // would report heat that never flowed.
+    let mut holder: Vec<Option<usize>> = vec![None; n];
+    for (b, (bc, set)) in scene.boundaries.iter().zip(&sets).enumerate() {
+        if !bc.kind.is_prescribed() {
+            continue;
+        }
+        for &i in &set.indices {
+            let i = i as usize;
+            if let Some(first) = holder[i] {
+                let p = s.position[i];
+                return Err(Error::scene(
+                    &scene.file,
+                    format!("{}.select", bc.key),
+                    format!(
+                        "holds particle {i} at ({:.4e}, {:.4e}, {:.4e}), which {} (\"{}\") already holds: allowed one temperature or load_curve condition per particle",
+                        p[0], p[1], p[2], scene.boundaries[first].key, scene.boundaries[first].name
+                    ),
+                ));
+            }
+            holder[i] = Some(b);
+        }
+    }
+
+    let mut probe_particles = Vec::with_capacity(scene.probes.len());
+    for (k, p) in scene.probes.iter().enumerate() {
+        let nearest = (0..s.len())
+            .min_by(|&a, &b| dist2(s.position[a], p.at).total_cmp(&dist2(s.position[b], p.at)))
+            .unwrap_or(0);
+        // A probe reads the nearest particle; farther than a spacing it is outside the body.
+        let d = dist2(s.position[nearest], p.at).sqrt();
+        let dx = s.spacing[nearest];
+        if d > dx {
+            let q = s.position[nearest];
+            return Err(Error::scene(
+                &scene.file,
+                format!("probes.{k}.at"),
+                format!(
+                    "{:?} is {d:.4e} from the nearest particle ({:.4e}, {:.4e}, {:.4e}), more than its spacing dx = {dx}: allowed within one spacing of a particle",
+                    p.at, q[0], q[1], q[2]
+                ),
+            ));
+        }
+        probe_particles.push(nearest);
+    }
 
     let mirrors = mirror_planes(scene, &s, &sets);
     Ok(Setup {

@@ -264,3 +264,141 @@ fn unreadable_and_malformed_files() {
         &["blocks.0.dx", "invalid type"],
     );
 }
+
+/// A second copy of the good scene's block named `name` at `origin` (x only differs).
+fn with_block(origin_x: f64, name: &str) -> String {
+    format!(
+        "{GOOD}\n[[blocks]]\nname = \"{name}\"\nmaterial = \"steel\"\norigin = [{origin_x}, 0.0, 0.0]\nsize = [0.2, 0.04, 0.04]\ndx = 0.02\n"
+    )
+}
+
+#[test]
+fn overlapping_blocks_and_the_same_block_twice() {
+    // Overlapping lattices would double the density where they overlap.
+    rejects(
+        &with_block(0.1, "second"),
+        &[],
+        &[
+            "blocks.1.origin",
+            "overlaps blocks.0",
+            "may touch but not overlap",
+        ],
+    );
+    // The same block twice: coincident particles.
+    rejects(
+        &with_block(0.0, "copy"),
+        &[],
+        &["blocks.1.origin", "overlaps blocks.0"],
+    );
+    // Touching is fine.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.toml"), with_block(0.2, "next")).unwrap();
+    let o = calor(dir.path(), &["run", "scene.toml", "--out", "out"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+}
+
+#[test]
+fn a_probe_outside_the_body() {
+    let probe = |at: &str| format!("{GOOD}\n[[probes]]\nname = \"p\"\nat = {at}\n");
+    rejects(
+        &probe("[1.0, 0.02, 0.02]"),
+        &[],
+        &["probes.0.at", "nearest particle", "dx = 0.02"],
+    );
+    // Just outside a face, within one spacing of the nearest particle: still read.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.toml"), probe("[0.205, 0.01, 0.01]")).unwrap();
+    let o = calor(dir.path(), &["run", "scene.toml", "--out", "out"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+}
+
+#[test]
+fn two_temperature_conditions_on_one_particle() {
+    let scene = format!(
+        "{GOOD}\n[[boundary]]\nkind = \"temperature\"\nselect = {{ block = \"bar\", face = \"xmax\" }}\ntemperature = 1.0\n\n[[boundary]]\nname = \"end\"\nkind = \"load_curve\"\nselect = {{ min = [0.15, 0.0, 0.0], max = [0.2, 0.04, 0.04] }}\ntemperature = 2.0\n"
+    );
+    rejects(
+        &scene,
+        &[],
+        &[
+            "boundary.2.select",
+            "boundary.1",
+            "one temperature or load_curve condition per particle",
+        ],
+    );
+}
+
+#[test]
+fn temperatures_below_absolute_zero() {
+    let rad = format!(
+        "{GOOD}\n[[boundary]]\nkind = \"radiation\"\nselect = {{ block = \"bar\", face = \"xmax\" }}\nemissivity = 0.5\nt_inf = 20.0\nt_abs = 273.15\n"
+    );
+    rejects(
+        &rad,
+        &["--set", "blocks.0.temperature=-300"],
+        &[
+            "blocks.0.temperature",
+            "below absolute zero",
+            "-273.15",
+            "boundary.1.t_abs",
+        ],
+    );
+    rejects(
+        &rad,
+        &["--set", "boundary.1.t_inf=[[0.0, 20.0], [1.0, -280.0]]"],
+        &["boundary.1.t_inf.1.1", "below absolute zero"],
+    );
+    let init = format!("{rad}\n[[initial]]\nkind = \"linear\"\ngradient = [-2000.0, 0.0, 0.0]\n");
+    rejects(&init, &[], &["initial.0", "below absolute zero"]);
+    // Celsius temperatures above -273.15 are fine.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.toml"), &rad).unwrap();
+    let o = calor(
+        dir.path(),
+        &[
+            "run",
+            "scene.toml",
+            "--out",
+            "out",
+            "--set",
+            "blocks.0.temperature=-200",
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+}
+
+#[test]
+fn spacing_larger_than_the_block() {
+    rejects(
+        GOOD,
+        &["--set", "blocks.0.dx=0.05"],
+        &[
+            "blocks.0.dx",
+            "larger than the block's size along y",
+            "(0, 0.04]",
+        ],
+    );
+}
+
+#[test]
+fn a_scene_name_that_is_a_path() {
+    for name in ["../escaped", "a/b", "..", "a\\\\b"] {
+        let set = format!("name=\"{name}\"");
+        let dir = tempfile::tempdir().unwrap();
+        let work = dir.path().join("work");
+        std::fs::create_dir(&work).unwrap();
+        std::fs::write(work.join("scene.toml"), GOOD).unwrap();
+        let o = calor(&work, &["run", "scene.toml", "--set", &set]);
+        assert_eq!(o.code, 2, "{name}: {}", o.stderr);
+        assert!(
+            o.stderr.contains("name") && o.stderr.contains("'/'"),
+            "{}",
+            o.stderr
+        );
+        assert!(!work.join("out").exists(), "{name}: out/ was created");
+        assert!(
+            !dir.path().join("escaped").exists(),
+            "{name}: wrote outside out/"
+        );
+    }
+}

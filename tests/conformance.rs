@@ -397,8 +397,15 @@ fn gpu_results_are_bit_identical_run_after_run() {
 fn isolated_body_conserves_energy_over_1e4_steps() {
     let Some(ctx) = common::gpu() else { return };
     // The noise scene on 8^3 particles: no conditions, free faces.
-    let scene =
-        calor::load_scene("noise", &["blocks.0.size=[0.08, 0.08, 0.08]".to_string()]).unwrap();
+    // (Its probe at 0.105 lies outside the smaller cube.)
+    let scene = calor::load_scene(
+        "noise",
+        &[
+            "blocks.0.size=[0.08, 0.08, 0.08]".to_string(),
+            "probes=[]".to_string(),
+        ],
+    )
+    .unwrap();
     let s = setup::build(&scene).unwrap();
     let mut gpu = gpu_of(ctx, &scene, &s);
     let dt = gpu.stable_dt(scene.c_th).unwrap();

@@ -305,6 +305,7 @@ fn gpu_temperature_offset_does_not_change_diffusion() {
     }
     let small = [
         "blocks.0.size=[0.08, 0.08, 0.08]",
+        "probes=[]",
         "initial.0.amplitude=0.01",
         "time.end=0.004",
         "output.images=[]",
@@ -332,6 +333,7 @@ fn gpu_temperature_offset_does_not_change_diffusion() {
         "noise",
         &[
             "blocks.0.size=[0.08, 0.08, 0.08]",
+            "probes=[]",
             "initial.0.amplitude=0.01",
             "time.end=0.004",
             "blocks.0.temperature=1000.0",

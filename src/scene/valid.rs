@@ -40,6 +40,14 @@ pub struct Block {
 }
 
 impl Block {
+    /// The lattice box: `origin` to `origin + counts dx`.
+    pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
+        (
+            self.origin,
+            [0, 1, 2].map(|a| self.origin[a] + self.counts[a] as f64 * self.dx),
+        )
+    }
+
     pub fn particles(&self) -> usize {
         self.counts.iter().product()
     }
@@ -172,6 +180,9 @@ pub struct ValidScene {
     /// `[[output.images]]`; their times are among `output_times` (or t = 0).
     pub images: Vec<ImageRequest>,
     pub warnings: Vec<String>,
+    /// Absolute zero on the scene's scale (`-t_abs`) when a radiation condition fixes it,
+    /// and which key does; no temperature may lie below it.
+    pub absolute_zero: Option<(f64, String)>,
 }
 
 impl ValidScene {
@@ -347,7 +358,7 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
     if scene.blocks.is_empty() {
         return Err(ck.err("blocks", "at least one block is required"));
     }
-    let mut blocks = Vec::new();
+    let mut blocks: Vec<Block> = Vec::new();
     let mut block_index = BTreeMap::new();
     let mut total = 0usize;
     for (i, b) in scene.blocks.iter().enumerate() {
@@ -383,6 +394,16 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
                     format!("block holds no particle: size {s} is less than half of dx = {dx}"),
                 ));
             }
+            // A block smaller than its spacing would silently grow to one particle's span.
+            if dx > s * (1.0 + 1e-9) {
+                return Err(ck.err(
+                    &format!("{base}.dx"),
+                    format!(
+                        "dx = {dx} is larger than the block's size along {} ({s}): allowed (0, {s}]",
+                        ["x", "y", "z"][a]
+                    ),
+                ));
+            }
             if ((n * dx - s) / s).abs() > 1e-6 {
                 warnings.push(format!("{base}.size.{a} = {s} is not a multiple of dx = {dx}: the lattice has {n} particles spanning {}", n * dx));
             }
@@ -402,6 +423,23 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
             ));
         }
         let temperature = ck.finite(&format!("{base}.temperature"), b.temperature)?;
+        // Lattice boxes may touch but not overlap: overlapping lattices double the density
+        // there (and the same block twice makes coincident particles).
+        let hi = [0, 1, 2].map(|a| origin[a] + counts[a] as f64 * dx);
+        for (j, o) in blocks.iter().enumerate() {
+            let (olo, ohi) = o.bounds();
+            let tol = 1e-9 * dx.min(o.dx);
+            let overlap = (0..3).all(|a| origin[a] < ohi[a] - tol && hi[a] > olo[a] + tol);
+            if overlap {
+                return Err(ck.err(
+                    &format!("{base}.origin"),
+                    format!(
+                        "block \"{name}\" [{:?} to {:?}] overlaps blocks.{j} (\"{}\") [{:?} to {:?}]: blocks may touch but not overlap",
+                        origin, hi, o.name, olo, ohi
+                    ),
+                ));
+            }
+        }
         let jitter = ck.within(&format!("{base}.jitter"), b.jitter, 0.0, 0.45, false)?;
         blocks.push(Block {
             name,
@@ -708,8 +746,52 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
         *last = end_time;
     }
 
+    let name = match scene.name {
+        Some(n) => scene_name(&ck, n)?,
+        None => default_name.to_string(),
+    };
+    let absolute_zero = absolute_zero(&ck, &scene.boundary, &boundaries)?;
+    if let Some((zero, why)) = &absolute_zero {
+        let below = |key: String, v: f64| -> Result<()> {
+            if v < *zero {
+                return Err(ck.err(
+                    &key,
+                    format!("T = {v} is below absolute zero ({zero}, {why}): allowed >= {zero}"),
+                ));
+            }
+            Ok(())
+        };
+        for (i, b) in blocks.iter().enumerate() {
+            below(format!("blocks.{i}.temperature"), b.temperature)?;
+        }
+        for init in &initial {
+            if let InitialKind::Uniform { temperature } = init.kind {
+                below(format!("{}.temperature", init.key), temperature)?;
+            }
+        }
+        for b in &boundaries {
+            let curve = match &b.kind {
+                BoundaryKind::Temperature { temperature }
+                | BoundaryKind::LoadCurve { temperature } => (temperature, "temperature"),
+                BoundaryKind::Convection { t_inf, .. } | BoundaryKind::Radiation { t_inf, .. } => {
+                    (t_inf, "t_inf")
+                }
+                _ => continue,
+            };
+            match curve.0 {
+                Curve::Constant(v) => below(format!("{}.{}", b.key, curve.1), *v)?,
+                Curve::Linear(p) => {
+                    for (k, &(_, v)) in p.iter().enumerate() {
+                        below(format!("{}.{}.{k}.1", b.key, curve.1), v)?;
+                    }
+                }
+            }
+        }
+    }
+
     Ok(ValidScene {
-        name: scene.name.unwrap_or_else(|| default_name.to_string()),
+        name,
+        absolute_zero,
         description: scene.description.unwrap_or_default(),
         file: file.to_string(),
         end_time,
@@ -742,6 +824,56 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
         images,
         warnings,
     })
+}
+
+/// The scene name names the output folder `out/<name>`: one path component, no separators.
+fn scene_name(ck: &Checker, n: String) -> Result<String> {
+    let bad = n.is_empty()
+        || n == "."
+        || n == ".."
+        || n.contains(['/', '\\'])
+        || n.chars().any(char::is_control);
+    if bad {
+        return Err(ck.err(
+            "name",
+            format!("{n:?} cannot name the output folder out/<name>: allowed a non-empty name without '/', '\\' or control characters, not \".\" or \"..\""),
+        ));
+    }
+    Ok(n)
+}
+
+/// Absolute zero on the scene's temperature scale, `-t_abs`, when a radiation condition
+/// fixes the scale (PHYSICS.md: `T_abs` is the offset to absolute temperature), with why.
+/// Radiation conditions that disagree on `t_abs` are an error.
+fn absolute_zero(
+    ck: &Checker,
+    specs: &[BoundarySpec],
+    boundaries: &[Boundary],
+) -> Result<Option<(f64, String)>> {
+    let mut found: Option<(f64, String)> = None;
+    for (spec, b) in specs.iter().zip(boundaries) {
+        if let BoundaryKind::Radiation { t_abs, .. } = b.kind {
+            let key = format!("{}.t_abs", b.key);
+            let why = if spec.t_abs.is_some() {
+                format!("{key} = {t_abs}")
+            } else {
+                format!("{key} defaults to 0: kelvin")
+            };
+            match &found {
+                Some((zero, first)) if -t_abs != *zero => {
+                    return Err(ck.err(
+                        &key,
+                        format!(
+                            "t_abs = {t_abs} differs from {first}: one temperature scale per scene"
+                        ),
+                    ));
+                }
+                Some(_) => {}
+                None => found = Some((-t_abs, why)),
+            }
+        }
+    }
+    Ok(found)
 }
 
 /// Check `[[output.images]]` entries.
