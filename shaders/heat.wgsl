@@ -17,11 +17,11 @@
 @group(1) @binding(0) var<storage, read_write> nb_start: array<u32>;
 @group(1) @binding(1) var<storage, read_write> nb_index: array<u32>;
 @group(1) @binding(2) var<storage, read_write> nb_g: array<f32>;
-// The corrected Laplacian's setup inputs (build only): each particle's block, and per block
-// two records: (lower planes x, y, z, mask of mirrored faces) and (upper planes, unused). The
-// mask has bit a for the lower face of axis a and bit 3 + a for the upper one; all zero for
-// the standard Laplacian.
-@group(1) @binding(3) var<storage, read> block_of: array<u32>;
+// The corrected Laplacian's setup inputs (build only): each particle's mirror view (the free
+// planes it sees, setup::mirror_views), and per view two records: (lower planes x, y, z, mask
+// of mirrored faces) and (upper planes, unused). The mask has bit a for the lower face of
+// axis a and bit 3 + a for the upper one; all zero for the standard Laplacian.
+@group(1) @binding(3) var<storage, read> view_of: array<u32>;
 @group(1) @binding(4) var<storage, read> mirror: array<vec4<f32>>;
 
 // physics::kernel::ConductivityMean::pair, K_ij.
@@ -106,13 +106,32 @@ fn pick(v: vec4<f32>, k: u32) -> f32 {
     return select(select(v.z, v.y, k == 1u), v.x, k == 0u);
 }
 
+// physics::heat::MirrorPlanes::shared: the mask of the planes both views see (same face bit,
+// same plane bits). Symmetric in the two views.
+fn shared_mask(va: u32, vb: u32) -> u32 {
+    let la = mirror[2u * va];
+    let ha = mirror[2u * va + 1u];
+    let lb = mirror[2u * vb];
+    let hb = mirror[2u * vb + 1u];
+    var mask = u32(la.w) & u32(lb.w);
+    for (var a = 0u; a < 3u; a++) {
+        if (la[a] != lb[a]) {
+            mask &= ~(1u << a);
+        }
+        if (ha[a] != hb[a]) {
+            mask &= ~(8u << a);
+        }
+    }
+    return mask;
+}
+
 // physics::heat::mirrored_shape: the pair shape summed over the pair and its images across
-// block blk's mirror planes (products of reflections near edges and corners). |a - R b| is
-// symmetric in a and b and so is every operation here, so both sides get the same bits.
-fn mirrored_shape(a: vec3<f32>, b: vec3<f32>, h: f32, blk: u32) -> f32 {
-    let lo = mirror[2u * blk];
-    let hi = mirror[2u * blk + 1u];
-    let mask = u32(lo.w);
+// the planes of `mask` in view v's records (products of reflections near edges and corners).
+// |a - R b| is symmetric in a and b and so is every operation here, so both sides get the
+// same bits.
+fn mirrored_shape(a: vec3<f32>, b: vec3<f32>, h: f32, v: u32, mask: u32) -> f32 {
+    let lo = mirror[2u * v];
+    let hi = mirror[2u * v + 1u];
     let d = a - b;
     let s = a + b;
     let ox = axis_images(d.x, s.x, lo.x, hi.x, (mask & 1u) != 0u, (mask & 8u) != 0u);
@@ -134,8 +153,9 @@ fn mirrored_shape(a: vec3<f32>, b: vec3<f32>, h: f32, blk: u32) -> f32 {
 }
 
 // The corrected Laplacian's conductance (cpu::heat::Conductances::build_corrected) for a pair
-// of one block, operands ordered by scene index; the caller divides by c_inf.
-fn conductance_mirrored(a: Side, b: Side, pa: vec3<f32>, pb: vec3<f32>, blk: u32) -> f32 {
+// with shared planes `mask` (read from view v, which holds them), operands ordered by scene
+// index; the caller divides by c_inf.
+fn conductance_mirrored(a: Side, b: Side, pa: vec3<f32>, pb: vec3<f32>, v: u32, mask: u32) -> f32 {
     var lo = b;
     var hi = a;
     var plo = pb;
@@ -147,7 +167,7 @@ fn conductance_mirrored(a: Side, b: Side, pa: vec3<f32>, pb: vec3<f32>, blk: u32
         phi = pb;
     }
     let h = pair_h(lo.h, hi.h);
-    return lo.volume * hi.volume * mean_k(lo.k, hi.k) * mirrored_shape(plo, phi, h, blk);
+    return lo.volume * hi.volume * mean_k(lo.k, hi.k) * mirrored_shape(plo, phi, h, v, mask);
 }
 
 // T_j - T_i from the two-float temperatures.
@@ -244,9 +264,10 @@ fn build(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
             if (j != i && r2 >= 0.0 && k < end) {
                 let sj = side(j);
                 var g = conductance(si, sj, r2);
-                let blk = block_of[i];
-                if (blk == block_of[j] && mirror[2u * blk].w > 0.0) {
-                    g = conductance_mirrored(si, sj, pi.xyz, pos[j].xyz, blk);
+                let vi = view_of[i];
+                let mask = shared_mask(vi, view_of[j]);
+                if (mask != 0u) {
+                    g = conductance_mirrored(si, sj, pi.xyz, pos[j].xyz, vi, mask);
                 }
                 nb_index[k] = j;
                 // inv_c_inf is exactly 1 for the standard Laplacian: the same bits as the

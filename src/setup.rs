@@ -4,7 +4,7 @@
 use rand::{Rng, SeedableRng};
 
 use crate::error::{Error, Result};
-use crate::physics::heat::MirrorPlanes;
+use crate::physics::heat::{MirrorPlanes, MirrorViews};
 use crate::scene::{InitialKind, Material, Selector, ValidScene};
 
 /// Per-particle state, structure of arrays, in scene order (blocks in order; within a block
@@ -56,8 +56,10 @@ pub struct Setup {
     pub sets: Vec<ParticleSet>,
     /// Nearest particle of each probe.
     pub probe_particles: Vec<usize>,
-    /// Each block's planar adiabatic faces, for the corrected Laplacian.
+    /// Each block's free faces (planar adiabatic, not touching another block).
     pub mirrors: Vec<MirrorPlanes>,
+    /// The free planes each particle sees, for the corrected Laplacian's image weights.
+    pub mirror_views: MirrorViews,
 }
 
 fn lattice_index(i: usize, counts: [usize; 3]) -> [usize; 3] {
@@ -285,12 +287,14 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
     }
 
     let mirrors = mirror_planes(scene, &s, &sets);
+    let mirror_views = mirror_views(scene, &s, &mirrors);
     Ok(Setup {
         state: s,
         materials: scene.materials.clone(),
         sets,
         probe_particles,
         mirrors,
+        mirror_views,
     })
 }
 
@@ -325,6 +329,20 @@ pub fn mirror_planes(scene: &ValidScene, state: &State, sets: &[ParticleSet]) ->
         })
         .collect();
     let ranges = block_ranges(scene);
+    // Planes of different blocks closer than this are one plane (the same bits), so that a
+    // pair across a cut sees the free faces its blocks share.
+    let tol = 1e-9 * support;
+    let mut seen: [[Vec<f64>; 2]; 3] = Default::default();
+    let mut snap = |a: usize, side: usize, p: f64| -> f64 {
+        let list = &mut seen[a][side];
+        match list.iter().find(|&&q| (q - p).abs() <= tol) {
+            Some(&q) => q,
+            None => {
+                list.push(p);
+                p
+            }
+        }
+    };
     scene
         .blocks
         .iter()
@@ -362,18 +380,65 @@ pub fn mirror_planes(scene: &ValidScene, state: &State, sets: &[ParticleSet]) ->
                         slab_hi[a] = plane + support;
                     }
                     // Boxes that only share an edge or a corner line do not touch.
-                    let tol = 1e-9 * support;
                     let touching = boxes.iter().enumerate().any(|(ci, (clo, chi))| {
                         ci != bi
                             && (0..3)
                                 .all(|d| clo[d] < slab_hi[d] - tol && chi[d] > slab_lo[d] + tol)
                     });
                     if !held && !touching {
-                        planes.0[a][side] = Some(plane);
+                        planes.0[a][side] = Some(snap(a, side, plane));
                     }
                 }
             }
             planes
         })
         .collect()
+}
+
+/// The free planes each particle sees (docs/accuracy.md, "Which faces are mirrors"): per axis
+/// and side, the nearest free face, of its own block or of a block whose face it lies over
+/// (inside the face's rectangle, on the body's side of the plane), within the kernel support.
+/// The image planes are then the body's free surfaces rather than each block's faces: a bar
+/// cut into touching blocks sees the same planes as the bar in one piece, and a pair across a
+/// cut gets images in the free faces both its particles see.
+pub fn mirror_views(scene: &ValidScene, state: &State, faces: &[MirrorPlanes]) -> MirrorViews {
+    let support = crate::physics::Kernel::SUPPORT * state.h.iter().cloned().fold(0.0, f64::max);
+    let boxes: Vec<([f64; 3], [f64; 3])> = scene.blocks.iter().map(|b| b.bounds()).collect();
+    let tol = 1e-9 * support;
+    let mut views: Vec<MirrorPlanes> = Vec::new();
+    let mut index: std::collections::HashMap<[[Option<u64>; 2]; 3], u32> = Default::default();
+    let mut view_of = Vec::with_capacity(state.len());
+    for i in 0..state.len() {
+        let x = state.position[i];
+        let own = state.block[i] as usize;
+        let mut view = MirrorPlanes::default();
+        for a in 0..3 {
+            for side in 0..2 {
+                let mut best: Option<f64> = None;
+                for (c, f) in faces.iter().enumerate() {
+                    let Some(p) = f.0[a][side] else { continue };
+                    let depth = if side == 0 { x[a] - p } else { p - x[a] };
+                    if depth <= 0.0 || depth >= support {
+                        continue;
+                    }
+                    let over = c == own
+                        || (0..3)
+                            .filter(|&d| d != a)
+                            .all(|d| x[d] > boxes[c].0[d] - tol && x[d] < boxes[c].1[d] + tol);
+                    let nearer = best.is_none_or(|q| (p - x[a]).abs() < (q - x[a]).abs());
+                    if over && nearer {
+                        best = Some(p);
+                    }
+                }
+                view.0[a][side] = best;
+            }
+        }
+        let key = view.0.map(|axis| axis.map(|p| p.map(f64::to_bits)));
+        let k = *index.entry(key).or_insert_with(|| {
+            views.push(view);
+            (views.len() - 1) as u32
+        });
+        view_of.push(k);
+    }
+    MirrorViews { views, view_of }
 }

@@ -47,7 +47,7 @@ fn corrected_laplacian_is_exact_at_faces_and_edges_and_symmetric() {
         mean: ConductivityMean::Harmonic,
         eta_over_h: 0.1,
     };
-    let c = Conductances::build_corrected(st, &setup.materials, &nb, &p, &setup.mirrors, 1.3);
+    let c = Conductances::build_corrected(st, &setup.materials, &nb, &p, &setup.mirror_views, 1.3);
     // g_ij and g_ji are the same bits.
     for i in 0..st.len() {
         for (k, &j) in nb.of(i).iter().enumerate() {
@@ -192,4 +192,107 @@ fn corrected_laplacian_on_the_gpu_matches_the_cpu() {
         (linf_gpu - linf_cpu).abs() < 1e-5,
         "gpu {linf_gpu} cpu {linf_cpu}"
     );
+}
+
+/// The seed bar (0.1 x 0.1 x 1.0, dx 0.02, xmin layer held at 1) as TOML, cut into touching
+/// blocks at the given x and y planes (no cuts: one block).
+fn cut_bar(x_cuts: &[f64], y_cuts: &[f64], laplacian: &str) -> String {
+    let mut text = format!(
+        "[time]\nend = 0.1\n[heat]\nlaplacian = \"{laplacian}\"\n[materials.bar]\ndensity = 1.0\nspecific_heat = 1.0\nconductivity = 1.0\n"
+    );
+    let xs: Vec<f64> = [0.0].iter().chain(x_cuts).chain(&[1.0]).copied().collect();
+    let ys: Vec<f64> = [0.0].iter().chain(y_cuts).chain(&[0.1]).copied().collect();
+    for (ix, x) in xs.windows(2).enumerate() {
+        for (iy, y) in ys.windows(2).enumerate() {
+            text += &format!(
+                "[[blocks]]\nname = \"b{ix}_{iy}\"\nmaterial = \"bar\"\norigin = [{}, {}, 0.0]\nsize = [{}, {}, 0.1]\ndx = 0.02\n",
+                x[0],
+                y[0],
+                x[1] - x[0],
+                y[1] - y[0]
+            );
+        }
+    }
+    for iy in 0..ys.len() - 1 {
+        text += &format!(
+            "[[boundary]]\nkind = \"temperature\"\nselect = {{ block = \"b0_{iy}\", face = \"xmin\" }}\ntemperature = 1.0\n"
+        );
+    }
+    text
+}
+
+/// Final temperatures keyed by lattice position (scene order differs between cuttings).
+fn by_position(run: &CpuRun) -> std::collections::BTreeMap<[i64; 3], f64> {
+    run.setup
+        .state
+        .position
+        .iter()
+        .zip(&run.result.temperatures)
+        .map(|(p, &t)| (p.map(|c| (c * 1e6).round() as i64), t))
+        .collect()
+}
+
+fn largest_difference(
+    a: &std::collections::BTreeMap<[i64; 3], f64>,
+    b: &std::collections::BTreeMap<[i64; 3], f64>,
+) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter().map(|(k, x)| (x - b[k]).abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn one_block_and_touching_blocks_give_the_same_temperatures() {
+    // Before the image planes were the body's free surfaces, the corrected bar cut into three
+    // blocks along x showed a lateral spread of 5.3e-3 (kinks at the cuts) where one block
+    // shows 1e-16. Cut along x only, and along x and y (pairs across the y cut need the z and
+    // x faces both blocks share; the y faces are the other blocks' own).
+    let cuts: [(&[f64], &[f64]); 2] = [(&[0.34, 0.66], &[]), (&[0.34, 0.66], &[0.04])];
+    for laplacian in ["standard", "corrected"] {
+        let one = run_scene_cpu(scene_from("bar1", &cut_bar(&[], &[], laplacian)));
+        let one = by_position(&one);
+        for (xc, yc) in cuts {
+            let run = run_scene_cpu(scene_from("barn", &cut_bar(xc, yc, laplacian)));
+            assert_eq!(run.setup.mirrors.len(), (xc.len() + 1) * (yc.len() + 1));
+            let d = largest_difference(&one, &by_position(&run));
+            println!("{laplacian}, cuts x {xc:?} y {yc:?}: largest difference {d:e}");
+            // Standard: the same pairs and weights, summed in another order (round-off).
+            let tol = if laplacian == "standard" { 1e-13 } else { 1e-9 };
+            assert!(d < tol, "{laplacian} x {xc:?} y {yc:?}: {d:e}");
+        }
+    }
+}
+
+#[test]
+fn touching_blocks_on_the_gpu_match_one_block() {
+    let Some(ctx) = gpu() else { return };
+    let run = |text: String| {
+        let scene = scene_from("barn", &text);
+        let dir = tempfile::tempdir().unwrap();
+        let opts = calor::driver::RunOptions {
+            out_dir: dir.path().to_path_buf(),
+            progress: false,
+        };
+        let setup = calor::setup::build(&scene).unwrap();
+        let (result, _) = calor::run_gpu(&scene, &opts, ctx, &Default::default()).unwrap();
+        by_position(&CpuRun {
+            scene,
+            setup,
+            result,
+            dir,
+        })
+    };
+    let one = run(cut_bar(&[], &[], "corrected"));
+    let cut = run(cut_bar(&[0.34, 0.66], &[0.04], "corrected"));
+    let d = largest_difference(&one, &cut);
+    println!("gpu, one block against six: {d:e}");
+    // f32 weights summed in another order (the cell order follows scene indices): round-off
+    // of the f32 path (the CPU's f64 shows 1e-16); the cut error was 5e-3.
+    assert!(d < 1e-6, "{d:e}");
+    let cpu = by_position(&run_scene_cpu(scene_from(
+        "barn",
+        &cut_bar(&[0.34, 0.66], &[0.04], "corrected"),
+    )));
+    let d = largest_difference(&cpu, &cut);
+    println!("gpu against cpu, six blocks: {d:e}");
+    assert!(d < 1e-5, "{d:e}");
 }

@@ -6,8 +6,7 @@ use rayon::prelude::*;
 
 use super::neighbours::Neighbours;
 use crate::physics::heat::{
-    lattice_constant, mirrored_shape, pair_conductance, pair_shape, HeatParams, MirrorPlanes,
-    PairSide,
+    lattice_constant, mirrored_shape, pair_conductance, HeatParams, MirrorViews, PairSide,
 };
 use crate::physics::kernel::pair_h;
 use crate::scene::Material;
@@ -85,14 +84,15 @@ impl Conductances {
         Conductances { g }
     }
 
-    /// The corrected operator's conductances: image weights across each block's mirror
-    /// planes for pairs within one block, every pair divided by the lattice constant.
+    /// The corrected operator's conductances: image weights across the free planes both
+    /// particles of a pair see (docs/accuracy.md; pairs within one block and pairs across
+    /// touching blocks alike), every pair divided by the lattice constant.
     pub fn build_corrected(
         state: &State,
         materials: &[Material],
         nb: &Neighbours,
         p: &HeatParams,
-        mirrors: &[MirrorPlanes],
+        mirrors: &MirrorViews,
         h_over_dx: f64,
     ) -> Conductances {
         let c_inf = lattice_constant(p, h_over_dx);
@@ -107,17 +107,13 @@ impl Conductances {
                     };
                     let (a, b) = (side(state, materials, lo), side(state, materials, hi));
                     let h = pair_h(a.h, b.h);
-                    let shape = if state.block[lo] == state.block[hi] {
-                        mirrored_shape(
-                            p,
-                            h,
-                            state.position[lo],
-                            state.position[hi],
-                            &mirrors[state.block[lo] as usize],
-                        )
-                    } else {
-                        pair_shape(p, h, dist2(state.position[lo], state.position[hi]))
-                    };
+                    let shape = mirrored_shape(
+                        p,
+                        h,
+                        state.position[lo],
+                        state.position[hi],
+                        &mirrors.pair(lo, hi),
+                    );
                     a.volume * b.volume * p.mean.pair(a.conductivity, b.conductivity) * shape
                         / c_inf
                 })

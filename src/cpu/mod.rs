@@ -50,7 +50,7 @@ impl CpuBackend {
             }
         }
         let held = holder.iter().map(Option::is_some).collect();
-        let mirrors = setup.mirrors.clone();
+        let mirrors = setup.mirror_views.clone();
         let mut be = CpuBackend {
             state: setup.state,
             materials: setup.materials,

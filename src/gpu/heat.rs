@@ -8,11 +8,12 @@ use super::scan::Scan;
 use super::{GpuContext, Particles};
 use crate::error::Result;
 
-/// The corrected Laplacian's setup inputs (`shaders/heat.wgsl`, build): each cell-order
-/// particle's block, and two records per block, `(lower planes, mask)` and `(upper planes, 0)`,
-/// planes relative to the grid origin. All masks are zero for the standard Laplacian.
+/// The corrected Laplacian's setup inputs (`shaders/heat.wgsl`, build): the mirror view of
+/// each cell-order particle (`setup::mirror_views`), and two records per view,
+/// `(lower planes, mask)` and `(upper planes, 0)`, planes relative to the grid origin. For the
+/// standard Laplacian one all-zero view.
 pub struct MirrorInputs {
-    pub block_of: Vec<u32>,
+    pub view_of: Vec<u32>,
     pub planes: Vec<[f32; 4]>,
 }
 
@@ -23,22 +24,26 @@ impl MirrorInputs {
         orig: &[u32],
         origin: [f64; 3],
     ) -> MirrorInputs {
-        let corrected = scene.laplacian == crate::physics::heat::Laplacian::Corrected;
-        let block_of = orig
-            .iter()
-            .map(|&o| setup.state.block[o as usize])
-            .collect();
-        let mut planes = Vec::with_capacity(2 * setup.mirrors.len());
-        for m in &setup.mirrors {
+        if scene.laplacian != crate::physics::heat::Laplacian::Corrected {
+            return MirrorInputs {
+                view_of: vec![0; orig.len().max(1)],
+                planes: vec![[0.0; 4]; 2],
+            };
+        }
+        let mv = &setup.mirror_views;
+        let view_of = orig.iter().map(|&o| mv.view_of[o as usize]).collect();
+        let mut planes = Vec::with_capacity(2 * mv.views.len());
+        for m in &mv.views {
             let mut lo = [0.0f32; 4];
             let mut hi = [0.0f32; 4];
             let mut mask = 0u32;
             for a in 0..3 {
-                if let (Some(p), true) = (m.0[a][0], corrected) {
+                // The same f64 plane gives the same f32 bits in every view that has it.
+                if let Some(p) = m.0[a][0] {
                     lo[a] = (p - origin[a]) as f32;
                     mask |= 1 << a;
                 }
-                if let (Some(p), true) = (m.0[a][1], corrected) {
+                if let Some(p) = m.0[a][1] {
                     hi[a] = (p - origin[a]) as f32;
                     mask |= 1 << (3 + a);
                 }
@@ -47,7 +52,7 @@ impl MirrorInputs {
             planes.push(lo);
             planes.push(hi);
         }
-        MirrorInputs { block_of, planes }
+        MirrorInputs { view_of, planes }
     }
 }
 
@@ -139,10 +144,14 @@ impl Heat {
         );
         let csr_bufs = [(0, &nb_start, None), (1, &nb_index, None), (2, &nb_g, None)];
         // Needed only while the table is built; dropped with this scope.
-        let block_of = alloc.init("block of each particle (setup)", &mirrors.block_of, true)?;
+        let view_of = alloc.init(
+            "mirror view of each particle (setup)",
+            &mirrors.view_of,
+            true,
+        )?;
         let planes = alloc.init("mirror planes (setup)", &mirrors.planes, true)?;
         let mut build_bufs = csr_bufs.to_vec();
-        build_bufs.extend([(3, &block_of, None), (4, &planes, None)]);
+        build_bufs.extend([(3, &view_of, None), (4, &planes, None)]);
         let bg_geo_build = build.bind(ctx, 0, &geo_bufs);
         let bg_build = build.bind(ctx, 1, &build_bufs);
         let mut plan = Plan::new(max_per_dim);
@@ -154,7 +163,7 @@ impl Heat {
         );
         plan.submit(ctx, profiler)?;
         drop((bg_geo_build, bg_build));
-        alloc.release(block_of);
+        alloc.release(view_of);
         alloc.release(planes);
         let pre = Pipe::new(
             ctx,

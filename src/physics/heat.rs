@@ -117,6 +117,45 @@ pub fn lattice_constant(p: &HeatParams, h_over_dx: f64) -> f64 {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MirrorPlanes(pub [[Option<f64>; 2]; 3]);
 
+impl MirrorPlanes {
+    /// The planes both sides see (same axis, side and position): the image planes of a
+    /// pair. Symmetric in `self` and `other`, so both sides of the pair get the same planes.
+    pub fn shared(&self, other: &MirrorPlanes) -> MirrorPlanes {
+        let mut out = MirrorPlanes::default();
+        for a in 0..3 {
+            for s in 0..2 {
+                if let (Some(p), Some(q)) = (self.0[a][s], other.0[a][s]) {
+                    if p.to_bits() == q.to_bits() {
+                        out.0[a][s] = Some(p);
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The free planes each particle sees (docs/accuracy.md): `views` holds the distinct sets,
+/// `view_of[i]` which one particle i sees. A pair's image planes are
+/// `views[view_of[i]].shared(&views[view_of[j]])`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MirrorViews {
+    pub views: Vec<MirrorPlanes>,
+    pub view_of: Vec<u32>,
+}
+
+impl MirrorViews {
+    /// The image planes of the pair (i, j), identical for (j, i).
+    pub fn pair(&self, i: usize, j: usize) -> MirrorPlanes {
+        let (a, b) = (self.view_of[i] as usize, self.view_of[j] as usize);
+        if a == b {
+            self.views[a]
+        } else {
+            self.views[a].shared(&self.views[b])
+        }
+    }
+}
+
 /// Sum of the pair shape over the pair itself and its images across the block's mirror
 /// planes: for each axis the identity or a reflection in one of its two planes (products of
 /// reflections near edges and corners). `|x_i - R x_j| = |x_j - R x_i|` and every operation
