@@ -1,8 +1,8 @@
 // boundary: conditions and sources (PHYSICS.md "Boundary conditions and sources"), one
 // dispatch per condition and step, one thread per entry (a particle of the condition's set).
 // Powers mirror physics::boundary; the energy bookkeeping mirrors cpu::CpuBackend: every
-// entry keeps a two-float accumulator of the heat its condition put in, summed in f64 on the
-// host at output times. CPU twin: cpu::boundary. Rust owner: src/gpu/boundary.rs.
+// entry keeps two two-float accumulators, the heat its condition put in (xy) and its gross,
+// the sum of the magnitudes (zw), summed in f64 on the host at output times. CPU twin: cpu::boundary. Rust owner: src/gpu/boundary.rs.
 
 // One particle of a condition's set (Rust: gpu::params::Entry).
 struct Entry {
@@ -20,7 +20,7 @@ struct Entry {
 @group(0) @binding(2) var<storage, read_write> power: array<f32>;
 @group(0) @binding(3) var<storage, read> mat: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read> entries: array<Entry>;
-@group(0) @binding(5) var<storage, read_write> acc: array<vec2<f32>>;
+@group(0) @binding(5) var<storage, read_write> acc: array<vec4<f32>>;
 @group(1) @binding(0) var<uniform> step: Step;
 
 // Power conditions at the step's start time: flux, convection, radiation, source.
@@ -59,7 +59,9 @@ fn add_power(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg
         }
     }
     power[i] += p;
-    acc[k] = df_add(acc[k], step.dt * p);
+    let q = step.dt * p;
+    let a = acc[k];
+    acc[k] = vec4<f32>(df_add(a.xy, q), df_add(a.zw, abs(q)));
 }
 
 // Temperature and load-curve conditions: hold the set at T(t + dt), counting
@@ -76,11 +78,15 @@ fn prescribe(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg
     let i = ent.particle;
     let old = temp[i];
     let mc = mat[i].x * mat[i].y;
-    var a = acc[k];
-    a = df_add(a, mc * ((step.value - old.x) + (step.value_lo - old.y)));
+    let a = acc[k];
+    let hold = mc * ((step.value - old.x) + (step.value_lo - old.y));
+    var net = df_add(a.xy, hold);
+    var gross = df_add(a.zw, abs(hold));
     if (ent.holder != 0u) {
-        a = df_add(a, -(step.dt * power[i]));
+        let q = step.dt * power[i];
+        net = df_add(net, -q);
+        gross = df_add(gross, abs(q));
     }
-    acc[k] = a;
+    acc[k] = vec4<f32>(net, gross);
     temp[i] = vec2<f32>(step.value, step.value_lo);
 }

@@ -34,6 +34,14 @@ pub trait Backend {
     fn energy(&mut self) -> Result<f64>;
     /// Net heat each boundary condition has put in so far (same order as the scene's).
     fn boundary_energy(&mut self) -> Result<Vec<f64>>;
+    /// Gross heat each condition has moved so far: per particle of its set and per step, the
+    /// magnitude of the heat booked, summed (heat in and heat out both count). The energy
+    /// balance is judged against it (`energy_error_relative`).
+    fn boundary_gross(&mut self) -> Result<Vec<f64>>;
+    /// The power each condition puts into the body at time `t` with the current temperatures
+    /// (same order as the scene's): for a held set, the heat it conducts into its neighbours
+    /// plus `sum m c dT/dt` of its prescribed curve; for power conditions, their power.
+    fn boundary_rates(&mut self, t: f64) -> Result<Vec<f64>>;
     /// Mean neighbours per particle (diagnostic).
     fn mean_neighbours(&self) -> f64;
     /// Relative round-off of the backend's arithmetic (f64 or f32 epsilon).

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use crate::backend::{Backend, Guard};
 use crate::error::{Error, Result};
-use crate::output::summary::{BoundaryEnergy, Summary};
+use crate::output::summary::{BoundaryEnergy, EnergyRow, Summary};
 use crate::output::{self, csv, vtu};
 use crate::scene::{BoundaryKind, ValidScene};
 use crate::setup::Setup;
@@ -114,6 +114,20 @@ fn safe_c_th(c_th_used: f64) -> f64 {
     (s / mag).floor() * mag
 }
 
+/// The `energy.csv` column prefix of condition `b`: `bc<b>_<kind>`.
+pub fn energy_column(b: usize, kind: &str) -> String {
+    format!("bc{b}_{kind}")
+}
+
+fn energy_csv_row(r: &EnergyRow) -> (f64, Vec<f64>) {
+    let mut v = vec![r.thermal_energy];
+    for (i, q) in r.heat_in.iter().zip(&r.heat_rate) {
+        v.push(*i);
+        v.push(*q);
+    }
+    (r.time, v)
+}
+
 /// What a finished run leaves besides its files.
 #[derive(Clone, Debug)]
 pub struct RunResult {
@@ -152,6 +166,26 @@ pub fn run(
 
     let energy_initial = backend.energy()?;
     let mut temps = backend.temperatures()?;
+    let columns: Vec<String> = scene
+        .boundaries
+        .iter()
+        .enumerate()
+        .map(|(b, bc)| energy_column(b, bc.kind.name()))
+        .collect();
+    let mut energy_rows = Vec::new();
+    let books = |backend: &mut dyn Backend, t: f64, rows: &mut Vec<EnergyRow>| -> Result<()> {
+        rows.push(EnergyRow {
+            time: t,
+            thermal_energy: backend.energy()?,
+            heat_in: backend.boundary_energy()?,
+            heat_rate: backend.boundary_rates(t)?,
+        });
+        csv::write_energy(
+            &opts.out_dir.join("energy.csv"),
+            &columns,
+            &rows.iter().map(energy_csv_row).collect::<Vec<_>>(),
+        )
+    };
     let watchdog = Watchdog::new(scene, setup, &temps, backend.epsilon());
     let probe_names: Vec<String> = scene.probes.iter().map(|p| p.name.clone()).collect();
     let probe_row = |t: &[f64]| {
@@ -173,6 +207,7 @@ pub fn run(
         Ok(())
     };
     write_frame(&mut frames, 0.0, &temps)?;
+    books(backend, 0.0, &mut energy_rows)?;
     let mut images = crate::render::RunImages::new(scene, &setup.state, &temps, &opts.out_dir)?;
     images.frame(0.0, &temps)?;
 
@@ -234,6 +269,7 @@ pub fn run(
         write_frame(&mut frames, t_out, &temps)?;
         images.frame(t_out, &temps)?;
         csv::write_probes(&opts.out_dir.join("probes.csv"), &probe_names, &probe_rows)?;
+        books(backend, t_out, &mut energy_rows)?;
     }
     bar.finish_and_clear();
     warnings.extend(images.into_warnings());
@@ -244,10 +280,15 @@ pub fn run(
     let energy_final = backend.energy()?;
     let per_bc = backend.boundary_energy()?;
     let energy_in: f64 = per_bc.iter().sum();
-    let scale = energy_initial
-        .abs()
-        .max(energy_final.abs())
-        .max(energy_in.abs());
+    let gross_bc = backend.boundary_gross()?;
+    let energy_gross: f64 = gross_bc.iter().sum();
+    // The balance is judged against the heat that crossed the conditions: a body with heat
+    // flowing through it can hold a constant energy while its books grow without bound.
+    let scale = if energy_gross > 0.0 {
+        energy_gross
+    } else {
+        energy_initial.abs().max(energy_final.abs())
+    };
     let energy_error_relative = if scale > 0.0 {
         (energy_final - energy_initial - energy_in).abs() / scale
     } else {
@@ -292,17 +333,22 @@ pub fn run(
         energy_initial,
         energy_final,
         energy_boundary_in: energy_in,
+        energy_gross,
         energy_error_relative,
         boundaries: scene
             .boundaries
             .iter()
-            .zip(&per_bc)
-            .map(|(b, &e)| BoundaryEnergy {
-                name: b.name.clone(),
-                kind: b.kind.name().into(),
-                energy_in: e,
+            .enumerate()
+            .map(|(b, bc)| BoundaryEnergy {
+                name: bc.name.clone(),
+                kind: bc.kind.name().into(),
+                column: columns[b].clone(),
+                energy_in: per_bc[b],
+                energy_gross: gross_bc[b],
+                heat_rate: energy_rows.last().map_or(0.0, |r| r.heat_rate[b]),
             })
             .collect(),
+        energy_history: energy_rows,
         warnings,
         error: failure.as_ref().map(|e| e.to_string()),
         calor_version: env!("CARGO_PKG_VERSION").into(),

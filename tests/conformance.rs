@@ -436,6 +436,98 @@ fn isolated_body_conserves_energy_over_1e4_steps() {
 }
 
 #[test]
+fn held_slab_books_balance_over_1e5_steps_of_flow_through() {
+    let Some(ctx) = common::gpu() else { return };
+    // A slab 10 x 2 x 2 particles held at T = 1 at xmin and T = 0 at xmax: after the
+    // transient the same heat flows in at one end and out at the other every step, so the
+    // body's energy stays put while both books grow without bound. 1e5 steps at C_th = 0.3.
+    let text = r#"
+name = "flow-through"
+[time]
+end = 20.0
+c_th = 0.3
+[materials.m]
+density = 1.0
+specific_heat = 1.0
+conductivity = 1.0
+[[blocks]]
+name = "slab"
+material = "m"
+origin = [0.0, 0.0, 0.0]
+size = [0.2, 0.04, 0.04]
+dx = 0.02
+[[boundary]]
+kind = "temperature"
+select = { block = "slab", face = "xmin" }
+temperature = 1.0
+[[boundary]]
+kind = "temperature"
+select = { block = "slab", face = "xmax" }
+temperature = 0.0
+[output]
+every = 1.0
+"#;
+    let scene = load(text, &[]);
+    let s = setup::build(&scene).unwrap();
+    let mut gpu = gpu_of(ctx, &scene, &s);
+    let dir = tempfile::tempdir().unwrap();
+    let summary = calor::driver::run(
+        &scene,
+        &s,
+        &mut gpu,
+        &RunOptions {
+            out_dir: dir.path().to_path_buf(),
+            progress: false,
+        },
+    )
+    .unwrap()
+    .summary;
+    assert!(summary.steps >= 98_000, "{} steps", summary.steps);
+    // At every output time the books balance to 1e-6 of the heat that has passed through
+    // (sum of |heat in| per condition: a lower bound of the gross). Before the device books
+    // were folded into f64 on the host each chunk, a per-entry accumulator past 2^-10 kept
+    // only ~2e-4 of each step's heat: 1.65e-6 at t = 2, growing; now 1e-8 (printed).
+    let e0 = summary.energy_history[0].thermal_energy;
+    let mut worst: f64 = 0.0;
+    for row in &summary.energy_history[1..] {
+        let net: f64 = row.heat_in.iter().sum();
+        let passed: f64 = row.heat_in.iter().map(|e| e.abs()).sum();
+        let err = (row.thermal_energy - e0 - net).abs() / passed;
+        worst = worst.max(err);
+    }
+    println!(
+        "flow-through: {} steps, worst balance {worst:.2e} of the heat passed, energy_error_relative {:.2e}, gross {:.4e}",
+        summary.steps, summary.energy_error_relative, summary.energy_gross
+    );
+    assert!(worst <= 1e-6, "balance {worst:e}");
+    assert!(summary.energy_error_relative <= 1e-6);
+    // The heat that passed through: in at one end, out at the other, at the steady rate
+    // (the CPU's, 4.963e-3, to f32 round-off).
+    let b = &summary.boundaries;
+    assert!((b[0].heat_rate + b[1].heat_rate).abs() <= 1e-6 * b[0].heat_rate);
+    assert!(
+        summary.energy_gross >= 0.19,
+        "gross {}",
+        summary.energy_gross
+    );
+    let cpu = calor::run_cpu(
+        &load(text, &["time.end=2.0".into()]),
+        &RunOptions {
+            out_dir: dir.path().join("cpu"),
+            progress: false,
+        },
+    )
+    .unwrap()
+    .summary;
+    let rate = cpu.boundaries[0].heat_rate;
+    assert!(
+        (b[0].heat_rate / rate - 1.0).abs() < 1e-5,
+        "{} vs {rate}",
+        b[0].heat_rate
+    );
+}
+
+#[test]
 fn flux_bar_gains_q_a_t() {
     let Some(ctx) = common::gpu() else { return };
     // bar-flux at dx = 0.02 (5 x 5 x 50 particles), its whole run to t = 0.1.

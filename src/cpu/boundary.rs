@@ -5,20 +5,30 @@ use crate::physics::boundary::{convection_power, flux_power, radiation_power, so
 use crate::scene::{BoundaryKind, Material};
 use crate::setup::{ParticleSet, State};
 
-/// Holds the set at `value`; returns the energy this put in, `sum m c (T_new - T_old)`.
-pub fn prescribe(state: &mut State, materials: &[Material], set: &ParticleSet, value: f64) -> f64 {
+/// Holds the set at `value`; returns the energy this put in, `sum m c (T_new - T_old)`, and
+/// its gross `sum |m c (T_new - T_old)|`.
+pub fn prescribe(
+    state: &mut State,
+    materials: &[Material],
+    set: &ParticleSet,
+    value: f64,
+) -> (f64, f64) {
     let mut e = 0.0;
+    let mut gross = 0.0;
     for &i in &set.indices {
         let i = i as usize;
         let mc = state.mass[i] * materials[state.material[i] as usize].specific_heat;
-        e += mc * (value - state.temperature[i]);
+        let de = mc * (value - state.temperature[i]);
+        e += de;
+        gross += de.abs();
         state.temperature[i] = value;
     }
-    e
+    (e, gross)
 }
 
 /// Adds a power condition (flux, convection, radiation, source) at time `t` to `power` for
-/// the particles no temperature condition holds; returns the total power it added.
+/// the particles no temperature condition holds; returns the total power it added and the
+/// sum of its magnitudes per particle.
 pub fn add_power(
     kind: &BoundaryKind,
     t: f64,
@@ -26,8 +36,9 @@ pub fn add_power(
     set: &ParticleSet,
     held: &[bool],
     power: &mut [f64],
-) -> f64 {
+) -> (f64, f64) {
     let mut total = 0.0;
+    let mut gross = 0.0;
     for (k, &i) in set.indices.iter().enumerate() {
         let i = i as usize;
         if held[i] {
@@ -56,6 +67,7 @@ pub fn add_power(
         };
         power[i] += p;
         total += p;
+        gross += p.abs();
     }
-    total
+    (total, gross)
 }

@@ -33,8 +33,12 @@ pub struct CpuBackend {
     power: Vec<f64>,
     next: Vec<f64>,
     energy_in: Vec<f64>,
-    /// Per-step scratch for the heat each condition puts in (no allocation per step).
+    /// Gross heat per condition (`Backend::boundary_gross`).
+    gross: Vec<f64>,
+    /// Per-step scratch for the heat each condition puts in and its gross (no allocation per
+    /// step).
     gained: Vec<f64>,
+    gained_gross: Vec<f64>,
 }
 
 impl CpuBackend {
@@ -69,7 +73,9 @@ impl CpuBackend {
             power: vec![0.0; n],
             next: vec![0.0; n],
             energy_in: vec![0.0; scene.boundaries.len()],
+            gross: vec![0.0; scene.boundaries.len()],
             gained: vec![0.0; scene.boundaries.len()],
+            gained_gross: vec![0.0; scene.boundaries.len()],
         };
         for pass in schedule.passes.iter().filter(|p| p.when == When::Setup) {
             match pass.kind {
@@ -100,6 +106,7 @@ impl CpuBackend {
                 PassKind::PrescribedTemperature => {
                     be.prescribe(0.0);
                     be.energy_in.iter_mut().for_each(|e| *e = 0.0);
+                    be.gross.iter_mut().for_each(|e| *e = 0.0);
                 }
                 _ => {}
             }
@@ -138,12 +145,14 @@ impl CpuBackend {
             if let BoundaryKind::Temperature { temperature }
             | BoundaryKind::LoadCurve { temperature } = kind
             {
-                self.energy_in[b] += boundary::prescribe(
+                let (e, gross) = boundary::prescribe(
                     &mut self.state,
                     &self.materials,
                     &self.sets[b],
                     temperature.eval(t),
                 );
+                self.energy_in[b] += e;
+                self.gross[b] += gross;
             }
         }
     }
@@ -152,7 +161,9 @@ impl CpuBackend {
     fn step(&mut self, t: f64, dt: f64, guard: &Guard) -> Option<usize> {
         // Heat each condition puts in this step; committed only if the step is good.
         let mut gained = std::mem::take(&mut self.gained);
+        let mut gained_gross = std::mem::take(&mut self.gained_gross);
         gained.iter_mut().for_each(|g| *g = 0.0);
+        gained_gross.iter_mut().for_each(|g| *g = 0.0);
         for k in 0..self.every_step.len() {
             let pass = self.every_step[k];
             match pass {
@@ -175,22 +186,25 @@ impl CpuBackend {
                     // What flows out of a held particle is heat its condition puts in.
                     for (i, h) in self.holder.iter().enumerate() {
                         if let Some(b) = h {
-                            gained[*b as usize] -= dt * self.power[i];
+                            let q = dt * self.power[i];
+                            gained[*b as usize] -= q;
+                            gained_gross[*b as usize] += q.abs();
                         }
                     }
                 }
                 PassKind::Flux | PassKind::Convection | PassKind::Radiation | PassKind::Source => {
                     for (b, kind) in self.kinds.iter().enumerate() {
                         if PassKind::applying(kind) == Some(pass) {
-                            gained[b] += dt
-                                * boundary::add_power(
-                                    kind,
-                                    t,
-                                    &self.state,
-                                    &self.sets[b],
-                                    &self.held,
-                                    &mut self.power,
-                                );
+                            let (p, gross) = boundary::add_power(
+                                kind,
+                                t,
+                                &self.state,
+                                &self.sets[b],
+                                &self.held,
+                                &mut self.power,
+                            );
+                            gained[b] += dt * p;
+                            gained_gross[b] += dt * gross;
                         }
                     }
                 }
@@ -205,10 +219,13 @@ impl CpuBackend {
                         &mut self.next,
                     ) {
                         self.gained = gained;
+                        self.gained_gross = gained_gross;
                         return Some(bad);
                     }
                     std::mem::swap(&mut self.state.temperature, &mut self.next);
                 }
+                // Prescribing books into energy_in and gross directly: it runs after the
+                // integration, so the step is good by then.
                 PassKind::PrescribedTemperature => self.prescribe(t + dt),
                 PassKind::Neighbours | PassKind::Density | PassKind::Conductances => {}
             }
@@ -216,7 +233,11 @@ impl CpuBackend {
         for (e, g) in self.energy_in.iter_mut().zip(&gained) {
             *e += g;
         }
+        for (e, g) in self.gross.iter_mut().zip(&gained_gross) {
+            *e += g;
+        }
         self.gained = gained;
+        self.gained_gross = gained_gross;
         None
     }
 }
@@ -269,6 +290,44 @@ impl Backend for CpuBackend {
 
     fn boundary_energy(&mut self) -> Result<Vec<f64>> {
         Ok(self.energy_in.clone())
+    }
+
+    fn boundary_gross(&mut self) -> Result<Vec<f64>> {
+        Ok(self.gross.clone())
+    }
+
+    fn boundary_rates(&mut self, t: f64) -> Result<Vec<f64>> {
+        let exchange = self.heat_power();
+        let mut scratch = vec![0.0; self.state.len()];
+        Ok((0..self.kinds.len())
+            .map(|b| match &self.kinds[b] {
+                BoundaryKind::Temperature { temperature }
+                | BoundaryKind::LoadCurve { temperature } => {
+                    let slope = temperature.slope(t);
+                    self.sets[b]
+                        .indices
+                        .iter()
+                        .map(|&i| {
+                            let i = i as usize;
+                            let mc = self.state.mass[i]
+                                * self.materials[self.state.material[i] as usize].specific_heat;
+                            mc * slope - exchange[i]
+                        })
+                        .sum()
+                }
+                kind => {
+                    boundary::add_power(
+                        kind,
+                        t,
+                        &self.state,
+                        &self.sets[b],
+                        &self.held,
+                        &mut scratch,
+                    )
+                    .0
+                }
+            })
+            .collect())
     }
 
     fn mean_neighbours(&self) -> f64 {

@@ -12,7 +12,8 @@ pub struct Boundary {
     prescribe: Pipe,
     bg_power: (wgpu::BindGroup, wgpu::BindGroup),
     bg_prescribe: (wgpu::BindGroup, wgpu::BindGroup),
-    /// Two-float heat put in, per entry.
+    /// Per entry, two-float heat put in and two-float gross (`[net hi, net lo, gross hi,
+    /// gross lo]`).
     pub acc: wgpu::Buffer,
     pub entries: usize,
 }
@@ -42,7 +43,7 @@ impl Boundary {
         let add_power = Pipe::new(ctx, &m, "add_power", &groups);
         let prescribe = Pipe::with_layouts(ctx, &m, "prescribe", add_power.layouts.clone());
         let entry_buf = alloc.init("boundary entries", entries, true)?;
-        let acc = alloc.zeroed("boundary energy", entries.len() as u64 * 8, true)?;
+        let acc = alloc.zeroed("boundary energy", entries.len() as u64 * 16, true)?;
         let bufs = [
             (0, &p.globals, None),
             (1, &p.temp, None),

@@ -132,6 +132,12 @@ pub struct GpuBackend<'a> {
     /// Scene index of each cell-order particle.
     orig: Vec<u32>,
     position: Vec<[f64; 3]>,
+    /// Each condition's particles (scene order), and for held sets `sum m c` (the heat rate
+    /// of a prescribed curve's slope).
+    sets: Vec<Vec<u32>>,
+    held_heat_capacity: Vec<f64>,
+    /// Per condition, `[net, gross]` heat booked, folded from the device (`fold_books`).
+    folded: Vec<[f64; 2]>,
     max_per_dim: u32,
     profiler: Option<Profiler>,
     bytes: u64,
@@ -331,7 +337,7 @@ impl<'a> GpuBackend<'a> {
         let integrate = integrate::Integrate::new(ctx, &p, &steps)?;
         let reduce = reduce::Reduce::new(ctx, &mut alloc, &p)?;
         let temp_backup = alloc.zeroed("temperature backup", nb * 8, true)?;
-        let acc_backup = alloc.zeroed("boundary energy backup", entries.len() as u64 * 8, true)?;
+        let acc_backup = alloc.zeroed("boundary energy backup", entries.len() as u64 * 16, true)?;
         ctx.check_error()?;
         Ok(GpuBackend {
             ctx,
@@ -350,6 +356,22 @@ impl<'a> GpuBackend<'a> {
             every_step: schedule.every_step().map(|p| p.kind).collect(),
             orig,
             position: state.position.clone(),
+            sets: setup.sets.iter().map(|s| s.indices.clone()).collect(),
+            folded: vec![[0.0; 2]; scene.boundaries.len()],
+            held_heat_capacity: setup
+                .sets
+                .iter()
+                .map(|s| {
+                    s.indices
+                        .iter()
+                        .map(|&i| {
+                            let i = i as usize;
+                            state.mass[i]
+                                * setup.materials[state.material[i] as usize].specific_heat
+                        })
+                        .sum()
+                })
+                .collect(),
             max_per_dim,
             profiler,
             bytes: alloc.bytes,
@@ -477,7 +499,7 @@ impl<'a> GpuBackend<'a> {
             plan.copy(
                 &self.boundary.acc,
                 &self.acc_backup,
-                self.boundary.entries as u64 * 8,
+                self.boundary.entries as u64 * 16,
             );
         }
     }
@@ -489,7 +511,7 @@ impl<'a> GpuBackend<'a> {
             plan.copy(
                 &self.acc_backup,
                 &self.boundary.acc,
-                self.boundary.entries as u64 * 8,
+                self.boundary.entries as u64 * 16,
             );
         }
         self.submit(plan)
@@ -545,6 +567,7 @@ impl<'a> GpuBackend<'a> {
         self.reduce.record(&mut plan, Reduction::Bounds);
         self.submit(plan)?;
         if self.guard_ok(guard)? {
+            self.fold_books()?;
             return Ok(None);
         }
         self.restore()?;
@@ -602,6 +625,43 @@ impl<'a> GpuBackend<'a> {
             out[o as usize] = sorted[s];
         }
         out
+    }
+
+    /// Per condition, the heat booked so far: the f64 books folded on the host plus the sum
+    /// of its entries' two-float accumulators; `which` 0 the net heat put in, 1 the gross.
+    fn accumulated(&self, which: usize) -> Result<Vec<f64>> {
+        let acc: Vec<[f32; 4]> = read(self.ctx, &self.boundary.acc, self.boundary.entries)?;
+        Ok(self
+            .ranges
+            .iter()
+            .zip(&self.folded)
+            .map(|(&(first, count), f)| {
+                f[which]
+                    + acc[first as usize..(first + count) as usize]
+                        .iter()
+                        .map(|v| join([v[2 * which], v[2 * which + 1]]))
+                        .sum::<f64>()
+            })
+            .collect())
+    }
+
+    /// Moves the device's per-entry books into the host's f64 books and zeroes them, after
+    /// every good advance of up to `CHUNK_STEPS` steps. A device accumulator then never holds
+    /// more than one chunk's heat: each step's increment stays within a few hundred of its
+    /// total, where the two-float sum keeps it whole, however long the run (measured on
+    /// lavapipe: a per-entry accumulator that grew past 2^-10 with increments of 2.5e-7 kept
+    /// only about 2e-4 of each, so the books of a slab with heat flowing through drifted).
+    fn fold_books(&mut self) -> Result<()> {
+        if self.boundary.entries == 0 {
+            return Ok(());
+        }
+        let sums = [self.accumulated(0)?, self.accumulated(1)?];
+        for (b, f) in self.folded.iter_mut().enumerate() {
+            *f = [sums[0][b], sums[1][b]];
+        }
+        let mut plan = Plan::new(self.max_per_dim);
+        plan.clear(&self.boundary.acc);
+        self.submit(plan)
     }
 
     /// Densities in scene order (summed or rest, as the schedule set them).
@@ -709,17 +769,27 @@ impl Backend for GpuBackend<'_> {
     }
 
     fn boundary_energy(&mut self) -> Result<Vec<f64>> {
-        let acc: Vec<[f32; 2]> = read(self.ctx, &self.boundary.acc, self.boundary.entries)?;
-        Ok(self
-            .ranges
-            .iter()
-            .map(|&(first, count)| {
-                acc[first as usize..(first + count) as usize]
-                    .iter()
-                    .map(|&v| join(v))
-                    .sum()
+        self.accumulated(0)
+    }
+
+    fn boundary_gross(&mut self) -> Result<Vec<f64>> {
+        self.accumulated(1)
+    }
+
+    fn boundary_rates(&mut self, t: f64) -> Result<Vec<f64>> {
+        let exchange = self.heat_power()?;
+        (0..self.kinds.len())
+            .map(|b| match &self.kinds[b] {
+                BoundaryKind::Temperature { temperature }
+                | BoundaryKind::LoadCurve { temperature } => Ok(self.held_heat_capacity[b]
+                    * temperature.slope(t)
+                    - self.sets[b]
+                        .iter()
+                        .map(|&i| exchange[i as usize])
+                        .sum::<f64>()),
+                _ => Ok(self.boundary_power(b, t)?.iter().sum()),
             })
-            .collect())
+            .collect()
     }
 
     fn mean_neighbours(&self) -> f64 {

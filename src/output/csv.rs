@@ -1,4 +1,4 @@
-//! `final.csv` (one row per particle) and `probes.csv` (one row per output time).
+//! `final.csv` (one row per particle), `probes.csv` and `energy.csv` (one row per output time).
 
 use std::path::Path;
 
@@ -23,6 +23,23 @@ pub fn write_particles(path: &Path, state: &State, temperature: &[f64]) -> Resul
 
 /// Header `time,<probe name>,...`.
 pub fn write_probes(path: &Path, names: &[String], rows: &[(f64, Vec<f64>)]) -> Result<()> {
+    write_table(path, names, rows)
+}
+
+/// `energy.csv`: header `time,thermal_energy,<cond>_heat_in,<cond>_heat_rate,...`, `<cond>`
+/// each condition's `energy_column` (`bc0_temperature`); one row at t = 0 and one per output
+/// time.
+pub fn write_energy(path: &Path, conditions: &[String], rows: &[(f64, Vec<f64>)]) -> Result<()> {
+    let mut names = vec!["thermal_energy".to_string()];
+    for c in conditions {
+        names.push(format!("{c}_heat_in"));
+        names.push(format!("{c}_heat_rate"));
+    }
+    write_table(path, &names, rows)
+}
+
+/// Header `time,<names>`, one row per entry.
+fn write_table(path: &Path, names: &[String], rows: &[(f64, Vec<f64>)]) -> Result<()> {
     write_atomic(path, |w| {
         write!(w, "time")?;
         for n in names {

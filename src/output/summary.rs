@@ -11,7 +11,25 @@ use crate::error::Result;
 pub struct BoundaryEnergy {
     pub name: String,
     pub kind: String,
+    /// The prefix of its `energy.csv` columns, `bc<index>_<kind>`.
+    pub column: String,
+    /// Net heat it put in.
     pub energy_in: f64,
+    /// Heat it moved in either direction (per particle and step, magnitudes summed).
+    pub energy_gross: f64,
+    /// The power it puts in at `time` (a held set: the heat it conducts into the body plus
+    /// `sum m c dT/dt` of its curve).
+    pub heat_rate: f64,
+}
+
+/// The energy books at one output time (a row of `energy.csv`).
+#[derive(Clone, Debug, Serialize)]
+pub struct EnergyRow {
+    pub time: f64,
+    pub thermal_energy: f64,
+    /// Per condition, scene order.
+    pub heat_in: Vec<f64>,
+    pub heat_rate: Vec<f64>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -50,9 +68,14 @@ pub struct Summary {
     pub energy_final: f64,
     /// Net heat that entered through boundary conditions and sources.
     pub energy_boundary_in: f64,
-    /// `|E_final - E_initial - E_in|` over the largest of those magnitudes.
+    /// Gross heat the conditions moved, summed over them.
+    pub energy_gross: f64,
+    /// `|E_final - E_initial - E_in|` over `energy_gross` (over the larger of `|E_initial|`
+    /// and `|E_final|` when no condition moved heat).
     pub energy_error_relative: f64,
     pub boundaries: Vec<BoundaryEnergy>,
+    /// The energy books at t = 0 and every output time (what `energy.csv` holds).
+    pub energy_history: Vec<EnergyRow>,
     pub warnings: Vec<String>,
     pub error: Option<String>,
     pub calor_version: String,

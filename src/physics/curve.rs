@@ -29,6 +29,23 @@ impl Curve {
         }
     }
 
+    /// `dT/dt` just after `t` (the slope of the segment a forward step from `t` uses); 0 on
+    /// a constant and beyond the ends.
+    pub fn slope(&self, t: f64) -> f64 {
+        match self {
+            Curve::Constant(_) => 0.0,
+            Curve::Linear(p) => {
+                let k = p.partition_point(|&(tk, _)| tk <= t);
+                if k == 0 || k == p.len() {
+                    return 0.0;
+                }
+                let (t0, v0) = p[k - 1];
+                let (t1, v1) = p[k];
+                (v1 - v0) / (t1 - t0)
+            }
+        }
+    }
+
     /// Smallest and largest value the curve takes.
     pub fn range(&self) -> (f64, f64) {
         match self {
