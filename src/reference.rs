@@ -22,6 +22,11 @@ pub enum AnalyticKind {
     /// Case 4: a Gaussian initial pulse (an `[[initial]]` of kind gaussian) in a block large
     /// enough to act as unbounded.
     Gaussian,
+    /// Blocks in series along `axis` (each block's upper face on the next one's lower face,
+    /// one cross-section), the first block's lower face layer and the last block's upper face
+    /// layer held at constant temperatures, at steady state: a piecewise-linear profile and
+    /// the heat rate `q A` of conduction through resistances in series.
+    LayeredSteady,
 }
 
 /// A closed form with every parameter resolved.
@@ -57,6 +62,15 @@ pub enum Reference {
         sigma: f64,
         diffusivity: f64,
         background: f64,
+    },
+    LayeredSteady {
+        axis: usize,
+        /// `(x0, x1, k)` per layer, from the hot wall to the cold wall.
+        layers: Vec<(f64, f64, f64)>,
+        t_hot: f64,
+        t_cold: f64,
+        /// Cross-section area normal to `axis`.
+        area: f64,
     },
 }
 
@@ -194,8 +208,27 @@ impl Reference {
                     background: b0.temperature,
                 }
             }
+            AnalyticKind::LayeredSteady => layered(scene, axis).map_err(|m| bad(&m))?,
         };
         Ok(Some(r))
+    }
+
+    /// The closed form's steady heat rate into the body through the first condition (the
+    /// held lower face of the first block), where the closed form has one.
+    pub fn heat_rate(&self) -> Option<f64> {
+        match self {
+            Reference::LayeredSteady {
+                layers,
+                t_hot,
+                t_cold,
+                area,
+                ..
+            } => {
+                let resistance: f64 = layers.iter().map(|&(a, b, k)| (b - a) / k).sum();
+                Some((t_hot - t_cold) / resistance * area)
+            }
+            _ => None,
+        }
     }
 
     /// The closed form at point `p` and time `t`.
@@ -237,6 +270,26 @@ impl Reference {
                 let r = crate::setup::dist2(p, center).sqrt();
                 analytic::gaussian_pulse(r, t, amplitude, sigma, diffusivity, background)
             }
+            Reference::LayeredSteady {
+                axis,
+                ref layers,
+                t_hot,
+                t_cold,
+                ..
+            } => {
+                // Fourier's law in series: the same flux q through every layer.
+                let resistance: f64 = layers.iter().map(|&(a, b, k)| (b - a) / k).sum();
+                let q = (t_hot - t_cold) / resistance;
+                let x = p[axis];
+                let mut t_at = t_hot;
+                for &(a, b, k) in layers {
+                    if x <= b {
+                        return t_at - q * (x.max(a) - a) / k;
+                    }
+                    t_at -= q * (b - a) / k;
+                }
+                t_cold
+            }
         }
     }
 
@@ -261,4 +314,64 @@ impl Reference {
         }
         ((sum / temperature.len().max(1) as f64).sqrt(), max)
     }
+}
+
+/// `LayeredSteady` from the scene: blocks in series along `axis`, walls at the centres of the
+/// held layers (as for case 1: the held particles are the wall).
+fn layered(scene: &ValidScene, axis: usize) -> std::result::Result<Reference, String> {
+    let blocks = &scene.blocks;
+    let last = blocks.len() - 1;
+    let upper = [Face::Xmax, Face::Ymax, Face::Zmax][axis];
+    let held = |block: usize, face: Face| {
+        scene
+            .boundaries
+            .iter()
+            .find_map(|b| match (&b.kind, &b.select) {
+                (
+                    BoundaryKind::Temperature {
+                        temperature: Curve::Constant(v),
+                    },
+                    Selector::Face { block: bb, face: f },
+                ) if *bb == block && *f == face => Some(*v),
+                _ => None,
+            })
+    };
+    let t_hot = held(0, lower_face(axis))
+        .ok_or("layered_steady needs a constant temperature condition on block 0's lower face")?;
+    let t_cold = held(last, upper).ok_or(
+        "layered_steady needs a constant temperature condition on the last block's upper face",
+    )?;
+    let mut layers = Vec::new();
+    for (i, b) in blocks.iter().enumerate() {
+        let (lo, hi) = b.bounds();
+        if i > 0 && (lo[axis] - blocks[i - 1].bounds().1[axis]).abs() > 1e-9 * b.dx {
+            return Err(format!(
+                "layered_steady needs block {i}'s lower face on block {}'s upper face",
+                i - 1
+            ));
+        }
+        let x0 = if i == 0 {
+            lo[axis] + 0.5 * b.dx
+        } else {
+            lo[axis]
+        };
+        let x1 = if i == last {
+            hi[axis] - 0.5 * b.dx
+        } else {
+            hi[axis]
+        };
+        layers.push((x0, x1, scene.materials[b.material].conductivity));
+    }
+    let (lo, hi) = blocks[0].bounds();
+    let area = (0..3)
+        .filter(|&a| a != axis)
+        .map(|a| hi[a] - lo[a])
+        .product();
+    Ok(Reference::LayeredSteady {
+        axis,
+        layers,
+        t_hot,
+        t_cold,
+        area,
+    })
 }

@@ -296,3 +296,40 @@ fn touching_blocks_on_the_gpu_match_one_block() {
     println!("gpu against cpu, six blocks: {d:e}");
     assert!(d < 1e-5, "{d:e}");
 }
+
+#[test]
+fn corrected_beats_standard_on_the_layered_slab() {
+    // Three layers in series (k = 1, 10, 0.1), ends held, steady by t = 1, dx 0.02. The
+    // issue measured, before the image planes were the body's free surfaces: corrected
+    // L-inf 4.0e-2 against the standard's 2.0e-2. Now (printed): standard 2.02e-2 with a heat
+    // rate 20% low (its free side faces conduct less), corrected 1.82e-2 and 1.3% low. What
+    // error remains sits next to the held walls (not mirrored; docs/accuracy.md), for both.
+    let measure = |laplacian: &str| {
+        let run = run_cpu(
+            "layered-slab",
+            &[&format!("heat.laplacian=\"{laplacian}\"")],
+        );
+        let r = calor::reference::Reference::of(&run.scene, &run.setup)
+            .unwrap()
+            .unwrap();
+        let (_, linf) = reference_errors(&run);
+        let exact = r.heat_rate().unwrap();
+        let b = &run.result.summary.boundaries;
+        // Steady: what enters at the hot end leaves at the cold one (to 1.3e-4 at t = 1; the
+        // profile moves by 3e-6 more to t = 2).
+        assert!((b[0].heat_rate + b[1].heat_rate).abs() < 1e-3 * exact);
+        let rate_error = b[0].heat_rate / exact - 1.0;
+        println!(
+            "{laplacian}: L-inf {linf:.3e}, heat rate {:.5e} against {exact:.5e} ({:+.2}%)",
+            b[0].heat_rate,
+            100.0 * rate_error
+        );
+        (linf, rate_error)
+    };
+    let (linf_s, rate_s) = measure("standard");
+    let (linf_c, rate_c) = measure("corrected");
+    assert!((rate_s + 0.2).abs() < 0.01, "standard heat rate {rate_s}");
+    assert!(linf_c < linf_s, "corrected {linf_c} standard {linf_s}");
+    assert!(rate_c.abs() < 0.02, "corrected heat rate {rate_c}");
+    assert!(rate_c.abs() < 0.1 * rate_s.abs());
+}

@@ -334,3 +334,81 @@ power = [[0.0, 0.0], [0.01, 0.0], [0.0100001, 5.0], [1.0, 5.0]]
         "source energy {src}"
     );
 }
+
+/// `energy.csv` as (header, rows).
+fn energy_csv(run: &CpuRun) -> (String, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(run.dir.path().join("energy.csv")).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().to_string();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn energy_csv_holds_the_books_and_heat_rates_at_every_output_time() {
+    // A constant flux q = 1 into a face of area 0.01: heat rate q A, heat in q A t, and the
+    // thermal energy gains exactly what came in.
+    let run = run_cpu("bar-flux", &["blocks.0.dx=0.02"]);
+    let (header, rows) = energy_csv(&run);
+    assert_eq!(
+        header,
+        "time,thermal_energy,bc0_flux_heat_in,bc0_flux_heat_rate"
+    );
+    assert_eq!(rows.len(), run.scene.output_times.len() + 1);
+    let e0 = rows[0][1];
+    for r in &rows {
+        let q_a = 1.0 * 0.01;
+        assert!((r[3] - q_a).abs() <= 1e-15, "rate {}", r[3]);
+        assert!((r[2] - q_a * r[0]).abs() <= 1e-12 * q_a, "heat in {}", r[2]);
+        assert!((r[1] - e0 - r[2]).abs() <= 1e-14, "balance at t = {}", r[0]);
+    }
+    let s = &run.result.summary;
+    assert_eq!(s.boundaries[0].column, "bc0_flux");
+    assert_eq!(s.boundaries[0].heat_rate, rows.last().unwrap()[3]);
+    assert_eq!(s.energy_history.len(), rows.len());
+    // Gross equals net for a flux that only ever enters.
+    assert!((s.energy_gross - s.energy_boundary_in).abs() <= 1e-15);
+}
+
+#[test]
+fn held_heat_rate_is_the_slope_of_its_heat_in() {
+    // The seed bar at dx 0.02 with its held end ramped by a load curve from 1 to 2 over
+    // the run, and a convection face: each condition's rate at an output time must match the
+    // slope of its heat in there (central difference of closely spaced outputs).
+    let run = run_cpu(
+        "bar-dirichlet",
+        &[
+            "blocks.0.dx=0.02",
+            "output.times=[0.05, 0.0501, 0.0502]",
+            "boundary=[{ kind = \"load_curve\", select = { block = \"bar\", face = \"xmin\" }, temperature = [[0.0, 1.0], [0.1, 2.0]] }, { kind = \"convection\", select = { block = \"bar\", face = \"xmax\" }, h = 5.0, t_inf = 3.0 }]",
+            "probes=[]",
+            "output.images=[]",
+        ],
+    );
+    let (header, rows) = energy_csv(&run);
+    assert_eq!(
+        header,
+        "time,thermal_energy,bc0_load_curve_heat_in,bc0_load_curve_heat_rate,bc1_convection_heat_in,bc1_convection_heat_rate"
+    );
+    let at = |t: f64| rows.iter().position(|r| (r[0] - t).abs() < 1e-12).unwrap();
+    let (a, b, c) = (at(0.05), at(0.0501), at(0.0502));
+    for col in [2, 4] {
+        let slope = (rows[c][col] - rows[a][col]) / (rows[c][0] - rows[a][0]);
+        let rate = rows[b][col + 1];
+        println!("column {col}: rate {rate:.6e}, slope of heat in {slope:.6e}");
+        assert!(
+            (rate - slope).abs() <= 2e-3 * slope.abs(),
+            "{rate} vs {slope}"
+        );
+    }
+    // The held set's own heat capacity, m c dT/dt = 25 x 8e-6 x 10 = 2e-3, is part of the
+    // rate (the slope match above fails by 4% without it).
+    let s = &run.result.summary;
+    assert!(
+        s.energy_error_relative < 1e-13,
+        "{}",
+        s.energy_error_relative
+    );
+}

@@ -14,9 +14,11 @@
 //! The state is uploaded once, sorted by cell and reordered on the device; a whole advance
 //! (up to 256 steps) is one submission, with per-step parameters in a uniform buffer bound at
 //! dynamic offsets. The host reads back only at output times, plus one small reduction per
-//! advance for the guard. Temperatures and energy accumulators are two-float (hi + lo) so
+//! advance for the guard and the per-entry energy books, which it folds into f64 sums and
+//! zeroes (`fold_books`). Temperatures and energy accumulators are two-float (hi + lo) so
 //! that increments far below an f32 ulp are kept: the energy balance then holds to about
-//! 1e-7 of the energy moved, instead of drifting with every rounding of T += dT.
+//! 1e-8 of the heat moved (1.9e-8 after 1e5 steps of flow through a held slab,
+//! `tests/conformance.rs`), instead of drifting with every rounding of T += dT.
 
 pub mod boundary;
 pub mod buffers;

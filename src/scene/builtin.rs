@@ -28,6 +28,11 @@ pub const ALL: &[Builtin] = &[
         text: include_str!("../../scenes/gaussian.toml"),
     },
     Builtin {
+        name: "layered-slab",
+        summary: "Three layers in series (k = 1, 10, 0.1), ends held: steady profile and heat rate",
+        text: include_str!("../../scenes/layered-slab.toml"),
+    },
+    Builtin {
         name: "noise",
         summary: "Random temperature noise in an isolated cube: energy, maximum principle (case 5)",
         text: include_str!("../../scenes/noise.toml"),

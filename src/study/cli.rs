@@ -4,7 +4,8 @@
 use std::path::Path;
 
 use super::{
-    convergence, markdown, plot, preset, seed_comparison, write_csv, Grid, Row, StudyBackend, Vary,
+    convergence, markdown, plot, preset_for, seed_comparison, write_csv, Grid, Row, StudyBackend,
+    Vary,
 };
 use crate::driver::RunOptions;
 use crate::error::{Error, Result};
@@ -36,7 +37,7 @@ pub fn run(scene: &str, vary: &[String], backends: &[String], out: &Path) -> Res
         None
     };
     let mut grids = if vary.is_empty() {
-        preset()
+        preset_for(&src.stem)
     } else {
         vec![Grid {
             varies: vary.iter().map(|v| Vary::parse(v)).collect::<Result<_>>()?,

@@ -122,6 +122,25 @@ pub fn preset() -> Vec<Grid> {
     ]
 }
 
+/// The preset for a scene: the layered slab compares both Laplacians on its profile and its
+/// heat rate; every other scene gets the seed bar's preset.
+pub fn preset_for(stem: &str) -> Vec<Grid> {
+    if stem != "layered-slab" {
+        return preset();
+    }
+    let v = |k: &str, vals: &[&str]| Vary {
+        key: k.into(),
+        values: vals.iter().map(|s| s.to_string()).collect(),
+    };
+    vec![Grid {
+        varies: vec![
+            v("dx", &["0.04", "0.02", "0.01"]),
+            v("laplacian", &["standard", "corrected"]),
+        ],
+        backends: vec![StudyBackend::Cpu, StudyBackend::Gpu],
+    }]
+}
+
 /// One run of a study.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Row {
@@ -136,6 +155,9 @@ pub struct Row {
     pub l2: f64,
     pub linf: f64,
     pub energy_error: f64,
+    /// `heat_rate / closed form - 1` of the first condition at the end, where the closed
+    /// form gives a heat rate (`layered_steady`).
+    pub heat_rate_error: Option<f64>,
 }
 
 impl Row {
@@ -238,6 +260,10 @@ pub fn run(
             l2,
             linf,
             energy_error: s.energy_error_relative,
+            heat_rate_error: reference
+                .heat_rate()
+                .zip(s.boundaries.first())
+                .map(|(exact, b)| b.heat_rate / exact - 1.0),
         });
     }
     progress(jobs.len(), jobs.len(), "done");
@@ -265,7 +291,7 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
         }
         writeln!(
             w,
-            "backend,particles,steps,dt,wall_seconds,seconds_per_step,l2,linf,energy_error"
+            "backend,particles,steps,dt,wall_seconds,seconds_per_step,l2,linf,energy_error,heat_rate_error"
         )?;
         for r in rows {
             for k in &keys {
@@ -273,7 +299,7 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
             }
             writeln!(
                 w,
-                "{},{},{},{:e},{:.6},{:e},{:e},{:e},{:e}",
+                "{},{},{},{:e},{:.6},{:e},{:e},{:e},{:e},{}",
                 r.backend,
                 r.particles,
                 r.steps,
@@ -282,7 +308,9 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
                 r.seconds_per_step,
                 r.l2,
                 r.linf,
-                r.energy_error
+                r.energy_error,
+                r.heat_rate_error
+                    .map_or(String::new(), |e| format!("{e:e}"))
             )?;
         }
         Ok(())
@@ -297,11 +325,13 @@ pub fn markdown(rows: &[Row]) -> String {
     for k in &keys {
         let _ = write!(s, " {k} |");
     }
+    let rate = rows.iter().any(|r| r.heat_rate_error.is_some());
     let _ = writeln!(
         s,
-        " backend | particles | steps | dt | wall s | s/step | L2 | L-inf | energy error |"
+        " backend | particles | steps | dt | wall s | s/step | L2 | L-inf | energy error |{}",
+        if rate { " heat-rate error |" } else { "" }
     );
-    let _ = writeln!(s, "|{}", "---|".repeat(keys.len() + 9));
+    let _ = writeln!(s, "|{}", "---|".repeat(keys.len() + 9 + rate as usize));
     for r in rows {
         let _ = write!(s, "|");
         for k in &keys {
@@ -320,6 +350,15 @@ pub fn markdown(rows: &[Row]) -> String {
             r.linf,
             r.energy_error
         );
+        if rate {
+            s.pop();
+            let _ = writeln!(
+                s,
+                " {} |",
+                r.heat_rate_error
+                    .map_or("-".into(), |e| format!("{:+.2}%", 100.0 * e))
+            );
+        }
     }
     s
 }
