@@ -108,7 +108,8 @@ enum Command {
     /// List the built-in scenes.
     Scenes,
     /// What accuracy costs: run every combination of --vary values and write study.csv,
-    /// study.md and study.png (error against wall time). No --vary: the preset on the seed bar.
+    /// study.md and study.png (error against wall time). No --vary: the preset (on the seed
+    /// bar; on layered-slab, dx x both Laplacians with the heat-rate error).
     Study {
         /// A scene with an [analytic] closed form (a file or a built-in name).
         #[arg(default_value = "bar-dirichlet")]

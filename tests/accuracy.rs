@@ -333,3 +333,40 @@ fn corrected_beats_standard_on_the_layered_slab() {
     assert!(rate_c.abs() < 0.02, "corrected heat rate {rate_c}");
     assert!(rate_c.abs() < 0.1 * rate_s.abs());
 }
+
+#[test]
+fn study_tabulates_the_heat_rate_error_of_the_layered_slab() {
+    let src = calor::scene::SceneSource::resolve("layered-slab").unwrap();
+    let grids = vec![calor::study::Grid {
+        varies: vec![
+            calor::study::Vary::parse("dx=0.025").unwrap(),
+            calor::study::Vary::parse("laplacian=standard,corrected").unwrap(),
+        ],
+        backends: vec![calor::study::StudyBackend::Cpu],
+    }];
+    let mut runner =
+        |scene: &calor::scene::ValidScene,
+         _: calor::study::StudyBackend,
+         opts: &calor::driver::RunOptions| calor::run_cpu(scene, opts);
+    let rows = calor::study::run(&src, &grids, &mut runner, |_, _, _| {}).unwrap();
+    assert_eq!(rows.len(), 2);
+    let err = |r: &calor::study::Row| r.heat_rate_error.expect("layered_steady gives a rate");
+    println!(
+        "dx 0.025: heat-rate error standard {:+.3e}, corrected {:+.3e}",
+        err(&rows[0]),
+        err(&rows[1])
+    );
+    // Measured: standard -24.6%, corrected -1.6%.
+    assert!(err(&rows[0]) < -0.2, "standard {}", err(&rows[0]));
+    assert!(err(&rows[1]).abs() < 0.1 * err(&rows[0]).abs());
+    assert!(calor::study::markdown(&rows).contains("heat-rate error"));
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("study.csv");
+    calor::study::write_csv(&path, &rows).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text
+        .lines()
+        .next()
+        .unwrap()
+        .ends_with(",energy_error,heat_rate_error"));
+}

@@ -630,19 +630,20 @@ impl<'a> GpuBackend<'a> {
     }
 
     /// Per condition, the heat booked so far: the f64 books folded on the host plus the sum
-    /// of its entries' two-float accumulators; `which` 0 the net heat put in, 1 the gross.
-    fn accumulated(&self, which: usize) -> Result<Vec<f64>> {
+    /// of its entries' two-float accumulators, `[net heat put in, gross]`.
+    fn books(&self) -> Result<Vec<[f64; 2]>> {
         let acc: Vec<[f32; 4]> = read(self.ctx, &self.boundary.acc, self.boundary.entries)?;
         Ok(self
             .ranges
             .iter()
             .zip(&self.folded)
             .map(|(&(first, count), f)| {
-                f[which]
-                    + acc[first as usize..(first + count) as usize]
-                        .iter()
-                        .map(|v| join([v[2 * which], v[2 * which + 1]]))
-                        .sum::<f64>()
+                let mut sum = *f;
+                for v in &acc[first as usize..(first + count) as usize] {
+                    sum[0] += join([v[0], v[1]]);
+                    sum[1] += join([v[2], v[3]]);
+                }
+                sum
             })
             .collect())
     }
@@ -657,10 +658,7 @@ impl<'a> GpuBackend<'a> {
         if self.boundary.entries == 0 {
             return Ok(());
         }
-        let sums = [self.accumulated(0)?, self.accumulated(1)?];
-        for (b, f) in self.folded.iter_mut().enumerate() {
-            *f = [sums[0][b], sums[1][b]];
-        }
+        self.folded = self.books()?;
         let mut plan = Plan::new(self.max_per_dim);
         plan.clear(&self.boundary.acc);
         self.submit(plan)
@@ -771,11 +769,11 @@ impl Backend for GpuBackend<'_> {
     }
 
     fn boundary_energy(&mut self) -> Result<Vec<f64>> {
-        self.accumulated(0)
+        Ok(self.books()?.iter().map(|b| b[0]).collect())
     }
 
     fn boundary_gross(&mut self) -> Result<Vec<f64>> {
-        self.accumulated(1)
+        Ok(self.books()?.iter().map(|b| b[1]).collect())
     }
 
     fn boundary_rates(&mut self, t: f64) -> Result<Vec<f64>> {

@@ -132,9 +132,11 @@ pub fn preset_for(stem: &str) -> Vec<Grid> {
         key: k.into(),
         values: vals.iter().map(|s| s.to_string()).collect(),
     };
+    // Spacings that divide the 0.1 layers (lattices of touching blocks must not overlap), in
+    // halving pairs for the convergence order.
     vec![Grid {
         varies: vec![
-            v("dx", &["0.04", "0.02", "0.01"]),
+            v("dx", &["0.025", "0.02", "0.0125", "0.01"]),
             v("laplacian", &["standard", "corrected"]),
         ],
         backends: vec![StudyBackend::Cpu, StudyBackend::Gpu],
