@@ -299,9 +299,9 @@ fn touching_blocks_on_the_gpu_match_one_block() {
 
 #[test]
 fn corrected_beats_standard_on_the_layered_slab() {
-    // Three layers in series (k = 1, 10, 0.1), ends held, steady by t = 1, dx 0.02. The
-    // issue measured, before the image planes were the body's free surfaces: corrected
-    // L-inf 4.0e-2 against the standard's 2.0e-2. Now (printed): standard 2.02e-2 with a heat
+    // Three layers in series (k = 1, 10, 0.1), ends held, steady by t = 1, dx 0.02. Before
+    // the image planes were the body's free surfaces (d216307): corrected L-inf 4.00e-2
+    // against the standard's 2.02e-2. Now (printed): standard 2.02e-2 with a heat
     // rate 20% low (its free side faces conduct less), corrected 1.82e-2 and 1.3% low. What
     // error remains sits next to the held walls (not mirrored; docs/accuracy.md), for both.
     let measure = |laplacian: &str| {
