@@ -14,9 +14,11 @@
 //! The state is uploaded once, sorted by cell and reordered on the device; a whole advance
 //! (up to 256 steps) is one submission, with per-step parameters in a uniform buffer bound at
 //! dynamic offsets. The host reads back only at output times, plus one small reduction per
-//! advance for the guard. Temperatures and energy accumulators are two-float (hi + lo) so
+//! advance for the guard and the per-entry energy books, which it folds into f64 sums and
+//! zeroes (`fold_books`). Temperatures and energy accumulators are two-float (hi + lo) so
 //! that increments far below an f32 ulp are kept: the energy balance then holds to about
-//! 1e-7 of the energy moved, instead of drifting with every rounding of T += dT.
+//! 1e-8 of the heat moved (1.9e-8 after 1e5 steps of flow through a held slab,
+//! `tests/conformance.rs`), instead of drifting with every rounding of T += dT.
 
 pub mod boundary;
 pub mod buffers;
@@ -129,6 +131,12 @@ pub struct GpuBackend<'a> {
     /// Scene index of each cell-order particle.
     orig: Vec<u32>,
     position: Vec<[f64; 3]>,
+    /// Each condition's particles (scene order), and for held sets `sum m c` (the heat rate
+    /// of a prescribed curve's slope).
+    sets: Vec<Vec<u32>>,
+    held_heat_capacity: Vec<f64>,
+    /// Per condition, `[net, gross]` heat booked, folded from the device (`fold_books`).
+    folded: Vec<[f64; 2]>,
     max_per_dim: u32,
     profiler: Option<Profiler>,
     bytes: u64,
@@ -348,7 +356,7 @@ impl<'a> GpuBackend<'a> {
         let integrate = integrate::Integrate::new(ctx, &p, &steps)?;
         let reduce = reduce::Reduce::new(ctx, &mut alloc, &p)?;
         let temp_backup = alloc.zeroed("temperature backup", nb * 8, true)?;
-        let acc_backup = alloc.zeroed("boundary energy backup", entries.len() as u64 * 8, true)?;
+        let acc_backup = alloc.zeroed("boundary energy backup", entries.len() as u64 * 16, true)?;
         ctx.check_error()?;
         Ok(GpuBackend {
             ctx,
@@ -367,6 +375,22 @@ impl<'a> GpuBackend<'a> {
             every_step: schedule.every_step().map(|p| p.kind).collect(),
             orig,
             position: state.position.clone(),
+            sets: setup.sets.iter().map(|s| s.indices.clone()).collect(),
+            folded: vec![[0.0; 2]; scene.boundaries.len()],
+            held_heat_capacity: setup
+                .sets
+                .iter()
+                .map(|s| {
+                    s.indices
+                        .iter()
+                        .map(|&i| {
+                            let i = i as usize;
+                            state.mass[i]
+                                * setup.materials[state.material[i] as usize].specific_heat
+                        })
+                        .sum()
+                })
+                .collect(),
             max_per_dim,
             profiler,
             bytes: alloc.bytes,
@@ -494,7 +518,7 @@ impl<'a> GpuBackend<'a> {
             plan.copy(
                 &self.boundary.acc,
                 &self.acc_backup,
-                self.boundary.entries as u64 * 8,
+                self.boundary.entries as u64 * 16,
             );
         }
     }
@@ -506,7 +530,7 @@ impl<'a> GpuBackend<'a> {
             plan.copy(
                 &self.acc_backup,
                 &self.boundary.acc,
-                self.boundary.entries as u64 * 8,
+                self.boundary.entries as u64 * 16,
             );
         }
         self.submit(plan)
@@ -562,6 +586,7 @@ impl<'a> GpuBackend<'a> {
         self.reduce.record(&mut plan, Reduction::Bounds);
         self.submit(plan)?;
         if self.guard_ok(guard)? {
+            self.fold_books()?;
             return Ok(None);
         }
         self.restore()?;
@@ -614,6 +639,41 @@ impl<'a> GpuBackend<'a> {
             out[o as usize] = sorted[s];
         }
         out
+    }
+
+    /// Per condition, the heat booked so far: the f64 books folded on the host plus the sum
+    /// of its entries' two-float accumulators, `[net heat put in, gross]`.
+    fn books(&self) -> Result<Vec<[f64; 2]>> {
+        let acc: Vec<[f32; 4]> = read(self.ctx, &self.boundary.acc, self.boundary.entries)?;
+        Ok(self
+            .ranges
+            .iter()
+            .zip(&self.folded)
+            .map(|(&(first, count), f)| {
+                let mut sum = *f;
+                for v in &acc[first as usize..(first + count) as usize] {
+                    sum[0] += join([v[0], v[1]]);
+                    sum[1] += join([v[2], v[3]]);
+                }
+                sum
+            })
+            .collect())
+    }
+
+    /// Moves the device's per-entry books into the host's f64 books and zeroes them, after
+    /// every good advance of up to `CHUNK_STEPS` steps. A device accumulator then never holds
+    /// more than one chunk's heat: each step's increment stays within a few hundred of its
+    /// total, where the two-float sum keeps it whole, however long the run (measured on
+    /// lavapipe: a per-entry accumulator that grew past 2^-10 with increments of 2.5e-7 kept
+    /// only about 2e-4 of each, so the books of a slab with heat flowing through drifted).
+    fn fold_books(&mut self) -> Result<()> {
+        if self.boundary.entries == 0 {
+            return Ok(());
+        }
+        self.folded = self.books()?;
+        let mut plan = Plan::new(self.max_per_dim);
+        plan.clear(&self.boundary.acc);
+        self.submit(plan)
     }
 
     /// Densities in scene order (summed or rest, as the schedule set them).
@@ -721,17 +781,27 @@ impl Backend for GpuBackend<'_> {
     }
 
     fn boundary_energy(&mut self) -> Result<Vec<f64>> {
-        let acc: Vec<[f32; 2]> = read(self.ctx, &self.boundary.acc, self.boundary.entries)?;
-        Ok(self
-            .ranges
-            .iter()
-            .map(|&(first, count)| {
-                acc[first as usize..(first + count) as usize]
-                    .iter()
-                    .map(|&v| join(v))
-                    .sum()
+        Ok(self.books()?.iter().map(|b| b[0]).collect())
+    }
+
+    fn boundary_gross(&mut self) -> Result<Vec<f64>> {
+        Ok(self.books()?.iter().map(|b| b[1]).collect())
+    }
+
+    fn boundary_rates(&mut self, t: f64) -> Result<Vec<f64>> {
+        let exchange = self.heat_power()?;
+        (0..self.kinds.len())
+            .map(|b| match &self.kinds[b] {
+                BoundaryKind::Temperature { temperature }
+                | BoundaryKind::LoadCurve { temperature } => Ok(self.held_heat_capacity[b]
+                    * temperature.slope(t)
+                    - self.sets[b]
+                        .iter()
+                        .map(|&i| exchange[i as usize])
+                        .sum::<f64>()),
+                _ => Ok(self.boundary_power(b, t)?.iter().sum()),
             })
-            .collect())
+            .collect()
     }
 
     fn mean_neighbours(&self) -> f64 {
