@@ -10,7 +10,8 @@ struct Camera {
     right: vec4<f32>,
     up: vec4<f32>,
     // x: depth (0..1) per world unit towards the viewer; y: radius scale of the field
-    // pass (render_field.wgsl); z, w: padding.
+    // pass (render_field.wgsl); z: 1 to fill the gaps between spheres (axis and slice
+    // views, render_particles.wgsl); w: padding.
     params: vec4<f32>,
 }
 

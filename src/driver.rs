@@ -14,23 +14,18 @@ use crate::setup::Setup;
 #[derive(Clone, Debug)]
 pub struct RunOptions {
     pub out_dir: PathBuf,
-    /// Draw a progress bar (only shown when stderr is a terminal).
+    /// Show progress on stderr: a bar on a terminal, else a line every few seconds
+    /// (`progress.rs`).
     pub progress: bool,
+    /// How `--backend auto` chose the backend, and why (kept in `summary.json`).
+    pub backend_choice: Option<String>,
 }
 
 /// Largest number of steps handed to the backend at once (progress and watchdog granularity;
 /// the GPU records this many steps per submission at most).
 pub const CHUNK_STEPS: u64 = 256;
 
-/// Steps and step size to go from `t0` to `t1` with steps no longer than `dt`.
-pub fn segment_steps(t0: f64, t1: f64, dt: f64) -> (u64, f64) {
-    let span = t1 - t0;
-    if span <= 0.0 {
-        return (0, dt);
-    }
-    let n = ((span / dt) * (1.0 - 1e-12)).ceil().max(1.0) as u64;
-    (n, span / n as f64)
-}
+pub use crate::steps::segment_steps;
 
 /// Temperature bounds a stable run cannot leave (the discrete maximum principle): forward
 /// Euler below the stable dt makes each new temperature a convex combination of old ones plus
@@ -144,6 +139,7 @@ pub fn run(
         }
     }
 
+    crate::render::check_slices(scene, &setup.state)?;
     output::create_dir(&opts.out_dir)?;
     let frames_dir = opts.out_dir.join("frames");
     if scene.vtu {
@@ -176,29 +172,9 @@ pub fn run(
     let mut images = crate::render::RunImages::new(scene, &setup.state, &temps, &opts.out_dir)?;
     images.frame(0.0, &temps)?;
 
-    let total_steps: u64 = {
-        let mut t = 0.0;
-        scene
-            .output_times
-            .iter()
-            .map(|&t1| std::mem::replace(&mut t, t1))
-            .zip(&scene.output_times)
-            .map(|(t0, &t1)| segment_steps(t0, t1, dt).0)
-            .sum()
-    };
-    let bar = if opts.progress {
-        indicatif::ProgressBar::new(total_steps)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} {msg} [{bar:40}] {pos}/{len} steps, {eta} left",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    bar.set_message(scene.name.clone());
+    let (total_steps, dt_min, dt_max) = crate::steps::plan(&scene.output_times, dt);
+    let progress =
+        crate::progress::Progress::new(opts.progress, &scene.name, total_steps, scene.end_time);
 
     let mut steps = 0u64;
     let mut t_done = 0.0;
@@ -226,7 +202,7 @@ pub fn run(
             }
             k += chunk;
             steps += chunk;
-            bar.inc(chunk);
+            progress.set(steps, t_seg + k as f64 * h);
         }
         t_done = t_out;
         temps = backend.temperatures()?;
@@ -235,8 +211,8 @@ pub fn run(
         images.frame(t_out, &temps)?;
         csv::write_probes(&opts.out_dir.join("probes.csv"), &probe_names, &probe_rows)?;
     }
-    bar.finish_and_clear();
-    warnings.extend(images.into_warnings());
+    progress.finish();
+    warnings.extend(images.finish()?);
 
     csv::write_probes(&opts.out_dir.join("probes.csv"), &probe_names, &probe_rows)?;
     csv::write_particles(&opts.out_dir.join("final.csv"), &setup.state, &temps)?;
@@ -264,6 +240,7 @@ pub fn run(
         },
         backend: backend.name().into(),
         device: backend.device(),
+        backend_choice: opts.backend_choice.clone(),
         adapter: backend.adapter(),
         gpu_bytes: backend.gpu_bytes(),
         gpu_bytes_per_particle: backend
@@ -272,6 +249,9 @@ pub fn run(
         particles: setup.state.len(),
         steps,
         dt,
+        dt_mean: if steps > 0 { t_done / steps as f64 } else { dt },
+        dt_min,
+        dt_max,
         dt_stable,
         c_th: c_th_used,
         end_time: scene.end_time,

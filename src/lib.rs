@@ -12,11 +12,14 @@ pub mod error;
 pub mod gpu;
 pub mod output;
 pub mod physics;
+pub mod progress;
 pub mod reference;
 pub mod render;
+pub mod runtime_dir;
 pub mod scene;
 pub mod schedule;
 pub mod setup;
+pub mod steps;
 pub mod study;
 
 pub use error::{Error, Result};

@@ -1,7 +1,6 @@
 //! The `calor` command line: parses arguments, calls the library, maps errors to exit codes
 //! (2 bad input, 3 instability, 1 other).
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -28,7 +27,9 @@ enum BackendArg {
     Cpu,
     /// wgpu compute shaders, f32 on the device.
     Gpu,
-    /// The GPU when an adapter exists, else the CPU (with a notice on stderr).
+    /// A hardware GPU adapter when there is one; with only a software adapter (e.g. Mesa's
+    /// lavapipe, which runs the shaders on the CPU) or none, the CPU path. The choice and why
+    /// are printed on stderr and kept in summary.json (`backend_choice`).
     Auto,
 }
 
@@ -93,22 +94,31 @@ enum Command {
     /// Run a scene on both backends from the same state and compare pass by pass; exit 0
     /// when every difference is within its tolerance, 1 otherwise.
     Check {
+        /// A scene file, or a built-in scene name (see `calor scenes`).
         #[arg(default_value = "bar-dirichlet")]
         scene: String,
         /// Steps to advance before comparing temperatures.
         #[arg(long, default_value_t = 100)]
         steps: u64,
+        /// Override a scene key by its dotted path, e.g. `--set blocks.0.dx=0.02`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// GPU adapter by (part of) its name [default: WGPU_ADAPTER_NAME, else the default].
         #[arg(long)]
         adapter: Option<String>,
     },
     /// List the GPU adapters with their backend, device type and limits.
     Info,
-    /// List the built-in scenes.
-    Scenes,
+    /// List the built-in scenes, or print one (`--show NAME`) to start a scene file from.
+    Scenes {
+        /// Print this built-in scene's TOML (e.g. `calor scenes --show bar-flux > my.toml`).
+        #[arg(long, value_name = "NAME")]
+        show: Option<String>,
+    },
     /// What accuracy costs: run every combination of --vary values and write study.csv,
-    /// study.md and study.png (error against wall time). No --vary: the preset on the seed bar.
+    /// study.md and study.png (error against wall time). No --vary: the preset on the seed bar,
+    /// 120 runs up to 10000 particles, about 40 minutes when the GPU rows run on Mesa's
+    /// lavapipe (a few minutes with --backend cpu); an estimate is printed before starting.
     Study {
         /// A scene with an [analytic] closed form (a file or a built-in name).
         #[arg(default_value = "bar-dirichlet")]
@@ -126,6 +136,8 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // Before any wgpu instance exists: Mesa warns once per probe without a runtime dir.
+    let _runtime_dir = calor::runtime_dir::ensure();
     let cli = Cli::parse();
     match run(cli) {
         Ok(true) => ExitCode::SUCCESS,
@@ -176,7 +188,24 @@ fn run(cli: Cli) -> calor::Result<bool> {
             calor::study::cli::run(&scene, &vary, &backend, &out)?;
             Ok(true)
         }
-        Command::Scenes => {
+        Command::Scenes { show: Some(name) } => match builtin::get(&name) {
+            Some(b) => {
+                print!("{}", b.text);
+                Ok(true)
+            }
+            None => Err(calor::Error::Input {
+                file: "--show".into(),
+                message: format!(
+                    "no built-in scene named {name:?} (built-in scenes: {})",
+                    builtin::ALL
+                        .iter()
+                        .map(|b| b.name)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            }),
+        },
+        Command::Scenes { show: None } => {
             let width = builtin::ALL.iter().map(|b| b.name.len()).max().unwrap_or(0);
             for b in builtin::ALL {
                 println!("{:<width$}  {}", b.name, b.summary);
@@ -251,31 +280,27 @@ fn run(cli: Cli) -> calor::Result<bool> {
                     scene.end_time,
                     scene.output_times.len()
                 );
-                match scene.fixed_dt {
-                    Some(dt) => println!("time step: fixed dt = {dt:e} (time.dt)"),
-                    None => println!(
-                        "time step: dt = C_th min(rho c h^2 / k) with C_th = {} (PHYSICS.md eq 12)",
-                        scene.c_th
-                    ),
-                }
+                let setup = calor::setup::build(&scene)?;
+                print!("{}", calor::steps::StepPlan::of(&scene, &setup).explain());
                 print!("{}", Schedule::build(&scene).explain());
                 return Ok(true);
             }
             let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
-            let opts = RunOptions {
-                out_dir: out_dir.clone(),
-                progress: std::io::stderr().is_terminal(),
-            };
+            let mut backend_choice = None;
             let ctx = match backend {
                 BackendArg::Cpu => None,
                 BackendArg::Gpu => Some(calor::gpu::GpuContext::new(adapter.as_deref())?),
-                BackendArg::Auto => match calor::gpu::GpuContext::new(adapter.as_deref()) {
-                    Ok(c) => Some(c),
-                    Err(e) => {
-                        eprintln!("notice: no usable GPU ({e}); running on the CPU");
-                        None
-                    }
-                },
+                BackendArg::Auto => {
+                    let (ctx, why) = calor::gpu::context::auto_choice(adapter.as_deref());
+                    eprintln!("backend auto: {why}");
+                    backend_choice = Some(why);
+                    ctx
+                }
+            };
+            let opts = RunOptions {
+                out_dir: out_dir.clone(),
+                progress: true,
+                backend_choice,
             };
             let s = match &ctx {
                 None => {
@@ -301,11 +326,11 @@ fn run(cli: Cli) -> calor::Result<bool> {
                 eprintln!("warning: {w}");
             }
             println!(
-                "{}: {} particles, {} steps of dt {:.3e} to t = {} on {} in {:.2} s ({:.2e} particle-steps/s); energy error {:.1e} -> {}",
+                "{}: {} particles, {} steps of {} to t = {} on {} in {:.2} s ({:.2e} particle-steps/s); energy error {:.1e} -> {}",
                 s.scene,
                 s.particles,
                 s.steps,
-                s.dt,
+                calor::steps::describe_dt(s.dt_min, s.dt_max, s.dt_mean),
                 s.time,
                 s.backend,
                 s.wall_seconds,

@@ -178,6 +178,7 @@ fn corrected_laplacian_on_the_gpu_matches_the_cpu() {
     let opts = calor::driver::RunOptions {
         out_dir: dir.path().to_path_buf(),
         progress: false,
+        backend_choice: None,
     };
     let (result, _) = calor::run_gpu(&scene, &opts, ctx, &Default::default()).unwrap();
     assert_eq!(result.summary.backend, "gpu");

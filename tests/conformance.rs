@@ -299,6 +299,7 @@ fn every_builtin_scene_cpu_vs_gpu() {
         let opts = |sub: &str| RunOptions {
             out_dir: dir.path().join(sub),
             progress: false,
+            backend_choice: None,
         };
         let mut cpu = CpuBackend::new(&scene, s.clone(), &schedule);
         let sc = calor::driver::run(&scene, &s, &mut cpu, &opts("cpu"))
@@ -443,6 +444,7 @@ fn flux_bar_gains_q_a_t() {
         &RunOptions {
             out_dir: dir.path().to_path_buf(),
             progress: false,
+            backend_choice: None,
         },
     )
     .unwrap()
@@ -561,6 +563,7 @@ fn guard_trips_at_the_cpus_step_and_keeps_the_last_good_state() {
     let opts = |sub: &str| RunOptions {
         out_dir: dir.path().join(sub),
         progress: false,
+        backend_choice: None,
     };
     let step_of = |e: calor::Error| match e {
         calor::Error::Unstable { step, .. } => step,

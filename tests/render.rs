@@ -255,10 +255,16 @@ fn linear_field_in_z_view_matches_colormap_at_particles_any_size() {
                 close(got, want, 4),
                 "{size:?}: T = {t} at ({x}, {y}): {got:?} vs {want:?}"
             );
-            // Between four particles (a lattice corner) is background: discs of radius dx/2.
-            let [cx, cy] = img.camera.project([p[0] + 0.05, p[1] + 0.05, p[2]]);
+            // Between four particles (a lattice corner) the gap is filled with a neighbour's
+            // colour at the fill shade, not left as background (no white grid).
+            let [cx, cy] = img.camera.project([p[0] + 0.04, p[1] + 0.04, p[2]]);
             if p[0] < 0.7 && p[1] < 0.3 {
-                assert_eq!(rgb(&img.pixels, cx as u32, cy as u32), [255, 255, 255]);
+                let fill = want.map(|c| (c as f32 * 0.75).round() as u8);
+                let got = rgb(&img.pixels, cx as u32, cy as u32);
+                assert!(
+                    close(got, fill, 4),
+                    "gap at ({cx}, {cy}): {got:?} vs {fill:?}"
+                );
             }
         }
         let bar = img.layout.bar;
@@ -295,8 +301,10 @@ fn isotherm_lines_lie_where_the_field_crosses_the_level() {
     // rows (y = 0.15) and across the gaps between them (y = 0.1) alike.
     for y in [0.15, 0.1, 0.25, 0.2] {
         let [x, y] = img.camera.project([0.4, y, 0.05]);
+        // Black, or white over dark colours (the gaps are filled at a darker shade).
         let line = (-2i32..=2)
-            .filter(|d| rgb(&img.pixels, (x as i32 + d) as u32, y as u32) == [0, 0, 0])
+            .map(|d| rgb(&img.pixels, (x as i32 + d) as u32, y as u32))
+            .filter(|&c| c == [0, 0, 0] || c == [255, 255, 255])
             .count();
         assert!(line >= 1, "no isotherm pixel near x = 0.4 at row {y}");
     }
@@ -330,14 +338,22 @@ fn slice_keeps_only_particles_within_half_a_spacing() {
     let l = linear("slice = { axis = \"x\", at = 0.36 }");
     let img = draw(ctx, &l, &l.scene.images[0].options);
     assert_eq!(img.drawn, 4, "the x = 0.35 column only");
+    // A plane that selects nothing is bad input, as an empty selector is (exit code 2).
     let l = linear("slice = { axis = \"x\", at = 5.0 }");
-    let img = draw(ctx, &l, &l.scene.images[0].options);
-    assert_eq!(img.drawn, 0);
-    let plot = img.layout.plot;
-    assert_eq!(
-        rgb(&img.pixels, plot.x + plot.w / 2, plot.y + plot.h / 2),
-        [255, 255, 255]
-    );
+    let renderer = Renderer::new(ctx).unwrap();
+    let p = Particles {
+        position: &l.state.position,
+        temperature: &l.state.temperature,
+        spacing: &l.state.spacing,
+    };
+    let opts = &l.scene.images[0].options;
+    match render::render(ctx, &renderer, p, None, opts, (0.0, 1.0)) {
+        Err(e @ calor::Error::Input { .. }) => {
+            assert_eq!(e.exit_code(), 2);
+            assert!(e.to_string().contains("selects no particle"), "{e}");
+        }
+        other => panic!("expected an input error, got {:?}", other.map(|i| i.drawn)),
+    }
 }
 
 fn calor() -> Command {
@@ -460,9 +476,10 @@ fn run_writes_images_and_render_redraws_final_csv() {
 
 #[test]
 fn tick_and_time_labels_read_well() {
-    assert_eq!(overlay::format_tick(0.25, 1.0), "0.25");
-    assert_eq!(overlay::format_tick(-0.0001, 1.0), "0.00");
-    assert_eq!(overlay::format_tick(0.2425, 0.97), "0.242");
+    assert_eq!(overlay::format_tick(0.25, 0.05), "0.25");
+    assert_eq!(overlay::format_tick(-0.0001, 0.01), "0.00");
+    assert_eq!(overlay::format_tick(0.25, 0.25), "0.25");
+    assert_eq!(overlay::format_tick(19.5, 0.5), "19.5");
     assert_eq!(overlay::format_tick(300.0, 100.0), "300");
     assert_eq!(overlay::format_tick(1.0e6, 1.0e6), "1.00e6");
     assert_eq!(overlay::format_time(0.1), "0.1");

@@ -280,6 +280,7 @@ fn overflow_to_infinity_is_caught_as_an_instability() {
     let opts = calor::driver::RunOptions {
         out_dir: dir.path().to_path_buf(),
         progress: false,
+        backend_choice: None,
     };
     let e = calor::run_cpu(&scene, &opts).unwrap_err();
     assert_eq!(e.exit_code(), 3);
@@ -294,6 +295,7 @@ fn gpu_run(scene: &calor::scene::ValidScene) -> calor::Result<calor::driver::Run
     let opts = calor::driver::RunOptions {
         out_dir: dir.path().to_path_buf(),
         progress: false,
+        backend_choice: None,
     };
     calor::run_gpu(scene, &opts, ctx, &Default::default()).map(|(r, _)| r)
 }

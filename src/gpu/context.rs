@@ -77,6 +77,74 @@ pub fn list_adapters() -> Vec<AdapterReport> {
 pub const NO_ADAPTER_HELP: &str = "no GPU adapter found; install a Vulkan driver (on Debian/Ubuntu: \
      `apt-get install mesa-vulkan-drivers` for Mesa's lavapipe, which runs on the CPU), or use --backend cpu";
 
+/// Preference of a device type for `--backend auto`: hardware first; `None` for a software
+/// adapter (Mesa's lavapipe/llvmpipe, WARP, SwiftShader: `DeviceType::Cpu`).
+fn hardware_rank(t: wgpu::DeviceType) -> Option<u8> {
+    match t {
+        wgpu::DeviceType::DiscreteGpu => Some(0),
+        wgpu::DeviceType::IntegratedGpu => Some(1),
+        wgpu::DeviceType::VirtualGpu => Some(2),
+        wgpu::DeviceType::Other => Some(3),
+        wgpu::DeviceType::Cpu => None,
+    }
+}
+
+/// `--backend auto`: the best hardware adapter, or the CPU path (`None`) when there is only
+/// a software one (it runs the shaders on the same CPU cores, in f32, slower than the f64
+/// reference path) or none; with the reason in words. An adapter named by `--adapter` or
+/// `WGPU_ADAPTER_NAME` is used whatever its type: the user asked for it.
+pub fn auto_choice(adapter_name: Option<&str>) -> (Option<GpuContext>, String) {
+    let named = adapter_name
+        .map(str::to_string)
+        .or_else(|| std::env::var("WGPU_ADAPTER_NAME").ok());
+    if let Some(name) = named {
+        return match GpuContext::new(Some(&name)) {
+            Ok(c) => {
+                let why = format!(
+                    "gpu on {} ({}), the adapter asked for by name",
+                    c.report.name, c.report.device_type
+                );
+                (Some(c), why)
+            }
+            Err(e) => (
+                None,
+                format!("cpu: the adapter asked for cannot be used ({e})"),
+            ),
+        };
+    }
+    let inst = instance();
+    let all = pollster::block_on(inst.enumerate_adapters(wgpu::Backends::all()));
+    let software: Vec<String> = all
+        .iter()
+        .filter(|a| hardware_rank(a.get_info().device_type).is_none())
+        .map(|a| a.get_info().name)
+        .collect();
+    let best = all
+        .into_iter()
+        .filter_map(|a| hardware_rank(a.get_info().device_type).map(|r| (r, a)))
+        .min_by_key(|(r, _)| *r);
+    match best {
+        Some((_, adapter)) => match GpuContext::open(inst, adapter) {
+            Ok(c) => {
+                let why = format!(
+                    "gpu on {} ({}): a hardware adapter",
+                    c.report.name, c.report.device_type
+                );
+                (Some(c), why)
+            }
+            Err(e) => (None, format!("cpu: the hardware adapter failed to open ({e})")),
+        },
+        None if !software.is_empty() => (
+            None,
+            format!(
+                "cpu: the only adapter is a software one ({}: it runs the shaders on the CPU, slower than the CPU path; `--backend gpu` uses it anyway)",
+                software.join(", ")
+            ),
+        ),
+        None => (None, "cpu: no GPU adapter found".into()),
+    }
+}
+
 impl GpuContext {
     /// Open an adapter by name (`None`: `WGPU_ADAPTER_NAME`, else the default one).
     pub fn new(adapter_name: Option<&str>) -> Result<GpuContext> {
@@ -110,6 +178,11 @@ impl GpuContext {
             }))
             .map_err(|e| Error::Gpu(format!("{NO_ADAPTER_HELP} ({e})")))?,
         };
+        GpuContext::open(instance, adapter)
+    }
+
+    /// A device and queue on a chosen adapter, with the adapter's own limits.
+    fn open(instance: wgpu::Instance, adapter: wgpu::Adapter) -> Result<GpuContext> {
         let report = AdapterReport::of(&adapter);
         let timestamps = report.timestamps;
         let mut features = wgpu::Features::empty();

@@ -23,6 +23,8 @@ pub struct Summary {
     pub status: String,
     pub backend: String,
     pub device: String,
+    /// `--backend auto`: which backend it chose and why (`null` otherwise).
+    pub backend_choice: Option<String>,
     /// The GPU adapter (`null` on the CPU backend).
     pub adapter: Option<String>,
     /// Bytes of device buffers the GPU backend allocated, in all and per particle.
@@ -30,7 +32,13 @@ pub struct Summary {
     pub gpu_bytes_per_particle: Option<f64>,
     pub particles: usize,
     pub steps: u64,
+    /// The step size asked for: `time.dt`, or the stability rule's `dt_stable`.
     pub dt: f64,
+    /// Steps are uniform within each interval between output times, so they are at most
+    /// `dt`: their mean (`time / steps`), smallest and largest.
+    pub dt_mean: f64,
+    pub dt_min: f64,
+    pub dt_max: f64,
     pub dt_stable: f64,
     pub c_th: f64,
     pub end_time: f64,

@@ -2,12 +2,12 @@
 //! with optional slice and isotherms, a colour bar, the field's name and unit, and the
 //! simulated time; rendered offscreen with wgpu and written as PNG (`docs/images.md`).
 //!
-//! Colour range: a fixed `range`, or automatic. During a run the automatic range is taken
-//! once, from the initial temperatures together with every prescribed or ambient boundary
-//! temperature, so all frames of a run share it; when that range is empty (a uniform start
-//! heated by a flux or source) the first image's own range is used for the rest of the run.
-//! `calor render` takes the frame's own range. Temperatures outside the range get the end
-//! colours.
+//! Colour range: a fixed `range`, or automatic. During a run the automatic range spans the
+//! lowest and highest temperature of every output time of the run (t = 0 included), the same
+//! for every image: images with an automatic range are drawn when the run ends, from the
+//! temperatures kept at their times (in a temporary file, not in memory). `calor render`
+//! takes the frame's own range. Temperatures outside the range get the end colours; isotherm
+//! levels are drawn where the field crosses them whatever the colour range.
 
 pub mod camera;
 pub mod cli;
@@ -26,7 +26,7 @@ pub use pipeline::Renderer;
 
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
-use crate::scene::{BoundaryKind, ValidScene};
+use crate::scene::ValidScene;
 use crate::setup::State;
 
 /// Only particles within half a spacing of the plane `x[axis] = at` are drawn.
@@ -204,17 +204,33 @@ pub fn render(
     };
     let selected: Vec<usize> = (0..n)
         .filter(|&i| match opts.slice {
-            Some(s) => {
-                (particles.position[i][s.axis] - s.at).abs() <= 0.5 * spacing(i) * (1.0 + 1e-9)
-            }
+            Some(s) => in_slice(&particles.position[i], spacing(i), s),
             None => true,
         })
         .collect();
+    if selected.is_empty() {
+        if let Some(sl) = opts.slice {
+            let (lo, hi) = particles
+                .position
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                    (a.min(p[sl.axis]), b.max(p[sl.axis]))
+                });
+            return Err(Error::Input {
+                file: "--slice".into(),
+                message: format!(
+                    "the plane {}={} selects no particle (particle centres span {} = {lo} to {hi}; a particle is drawn within half a spacing of the plane)",
+                    ["x", "y", "z"][sl.axis],
+                    sl.at,
+                    ["x", "y", "z"][sl.axis]
+                ),
+            });
+        }
+    }
     let max_radius = selected
         .iter()
         .map(|&i| 0.5 * spacing(i))
         .fold(0.0, f64::max);
-    // With an empty slice the camera still frames the whole body.
     let framed: Vec<[f64; 3]> = if selected.is_empty() {
         particles.position.to_vec()
     } else {
@@ -227,10 +243,12 @@ pub fn render(
         file: "image view".into(),
         message: "the camera's eye lies on its target, or `up` is along the line of sight".into(),
     })?;
+    // Not clamped: the colour lookup clamps, and the isotherm test must see the true field
+    // (clamping made every level beyond the range land on the same line).
     let norm = |t: f64| -> f32 {
         let u = (t - range.0) / (range.1 - range.0);
         if u.is_finite() {
-            u.clamp(-1.0, 2.0) as f32
+            u as f32
         } else {
             0.0
         }
@@ -261,7 +279,12 @@ pub fn render(
             params: [
                 cam.depth_per_unit() as f32,
                 pipeline::FIELD_RADIUS_SCALE,
-                0.0,
+                // Looking along a lattice axis the gaps go straight through the body.
+                if opts.slice.is_some() || matches!(opts.view, View::X | View::Y | View::Z) {
+                    1.0
+                } else {
+                    0.0
+                },
                 0.0,
             ],
         },
@@ -330,49 +353,146 @@ pub fn skipped_warning(e: &Error) -> String {
     )
 }
 
-/// The automatic run range: initial temperatures plus prescribed and ambient boundary
-/// temperatures; `None` when that is a single value.
-pub fn run_range(scene: &ValidScene, initial: &[f64]) -> Option<(f64, f64)> {
-    let (mut lo, mut hi) = initial
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
-            (a.min(t), b.max(t))
-        });
-    for b in &scene.boundaries {
-        let r = match &b.kind {
-            BoundaryKind::Temperature { temperature } | BoundaryKind::LoadCurve { temperature } => {
-                temperature.range()
-            }
-            BoundaryKind::Convection { t_inf, .. } | BoundaryKind::Radiation { t_inf, .. } => {
-                t_inf.range()
-            }
-            BoundaryKind::Flux { .. } | BoundaryKind::Source { .. } => continue,
-        };
-        lo = lo.min(r.0);
-        hi = hi.max(r.1);
-    }
-    (lo.is_finite() && hi.is_finite() && hi - lo > 1e-12 * lo.abs().max(hi.abs()))
-        .then_some((lo, hi))
+/// Whether particle `i` lies within half a spacing of a slice plane.
+fn in_slice(position: &[f64; 3], spacing: f64, s: Slice) -> bool {
+    (position[s.axis] - s.at).abs() <= 0.5 * spacing * (1.0 + 1e-9)
 }
 
-/// The images a run writes: called by the driver at t = 0 and at every output time.
-/// Without a usable adapter the images are skipped with a warning and the run goes on.
+/// Every `[[output.images]]` slice must select a particle, as every selector must: checked
+/// before a run writes anything (exit code 2).
+pub fn check_slices(scene: &ValidScene, state: &State) -> Result<()> {
+    for (k, req) in scene.images.iter().enumerate() {
+        let Some(sl) = req.options.slice else {
+            continue;
+        };
+        let n = state.len();
+        if !(0..n).any(|i| in_slice(&state.position[i], state.spacing[i], sl)) {
+            let axis = ["x", "y", "z"][sl.axis];
+            let (lo, hi) = state
+                .position
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                    (a.min(p[sl.axis]), b.max(p[sl.axis]))
+                });
+            return Err(Error::scene(
+                &scene.file,
+                format!("output.images.{k}.slice.at"),
+                format!(
+                    "the plane {axis} = {} selects no particle: particle centres span {axis} = {lo} to {hi}, and a slice draws those within half a spacing of it",
+                    sl.at
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Lowest and highest finite value seen, over any number of fields.
+#[derive(Clone, Copy, Debug)]
+pub struct Extremes {
+    pub lo: f64,
+    pub hi: f64,
+}
+
+impl Default for Extremes {
+    fn default() -> Self {
+        Extremes {
+            lo: f64::INFINITY,
+            hi: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl Extremes {
+    pub fn add(&mut self, values: &[f64]) {
+        for &v in values.iter().filter(|v| v.is_finite()) {
+            self.lo = self.lo.min(v);
+            self.hi = self.hi.max(v);
+        }
+    }
+    /// The colour range: these extremes, widened when empty; 0..1 when nothing was seen.
+    pub fn range(&self) -> (f64, f64) {
+        if self.lo.is_finite() {
+            widen(self.lo, self.hi)
+        } else {
+            (0.0, 1.0)
+        }
+    }
+}
+
+/// Temperature fields kept for the images drawn at the end of the run, in an anonymous
+/// temporary file (a long run with `times = "all"` would not fit in memory).
+struct Spool {
+    file: std::fs::File,
+    frames: Vec<(f64, Vec<usize>)>,
+    n: usize,
+}
+
+impl Spool {
+    fn new(n: usize) -> Result<Spool> {
+        let file = tempfile::tempfile().map_err(|source| Error::Io {
+            path: std::env::temp_dir(),
+            source,
+        })?;
+        Ok(Spool {
+            file,
+            frames: Vec::new(),
+            n,
+        })
+    }
+
+    fn io(e: std::io::Error) -> Error {
+        Error::Io {
+            path: std::env::temp_dir(),
+            source: e,
+        }
+    }
+
+    fn push(&mut self, t: f64, requests: Vec<usize>, temperature: &[f64]) -> Result<()> {
+        use std::io::{Seek, SeekFrom, Write};
+        let bytes: Vec<u8> = temperature.iter().flat_map(|v| v.to_le_bytes()).collect();
+        self.file.seek(SeekFrom::End(0)).map_err(Self::io)?;
+        self.file.write_all(&bytes).map_err(Self::io)?;
+        self.frames.push((t, requests));
+        Ok(())
+    }
+
+    fn read(&mut self, k: usize) -> Result<Vec<f64>> {
+        use std::io::{Read, Seek, SeekFrom};
+        let mut bytes = vec![0u8; 8 * self.n];
+        self.file
+            .seek(SeekFrom::Start((k * 8 * self.n) as u64))
+            .map_err(Self::io)?;
+        self.file.read_exact(&mut bytes).map_err(Self::io)?;
+        Ok(bytes
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
+            .collect())
+    }
+}
+
+/// The images a run writes: the driver hands it the temperatures at t = 0 and at every
+/// output time, then calls `finish`. Without a usable adapter the images are skipped with a
+/// warning and the run goes on.
 pub struct RunImages<'a> {
     state: &'a State,
     requests: &'a [ImageRequest],
     gpu: Option<(GpuContext, Renderer)>,
-    ranges: Vec<Option<(f64, f64)>>,
     written: Vec<usize>,
     dir: PathBuf,
     end_time: f64,
     warnings: Vec<String>,
+    /// Extremes over every output time so far: the automatic range.
+    extremes: Extremes,
+    /// Frames of the images with an automatic range, drawn by `finish`.
+    spool: Option<Spool>,
 }
 
 impl<'a> RunImages<'a> {
     pub fn new(
         scene: &'a ValidScene,
         state: &'a State,
-        initial: &[f64],
+        _initial: &[f64],
         out_dir: &Path,
     ) -> Result<RunImages<'a>> {
         let requests = &scene.images[..];
@@ -390,16 +510,16 @@ impl<'a> RunImages<'a> {
                 }
             }
         };
-        let auto = run_range(scene, initial);
         Ok(RunImages {
             state,
             requests,
             gpu,
-            ranges: requests.iter().map(|r| r.options.range.or(auto)).collect(),
             written: vec![0; requests.len()],
             dir,
             end_time: scene.end_time,
             warnings,
+            extremes: Extremes::default(),
+            spool: None,
         })
     }
 
@@ -412,41 +532,73 @@ impl<'a> RunImages<'a> {
         }
     }
 
-    /// Draw the images due at time `t`.
-    pub fn frame(&mut self, t: f64, temperature: &[f64]) -> Result<()> {
-        for k in 0..self.requests.len() {
-            let req = &self.requests[k];
-            if !self.due(&req.times, t) {
-                continue;
+    fn draw(&mut self, k: usize, t: f64, temperature: &[f64], range: (f64, f64)) -> Result<()> {
+        let Some((ctx, renderer)) = &self.gpu else {
+            return Ok(());
+        };
+        let req = &self.requests[k];
+        let particles = Particles {
+            position: &self.state.position,
+            temperature,
+            spacing: &self.state.spacing,
+        };
+        match render(ctx, renderer, particles, Some(t), &req.options, range) {
+            Ok(img) => {
+                let path = self
+                    .dir
+                    .join(format!("{}_{:05}.png", req.name, self.written[k]));
+                write_png(&path, &img.pixels)?;
+                self.written[k] += 1;
             }
-            let Some((ctx, renderer)) = &self.gpu else {
-                return Ok(());
-            };
-            let range = *self.ranges[k].get_or_insert_with(|| auto_range(temperature));
-            let particles = Particles {
-                position: &self.state.position,
-                temperature,
-                spacing: &self.state.spacing,
-            };
-            match render(ctx, renderer, particles, Some(t), &req.options, range) {
-                Ok(img) => {
-                    let path = self
-                        .dir
-                        .join(format!("{}_{:05}.png", req.name, self.written[k]));
-                    write_png(&path, &img.pixels)?;
-                    self.written[k] += 1;
-                }
-                Err(e) => {
-                    self.warnings.push(skipped_warning(&e));
-                    self.gpu = None;
-                }
+            Err(e) => {
+                self.warnings.push(skipped_warning(&e));
+                self.gpu = None;
             }
         }
         Ok(())
     }
 
-    /// Warnings for `summary.json` (images skipped, and why).
-    pub fn into_warnings(self) -> Vec<String> {
-        self.warnings
+    /// The temperatures at an output time (or t = 0): images with a fixed range are drawn
+    /// now, those with an automatic one are kept for `finish`.
+    pub fn frame(&mut self, t: f64, temperature: &[f64]) -> Result<()> {
+        self.extremes.add(temperature);
+        if self.gpu.is_none() {
+            return Ok(());
+        }
+        let mut later = Vec::new();
+        for k in 0..self.requests.len() {
+            if !self.due(&self.requests[k].times, t) {
+                continue;
+            }
+            match self.requests[k].options.range {
+                Some(range) => self.draw(k, t, temperature, range)?,
+                None => later.push(k),
+            }
+        }
+        if !later.is_empty() {
+            if self.spool.is_none() {
+                self.spool = Some(Spool::new(temperature.len())?);
+            }
+            if let Some(sp) = &mut self.spool {
+                sp.push(t, later, temperature)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Draw the kept frames with the run's automatic range; the warnings for
+    /// `summary.json` (images skipped, and why).
+    pub fn finish(mut self) -> Result<Vec<String>> {
+        let range = self.extremes.range();
+        if let Some(mut sp) = self.spool.take() {
+            for f in 0..sp.frames.len() {
+                let temperature = sp.read(f)?;
+                let (t, ks) = sp.frames[f].clone();
+                for k in ks {
+                    self.draw(k, t, &temperature, range)?;
+                }
+            }
+        }
+        Ok(self.warnings)
     }
 }

@@ -111,15 +111,60 @@ pub fn draw_text(img: &mut RgbaImage, text: &str, x: i64, y: i64, scale: u32, c:
     }
 }
 
-/// A number with enough decimals to tell quarter steps of a range of width `span` apart.
-pub fn format_tick(v: f64, span: f64) -> String {
-    let mag = v.abs().max(span.abs());
+/// Round tick values inside `[lo, hi]`: multiples of 1, 2, 2.5 or 5 times a power of ten,
+/// the step chosen so there are about `target` intervals (at least two ticks whenever the
+/// range is not empty). Returns the ticks and the step.
+pub fn nice_ticks(lo: f64, hi: f64, target: usize) -> (Vec<f64>, f64) {
+    let span = hi - lo;
+    if !(span > 0.0 && span.is_finite()) {
+        return (vec![lo], 0.0);
+    }
+    let raw = span / target.max(1) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let mut steps: Vec<f64> = [1.0, 2.0, 2.5, 5.0, 10.0].iter().map(|m| m * mag).collect();
+    // About as many intervals as asked (at most a third more), never fewer than two ticks.
+    steps.retain(|&st| st >= raw * 0.75);
+    for st in steps
+        .iter()
+        .copied()
+        .chain([mag * 0.5, mag * 0.2, mag * 0.1])
+    {
+        let first = (lo / st - 1e-9).ceil();
+        let last = (hi / st + 1e-9).floor();
+        if last - first >= 1.0 {
+            let ticks = (first as i64..=last as i64)
+                .map(|k| {
+                    let v = k as f64 * st;
+                    // No "-0".
+                    if v == 0.0 {
+                        0.0
+                    } else {
+                        v
+                    }
+                })
+                .collect();
+            return (ticks, st);
+        }
+    }
+    (vec![lo, hi], span)
+}
+
+/// A tick value with just the decimals its step needs (`2.5e-3` steps get one more).
+pub fn format_tick(v: f64, step: f64) -> String {
+    let mag = v.abs().max(step.abs());
     if mag != 0.0 && !(1e-3..1e5).contains(&mag) {
         return format!("{v:.2e}");
     }
-    let decimals = (2.0 - span.abs().max(1e-300).log10().floor()).clamp(0.0, 6.0) as usize;
+    if step <= 0.0 || !step.is_finite() {
+        return format!("{v:.3}");
+    }
+    let mut decimals = (-step.log10().floor()).max(0.0) as usize;
+    // 0.25, 2.5e-2...: the step itself needs one more digit.
+    let scaled = step / 10f64.powi(-(decimals as i32));
+    if (scaled - scaled.round()).abs() > 1e-6 {
+        decimals += 1;
+    }
     let s = format!("{v:.decimals$}");
-    // "-0.00" reads as a sign error.
     if s.trim_start_matches('-')
         .chars()
         .all(|c| c == '0' || c == '.')
@@ -230,14 +275,13 @@ pub fn draw(img: &mut RgbaImage, layout: &Layout, colormap: Colormap, labels: &L
         put(img, x0, y, INK);
         put(img, x1, y, INK);
     }
-    const TICKS: usize = 5;
-    for k in 0..TICKS {
-        let v = lo + (hi - lo) * k as f64 / (TICKS - 1) as f64;
+    let (ticks, step) = nice_ticks(lo, hi, 4);
+    for v in ticks {
         let y = row_of(v);
         for x in x1 + 1..x1 + 1 + 3 * s as i64 {
             put(img, x, y, INK);
         }
-        let text = format_tick(v, hi - lo);
+        let text = format_tick(v, step);
         draw_text(
             img,
             &text,

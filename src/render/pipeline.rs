@@ -34,7 +34,8 @@ pub struct CameraUniform {
     pub view_proj: [[f32; 4]; 4],
     pub right: [f32; 4],
     pub up: [f32; 4],
-    /// x: depth per world unit; y: field splat radius scale; z, w: padding.
+    /// x: depth per world unit; y: field splat radius scale; z: 1 to fill the gaps between
+    /// spheres (axis and slice views); w: padding.
     pub params: [f32; 4],
 }
 

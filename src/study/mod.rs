@@ -215,6 +215,7 @@ pub fn run(
         let opts = RunOptions {
             out_dir: dir.path().to_path_buf(),
             progress: false,
+            backend_choice: None,
         };
         let result = runner(&scene, *backend, &opts)?;
         let setup = crate::setup::build(&scene)?;

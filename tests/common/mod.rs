@@ -47,6 +47,7 @@ pub fn run_scene_cpu(scene: ValidScene) -> CpuRun {
     let opts = RunOptions {
         out_dir: dir.path().to_path_buf(),
         progress: false,
+        backend_choice: None,
     };
     let result = calor::run_cpu(&scene, &opts).unwrap_or_else(|e| panic!("{}: {e}", scene.name));
     CpuRun {
