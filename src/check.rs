@@ -12,7 +12,7 @@ use crate::error::Result;
 use crate::gpu::{GpuBackend, GpuContext, GpuOptions};
 use crate::physics::heat::HeatParams;
 use crate::scene::{BoundaryKind, ValidScene};
-use crate::schedule::Schedule;
+use crate::schedule::{PassKind, Schedule};
 use crate::setup::{Setup, State};
 
 /// f32 unit round-off.
@@ -20,6 +20,8 @@ pub const EPS32: f64 = f32::EPSILON as f64 * 0.5;
 
 #[derive(Clone, Debug)]
 pub struct Row {
+    /// A pass (its schedule name first, then what is compared) or a field
+    /// (`temperature ...`, `energy ...`).
     pub field: String,
     pub max_abs: f64,
     /// `max_abs` over the field's scale (stated in `scale`).
@@ -163,7 +165,7 @@ pub fn check_setup(
     let terms_sum0 = pair_term_sum(&cpu, &params);
     let p_gpu = gpu.heat_power()?;
     rows.push(row(
-        "heat exchange power (eq 11)".into(),
+        format!("{} power (eq 11)", PassKind::HeatExchange.name()),
         max_abs_diff(&p_cpu, &p_gpu),
         terms,
         power_tolerance(&setup.state),
@@ -218,7 +220,11 @@ pub fn check_setup(
             _ => (max_abs(&pc), 8.0 * EPS32, "max |P|"),
         };
         rows.push(row(
-            format!("boundary {} ({})", bc.name, bc.kind.name()),
+            format!(
+                "{} {}",
+                PassKind::applying(&bc.kind).map_or("boundary", PassKind::name),
+                bc.name
+            ),
             max_abs_diff(&pc, &pg),
             scale,
             tol,
@@ -262,7 +268,7 @@ pub fn check_setup(
     let p_gpu = gpu.heat_power()?;
     gpu.set_temperatures(&t_gpu)?;
     rows.push(row(
-        format!("heat exchange power at step {steps}"),
+        format!("{} power at step {steps}", PassKind::HeatExchange.name()),
         max_abs_diff(&p_cpu, &p_gpu),
         pair_term_scale(&cpu, &params),
         power_tolerance(&setup.state),
@@ -298,7 +304,7 @@ pub fn check_setup(
         "max(energy moved, N dt sum_i S_i)",
     ));
     rows.push(row(
-        "boundary energy in".into(),
+        "energy in through the conditions".into(),
         (in_g - in_c).abs(),
         scale,
         4.0 * power_tolerance(&setup.state),

@@ -38,7 +38,7 @@ impl PassKind {
         }
     }
 
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             PassKind::Neighbours => "neighbours",
             PassKind::Density => "density",
@@ -107,6 +107,48 @@ pub fn choose_precomputed(scene: &ValidScene) -> (bool, String) {
             format!("heat.form = \"auto\": the weights (about {mib:.0} MiB) exceed the {budget:.0} MiB budget, recomputed each step"),
         ),
     }
+}
+
+/// What runs besides the schedule's passes, by the name `--explain`, `--profile` and
+/// `calor check` use, and when.
+pub const AUXILIARY: &[(&str, &str, &str)] = &[
+    (
+        "stable_dt",
+        "once, before the first step",
+        "min over particles of rho c h^2 / k, for the time step (eq 12)",
+    ),
+    (
+        "watchdog",
+        "after every chunk of up to 256 steps",
+        "temperature bounds and NaN check (the maximum principle)",
+    ),
+    (
+        "output",
+        "at output times",
+        "download temperatures, energy sum, probes, frames",
+    ),
+];
+
+/// Every name a pass goes by in `--explain`, `--profile` and `calor check`.
+pub fn all_names() -> Vec<&'static str> {
+    use PassKind::*;
+    let mut v: Vec<&str> = [
+        Neighbours,
+        Density,
+        Conductances,
+        HeatExchange,
+        PrescribedTemperature,
+        Flux,
+        Convection,
+        Radiation,
+        Source,
+        Integrate,
+    ]
+    .iter()
+    .map(|p| p.name())
+    .collect();
+    v.extend(AUXILIARY.iter().map(|a| a.0));
+    v
 }
 
 impl Schedule {
@@ -218,12 +260,10 @@ impl Schedule {
                 let _ = writeln!(s, "  {:<24} {}", p.kind.name(), p.reason);
             }
         }
-        let _ = writeln!(s, "at output times:");
-        let _ = writeln!(
-            s,
-            "  {:<24} download temperatures, energy sum, probes, frames",
-            "output"
-        );
+        let _ = writeln!(s, "besides:");
+        for (name, when, what) in AUXILIARY {
+            let _ = writeln!(s, "  {name:<24} {when}: {what}");
+        }
         s
     }
 }

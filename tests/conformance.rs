@@ -265,9 +265,13 @@ power = [[0.0, 1000.0], [0.002, 0.0]]
         assert_eq!(
             r.rows
                 .iter()
-                .filter(|r| r.field.starts_with("boundary "))
+                .filter(|r| {
+                    let pass = r.field.split(' ').next().unwrap_or("");
+                    pass.ends_with("_boundary") || pass == "volumetric_source"
+                })
                 .count(),
-            5
+            4,
+            "one row per power condition"
         );
     }
 }

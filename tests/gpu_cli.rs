@@ -76,7 +76,7 @@ fn check_passes_on_a_builtin_and_info_lists_adapters() {
     assert!(o.status.success(), "{stdout}");
     for row in [
         "density",
-        "heat exchange power",
+        "heat_exchange power",
         "temperature after 50 steps",
         "energy balance",
     ] {

@@ -6,6 +6,7 @@ use super::buffers::{Alloc, Bind, Pipe, Plan};
 use super::params::{Entry, Step};
 use super::{GpuContext, Particles};
 use crate::error::Result;
+use crate::schedule::PassKind;
 
 pub struct Boundary {
     add_power: Pipe,
@@ -67,19 +68,17 @@ impl Boundary {
         })
     }
 
-    /// One condition for one step; `offset` selects its `Step` record, `count` its entries.
-    pub fn record(&self, plan: &mut Plan, prescribed: bool, offset: u32, count: u32) {
+    /// One condition for one step, as the schedule's `pass` (which names it in `--profile`);
+    /// `offset` selects its `Step` record, `count` its entries.
+    pub fn record(&self, plan: &mut Plan, pass: PassKind, offset: u32, count: u32) {
+        let prescribed = pass == PassKind::PrescribedTemperature;
         let (pipe, bg) = if prescribed {
             (&self.prescribe, &self.bg_prescribe)
         } else {
             (&self.add_power, &self.bg_power)
         };
         plan.dispatch(
-            if prescribed {
-                "boundary_prescribe"
-            } else {
-                "boundary_power"
-            },
+            pass.name(),
             pipe,
             &[(&bg.0, &[]), (&bg.1, &[offset])],
             count as u64,

@@ -11,6 +11,8 @@ use crate::error::Result;
 use crate::physics::Kernel;
 use crate::setup::State;
 
+const NEIGHBOURS: &str = crate::schedule::PassKind::Neighbours.name();
+
 /// Cells are this much wider than the support, so that f32 rounding of positions can never
 /// put two particles within the support more than one cell apart (pairs are then symmetric).
 pub const CELL_MARGIN: f64 = 1e-4;
@@ -203,30 +205,31 @@ impl CellSort {
         })
     }
 
-    /// Keys, the whole sorting network, the cell tables and the reordering.
+    /// Keys, the whole sorting network, the cell tables and the reordering (the schedule's
+    /// `neighbours` pass: `--profile` times it under that name).
     pub fn record(&self, plan: &mut Plan) {
-        plan.dispatch("cell_sort", &self.keys, &[(&self.bg_keys, &[])], self.n_pad);
+        plan.dispatch(NEIGHBOURS, &self.keys, &[(&self.bg_keys, &[])], self.n_pad);
         for s in 0..self.stages {
             let off = [(s as u64 * self.stride) as u32];
             plan.dispatch(
-                "cell_sort",
+                NEIGHBOURS,
                 &self.bitonic,
                 &[(&self.bg_bitonic, &[]), (&self.bg_stage, &off)],
                 self.n_pad / 2,
             );
         }
         plan.dispatch(
-            "cell_sort",
+            NEIGHBOURS,
             &self.ranges,
             &[(&self.bg_ranges, &[])],
             self.cells,
         );
         plan.dispatch(
-            "cell_sort",
+            NEIGHBOURS,
             &self.geometry,
             &[(&self.bg_geometry, &[])],
             self.n,
         );
-        plan.dispatch("cell_sort", &self.state, &[(&self.bg_state, &[])], self.n);
+        plan.dispatch(NEIGHBOURS, &self.state, &[(&self.bg_state, &[])], self.n);
     }
 }

@@ -59,7 +59,17 @@ impl Density {
     }
 
     pub fn record(&self, plan: &mut Plan) {
-        plan.dispatch("density", &self.sum, &[(&self.bg_sum, &[])], self.n);
-        plan.dispatch("density", &self.store, &[(&self.bg_store, &[])], self.n);
+        plan.dispatch(
+            crate::schedule::PassKind::Density.name(),
+            &self.sum,
+            &[(&self.bg_sum, &[])],
+            self.n,
+        );
+        plan.dispatch(
+            crate::schedule::PassKind::Density.name(),
+            &self.store,
+            &[(&self.bg_store, &[])],
+            self.n,
+        );
     }
 }

@@ -8,6 +8,8 @@ use super::scan::Scan;
 use super::{GpuContext, Particles};
 use crate::error::Result;
 
+const HEAT_EXCHANGE: &str = crate::schedule::PassKind::HeatExchange.name();
+
 /// The corrected Laplacian's setup inputs (`shaders/heat.wgsl`, build): each cell-order
 /// particle's block, and two records per block, `(lower planes, mask)` and `(upper planes, 0)`,
 /// planes relative to the grid origin. All masks are zero for the standard Laplacian.
@@ -99,8 +101,9 @@ impl Heat {
         let mut plan = Plan::new(max_per_dim);
         let bg_geo_count = count.bind(ctx, 0, &geo_bufs);
         let bg_count = count.bind(ctx, 1, &[(0, &nb_start, None)]);
+        // Neighbour counts and offsets: the CSR neighbour list.
         plan.dispatch(
-            "heat_setup",
+            crate::schedule::PassKind::Neighbours.name(),
             &count,
             &[(&bg_geo_count, &[]), (&bg_count, &[])],
             n + 1,
@@ -147,7 +150,7 @@ impl Heat {
         let bg_build = build.bind(ctx, 1, &build_bufs);
         let mut plan = Plan::new(max_per_dim);
         plan.dispatch(
-            "heat_setup",
+            crate::schedule::PassKind::Conductances.name(),
             &build,
             &[(&bg_geo_build, &[]), (&bg_build, &[])],
             n,
@@ -185,10 +188,10 @@ impl Heat {
     pub fn record(&self, plan: &mut Plan) {
         match &self.precomputed {
             Some((pre, bg0, bg1)) => {
-                plan.dispatch("heat_exchange", pre, &[(bg0, &[]), (bg1, &[])], self.n)
+                plan.dispatch(HEAT_EXCHANGE, pre, &[(bg0, &[]), (bg1, &[])], self.n)
             }
             None => plan.dispatch(
-                "heat_exchange",
+                HEAT_EXCHANGE,
                 &self.exchange,
                 &[(&self.bg_exchange, &[])],
                 self.n,

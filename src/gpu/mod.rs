@@ -446,7 +446,7 @@ impl<'a> GpuBackend<'a> {
                     for (b, kind_) in self.kinds.iter().enumerate() {
                         if PassKind::applying(kind_) == Some(pass) {
                             let off = self.offset(k, b as u64);
-                            self.boundary.record(plan, false, off, self.ranges[b].1);
+                            self.boundary.record(plan, pass, off, self.ranges[b].1);
                         }
                     }
                 }
@@ -458,7 +458,7 @@ impl<'a> GpuBackend<'a> {
                     for (b, kind_) in self.kinds.iter().enumerate() {
                         if kind_.is_prescribed() {
                             let off = self.offset(k, b as u64);
-                            self.boundary.record(plan, true, off, self.ranges[b].1);
+                            self.boundary.record(plan, pass, off, self.ranges[b].1);
                         }
                     }
                 }
@@ -648,10 +648,10 @@ impl<'a> GpuBackend<'a> {
     pub fn boundary_power(&mut self, b: usize, t: f64) -> Result<Vec<f64>> {
         let mut plan = Plan::new(self.max_per_dim);
         plan.clear(&self.p.power);
-        if !self.kinds[b].is_prescribed() {
+        if let Some(pass) = PassKind::applying(&self.kinds[b]) {
             self.write_steps(t, 0.0, 0, 1);
             self.boundary
-                .record(&mut plan, false, self.offset(0, b as u64), self.ranges[b].1);
+                .record(&mut plan, pass, self.offset(0, b as u64), self.ranges[b].1);
         }
         self.submit(plan)?;
         self.read_power()

@@ -13,6 +13,17 @@ pub enum Reduction {
     Bounds,
 }
 
+impl Reduction {
+    /// The name `--explain` and `--profile` give it (`schedule::AUXILIARY`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Reduction::Energy => "output",
+            Reduction::ThermalTime => "stable_dt",
+            Reduction::Bounds => "watchdog",
+        }
+    }
+}
+
 pub struct Reduce {
     energy: Pipe,
     thermal_time: Pipe,
@@ -68,7 +79,7 @@ impl Reduce {
             Reduction::ThermalTime => (&self.thermal_time, &self.bgs[1]),
             Reduction::Bounds => (&self.bounds, &self.bgs[2]),
         };
-        plan.dispatch("reduce", pipe, &[(bg, &[])], self.n);
+        plan.dispatch(r.name(), pipe, &[(bg, &[])], self.n);
     }
 
     /// The partials after a recorded reduction has been submitted.

@@ -7,6 +7,9 @@ use super::params::ScanLevel;
 use super::GpuContext;
 use crate::error::Result;
 
+/// The scan builds neighbour-list offsets: part of the schedule's `neighbours` pass.
+const NEIGHBOURS: &str = crate::schedule::PassKind::Neighbours.name();
+
 pub struct Scan {
     blocks: Pipe,
     add: Pipe,
@@ -57,10 +60,10 @@ impl Scan {
 
     pub fn record(&self, plan: &mut Plan) {
         for (bg, len) in &self.levels {
-            plan.dispatch("scan", &self.blocks, &[(bg, &[])], *len);
+            plan.dispatch(NEIGHBOURS, &self.blocks, &[(bg, &[])], *len);
         }
         for (bg, len) in self.levels.iter().rev().skip(1) {
-            plan.dispatch("scan", &self.add, &[(bg, &[])], *len);
+            plan.dispatch(NEIGHBOURS, &self.add, &[(bg, &[])], *len);
         }
     }
 }
