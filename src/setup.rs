@@ -82,6 +82,30 @@ pub fn block_ranges(scene: &ValidScene) -> Vec<(usize, usize)> {
         .collect()
 }
 
+/// Whether the `k`-th particle of block `b` lies in the outermost layer of `face`.
+fn on_face(scene: &ValidScene, b: usize, k: usize, face: crate::scene::Face) -> bool {
+    let (axis, upper) = face.axis_side();
+    let counts = scene.blocks[b].counts;
+    let want = if upper { counts[axis] - 1 } else { 0 };
+    lattice_index(k, counts)[axis] == want
+}
+
+/// Shares of surface particle `i` has in a selection: one per selected face it lies on (an
+/// edge particle of `face = ["xmin", "ymax"]` counts for both faces, as two conditions
+/// would count it), one for any other selector.
+fn face_shares(scene: &ValidScene, sel: &Selector, i: usize) -> usize {
+    match sel {
+        Selector::Faces { block, faces } => {
+            let lo = block_ranges(scene)[*block].0;
+            faces
+                .iter()
+                .filter(|&&f| on_face(scene, *block, i - lo, f))
+                .count()
+        }
+        _ => 1,
+    }
+}
+
 /// Indices of the particles a selector picks, in ascending order.
 pub fn select(scene: &ValidScene, state: &State, sel: &Selector) -> Vec<u32> {
     let block_ranges = block_ranges(scene);
@@ -89,12 +113,16 @@ pub fn select(scene: &ValidScene, state: &State, sel: &Selector) -> Vec<u32> {
         Selector::All => (0..state.len() as u32).collect(),
         Selector::Block(b) => (block_ranges[b].0 as u32..block_ranges[b].1 as u32).collect(),
         Selector::Face { block, face } => {
-            let (axis, upper) = face.axis_side();
-            let counts = scene.blocks[block].counts;
-            let want = if upper { counts[axis] - 1 } else { 0 };
             let (lo, hi) = block_ranges[block];
             (lo..hi)
-                .filter(|&i| lattice_index(i - lo, counts)[axis] == want)
+                .filter(|&i| on_face(scene, block, i - lo, face))
+                .map(|i| i as u32)
+                .collect()
+        }
+        Selector::Faces { block, ref faces } => {
+            let (lo, hi) = block_ranges[block];
+            (lo..hi)
+                .filter(|&i| faces.iter().any(|&f| on_face(scene, block, i - lo, f)))
                 .map(|i| i as u32)
                 .collect()
         }
@@ -205,7 +233,9 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
         }
         let area = indices
             .iter()
-            .map(|&i| s.spacing[i as usize].powi(2))
+            .map(|&i| {
+                s.spacing[i as usize].powi(2) * face_shares(scene, &b.select, i as usize) as f64
+            })
             .collect();
         sets.push(ParticleSet { indices, area });
     }

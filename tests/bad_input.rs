@@ -180,7 +180,7 @@ fn empty_block_and_selections_that_select_nothing() {
     rejects(
         GOOD,
         &["--set", "boundary.0.select.face=\"top\""],
-        &["boundary.0.select.face", "unknown variant `top`"],
+        &["boundary.0.select.face", "unknown face \"top\""],
     );
     rejects(
         GOOD,

@@ -3,6 +3,7 @@
 //! and messages as the file.
 
 pub mod builtin;
+pub mod faces;
 pub mod schema;
 pub mod valid;
 

@@ -210,12 +210,15 @@ impl Face {
     }
 }
 
-/// Which particles a condition acts on: a block (or one face of it), a box, or both.
+/// Which particles a condition acts on: a block (or faces of it), a box, or both.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SelectSpec {
     pub block: Option<String>,
-    pub face: Option<Face>,
+    /// A face name or a list of them (`faces.rs` parses it, so errors name the key).
+    pub face: Option<toml::Value>,
+    /// `"all"`: every free face of the block.
+    pub faces: Option<toml::Value>,
     pub min: Option<[f64; 3]>,
     pub max: Option<[f64; 3]>,
 }

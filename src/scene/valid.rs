@@ -53,6 +53,12 @@ pub enum Selector {
         block: usize,
         face: Face,
     },
+    /// Several faces of one block (`face = [...]` or `faces = "all"`); a particle on k of them
+    /// gets k shares of surface.
+    Faces {
+        block: usize,
+        faces: Vec<Face>,
+    },
     Region {
         block: Option<usize>,
         min: [f64; 3],
@@ -426,16 +432,58 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
             })?),
             None => None,
         };
-        match (s.face, s.min, s.max) {
-            (Some(_), _, _) if block.is_none() => {
-                Err(ck.err(&format!("{key}.face"), "a face needs `block` too"))
+        let faces = match (&s.face, &s.faces) {
+            (Some(_), Some(_)) => {
+                return Err(ck.err(key, "give either `face` or `faces`, not both"))
             }
-            (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
-                Err(ck.err(key, "give either `face` or `min`/`max`, not both"))
-            }
-            (Some(face), None, None) => Ok(Selector::Face {
-                block: block.unwrap(),
-                face,
+            (Some(v), None) => Some(
+                super::faces::parse_faces(v).map_err(|m| ck.err(&format!("{key}.face"), m))?,
+            ),
+            (None, Some(v)) => match (v.as_str(), block) {
+                (Some("all"), Some(b)) => {
+                    let free = super::faces::free_faces(&blocks, b);
+                    if free.is_empty() {
+                        return Err(ck.err(
+                            &format!("{key}.faces"),
+                            "the block has no free face: another block lies against each of them",
+                        ));
+                    }
+                    Some(free)
+                }
+                (Some("all"), None) => {
+                    return Err(ck.err(&format!("{key}.faces"), "`faces` needs `block` too"))
+                }
+                _ => {
+                    return Err(ck.err(
+                        &format!("{key}.faces"),
+                        format!(
+                            "expected \"all\" (every free face of the block), got {v}; for some faces use face = [\"xmin\", ...]"
+                        ),
+                    ))
+                }
+            },
+            (None, None) => None,
+        };
+        let face_key = if s.face.is_some() { "face" } else { "faces" };
+        match (faces, s.min, s.max) {
+            (Some(_), _, _) if block.is_none() => Err(ck.err(
+                &format!("{key}.{face_key}"),
+                format!("`{face_key}` needs `block` too"),
+            )),
+            (Some(_), Some(_), _) | (Some(_), _, Some(_)) => Err(ck.err(
+                key,
+                format!("give either `{face_key}` or `min`/`max`, not both"),
+            )),
+            (Some(faces), None, None) => Ok(if faces.len() == 1 {
+                Selector::Face {
+                    block: block.unwrap(),
+                    face: faces[0],
+                }
+            } else {
+                Selector::Faces {
+                    block: block.unwrap(),
+                    faces,
+                }
             }),
             (None, Some(min), Some(max)) => {
                 let min = ck.vec3(&format!("{key}.min"), min)?;
