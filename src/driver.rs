@@ -141,10 +141,11 @@ pub fn run(
 
     crate::render::check_slices(scene, &setup.state)?;
     output::create_dir(&opts.out_dir)?;
-    let frames_dir = opts.out_dir.join("frames");
-    if scene.vtu {
-        output::create_dir(&frames_dir)?;
-    }
+    let mut frames = if scene.vtu {
+        Some(vtu::Series::new(scene, setup, &opts.out_dir)?)
+    } else {
+        None
+    };
 
     let energy_initial = backend.energy()?;
     let mut temps = backend.temperatures()?;
@@ -158,17 +159,9 @@ pub fn run(
             .collect::<Vec<f64>>()
     };
     let mut probe_rows = vec![(0.0, probe_row(&temps))];
-    let mut frames = Vec::new();
-    let write_frame = |frames: &mut Vec<(f64, String)>, t: f64, temps: &[f64]| -> Result<()> {
-        if scene.vtu {
-            let name = format!("{:05}.vtu", frames.len());
-            vtu::write_frame(&frames_dir.join(&name), &setup.state, temps, t)?;
-            frames.push((t, format!("frames/{name}")));
-            vtu::write_collection(&opts.out_dir.join("frames.pvd"), frames)?;
-        }
-        Ok(())
-    };
-    write_frame(&mut frames, 0.0, &temps)?;
+    if let Some(f) = &mut frames {
+        f.write(&setup.state, 0.0, &temps)?;
+    }
     let mut images = crate::render::RunImages::new(scene, &setup.state, &temps, &opts.out_dir)?;
     images.frame(0.0, &temps)?;
 
@@ -207,7 +200,9 @@ pub fn run(
         t_done = t_out;
         temps = backend.temperatures()?;
         probe_rows.push((t_out, probe_row(&temps)));
-        write_frame(&mut frames, t_out, &temps)?;
+        if let Some(f) = &mut frames {
+            f.write(&setup.state, t_out, &temps)?;
+        }
         images.frame(t_out, &temps)?;
         csv::write_probes(&opts.out_dir.join("probes.csv"), &probe_names, &probe_rows)?;
     }

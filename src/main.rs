@@ -59,9 +59,11 @@ enum Command {
         #[arg(long)]
         profile: bool,
     },
-    /// Draw a saved `final.csv` or `.vtu` frame as a PNG image, without re-running.
+    /// Draw a saved `final.csv`, `.vtu` frame or `frames.pvd` series as PNG images, without
+    /// re-running.
     Render {
-        /// A `final.csv` or a `frames/NNNNN.vtu` file.
+        /// A `final.csv`, a `frames/NNNNN.vtu` frame, or a `frames.pvd` series (one image per
+        /// frame, `frames_NNNNN.png`, one colour range for all).
         file: PathBuf,
         /// x, y, z or iso.
         #[arg(long, default_value = "iso")]
@@ -84,10 +86,11 @@ enum Command {
         /// Unit shown in the caption "temperature [UNIT]".
         #[arg(long, default_value = calor::render::DEFAULT_UNIT)]
         unit: String,
-        /// Simulated time shown [default: the .vtu's time, or summary.json's next to the file].
+        /// Simulated time shown [default: the .vtu's time, or summary.json's next to the file];
+        /// with a .pvd, draw only the frame nearest this time.
         #[arg(long)]
         time: Option<f64>,
-        /// Output PNG [default: FILE with the extension .png].
+        /// Output PNG [default: FILE with the extension .png]; with a .pvd, the folder.
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -174,8 +177,9 @@ fn run(cli: Cli) -> calor::Result<bool> {
                 unit,
                 time,
             };
-            let (out, drawn) = calor::render::cli::render_file(&file, &args, out.as_deref())?;
-            println!("{}: {drawn} particles -> {}", file.display(), out.display());
+            for (out, drawn) in calor::render::cli::render_file(&file, &args, out.as_deref())? {
+                println!("{}: {drawn} particles -> {}", file.display(), out.display());
+            }
             Ok(true)
         }
         Command::Study {

@@ -1,13 +1,22 @@
 //! ParaView output: `frames/NNNNN.vtu` (VTK XML unstructured grid of vertices, binary
 //! base64 data) and `frames.pvd` listing them with their times.
+//!
+//! Point data per particle: `temperature`, `material`, `id` (scene order, as in
+//! `final.csv`), `spacing` (the lattice dx: ParaView's Point Gaussian scale is half of it),
+//! `volume` (`m / rho`), `held` (1 where a temperature or load-curve condition prescribes
+//! T), `conditions` (bit k set when boundary condition k, k < 31, acts on the particle) and
+//! `heat_rate` (`m c (T(t_k) - T(t_k-1)) / (t_k - t_k-1)`: the mean power the particle
+//! gained over the interval ending at this frame, conduction and conditions together; 0 in
+//! the first frame). Summed over particles it is the body's energy change per time.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use base64::Engine;
 
 use super::write_atomic;
-use crate::error::Result;
-use crate::setup::State;
+use crate::error::{Error, Result};
+use crate::scene::ValidScene;
+use crate::setup::{Setup, State};
 
 fn b64_block(bytes: &[u8]) -> String {
     // VTK binary inline: a UInt64 byte count, then the data, base64 encoded together.
@@ -17,7 +26,119 @@ fn b64_block(bytes: &[u8]) -> String {
     base64::engine::general_purpose::STANDARD.encode(buf)
 }
 
-pub fn write_frame(path: &Path, state: &State, temperature: &[f64], time: f64) -> Result<()> {
+/// A point-data array of a frame: name, VTK type, little-endian bytes.
+pub struct Field {
+    pub name: &'static str,
+    pub vtk_type: &'static str,
+    pub bytes: Vec<u8>,
+}
+
+fn field<T: Copy>(
+    name: &'static str,
+    vtk_type: &'static str,
+    v: &[T],
+    to: fn(T) -> Vec<u8>,
+) -> Field {
+    Field {
+        name,
+        vtk_type,
+        bytes: v.iter().flat_map(|&x| to(x)).collect(),
+    }
+}
+
+/// The `.vtu` frames of one run and their `frames.pvd`: the per-particle data that does not
+/// change is computed once.
+pub struct Series {
+    dir: PathBuf,
+    pvd: PathBuf,
+    frames: Vec<(f64, String)>,
+    /// `m c` per particle, for the heat rate.
+    heat_capacity: Vec<f64>,
+    fixed: Vec<Field>,
+    previous: Option<(f64, Vec<f64>)>,
+}
+
+impl Series {
+    /// Frames go to `out_dir/frames/`, the collection to `out_dir/frames.pvd`.
+    pub fn new(scene: &ValidScene, setup: &Setup, out_dir: &Path) -> Result<Series> {
+        let st = &setup.state;
+        let n = st.len();
+        let mut held = vec![0u8; n];
+        let mut conditions = vec![0i32; n];
+        for (k, (bc, set)) in scene.boundaries.iter().zip(&setup.sets).enumerate() {
+            for &i in &set.indices {
+                if bc.kind.is_prescribed() {
+                    held[i as usize] = 1;
+                }
+                if k < 31 {
+                    conditions[i as usize] |= 1 << k;
+                }
+            }
+        }
+        let ids: Vec<i64> = (0..n as i64).collect();
+        let volume: Vec<f64> = (0..n).map(|i| st.volume(i)).collect();
+        let heat_capacity = (0..n)
+            .map(|i| st.mass[i] * setup.materials[st.material[i] as usize].specific_heat)
+            .collect();
+        let fixed = vec![
+            field("material", "Int32", &st.material, |m| {
+                (m as i32).to_le_bytes().to_vec()
+            }),
+            field("id", "Int64", &ids, |v| v.to_le_bytes().to_vec()),
+            field("spacing", "Float64", &st.spacing, |v| {
+                v.to_le_bytes().to_vec()
+            }),
+            field("volume", "Float64", &volume, |v| v.to_le_bytes().to_vec()),
+            field("held", "UInt8", &held, |v| vec![v]),
+            field("conditions", "Int32", &conditions, |v| {
+                v.to_le_bytes().to_vec()
+            }),
+        ];
+        let dir = out_dir.join("frames");
+        super::create_dir(&dir)?;
+        Ok(Series {
+            dir,
+            pvd: out_dir.join("frames.pvd"),
+            frames: Vec::new(),
+            heat_capacity,
+            fixed,
+            previous: None,
+        })
+    }
+
+    /// Write the frame at time `t` and rewrite `frames.pvd` to include it.
+    pub fn write(&mut self, state: &State, t: f64, temperature: &[f64]) -> Result<()> {
+        let rate: Vec<f64> = match &self.previous {
+            Some((t0, prev)) if t > *t0 => (0..temperature.len())
+                .map(|i| self.heat_capacity[i] * (temperature[i] - prev[i]) / (t - t0))
+                .collect(),
+            _ => vec![0.0; temperature.len()],
+        };
+        let name = format!("{:05}.vtu", self.frames.len());
+        let mut fields = vec![field("heat_rate", "Float64", &rate, |v| {
+            v.to_le_bytes().to_vec()
+        })];
+        fields.extend(self.fixed.iter().map(|f| Field {
+            name: f.name,
+            vtk_type: f.vtk_type,
+            bytes: f.bytes.clone(),
+        }));
+        write_frame(&self.dir.join(&name), state, temperature, t, &fields)?;
+        self.frames.push((t, format!("frames/{name}")));
+        write_collection(&self.pvd, &self.frames)?;
+        self.previous = Some((t, temperature.to_vec()));
+        Ok(())
+    }
+}
+
+/// One frame: points, `temperature`, then `extra` point-data arrays.
+pub fn write_frame(
+    path: &Path,
+    state: &State,
+    temperature: &[f64],
+    time: f64,
+    extra: &[Field],
+) -> Result<()> {
     let n = state.len();
     let points: Vec<u8> = state
         .position
@@ -25,11 +146,6 @@ pub fn write_frame(path: &Path, state: &State, temperature: &[f64], time: f64) -
         .flat_map(|p| p.iter().flat_map(|c| c.to_le_bytes()))
         .collect();
     let temps: Vec<u8> = temperature.iter().flat_map(|t| t.to_le_bytes()).collect();
-    let mats: Vec<u8> = state
-        .material
-        .iter()
-        .flat_map(|m| (*m as i32).to_le_bytes())
-        .collect();
     let conn: Vec<u8> = (0..n as i64).flat_map(|i| i.to_le_bytes()).collect();
     let offs: Vec<u8> = (1..=n as i64).flat_map(|i| i.to_le_bytes()).collect();
     let types: Vec<u8> = vec![1u8; n]; // VTK_VERTEX
@@ -51,11 +167,15 @@ pub fn write_frame(path: &Path, state: &State, temperature: &[f64], time: f64) -
             r#"<DataArray type="Float64" Name="temperature" format="binary">{}</DataArray>"#,
             b64_block(&temps)
         )?;
-        writeln!(
-            w,
-            r#"<DataArray type="Int32" Name="material" format="binary">{}</DataArray>"#,
-            b64_block(&mats)
-        )?;
+        for f in extra {
+            writeln!(
+                w,
+                r#"<DataArray type="{}" Name="{}" format="binary">{}</DataArray>"#,
+                f.vtk_type,
+                f.name,
+                b64_block(&f.bytes)
+            )?;
+        }
         writeln!(w, "</PointData>")?;
         writeln!(
             w,
@@ -104,9 +224,9 @@ pub fn write_collection(path: &Path, frames: &[(f64, String)]) -> Result<()> {
     })
 }
 
-/// Read temperatures and positions back from a frame this module wrote.
+/// Read temperatures, positions and (when present) spacings back from a frame this module
+/// wrote.
 pub fn read_frame(path: &Path) -> Result<super::csv::ParticleTable> {
-    use crate::error::Error;
     let bad = |message: &str| Error::Input {
         file: path.display().to_string(),
         message: message.to_string(),
@@ -143,9 +263,52 @@ pub fn read_frame(path: &Path) -> Result<super::csv::ParticleTable> {
         return Err(bad("point and temperature counts disagree"));
     }
     let position = pts.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    // Frames from before `spacing` was written: estimated by the renderer.
+    let spacing = if text.contains(r#"Name="spacing""#) {
+        f64s(array(r#"Name="spacing""#)?)
+    } else {
+        vec![0.0; temperature.len()]
+    };
+    if spacing.len() != temperature.len() {
+        return Err(bad("spacing and temperature counts disagree"));
+    }
     Ok(super::csv::ParticleTable {
         position,
-        spacing: vec![0.0; temperature.len()],
+        spacing,
         temperature,
     })
+}
+
+/// The `(time, frame path)` entries of a `.pvd` collection, in file order; paths relative
+/// to the collection's folder.
+pub fn read_collection(path: &Path) -> Result<Vec<(f64, PathBuf)>> {
+    let bad = |message: String| Error::Input {
+        file: path.display().to_string(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let attr = |tag: &str, name: &str| -> Option<String> {
+        let at = tag.find(&format!("{name}=\""))? + name.len() + 2;
+        let end = tag[at..].find('"')?;
+        Some(tag[at..at + end].to_string())
+    };
+    let mut out = Vec::new();
+    for (k, chunk) in text.split("<DataSet").skip(1).enumerate() {
+        let tag = &chunk[..chunk.find('>').unwrap_or(chunk.len())];
+        let time = attr(tag, "timestep")
+            .and_then(|t| t.parse::<f64>().ok())
+            .ok_or_else(|| bad(format!("DataSet {k} has no numeric timestep")))?;
+        let file = attr(tag, "file").ok_or_else(|| bad(format!("DataSet {k} has no file")))?;
+        out.push((time, base.join(file)));
+    }
+    if out.is_empty() {
+        return Err(bad(
+            "no DataSet in the collection (not a .pvd series?)".into()
+        ));
+    }
+    Ok(out)
 }

@@ -160,33 +160,87 @@ fn saved_time(file: &Path, is_vtu: bool) -> Option<f64> {
     json.get("time")?.as_f64()
 }
 
-/// Draw `file` and write the PNG; returns its path and the particles drawn.
-pub fn render_file(file: &Path, args: &RenderArgs, out: Option<&Path>) -> Result<(PathBuf, usize)> {
+/// Draw `file` and write the PNGs; returns each one's path and the particles drawn.
+///
+/// A `final.csv` or a `.vtu` frame gives one image (`--out`, default `FILE` with `.png`). A
+/// `.pvd` series gives one image per frame, `<stem>_NNNNN.png` beside it (or in the folder
+/// `--out`), all with one colour range, the series' extremes unless `--range` is given, and
+/// each frame's own time; with `--time T` only the frame nearest T is drawn.
+pub fn render_file(
+    file: &Path,
+    args: &RenderArgs,
+    out: Option<&Path>,
+) -> Result<Vec<(PathBuf, usize)>> {
     let opts = args.options()?;
-    let is_vtu = file
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("vtu"));
-    let table = if is_vtu {
-        vtu::read_frame(file)?
+    let ext = |e: &str| file.extension().is_some_and(|x| x.eq_ignore_ascii_case(e));
+    // Everything read and checked before the adapter opens or anything is written.
+    let mut jobs: Vec<(csv::ParticleTable, Option<f64>, PathBuf)> = Vec::new();
+    if ext("pvd") {
+        let mut series = vtu::read_collection(file)?;
+        if let Some(t) = args.time {
+            let k = (0..series.len())
+                .min_by(|&a, &b| (series[a].0 - t).abs().total_cmp(&(series[b].0 - t).abs()))
+                .unwrap_or(0);
+            series = vec![series[k].clone()];
+        }
+        let stem = file
+            .file_stem()
+            .map_or("frames".into(), |s| s.to_string_lossy().into_owned());
+        let dir = out
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| file.parent().unwrap_or(Path::new(".")).to_path_buf());
+        for (t, frame) in series {
+            let n = jobs.len();
+            let name = frame
+                .file_stem()
+                .map_or(format!("{n:05}"), |s| s.to_string_lossy().into_owned());
+            jobs.push((
+                vtu::read_frame(&frame)?,
+                Some(t),
+                dir.join(format!("{stem}_{name}.png")),
+            ));
+        }
+        if out.is_some() {
+            crate::output::create_dir(&dir)?;
+        }
     } else {
-        csv::read_particles(file)?
-    };
-    let time = args.time.or_else(|| saved_time(file, is_vtu));
-    let range = opts
-        .range
-        .unwrap_or_else(|| super::auto_range(&table.temperature));
+        let is_vtu = ext("vtu");
+        let table = if is_vtu {
+            vtu::read_frame(file)?
+        } else {
+            csv::read_particles(file)?
+        };
+        let time = args.time.or_else(|| saved_time(file, is_vtu));
+        let path = out
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| file.with_extension("png"));
+        jobs.push((table, time, path));
+    }
+    let range = opts.range.unwrap_or_else(|| {
+        let mut e = super::Extremes::default();
+        for (table, _, _) in &jobs {
+            e.add(&table.temperature);
+        }
+        e.range()
+    });
     let ctx = GpuContext::new(None)
         .map_err(|e| Error::Gpu(format!("{e}; to draw images, {}", super::VULKAN_HELP)))?;
     let renderer = Renderer::new(&ctx)?;
-    let particles = super::Particles {
-        position: &table.position,
-        temperature: &table.temperature,
-        spacing: &table.spacing,
-    };
-    let img = super::render(&ctx, &renderer, particles, time, &opts, range)?;
-    let out = out
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| file.with_extension("png"));
-    super::write_png(&out, &img.pixels)?;
-    Ok((out, img.drawn))
+    let mut images = Vec::with_capacity(jobs.len());
+    for (table, time, _) in &jobs {
+        let particles = super::Particles {
+            position: &table.position,
+            temperature: &table.temperature,
+            spacing: &table.spacing,
+        };
+        images.push(super::render(
+            &ctx, &renderer, particles, *time, &opts, range,
+        )?);
+    }
+    let mut written = Vec::with_capacity(jobs.len());
+    for ((_, _, path), img) in jobs.iter().zip(images) {
+        super::write_png(path, &img.pixels)?;
+        written.push((path.clone(), img.drawn));
+    }
+    Ok(written)
 }
