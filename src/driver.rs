@@ -150,15 +150,8 @@ pub fn run(
     let energy_initial = backend.energy()?;
     let mut temps = backend.temperatures()?;
     let watchdog = Watchdog::new(scene, setup, &temps, backend.epsilon());
-    let probe_names: Vec<String> = scene.probes.iter().map(|p| p.name.clone()).collect();
-    let probe_row = |t: &[f64]| {
-        setup
-            .probe_particles
-            .iter()
-            .map(|&i| t[i])
-            .collect::<Vec<f64>>()
-    };
-    let mut probe_rows = vec![(0.0, probe_row(&temps))];
+    let mut probes = crate::probes::ProbeLog::new(scene, setup);
+    probes.sample(0.0, &temps);
     if let Some(f) = &mut frames {
         f.write(&setup.state, 0.0, &temps)?;
     }
@@ -177,7 +170,10 @@ pub fn run(
         let t_seg = t_done;
         let mut k = 0;
         while k < n {
-            let chunk = CHUNK_STEPS.min(n - k);
+            let mut chunk = CHUNK_STEPS.min(n - k);
+            if let Some(m) = probes.steps_to_next(t_seg + k as f64 * h, h) {
+                chunk = chunk.min(m);
+            }
             if let Some(breach) = backend.advance(
                 t_seg + k as f64 * h,
                 h,
@@ -196,20 +192,24 @@ pub fn run(
             k += chunk;
             steps += chunk;
             progress.set(steps, t_seg + k as f64 * h);
+            if k < n && probes.due(t_seg + k as f64 * h) {
+                probes.sample(t_seg + k as f64 * h, &backend.temperatures()?);
+            }
         }
         t_done = t_out;
         temps = backend.temperatures()?;
-        probe_rows.push((t_out, probe_row(&temps)));
+        probes.sample(t_out, &temps);
         if let Some(f) = &mut frames {
             f.write(&setup.state, t_out, &temps)?;
         }
         images.frame(t_out, &temps)?;
-        csv::write_probes(&opts.out_dir.join("probes.csv"), &probe_names, &probe_rows)?;
+        probes.write_csv(&opts.out_dir.join("probes.csv"))?;
     }
     progress.finish();
     warnings.extend(images.finish()?);
 
-    csv::write_probes(&opts.out_dir.join("probes.csv"), &probe_names, &probe_rows)?;
+    probes.write_csv(&opts.out_dir.join("probes.csv"))?;
+    probes.write_png(&opts.out_dir.join("probes.png"), scene, setup)?;
     csv::write_particles(&opts.out_dir.join("final.csv"), &setup.state, &temps)?;
 
     let energy_final = backend.energy()?;

@@ -12,6 +12,8 @@ pub mod error;
 pub mod gpu;
 pub mod output;
 pub mod physics;
+pub mod plot;
+pub mod probes;
 pub mod progress;
 pub mod reference;
 pub mod render;

@@ -268,6 +268,8 @@ pub struct OutputSpec {
     #[serde(default)]
     pub times: Vec<f64>,
     pub every: Option<f64>,
+    /// Probe sampling interval, independent of output times (`probes.csv`, `probes.png`).
+    pub probes_every: Option<f64>,
     #[serde(default)]
     pub vtu: bool,
     #[serde(default)]

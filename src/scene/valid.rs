@@ -171,6 +171,9 @@ pub struct ValidScene {
     pub initial: Vec<Initial>,
     pub boundaries: Vec<Boundary>,
     pub probes: Vec<Probe>,
+    /// `output.probes_every`: probes are also sampled at the first step end at or after each
+    /// multiple of it.
+    pub probes_every: Option<f64>,
     /// Sorted, distinct, in `(0, end]`, ending with `end`.
     pub output_times: Vec<f64>,
     pub vtu: bool,
@@ -741,6 +744,20 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
                 .filter(|&t| t <= end_time),
         );
     }
+    let probes_every = match scene.output.probes_every {
+        Some(every) => {
+            let every = ck.positive("output.probes_every", every)?;
+            let n = (end_time / every).floor();
+            if n > 1_000_000.0 {
+                return Err(ck.err(
+                    "output.probes_every",
+                    format!("would take {n} probe samples; the limit is 1000000"),
+                ));
+            }
+            Some(every)
+        }
+        None => None,
+    };
     let images = images(&ck, &scene.output.images, end_time)?;
     for img in &images {
         if let ImageTimes::At(times) = &img.times {
@@ -776,6 +793,7 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
         initial,
         boundaries,
         probes,
+        probes_every,
         output_times,
         vtu: scene.output.vtu,
         analytic: match scene.analytic {
