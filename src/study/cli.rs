@@ -10,6 +10,42 @@ use crate::driver::RunOptions;
 use crate::error::{Error, Result};
 use crate::scene::SceneSource;
 
+/// Particle-steps per second this estimate assumes: the f64 CPU path and lavapipe (the
+/// shaders on the same cores) as measured on a 2-core machine (README's study table), and a
+/// hardware GPU, for which only an order of magnitude is known.
+pub const CPU_RATE: f64 = 3.0e6;
+pub const SOFTWARE_GPU_RATE: f64 = 4.0e5;
+pub const HARDWARE_GPU_RATE: f64 = 1.0e8;
+
+/// What the study will cost, in words, before it starts.
+pub fn estimate(cost: &[(StudyBackend, f64)], software_gpu: bool) -> String {
+    let sum = |b: StudyBackend| cost.iter().filter(|c| c.0 == b).map(|c| c.1).sum::<f64>();
+    let (cpu, gpu) = (sum(StudyBackend::Cpu), sum(StudyBackend::Gpu));
+    let gpu_rate = if software_gpu {
+        SOFTWARE_GPU_RATE
+    } else {
+        HARDWARE_GPU_RATE
+    };
+    let seconds = cpu / CPU_RATE + gpu / gpu_rate;
+    let when = if seconds < 120.0 {
+        format!("{seconds:.0} s")
+    } else {
+        format!("{:.0} minutes", seconds / 60.0)
+    };
+    format!(
+        "study: {} runs, {:.2e} particle-steps ({:.2e} cpu, {:.2e} gpu); estimate about {when} at {CPU_RATE:.0e} particle-steps/s on the CPU and {gpu_rate:.0e} on the GPU{} (rates from a 2-core machine; yours differ)",
+        cost.len(),
+        cpu + gpu,
+        cpu,
+        gpu,
+        if software_gpu {
+            " (a software adapter: the shaders run on the CPU)"
+        } else {
+            ""
+        }
+    )
+}
+
 /// Run a study: `vary` empty means the preset grids; `backends` empty means every backend
 /// the machine has.
 pub fn run(scene: &str, vary: &[String], backends: &[String], out: &Path) -> Result<Vec<Row>> {
@@ -54,6 +90,11 @@ pub fn run(scene: &str, vary: &[String], backends: &[String], out: &Path) -> Res
                 .collect()
         };
     }
+    let software_gpu = ctx.as_ref().is_some_and(|c| c.report.device_type == "Cpu");
+    eprintln!(
+        "{}",
+        estimate(&super::plan_cost(&src, &grids)?, software_gpu)
+    );
     let mut runner = |scene: &crate::scene::ValidScene,
                       backend: StudyBackend,
                       opts: &RunOptions| match backend {
@@ -80,7 +121,7 @@ pub fn run(scene: &str, vary: &[String], backends: &[String], out: &Path) -> Res
         }
     }
     crate::output::write_atomic(&out.join("study.md"), |w| w.write_all(md.as_bytes()))?;
-    let img = plot::draw(&rows, &format!("{}: L-inf error vs wall time", src.stem));
+    let img = plot::draw(&rows, &format!("{}: L-inf error vs wall time", src.stem))?;
     crate::render::write_png(&out.join("study.png"), &img)?;
     print!("{md}");
     if src.stem == "bar-dirichlet" {

@@ -151,15 +151,53 @@ impl Row {
 pub type Runner<'a> = dyn FnMut(&crate::scene::ValidScene, StudyBackend, &RunOptions) -> Result<crate::driver::RunResult>
     + 'a;
 
-/// Run every combination of every grid.
-pub fn run(
-    src: &SceneSource,
-    grids: &[Grid],
-    runner: &mut Runner,
-    mut progress: impl FnMut(usize, usize, &str),
-) -> Result<Vec<Row>> {
-    let blocks = crate::scene::load(src, &[])?.blocks.len();
-    let mut jobs: Vec<(Vec<(String, String)>, StudyBackend)> = Vec::new();
+/// What a key is in the scene itself when a grid does not vary it: its value in the scene
+/// file, else the default the scene gets (so study.md says "standard", not "-").
+pub fn base_value(src: &SceneSource, scene: &crate::scene::ValidScene, key: &str) -> String {
+    let dotted = expand_alias(key, scene.blocks.len())
+        .into_iter()
+        .next()
+        .unwrap_or_else(|| key.to_string());
+    let raw: Option<toml::Value> = toml::from_str(&src.text).ok();
+    let mut v = raw.as_ref();
+    for part in dotted.split('.') {
+        v = v.and_then(|x| match x {
+            toml::Value::Table(t) => t.get(part),
+            toml::Value::Array(a) => part.parse::<usize>().ok().and_then(|i| a.get(i)),
+            _ => None,
+        });
+    }
+    match v {
+        Some(toml::Value::String(s)) => s.clone(),
+        Some(other) => other.to_string(),
+        None => match dotted.as_str() {
+            "sph.kernel" => scene.kernel.name().into(),
+            "sph.h_over_dx" => scene.h_over_dx.to_string(),
+            "time.c_th" => scene.c_th.to_string(),
+            "heat.laplacian" => scene.laplacian.name().into(),
+            "heat.form" => "auto".into(),
+            "sph.conductivity_mean" => scene.conductivity_mean.name().into(),
+            _ => "default".into(),
+        },
+    }
+}
+
+/// The study's cost before it starts: each run's backend and particle-steps.
+pub fn plan_cost(src: &SceneSource, grids: &[Grid]) -> Result<Vec<(StudyBackend, f64)>> {
+    let mut out = Vec::new();
+    for (settings, backend) in jobs(grids)? {
+        let scene = crate::scene::load(src, &overrides(src, &settings)?)?;
+        let setup = crate::setup::build(&scene)?;
+        let plan = crate::steps::StepPlan::of(&scene, &setup);
+        out.push((backend, setup.state.len() as f64 * plan.steps as f64));
+    }
+    Ok(out)
+}
+
+type Job = (Vec<(String, String)>, StudyBackend);
+
+fn jobs(grids: &[Grid]) -> Result<Vec<Job>> {
+    let mut jobs: Vec<Job> = Vec::new();
     for g in grids {
         let mut combos: Vec<Vec<(String, String)>> = vec![Vec::new()];
         for v in &g.varies {
@@ -180,26 +218,52 @@ pub fn run(
             }
         }
     }
-    let mut rows = Vec::new();
-    for (n, (settings, backend)) in jobs.iter().enumerate() {
-        // Study runs keep only what they measure: no images, frames or extra output times
-        // (those would change the step count).
-        let mut overrides: Vec<String> = vec![
-            "output.images=[]".into(),
-            "output.times=[]".into(),
-            "output.vtu=false".into(),
-        ];
-        for (k, v) in settings {
-            for key in expand_alias(k, blocks) {
-                let value = if v.parse::<f64>().is_ok() || v.starts_with('[') || v.starts_with('"')
-                {
-                    v.clone()
-                } else {
-                    format!("\"{v}\"")
-                };
-                overrides.push(format!("{key}={value}"));
+    Ok(jobs)
+}
+
+/// The `--set` overrides of one run: its settings, and no images, frames or extra output
+/// times (those would change the step count).
+fn overrides(src: &SceneSource, settings: &[(String, String)]) -> Result<Vec<String>> {
+    let blocks = crate::scene::load(src, &[])?.blocks.len();
+    let mut overrides: Vec<String> = vec![
+        "output.images=[]".into(),
+        "output.times=[]".into(),
+        "output.vtu=false".into(),
+    ];
+    for (k, v) in settings {
+        for key in expand_alias(k, blocks) {
+            let value = if v.parse::<f64>().is_ok() || v.starts_with('[') || v.starts_with('"') {
+                v.clone()
+            } else {
+                format!("\"{v}\"")
+            };
+            overrides.push(format!("{key}={value}"));
+        }
+    }
+    Ok(overrides)
+}
+
+/// Run every combination of every grid.
+pub fn run(
+    src: &SceneSource,
+    grids: &[Grid],
+    runner: &mut Runner,
+    mut progress: impl FnMut(usize, usize, &str),
+) -> Result<Vec<Row>> {
+    let base = crate::scene::load(src, &[])?;
+    let jobs = jobs(grids)?;
+    // Every key any grid varies, so each row says what it ran with.
+    let mut all_keys: Vec<String> = Vec::new();
+    for (settings, _) in &jobs {
+        for (k, _) in settings {
+            if !all_keys.contains(k) {
+                all_keys.push(k.clone());
             }
         }
+    }
+    let mut rows = Vec::new();
+    for (n, (settings, backend)) in jobs.iter().enumerate() {
+        let overrides = overrides(src, settings)?;
         let label: String = settings
             .iter()
             .map(|(k, v)| format!("{k}={v}"))
@@ -228,8 +292,14 @@ pub fn run(
         })?;
         let (l2, linf) = reference.errors(&setup, &result.temperatures, result.summary.time);
         let s = &result.summary;
+        let mut settings = settings.clone();
+        for k in &all_keys {
+            if !settings.iter().any(|(s, _)| s == k) {
+                settings.push((k.clone(), base_value(src, &base, k)));
+            }
+        }
         rows.push(Row {
-            settings: settings.clone(),
+            settings,
             backend: backend.name().into(),
             particles: s.particles,
             steps: s.steps,

@@ -1,45 +1,60 @@
-//! `study.png`: L-infinity error against wall time, log-log, one colour per series
-//! (backend / kernel / Laplacian), each point labelled by its resolution `dx`. Drawn directly
-//! with the render module's bitmap font: the plotting crates need system font machinery to
-//! draw text, which a headless machine may lack.
+//! `study.png`: L-infinity error against wall time, log-log (plotters), one colour per series
+//! (backend / kernel / Laplacian), squares for the CPU and diamonds for the GPU. Each point
+//! is labelled by the settings that vary within the study besides the series (`dx`, `h/dx`,
+//! `C_th`, or whatever `--vary` named); a label that would overlap another one or leave the
+//! plot is left out (study.md lists every point).
 
-use image::{Rgba, RgbaImage};
+use image::RgbaImage;
+use plotters::prelude::*;
 
 use super::{series_label, Row};
-use crate::render::overlay::{draw_text, text_width};
+use crate::error::Result;
+use crate::plot::{plot_err, FAMILY, PALETTE};
 
-const W: u32 = 960;
-const H: u32 = 640;
-const LEFT: i64 = 90;
-const RIGHT: i64 = 250;
-const TOP: i64 = 50;
-const BOTTOM: i64 = 70;
+const W: u32 = 1100;
+const H: u32 = 700;
 
-const PALETTE: [[u8; 4]; 8] = [
-    [31, 119, 180, 255],
-    [255, 127, 14, 255],
-    [44, 160, 44, 255],
-    [214, 39, 40, 255],
-    [148, 103, 189, 255],
-    [140, 86, 75, 255],
-    [227, 119, 194, 255],
-    [23, 190, 207, 255],
-];
-const INK: [u8; 4] = [20, 20, 20, 255];
-const GRID: [u8; 4] = [225, 225, 225, 255];
-
-fn put(img: &mut RgbaImage, x: i64, y: i64, c: [u8; 4]) {
-    if x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
-        img.put_pixel(x as u32, y as u32, Rgba(c));
+/// Short name of a varied key in a label.
+fn short(key: &str) -> String {
+    match key {
+        "dx" => "dx".into(),
+        "h_over_dx" | "h" | "sph.h_over_dx" => "h/dx".into(),
+        "c_th" | "C_th" | "time.c_th" => "C_th".into(),
+        k if k.starts_with("blocks.") && k.ends_with(".dx") => "dx".into(),
+        k => k.rsplit('.').next().unwrap_or(k).to_string(),
     }
 }
 
-fn hline(img: &mut RgbaImage, x0: i64, x1: i64, y: i64, c: [u8; 4]) {
-    (x0..=x1).for_each(|x| put(img, x, y, c));
+/// Keys that the series label already shows.
+fn in_series(key: &str) -> bool {
+    matches!(
+        key,
+        "kernel" | "sph.kernel" | "laplacian" | "heat.laplacian"
+    )
 }
 
-fn vline(img: &mut RgbaImage, x: i64, y0: i64, y1: i64, c: [u8; 4]) {
-    (y0..=y1).for_each(|y| put(img, x, y, c));
+/// Each row's point label: the settings that differ between rows, outside the series.
+pub fn labels(rows: &[Row]) -> Vec<String> {
+    let mut varying: Vec<String> = Vec::new();
+    for r in rows {
+        for (k, v) in &r.settings {
+            if !in_series(k)
+                && !varying.contains(k)
+                && rows.iter().any(|o| o.get(k).is_some_and(|w| w != v))
+            {
+                varying.push(k.clone());
+            }
+        }
+    }
+    rows.iter()
+        .map(|r| {
+            varying
+                .iter()
+                .filter_map(|k| r.get(k).map(|v| format!("{} {v}", short(k))))
+                .collect::<Vec<_>>()
+                .join(", ")
+        })
+        .collect()
 }
 
 /// Decade range covering the positive values.
@@ -50,65 +65,23 @@ fn decades(values: impl Iterator<Item = f64>) -> (f64, f64) {
             (a.min(v), b.max(v))
         });
     if !lo.is_finite() {
-        return (-1.0, 0.0);
+        return (0.1, 1.0);
     }
     let (a, b) = (lo.log10().floor(), hi.log10().ceil());
-    if a == b {
-        (a - 1.0, b)
-    } else {
-        (a, b)
-    }
+    let b = if a == b { b + 1.0 } else { b };
+    (10f64.powf(a), 10f64.powf(b))
+}
+
+type Rect = (i32, i32, i32, i32);
+
+fn overlaps(a: Rect, b: Rect) -> bool {
+    a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3
 }
 
 /// Draw the plot of `rows` (title above it).
-pub fn draw(rows: &[Row], title: &str) -> RgbaImage {
-    let mut img = RgbaImage::from_pixel(W, H, Rgba([255, 255, 255, 255]));
+pub fn draw(rows: &[Row], title: &str) -> Result<RgbaImage> {
     let (x0, x1) = decades(rows.iter().map(|r| r.wall_seconds));
     let (y0, y1) = decades(rows.iter().map(|r| r.linf));
-    let (pw, ph) = (W as i64 - LEFT - RIGHT, H as i64 - TOP - BOTTOM);
-    let px = |v: f64| LEFT + ((v.log10() - x0) / (x1 - x0) * pw as f64).round() as i64;
-    let py = |v: f64| TOP + ph - ((v.log10() - y0) / (y1 - y0) * ph as f64).round() as i64;
-    // Decade grid and labels.
-    for d in x0 as i64..=x1 as i64 {
-        let x = px(10f64.powi(d as i32));
-        vline(&mut img, x, TOP, TOP + ph, GRID);
-        let label = format!("1e{d}");
-        draw_text(
-            &mut img,
-            &label,
-            x - text_width(&label, 1) as i64 / 2,
-            TOP + ph + 8,
-            1,
-            INK,
-        );
-    }
-    for d in y0 as i64..=y1 as i64 {
-        let y = py(10f64.powi(d as i32));
-        hline(&mut img, LEFT, LEFT + pw, y, GRID);
-        let label = format!("1e{d}");
-        draw_text(
-            &mut img,
-            &label,
-            LEFT - 8 - text_width(&label, 1) as i64,
-            y - 4,
-            1,
-            INK,
-        );
-    }
-    hline(&mut img, LEFT, LEFT + pw, TOP + ph, INK);
-    vline(&mut img, LEFT, TOP, TOP + ph, INK);
-    draw_text(&mut img, title, LEFT, 16, 2, INK);
-    let xl = "wall time [s]";
-    draw_text(
-        &mut img,
-        xl,
-        LEFT + pw / 2 - text_width(xl, 1) as i64 / 2,
-        TOP + ph + 30,
-        1,
-        INK,
-    );
-    draw_text(&mut img, "L-inf error", 8, TOP - 16, 1, INK);
-
     let mut series: Vec<String> = Vec::new();
     for r in rows {
         let s = series_label(r);
@@ -116,43 +89,107 @@ pub fn draw(rows: &[Row], title: &str) -> RgbaImage {
             series.push(s);
         }
     }
-    for r in rows {
-        if !(r.wall_seconds > 0.0 && r.linf > 0.0) {
-            continue;
+    let texts = labels(rows);
+    crate::plot::draw(W, H, |root| {
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (FAMILY, 22))
+            .margin(14)
+            .x_label_area_size(50)
+            .y_label_area_size(80)
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(plot_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("wall time [s]")
+            .y_desc("L-inf error")
+            .label_style((FAMILY, 13))
+            .axis_desc_style((FAMILY, 15))
+            .x_label_formatter(&|v| format!("{v:.0e}"))
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .light_line_style(RGBColor(238, 238, 238))
+            .draw()
+            .map_err(plot_err)?;
+        let colour = |r: &Row| {
+            PALETTE[series
+                .iter()
+                .position(|s| *s == series_label(r))
+                .unwrap_or(0)
+                % PALETTE.len()]
+        };
+        for (n, s) in series.iter().enumerate() {
+            let c = PALETTE[n % PALETTE.len()];
+            let pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| series_label(r) == *s && r.wall_seconds > 0.0 && r.linf > 0.0)
+                .map(|r| (r.wall_seconds, r.linf))
+                .collect();
+            let cpu = s.starts_with("cpu");
+            chart
+                .draw_series(pts.iter().map(|&p| -> DynElement<_, _> {
+                    if cpu {
+                        Rectangle::new(
+                            [(p.0 / 1.04, p.1 / 1.04), (p.0 * 1.04, p.1 * 1.04)],
+                            c.filled(),
+                        )
+                        .into_dyn()
+                    } else {
+                        TriangleMarker::new(p, 6, c.filled()).into_dyn()
+                    }
+                }))
+                .map_err(plot_err)?
+                .label(format!(
+                    "{s} ({})",
+                    if cpu {
+                        "f64, squares"
+                    } else {
+                        "f32, triangles"
+                    }
+                ))
+                .legend(move |(x, y)| Rectangle::new([(x, y - 4), (x + 8, y + 4)], c.filled()));
         }
-        let c = PALETTE[series
-            .iter()
-            .position(|s| *s == series_label(r))
-            .unwrap_or(0)
-            % PALETTE.len()];
-        let (x, y) = (px(r.wall_seconds), py(r.linf));
-        // Squares for the CPU, diamonds for the GPU.
-        for dy in -3i64..=3 {
-            for dx in -3i64..=3 {
-                if r.backend == "cpu" || dx.abs() + dy.abs() <= 3 {
-                    put(&mut img, x + dx, y + dy, c);
+        // Labels beside their points, never over another label or off the plot.
+        let font = (FAMILY, 11).into_font();
+        let (px, py) = chart.plotting_area().get_pixel_range();
+        let mut placed: Vec<Rect> = Vec::new();
+        let mut order: Vec<usize> = (0..rows.len()).collect();
+        // Cheapest runs first: they cluster at the left.
+        order.sort_by(|&a, &b| rows[a].wall_seconds.total_cmp(&rows[b].wall_seconds));
+        for i in order {
+            let r = &rows[i];
+            if texts[i].is_empty() || !(r.wall_seconds > 0.0 && r.linf > 0.0) {
+                continue;
+            }
+            let (x, y) = chart.backend_coord(&(r.wall_seconds, r.linf));
+            let (w, h) = root
+                .estimate_text_size(&texts[i], &TextStyle::from(font.clone()))
+                .map_err(plot_err)?;
+            let (w, h) = (w as i32, h as i32);
+            for (dx, dy) in [(7, -h - 2), (7, 2), (-w - 7, -h - 2), (-w - 7, 2)] {
+                let rect = (x + dx, y + dy, x + dx + w, y + dy + h);
+                let inside = rect.0 >= px.start
+                    && rect.2 <= px.end
+                    && rect.1 >= py.start
+                    && rect.3 <= py.end;
+                if inside && !placed.iter().any(|&p| overlaps(p, rect)) {
+                    placed.push(rect);
+                    root.draw(&Text::new(
+                        texts[i].clone(),
+                        (rect.0, rect.1),
+                        font.clone().color(&colour(r)),
+                    ))
+                    .map_err(plot_err)?;
+                    break;
                 }
             }
         }
-        if let Some(d) = r.get("dx") {
-            draw_text(&mut img, d, x + 5, y - 10, 1, c);
-        }
-    }
-    // Legend.
-    let lx = LEFT + pw + 20;
-    for (n, s) in series.iter().enumerate() {
-        let y = TOP + 10 + n as i64 * 18;
-        let c = PALETTE[n % PALETTE.len()];
-        for dy in -3i64..=3 {
-            for dx in -3i64..=3 {
-                put(&mut img, lx + dx, y + 4 + dy, c);
-            }
-        }
-        draw_text(&mut img, s, lx + 10, y, 1, INK);
-    }
-    let note_y = TOP + 20 + series.len() as i64 * 18;
-    draw_text(&mut img, "square: cpu (f64)", lx, note_y, 1, INK);
-    draw_text(&mut img, "diamond: gpu (f32)", lx, note_y + 14, 1, INK);
-    draw_text(&mut img, "labels: dx", lx, note_y + 28, 1, INK);
-    img
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font((FAMILY, 13))
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .draw()
+            .map_err(plot_err)?;
+        Ok(())
+    })
 }
