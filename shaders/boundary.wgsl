@@ -1,4 +1,4 @@
-// boundary: conditions and sources (PHYSICS.md "Boundary conditions and sources"), one
+// boundary: conditions and sources (docs/physics.md, "Boundary conditions and sources"), one
 // dispatch per condition and step, one thread per entry (a particle of the condition's set).
 // Powers mirror physics::boundary; the energy bookkeeping mirrors cpu::CpuBackend: every
 // entry keeps a two-float accumulator of the heat its condition put in, summed in f64 on the

@@ -1,4 +1,4 @@
-// density: summation rho_i = sum_j m_j W_ij, self included (PHYSICS.md "Density and motion").
+// density: summation rho_i = sum_j m_j W_ij, self included (docs/physics.md, "Particles and density").
 // CPU twin: cpu::density::density_summation. Rust owner: src/gpu/density.rs.
 // Particle arrays are in cell order; mat = (m, c, k, rho), pos = (x, y, z, h).
 

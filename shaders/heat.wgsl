@@ -1,4 +1,4 @@
-// heat exchange, PHYSICS.md eq 11 in gather form, one thread per particle:
+// heat exchange, docs/physics.md eq 11 in gather form, one thread per particle:
 //   P_i = m_i c_i dT_i/dt = sum_j g_ij (T_j - T_i),
 //   g_ij = -V_i V_j K_ij r^2 F_ij / (r^2 + eta^2) >= 0   (physics::heat::pair_conductance).
 // g_ij is evaluated with the side of lower scene index first, so (i, j) and (j, i) get the

@@ -119,9 +119,9 @@ enum Command {
         show: Option<String>,
     },
     /// What accuracy costs: run every combination of --vary values and write study.csv,
-    /// study.md and study.png (error against wall time). No --vary: the preset on the seed bar,
+    /// study.md and study.png (error against wall time). No --vary: the preset on the paper's bar,
     /// 120 runs up to 10000 particles, about 40 minutes when the GPU rows run on Mesa's
-    /// lavapipe (a few minutes with --backend cpu); an estimate is printed before starting.
+    /// lavapipe (about 7 minutes with --backend cpu); an estimate is printed before starting.
     Study {
         /// A scene with an [analytic] closed form (a file or a built-in name).
         #[arg(default_value = "bar-dirichlet")]

@@ -1,6 +1,6 @@
 //! Probe time histories: `probes.csv` (`time,<probe>...`) and `probes.png` (each probe's
 //! temperature against time, with the scene's closed form dashed where it has one), what the
-//! seed's figures 4 and 5 show. Probes are read at t = 0, at every output time and, with
+//! paper's figures 4 and 5 (docs/physics.md) show. Probes are read at t = 0, at every output time and, with
 //! `output.probes_every`, at the end of the first step at or after each multiple of it (the
 //! `time` column is that step's exact time), without forcing frames or images.
 

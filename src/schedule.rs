@@ -166,7 +166,7 @@ impl Schedule {
             When::Setup,
             match scene.density {
                 DensityMode::Rest => {
-                    "sph.density = \"rest\": m/rho stays the particle volume dx^3 (PHYSICS.md), set once"
+                    "sph.density = \"rest\": m/rho stays the particle volume dx^3 (docs/physics.md), set once"
                         .into()
                 }
                 DensityMode::Summation => {

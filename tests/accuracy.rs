@@ -12,7 +12,7 @@ use common::*;
 
 #[test]
 fn lattice_constant_is_the_interior_coefficient() {
-    // PHYSICS.md: with eta = 0.1 h the lattice interior feels 0.985 of the true Laplacian.
+    // docs/physics.md: with eta = 0.1 h the lattice interior feels 0.985 of the true Laplacian.
     let p = HeatParams {
         kernel: Kernel::Cubic,
         mean: ConductivityMean::Harmonic,
@@ -20,7 +20,7 @@ fn lattice_constant_is_the_interior_coefficient() {
     };
     let c = lattice_constant(&p, 1.3);
     assert!((c - 0.985).abs() < 1e-3, "{c}");
-    // eta -> 0 gives 0.9935 (PHYSICS.md).
+    // eta -> 0 gives 0.9935 (docs/physics.md).
     let p0 = HeatParams {
         eta_over_h: 1e-6,
         ..p
@@ -95,7 +95,7 @@ fn bar_corrected_linf(dx: f64) -> (f64, f64) {
 
 #[test]
 fn corrected_bar_meets_half_a_percent_at_dx_002() {
-    // Target (issue 5): L-infinity <= 0.5% on the seed's bar at t = 0.1. The standard
+    // Target (issue 5): L-infinity <= 0.5% on the paper's bar at t = 0.1. The standard
     // operator gives 5.45% here and 2.85% at dx 0.01. What remains is first order at the held
     // layer (a Dirichlet wall, not mirrored): 0.74% at dx 0.04, 0.375% at dx 0.02.
     let (e04, _) = bar_corrected_linf(0.04);
@@ -165,7 +165,7 @@ fn corrected_laplacian_on_the_gpu_matches_the_cpu() {
     );
     let report = calor::check::check(&scene, 40, ctx, &Default::default()).unwrap();
     assert!(report.ok(), "{}", report.table());
-    // The seed bar at dx 0.02: the same error as the CPU's 3.75e-3, to f32 round-off.
+    // The paper's bar at dx 0.02: the same error as the CPU's 3.75e-3, to f32 round-off.
     let scene = load(
         "bar-dirichlet",
         &[

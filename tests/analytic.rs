@@ -1,4 +1,4 @@
-//! The analytic cases of PHYSICS.md against their closed forms, on the CPU reference path.
+//! The closed forms of docs/physics.md against their closed forms, on the CPU reference path.
 //! Each bound is stated with its reason; the PySPH figures are the same operator run by a peer
 //! code (`../shared/peers/pysph/RESULTS.md`).
 

@@ -1,4 +1,4 @@
-//! Conservation laws and the boundary-condition rules of PHYSICS.md, on the CPU path: energy
+//! Conservation laws and the boundary-condition rules of docs/physics.md, on the CPU path: energy
 //! is conserved to round-off without sources, every condition's heat is accounted for, and
 //! each condition matches its closed form.
 

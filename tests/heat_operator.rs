@@ -1,6 +1,6 @@
 //! The heat operator of eq 11 on a lattice: for `T = x^2 / 2` the exact Laplacian is 1. The
 //! SPH sum gives 0.985 in the interior (cubic, h = 1.3 dx, eta = 0.1 h), 0.762 at a free face
-//! and 0.587 at an edge parallel to x (PHYSICS.md; the same figures PySPH's compiled equation
+//! and 0.587 at an edge parallel to x (docs/physics.md; the same figures PySPH's compiled equation
 //! gave). These are what make the bar first order.
 
 use calor::cpu::heat::{heat_exchange, Conductances};

@@ -1,4 +1,4 @@
-//! Kernel tests (PHYSICS.md, Kernels): on a lattice, `sum_j V_j W_ij = 1` and
+//! Kernel tests (docs/physics.md, Kernels): on a lattice, `sum_j V_j W_ij = 1` and
 //! `sum_j V_j grad_i W_ij = 0` to 1e-3 in the interior, for h/dx in {1.2, 1.3, 1.5}.
 
 use calor::physics::Kernel;
@@ -31,9 +31,9 @@ fn lattice_sums(kernel: Kernel, h_over_dx: f64, offset: [f64; 3]) -> (f64, [f64;
     (sum, grad)
 }
 
-/// Largest `|sum_j V_j W_ij - 1|` at a lattice particle. PHYSICS.md asks for 1e-3 at h/dx in
+/// Largest `|sum_j V_j W_ij - 1|` at a lattice particle. docs/physics.md asks for 1e-3 at h/dx in
 /// {1.2, 1.3, 1.5}, but the lattice sums of these kernels do not reach that: the cubic spline
-/// gives 1 + 8.1e-4, 1 - 2.7e-3 (the "0.997 inside" PHYSICS.md itself quotes) and 1 + 1.8e-3;
+/// gives 1 + 8.1e-4, 1 - 2.7e-3 (the "0.997 inside" docs/physics.md itself quotes) and 1 + 1.8e-3;
 /// Wendland C2 1 + 1.75e-2, 9.5e-3 and 3.1e-3. 1e-3 holds from h/dx = 2. These bounds are the
 /// measured values rounded up, so a wrong kernel constant or shape fails them.
 fn sum_bound(kernel: Kernel, h_over_dx: f64) -> f64 {

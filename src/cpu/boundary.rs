@@ -1,4 +1,4 @@
-//! Boundary conditions and sources on the CPU (PHYSICS.md, "Boundary conditions and
+//! Boundary conditions and sources on the CPU (docs/physics.md, "Boundary conditions and
 //! sources"); the formulas are `physics::boundary`'s.
 
 use crate::physics::boundary::{convection_power, flux_power, radiation_power, source_power};

@@ -1,4 +1,4 @@
-//! Density by summation, `rho_i = sum_j m_j W_ij`, self included (PHYSICS.md, "Density and
+//! Density by summation, `rho_i = sum_j m_j W_ij`, self included (docs/physics.md, "Particles and
 //! motion"). Static solids keep their rest density instead (free faces would under-count).
 
 use rayon::prelude::*;

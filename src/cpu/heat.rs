@@ -1,4 +1,4 @@
-//! Heat exchange, gather form (PHYSICS.md eq 11): `P_i = m_i c_i dT_i/dt = sum_j g_ij (T_j - T_i)`
+//! Heat exchange, gather form (docs/physics.md eq 11): `P_i = m_i c_i dT_i/dt = sum_j g_ij (T_j - T_i)`
 //! with the symmetric conductance of `physics::heat::pair_conductance`, evaluated with the
 //! lower index first so both sides of a pair use identical bits.
 

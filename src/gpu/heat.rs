@@ -1,4 +1,4 @@
-//! The `heat_exchange` pass (`shaders/heat.wgsl`), PHYSICS.md eq 11 in gather form: the
+//! The `heat_exchange` pass (`shaders/heat.wgsl`), docs/physics.md eq 11 in gather form: the
 //! on-the-fly form (kernel per pair each step) or the precomputed one (a CSR of f32 pair
 //! conductances built once on the GPU, then a sparse matrix-vector product per step).
 //! CPU twin: `cpu::heat`.

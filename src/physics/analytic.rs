@@ -1,5 +1,5 @@
 //! Closed-form solutions the tests (and later the study) compare against
-//! (PHYSICS.md, "Analytic cases every change is checked against").
+//! (docs/physics.md, "Closed forms the tests and `calor study` compare against").
 
 use std::f64::consts::PI;
 

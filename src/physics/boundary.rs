@@ -1,4 +1,4 @@
-//! Boundary conditions and sources as powers on a particle (PHYSICS.md, "Boundary conditions
+//! Boundary conditions and sources as powers on a particle (docs/physics.md, "Boundary conditions
 //! and sources"). Each returns `m_i c_i dT_i/dt` contributed by the condition; positive heats.
 
 /// Stefan–Boltzmann constant in SI units (W m^-2 K^-4); scenes in other units set their own.

@@ -1,4 +1,4 @@
-//! The pairwise antisymmetric heat exchange (PHYSICS.md eq 11; seed eq 11):
+//! The pairwise antisymmetric heat exchange (docs/physics.md, eq 11):
 //!
 //! `c_i dT_i/dt = sum_j m_j / (rho_i rho_j) K_ij (T_i - T_j) (x_ij . grad_i W_ij) / (r^2 + eta^2)`.
 //!
@@ -52,7 +52,7 @@ pub struct PairSide {
 pub struct HeatParams {
     pub kernel: Kernel,
     pub mean: ConductivityMean,
-    /// `eta / h`; PHYSICS.md sets `eta^2 = 0.01 h^2`, so 0.1.
+    /// `eta / h`; docs/physics.md sets `eta^2 = 0.01 h^2`, so 0.1.
     pub eta_over_h: f64,
 }
 
@@ -73,7 +73,7 @@ pub enum Laplacian {
     /// Eq 11 as it stands: first order at free surfaces (kernel truncation).
     Standard,
     /// Eq 11 with image (mirror) weights across planar adiabatic block faces and the
-    /// interior lattice normalisation (PHYSICS.md, "Accuracy options"; `docs/accuracy.md`).
+    /// interior lattice normalisation (docs/physics.md, "The corrected Laplacian"; `docs/accuracy.md`).
     Corrected,
 }
 
@@ -87,7 +87,7 @@ impl Laplacian {
 }
 
 /// The shape of the pair weight, `phi(r^2) = -r^2 F(r) / (r^2 + eta^2) >= 0`
-/// (PHYSICS.md's `F_ij r^2`), so that `g_ij = V_i V_j K_ij phi`.
+/// (docs/physics.md's `F_ij r^2`), so that `g_ij = V_i V_j K_ij phi`.
 #[inline]
 pub fn pair_shape(p: &HeatParams, h: f64, r2: f64) -> f64 {
     let eta2 = p.eta_over_h * p.eta_over_h * h * h;

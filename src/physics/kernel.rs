@@ -1,4 +1,4 @@
-//! SPH smoothing kernels, 3-D, support 2h (PHYSICS.md, Kernels).
+//! SPH smoothing kernels, 3-D, support 2h (docs/physics.md, Kernels).
 
 use std::f64::consts::PI;
 

@@ -1,4 +1,4 @@
-//! Time-step rules (PHYSICS.md eq 12; seed eq 12).
+//! Time-step rules (docs/physics.md, eq 12).
 
 /// Above this `C_th` forward Euler is near or past its stability limit on a perfect lattice
 /// (about 0.33 cubic, 0.29–0.31 Wendland C2); the solver warns.

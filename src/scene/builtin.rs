@@ -9,12 +9,14 @@ pub struct Builtin {
 pub const ALL: &[Builtin] = &[
     Builtin {
         name: "bar-dirichlet",
-        summary: "Seed example 1: bar 0.1 x 0.1 x 1.0, left layer held at T = 1 (analytic case 1)",
+        summary:
+            "The paper's example 1: bar 0.1 x 0.1 x 1.0, left layer held at T = 1 (analytic case 1)",
         text: include_str!("../../scenes/bar-dirichlet.toml"),
     },
     Builtin {
         name: "bar-flux",
-        summary: "Seed example 1 with a constant flux q = 1 into the left face (analytic case 2)",
+        summary:
+            "The paper's example 1 with a constant flux q = 1 into the left face (analytic case 2)",
         text: include_str!("../../scenes/bar-flux.toml"),
     },
     Builtin {

@@ -62,7 +62,7 @@ fn default_c_th() -> f64 {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DensityMode {
-    /// `rho = rho0` of the material (right for static solids, PHYSICS.md).
+    /// `rho = rho0` of the material (right for static solids, docs/physics.md).
     Rest,
     /// `rho_i = sum_j m_j W_ij`, computed once for static particles.
     Summation,

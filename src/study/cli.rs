@@ -11,15 +11,16 @@ use crate::error::{Error, Result};
 use crate::scene::SceneSource;
 
 /// Particle-steps per second this estimate assumes: the f64 CPU path and lavapipe (the
-/// shaders on the same cores) as measured on a 2-core machine (README's study table), and a
-/// hardware GPU, for which only an order of magnitude is known.
+/// shaders on the same cores) as measured on a 2-core machine (the preset's 60 CPU and 60
+/// GPU runs took about 7 and 33 minutes there), and a hardware GPU, for which only an order of
+/// magnitude is known.
 pub const CPU_RATE: f64 = 3.0e6;
-pub const SOFTWARE_GPU_RATE: f64 = 4.0e5;
+pub const SOFTWARE_GPU_RATE: f64 = 7.0e5;
 pub const HARDWARE_GPU_RATE: f64 = 1.0e8;
 
 /// What the study will cost, in words, before it starts.
 pub fn estimate(cost: &[(StudyBackend, f64)], software_gpu: bool) -> String {
-    let sum = |b: StudyBackend| cost.iter().filter(|c| c.0 == b).map(|c| c.1).sum::<f64>();
+    let sum = |b: StudyBackend| cost.iter().filter(|c| c.0 == b).fold(0.0, |a, c| a + c.1);
     let (cpu, gpu) = (sum(StudyBackend::Cpu), sum(StudyBackend::Gpu));
     let gpu_rate = if software_gpu {
         SOFTWARE_GPU_RATE

@@ -93,7 +93,7 @@ pub struct Grid {
     pub backends: Vec<StudyBackend>,
 }
 
-/// The preset `calor study` runs with no arguments: what does accuracy cost on the seed bar.
+/// The preset `calor study` runs with no arguments: what does accuracy cost on the paper's bar.
 pub fn preset() -> Vec<Grid> {
     let v = |k: &str, vals: &[&str]| Vary {
         key: k.into(),
@@ -443,11 +443,11 @@ pub fn series_label(r: &Row) -> String {
     )
 }
 
-/// The seed's bar: the explicit stable dt and step count next to the seed's own figures.
+/// The paper's bar: the explicit stable dt and step count next to the paper's own figures.
 pub fn seed_comparison(dt: f64, c_th: f64, steps: u64) -> String {
     format!(
-        "seed bar (dx 0.01, h = 1.3 dx): explicit dt = {dt:.3e} at C_th = {c_th} ({steps} steps to t = 0.1; \
-         at the stability limit C_th ~ 0.33: dt = {:.2e}, {} steps). The seed reports 6.25e-5 for SPH and \
+        "paper's bar (dx 0.01, h = 1.3 dx): explicit dt = {dt:.3e} at C_th = {c_th} ({steps} steps to t = 0.1; \
+         at the stability limit C_th ~ 0.33: dt = {:.2e}, {} steps). The paper reports 6.25e-5 for SPH and \
          0.2 for an implicit FE solver: the explicit step is {:.0}x smaller than the implicit one.",
         dt / c_th * 0.33,
         (0.1 / (dt / c_th * 0.33)).ceil(),
