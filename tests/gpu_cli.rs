@@ -52,7 +52,8 @@ fn run_on_the_gpu_writes_the_same_outputs_with_adapter() {
         stdout.contains("heat_exchange") || stdout.contains("does not support timestamp"),
         "{stdout}"
     );
-    // auto picks the GPU when there is one; cpu stays cpu.
+    // auto picks a hardware GPU when there is one, else the CPU path (lavapipe is software);
+    // the steps are the same either way.
     let out2 = dir.path().join("auto");
     let mut args = vec!["run", "bar-flux", "--backend", "auto", "--out"];
     args.push(out2.to_str().unwrap());
@@ -60,7 +61,10 @@ fn run_on_the_gpu_writes_the_same_outputs_with_adapter() {
     assert!(calor(&args).status.success());
     let s2: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out2.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(s2["backend"], "gpu");
+    let hardware = calor::gpu::context::list_adapters()
+        .iter()
+        .any(|a| a.device_type != "Cpu");
+    assert_eq!(s2["backend"], if hardware { "gpu" } else { "cpu" });
     assert_eq!(s2["steps"], s["steps"]);
 }
 
