@@ -1,8 +1,8 @@
 //! `study.png`: L-infinity error against wall time, log-log (plotters), one colour per series
 //! (backend / kernel / Laplacian), squares for the CPU and diamonds for the GPU. Each point
 //! is labelled by the settings that vary within the study besides the series (`dx`, `h/dx`,
-//! `C_th`, or whatever `--vary` named); a label that would overlap another one or leave the
-//! plot is left out (study.md lists every point).
+//! `C_th`, or whatever `--vary` named); a label that would overlap another label or a marker,
+//! or leave the plot, is left out (study.md lists every point).
 
 use image::RgbaImage;
 use plotters::prelude::*;
@@ -150,7 +150,15 @@ pub fn draw(rows: &[Row], title: &str) -> Result<RgbaImage> {
         // Labels beside their points, never over another label or off the plot.
         let font = (FAMILY, 11).into_font();
         let (px, py) = chart.plotting_area().get_pixel_range();
-        let mut placed: Vec<Rect> = Vec::new();
+        // Every marker is an obstacle too, so labels never hide points.
+        let mut placed: Vec<Rect> = rows
+            .iter()
+            .filter(|r| r.wall_seconds > 0.0 && r.linf > 0.0)
+            .map(|r| {
+                let (x, y) = chart.backend_coord(&(r.wall_seconds, r.linf));
+                (x - 6, y - 6, x + 6, y + 6)
+            })
+            .collect();
         let mut order: Vec<usize> = (0..rows.len()).collect();
         // Cheapest runs first: they cluster at the left.
         order.sort_by(|&a, &b| rows[a].wall_seconds.total_cmp(&rows[b].wall_seconds));
@@ -164,14 +172,23 @@ pub fn draw(rows: &[Row], title: &str) -> Result<RgbaImage> {
                 .estimate_text_size(&texts[i], &TextStyle::from(font.clone()))
                 .map_err(plot_err)?;
             let (w, h) = (w as i32, h as i32);
-            for (dx, dy) in [(7, -h - 2), (7, 2), (-w - 7, -h - 2), (-w - 7, 2)] {
+            for (dx, dy) in [
+                (8, -h / 2),
+                (8, -h - 3),
+                (8, 3),
+                (-w - 8, -h / 2),
+                (-w - 8, -h - 3),
+                (-w - 8, 3),
+            ] {
                 let rect = (x + dx, y + dy, x + dx + w, y + dy + h);
+                // One pixel of air around a label.
+                let padded = (rect.0 - 1, rect.1 - 1, rect.2 + 1, rect.3 + 1);
                 let inside = rect.0 >= px.start
                     && rect.2 <= px.end
                     && rect.1 >= py.start
                     && rect.3 <= py.end;
-                if inside && !placed.iter().any(|&p| overlaps(p, rect)) {
-                    placed.push(rect);
+                if inside && !placed.iter().any(|&p| overlaps(p, padded)) {
+                    placed.push(padded);
                     root.draw(&Text::new(
                         texts[i].clone(),
                         (rect.0, rect.1),
