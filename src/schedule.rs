@@ -125,7 +125,7 @@ pub const AUXILIARY: &[(&str, &str, &str)] = &[
     (
         "output",
         "at output times",
-        "download temperatures, energy sum, probes, frames",
+        "download temperatures, energy sum, probes, frames (probes also at output.probes_every)",
     ),
 ];
 

@@ -48,6 +48,14 @@ pub fn describe_dt(min: f64, max: f64, mean: f64) -> String {
     }
 }
 
+/// A value to 7 significant digits, without trailing noise (`0.013`, not
+/// `0.013000000000000001`).
+fn short(v: f64) -> String {
+    format!("{v:.6e}")
+        .parse::<f64>()
+        .map_or_else(|_| v.to_string(), |r| r.to_string())
+}
+
 /// The step size a scene runs with, why, and the steps it takes.
 #[derive(Clone, Debug)]
 pub struct StepPlan {
@@ -82,8 +90,13 @@ impl StepPlan {
                 (
                     scene.c_th * t,
                     format!(
-                        "block {} ({}): rho c h^2 / k = {:.4e} x {:.4e} x {:.4e}^2 / {:.4e} = {t:.4e}",
-                        b.name, m.name, st.density[i], m.specific_heat, st.h[i], m.conductivity
+                        "block {} ({}): rho c h^2 / k = {} x {} x {}^2 / {} = {t:.4e}",
+                        b.name,
+                        m.name,
+                        short(st.density[i]),
+                        short(m.specific_heat),
+                        short(st.h[i]),
+                        short(m.conductivity)
                     ),
                 )
             }
