@@ -14,23 +14,18 @@ use crate::setup::Setup;
 #[derive(Clone, Debug)]
 pub struct RunOptions {
     pub out_dir: PathBuf,
-    /// Draw a progress bar (only shown when stderr is a terminal).
+    /// Show progress on stderr: a bar on a terminal, else a line every few seconds
+    /// (`progress.rs`).
     pub progress: bool,
+    /// How `--backend auto` chose the backend, and why (kept in `summary.json`).
+    pub backend_choice: Option<String>,
 }
 
 /// Largest number of steps handed to the backend at once (progress and watchdog granularity;
 /// the GPU records this many steps per submission at most).
 pub const CHUNK_STEPS: u64 = 256;
 
-/// Steps and step size to go from `t0` to `t1` with steps no longer than `dt`.
-pub fn segment_steps(t0: f64, t1: f64, dt: f64) -> (u64, f64) {
-    let span = t1 - t0;
-    if span <= 0.0 {
-        return (0, dt);
-    }
-    let n = ((span / dt) * (1.0 - 1e-12)).ceil().max(1.0) as u64;
-    (n, span / n as f64)
-}
+pub use crate::steps::segment_steps;
 
 /// Temperature bounds a stable run cannot leave (the discrete maximum principle): forward
 /// Euler below the stable dt makes each new temperature a convex combination of old ones plus
@@ -158,11 +153,13 @@ pub fn run(
         }
     }
 
+    crate::render::check_slices(scene, &setup.state)?;
     output::create_dir(&opts.out_dir)?;
-    let frames_dir = opts.out_dir.join("frames");
-    if scene.vtu {
-        output::create_dir(&frames_dir)?;
-    }
+    let mut frames = if scene.vtu {
+        Some(vtu::Series::new(scene, setup, &opts.out_dir)?)
+    } else {
+        None
+    };
 
     let energy_initial = backend.energy()?;
     let mut temps = backend.temperatures()?;
@@ -187,53 +184,18 @@ pub fn run(
         )
     };
     let watchdog = Watchdog::new(scene, setup, &temps, backend.epsilon());
-    let probe_names: Vec<String> = scene.probes.iter().map(|p| p.name.clone()).collect();
-    let probe_row = |t: &[f64]| {
-        setup
-            .probe_particles
-            .iter()
-            .map(|&i| t[i])
-            .collect::<Vec<f64>>()
-    };
-    let mut probe_rows = vec![(0.0, probe_row(&temps))];
-    let mut frames = Vec::new();
-    let write_frame = |frames: &mut Vec<(f64, String)>, t: f64, temps: &[f64]| -> Result<()> {
-        if scene.vtu {
-            let name = format!("{:05}.vtu", frames.len());
-            vtu::write_frame(&frames_dir.join(&name), &setup.state, temps, t)?;
-            frames.push((t, format!("frames/{name}")));
-            vtu::write_collection(&opts.out_dir.join("frames.pvd"), frames)?;
-        }
-        Ok(())
-    };
-    write_frame(&mut frames, 0.0, &temps)?;
+    let mut probes = crate::probes::ProbeLog::new(scene, setup);
+    probes.sample(0.0, &temps);
+    if let Some(f) = &mut frames {
+        f.write(&setup.state, 0.0, &temps)?;
+    }
     books(backend, 0.0, &mut energy_rows)?;
     let mut images = crate::render::RunImages::new(scene, &setup.state, &temps, &opts.out_dir)?;
     images.frame(0.0, &temps)?;
 
-    let total_steps: u64 = {
-        let mut t = 0.0;
-        scene
-            .output_times
-            .iter()
-            .map(|&t1| std::mem::replace(&mut t, t1))
-            .zip(&scene.output_times)
-            .map(|(t0, &t1)| segment_steps(t0, t1, dt).0)
-            .sum()
-    };
-    let bar = if opts.progress {
-        indicatif::ProgressBar::new(total_steps)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} {msg} [{bar:40}] {pos}/{len} steps, {eta} left",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    bar.set_message(scene.name.clone());
+    let (total_steps, dt_min, dt_max) = crate::steps::plan(&scene.output_times, dt);
+    let progress =
+        crate::progress::Progress::new(opts.progress, &scene.name, total_steps, scene.end_time);
 
     let mut steps = 0u64;
     let mut t_done = 0.0;
@@ -243,7 +205,10 @@ pub fn run(
         let t_seg = t_done;
         let mut k = 0;
         while k < n {
-            let chunk = CHUNK_STEPS.min(n - k);
+            let mut chunk = CHUNK_STEPS.min(n - k);
+            if let Some(m) = probes.steps_to_next(t_seg + k as f64 * h, h) {
+                chunk = chunk.min(m);
+            }
             if let Some(breach) = backend.advance(
                 t_seg + k as f64 * h,
                 h,
@@ -261,20 +226,26 @@ pub fn run(
             }
             k += chunk;
             steps += chunk;
-            bar.inc(chunk);
+            progress.set(steps, t_seg + k as f64 * h);
+            if k < n && probes.due(t_seg + k as f64 * h) {
+                probes.sample(t_seg + k as f64 * h, &backend.temperatures()?);
+            }
         }
         t_done = t_out;
         temps = backend.temperatures()?;
-        probe_rows.push((t_out, probe_row(&temps)));
-        write_frame(&mut frames, t_out, &temps)?;
+        probes.sample(t_out, &temps);
+        if let Some(f) = &mut frames {
+            f.write(&setup.state, t_out, &temps)?;
+        }
         images.frame(t_out, &temps)?;
-        csv::write_probes(&opts.out_dir.join("probes.csv"), &probe_names, &probe_rows)?;
+        probes.write_csv(&opts.out_dir.join("probes.csv"))?;
         books(backend, t_out, &mut energy_rows)?;
     }
-    bar.finish_and_clear();
-    warnings.extend(images.into_warnings());
+    progress.finish();
+    warnings.extend(images.finish()?);
 
-    csv::write_probes(&opts.out_dir.join("probes.csv"), &probe_names, &probe_rows)?;
+    probes.write_csv(&opts.out_dir.join("probes.csv"))?;
+    probes.write_png(&opts.out_dir.join("probes.png"), scene, setup)?;
     csv::write_particles(&opts.out_dir.join("final.csv"), &setup.state, &temps)?;
 
     let energy_final = backend.energy()?;
@@ -305,6 +276,7 @@ pub fn run(
         },
         backend: backend.name().into(),
         device: backend.device(),
+        backend_choice: opts.backend_choice.clone(),
         adapter: backend.adapter(),
         gpu_bytes: backend.gpu_bytes(),
         gpu_bytes_per_particle: backend
@@ -313,6 +285,9 @@ pub fn run(
         particles: setup.state.len(),
         steps,
         dt,
+        dt_mean: if steps > 0 { t_done / steps as f64 } else { dt },
+        dt_min,
+        dt_max,
         dt_stable,
         c_th: c_th_used,
         end_time: scene.end_time,

@@ -410,9 +410,13 @@ power = [[0.0, 1000.0], [0.002, 0.0]]
         assert_eq!(
             r.rows
                 .iter()
-                .filter(|r| r.field.starts_with("boundary "))
+                .filter(|r| {
+                    let pass = r.field.split(' ').next().unwrap_or("");
+                    pass.ends_with("_boundary") || pass == "volumetric_source"
+                })
                 .count(),
-            5
+            4,
+            "one row per power condition"
         );
     }
 }
@@ -444,6 +448,7 @@ fn every_builtin_scene_cpu_vs_gpu() {
         let opts = |sub: &str| RunOptions {
             out_dir: dir.path().join(sub),
             progress: false,
+            backend_choice: None,
         };
         let mut cpu = CpuBackend::new(&scene, s.clone(), &schedule);
         let sc = calor::driver::run(&scene, &s, &mut cpu, &opts("cpu"))
@@ -623,6 +628,7 @@ every = 1.0
         &RunOptions {
             out_dir: dir.path().to_path_buf(),
             progress: false,
+            backend_choice: None,
         },
     )
     .unwrap()
@@ -660,6 +666,7 @@ every = 1.0
         &RunOptions {
             out_dir: dir.path().join("cpu"),
             progress: false,
+            backend_choice: None,
         },
     )
     .unwrap()
@@ -687,6 +694,7 @@ fn flux_bar_gains_q_a_t() {
         &RunOptions {
             out_dir: dir.path().to_path_buf(),
             progress: false,
+            backend_choice: None,
         },
     )
     .unwrap()
@@ -805,6 +813,7 @@ fn guard_trips_at_the_cpus_step_and_keeps_the_last_good_state() {
     let opts = |sub: &str| RunOptions {
         out_dir: dir.path().join(sub),
         progress: false,
+        backend_choice: None,
     };
     let step_of = |e: calor::Error| match e {
         calor::Error::Unstable { step, .. } => step,

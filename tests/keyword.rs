@@ -801,6 +801,7 @@ fn gpu_gaussian_pulse_in_a_jittered_cloud_from_a_deck() {
     let opts = calor::driver::RunOptions {
         out_dir: out.path().to_path_buf(),
         progress: false,
+        backend_choice: None,
     };
     let (g, _) = calor::run_gpu(&scene, &opts, ctx, &Default::default()).unwrap();
     let setup = calor::setup::build(&scene).unwrap();

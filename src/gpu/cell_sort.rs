@@ -19,6 +19,8 @@ use crate::error::{Error, Result};
 use crate::physics::Kernel;
 use crate::setup::State;
 
+const NEIGHBOURS: &str = crate::schedule::PassKind::Neighbours.name();
+
 /// Cells are this much wider than the support, so that f32 rounding of positions can never
 /// put two particles within the support more than one cell apart (pairs are then symmetric).
 pub const CELL_MARGIN: f64 = 1e-4;
@@ -234,21 +236,21 @@ impl CellSort {
     /// The whole sort: keys and the cell table from the current positions.
     pub fn record(&self, plan: &mut Plan) {
         plan.clear(&self.counts);
-        plan.dispatch("cell_sort", &self.count, &[(&self.bg_count, &[])], self.n);
+        plan.dispatch(NEIGHBOURS, &self.count, &[(&self.bg_count, &[])], self.n);
         self.scan.record(plan);
         plan.dispatch(
-            "cell_sort",
+            NEIGHBOURS,
             &self.ranges,
             &[(&self.bg_ranges, &[])],
             self.cell_capacity,
         );
         plan.dispatch(
-            "cell_sort",
+            NEIGHBOURS,
             &self.scatter,
             &[(&self.bg_scatter, &[])],
             self.n,
         );
-        plan.dispatch("cell_sort", &self.rank, &[(&self.bg_rank, &[])], self.n);
+        plan.dispatch(NEIGHBOURS, &self.rank, &[(&self.bg_rank, &[])], self.n);
     }
 
     /// Frees every working buffer (for a sort that never runs again).
@@ -464,7 +466,7 @@ impl Permute {
 
     pub fn record(&self, plan: &mut Plan) {
         for (pipe, bg) in &self.ops {
-            plan.dispatch("cell_sort", &self.pipes[*pipe], &[(bg, &[])], self.n);
+            plan.dispatch(NEIGHBOURS, &self.pipes[*pipe], &[(bg, &[])], self.n);
         }
     }
 }

@@ -1,4 +1,4 @@
-//! The `heat_exchange` pass (`shaders/heat.wgsl`), PHYSICS.md eq 11 in gather form: the
+//! The `heat_exchange` pass (`shaders/heat.wgsl`), docs/physics.md eq 11 in gather form: the
 //! on-the-fly form (kernel per pair each step) or the precomputed one (a CSR of f32 pair
 //! conductances built once on the GPU, then a sparse matrix-vector product per step).
 //! CPU twin: `cpu::heat`.
@@ -7,6 +7,8 @@ use super::buffers::{read, Alloc, Bind, Pipe, Plan, Profiler};
 use super::scan::Scan;
 use super::{GpuContext, Particles};
 use crate::error::Result;
+
+const HEAT_EXCHANGE: &str = crate::schedule::PassKind::HeatExchange.name();
 
 /// The corrected Laplacian's setup inputs (`shaders/heat.wgsl`, build): the mirror view of
 /// each cell-order particle (`setup::mirror_views`), and two records per view,
@@ -104,8 +106,9 @@ impl Heat {
         let mut plan = Plan::new(max_per_dim);
         let bg_geo_count = count.bind(ctx, 0, &geo_bufs);
         let bg_count = count.bind(ctx, 1, &[(0, &nb_start, None)]);
+        // Neighbour counts and offsets: the CSR neighbour list.
         plan.dispatch(
-            "heat_setup",
+            crate::schedule::PassKind::Neighbours.name(),
             &count,
             &[(&bg_geo_count, &[]), (&bg_count, &[])],
             n + 1,
@@ -160,7 +163,7 @@ impl Heat {
         let bg_build = build.bind(ctx, 1, &build_bufs);
         let mut plan = Plan::new(max_per_dim);
         plan.dispatch(
-            "heat_setup",
+            crate::schedule::PassKind::Conductances.name(),
             &build,
             &[(&bg_geo_build, &[]), (&bg_build, &[])],
             n,
@@ -198,10 +201,10 @@ impl Heat {
     pub fn record(&self, plan: &mut Plan) {
         match &self.precomputed {
             Some((pre, bg0, bg1)) => {
-                plan.dispatch("heat_exchange", pre, &[(bg0, &[]), (bg1, &[])], self.n)
+                plan.dispatch(HEAT_EXCHANGE, pre, &[(bg0, &[]), (bg1, &[])], self.n)
             }
             None => plan.dispatch(
-                "heat_exchange",
+                HEAT_EXCHANGE,
                 &self.exchange,
                 &[(&self.bg_exchange, &[])],
                 self.n,

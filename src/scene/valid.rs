@@ -61,6 +61,12 @@ pub enum Selector {
         block: usize,
         face: Face,
     },
+    /// Several faces of one block (`face = [...]` or `faces = "all"`); a particle on k of them
+    /// gets k shares of surface.
+    Faces {
+        block: usize,
+        faces: Vec<Face>,
+    },
     Region {
         block: Option<usize>,
         min: [f64; 3],
@@ -179,6 +185,9 @@ pub struct ValidScene {
     pub initial: Vec<Initial>,
     pub boundaries: Vec<Boundary>,
     pub probes: Vec<Probe>,
+    /// `output.probes_every`: probes are also sampled at the first step end at or after each
+    /// multiple of it.
+    pub probes_every: Option<f64>,
     /// Sorted, distinct, in `(0, end]`, ending with `end`.
     pub output_times: Vec<f64>,
     pub vtu: bool,
@@ -558,16 +567,58 @@ pub fn validate(
             })?),
             None => None,
         };
-        match (s.face, s.min, s.max) {
-            (Some(_), _, _) if block.is_none() => {
-                Err(ck.err(&format!("{key}.face"), "a face needs `block` too"))
+        let faces = match (&s.face, &s.faces) {
+            (Some(_), Some(_)) => {
+                return Err(ck.err(key, "give either `face` or `faces`, not both"))
             }
-            (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
-                Err(ck.err(key, "give either `face` or `min`/`max`, not both"))
-            }
-            (Some(face), None, None) => Ok(Selector::Face {
-                block: block.unwrap(),
-                face,
+            (Some(v), None) => Some(
+                super::faces::parse_faces(v).map_err(|m| ck.err(&format!("{key}.face"), m))?,
+            ),
+            (None, Some(v)) => match (v.as_str(), block) {
+                (Some("all"), Some(b)) => {
+                    let free = super::faces::free_faces(&blocks, b);
+                    if free.is_empty() {
+                        return Err(ck.err(
+                            &format!("{key}.faces"),
+                            "the block has no free face: another block lies against each of them",
+                        ));
+                    }
+                    Some(free)
+                }
+                (Some("all"), None) => {
+                    return Err(ck.err(&format!("{key}.faces"), "`faces` needs `block` too"))
+                }
+                _ => {
+                    return Err(ck.err(
+                        &format!("{key}.faces"),
+                        format!(
+                            "expected \"all\" (every free face of the block), got {v}; for some faces use face = [\"xmin\", ...]"
+                        ),
+                    ))
+                }
+            },
+            (None, None) => None,
+        };
+        let face_key = if s.face.is_some() { "face" } else { "faces" };
+        match (faces, s.min, s.max) {
+            (Some(_), _, _) if block.is_none() => Err(ck.err(
+                &format!("{key}.{face_key}"),
+                format!("`{face_key}` needs `block` too"),
+            )),
+            (Some(_), Some(_), _) | (Some(_), _, Some(_)) => Err(ck.err(
+                key,
+                format!("give either `{face_key}` or `min`/`max`, not both"),
+            )),
+            (Some(faces), None, None) => Ok(if faces.len() == 1 {
+                Selector::Face {
+                    block: block.unwrap(),
+                    face: faces[0],
+                }
+            } else {
+                Selector::Faces {
+                    block: block.unwrap(),
+                    faces,
+                }
             }),
             (None, Some(min), Some(max)) => {
                 let min = ck.vec3(&format!("{key}.min"), min)?;
@@ -825,6 +876,20 @@ pub fn validate(
                 .filter(|&t| t <= end_time),
         );
     }
+    let probes_every = match scene.output.probes_every {
+        Some(every) => {
+            let every = ck.positive("output.probes_every", every)?;
+            let n = (end_time / every).floor();
+            if n > 1_000_000.0 {
+                return Err(ck.err(
+                    "output.probes_every",
+                    format!("would take {n} probe samples; the limit is 1000000"),
+                ));
+            }
+            Some(every)
+        }
+        None => None,
+    };
     let images = images(&ck, &scene.output.images, end_time)?;
     for img in &images {
         if let ImageTimes::At(times) = &img.times {
@@ -906,6 +971,7 @@ pub fn validate(
         initial,
         boundaries,
         probes,
+        probes_every,
         output_times,
         vtu: scene.output.vtu,
         analytic: match scene.analytic {
