@@ -4,16 +4,19 @@
 //!
 //! What makes the continuation exact: the driver's position (output segment, step within
 //! it, steps so far), the step size, the backend's evolving state as its own bits (CPU: f64
-//! temperatures and energy books; GPU: the device's two-float temperatures and per-entry
-//! accumulators, cell order), and what the outputs have accumulated (probe rows, frames,
-//! image counters). Everything else (particles, neighbours, weights) is rebuilt from the
+//! temperatures, net and gross energy books; GPU: the device's two-float temperatures and
+//! per-entry accumulators in cell order, and the host's folded f64 books), and what the outputs
+//! have accumulated: the `energy.csv` rows, the probe rows and the next `probes_every` sample,
+//! the VTU frame list and the last frame's temperatures (the next heat rate needs them), the
+//! images drawn, the run's temperature extremes and the frames kept for the automatic range. Everything else (particles, neighbours, weights) is rebuilt from the
 //! scene, which is why the checkpoint records where the scene came from and a hash of the
 //! resolved scene: a scene that resolves differently now is refused, as is a checkpoint of
 //! another calor version.
 //!
 //! Layout: `CALORCKP`, format (u32 LE), header length (u64 LE), header (JSON; every float as
 //! its IEEE-754 bits, so nothing is lost in decimal), state length (u64 LE), state bytes,
-//! FNV-1a 64 of everything before (u64 LE).
+//! fields length (u64 LE), fields (the last VTU frame's and the kept image frames'
+//! temperatures, f64 LE, as [`pack`] writes them), FNV-1a 64 of everything before (u64 LE).
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -21,12 +24,14 @@ use std::time::Duration;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::output::summary::EnergyRow;
+use crate::render::ImagesProgress;
 use crate::scene::{builtin, SceneSource, ValidScene};
 
 /// The checkpoint's file name inside the output folder.
 pub const FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 8] = b"CALORCKP";
-const FORMAT: u32 = 1;
+const FORMAT: u32 = 2;
 
 /// FNV-1a, 64 bits: stable across platforms and Rust versions (unlike `DefaultHasher`).
 pub fn fnv1a64(bytes: &[u8]) -> u64 {
@@ -50,10 +55,13 @@ pub struct SceneOrigin {
     /// The scene file's absolute path (`None` for a built-in).
     pub path: Option<PathBuf>,
     pub overrides: Vec<String>,
+    /// The file is a keyword deck (`calor run deck.k`, `--format keyword`).
+    #[serde(default)]
+    pub keyword: bool,
 }
 
 impl SceneOrigin {
-    pub fn new(src: &SceneSource, overrides: &[String]) -> SceneOrigin {
+    pub fn new(src: &SceneSource, overrides: &[String], keyword: bool) -> SceneOrigin {
         let path = (!src.label.starts_with("builtin:")).then(|| {
             let p = Path::new(&src.label);
             std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf())
@@ -63,11 +71,15 @@ impl SceneOrigin {
             stem: src.stem.clone(),
             path,
             overrides: overrides.to_vec(),
+            keyword,
         }
     }
 
     /// The scene as it resolves now, from the same file (or built-in) and overrides.
     pub fn load(&self) -> Result<ValidScene> {
+        if let (true, Some(p)) = (self.keyword, &self.path) {
+            return crate::scene::keyword::load(p, &self.overrides);
+        }
         let text = match &self.path {
             Some(p) => std::fs::read_to_string(p).map_err(|source| Error::SceneRead {
                 path: p.clone(),
@@ -113,10 +125,15 @@ pub struct Checkpoint {
     pub energy_initial: f64,
     /// Wall time spent before this checkpoint (all sessions).
     pub wall_seconds: f64,
+    /// The `energy.csv` rows so far.
+    pub energy_rows: Vec<EnergyRow>,
     pub probe_rows: Vec<(f64, Vec<f64>)>,
+    /// Index of the next `probes_every` sample time.
+    pub probe_next: u64,
     pub frames: Vec<(f64, String)>,
-    pub images_written: Vec<usize>,
-    pub image_ranges: Vec<Option<(f64, f64)>>,
+    /// The last VTU frame's time and temperatures.
+    pub frame_previous: Option<(f64, Vec<f64>)>,
+    pub images: ImagesProgress,
     /// The backend's state, as [`crate::backend::Backend::save_state`] wrote it.
     pub state: Vec<u8>,
 }
@@ -137,10 +154,14 @@ struct Header {
     dt_stable: u64,
     energy_initial: u64,
     wall_seconds: u64,
+    energy_rows: Vec<(u64, u64, Vec<u64>, Vec<u64>)>,
     probe_rows: Vec<(u64, Vec<u64>)>,
+    probe_next: u64,
     frames: Vec<(u64, String)>,
+    frame_previous_time: Option<u64>,
     images_written: Vec<usize>,
-    image_ranges: Vec<Option<(u64, u64)>>,
+    image_extremes: (u64, u64),
+    image_kept: Vec<(u64, Vec<usize>)>,
 }
 
 fn bits(v: &[f64]) -> Vec<u64> {
@@ -167,28 +188,59 @@ impl Checkpoint {
             dt_stable: self.dt_stable.to_bits(),
             energy_initial: self.energy_initial.to_bits(),
             wall_seconds: self.wall_seconds.to_bits(),
+            energy_rows: self
+                .energy_rows
+                .iter()
+                .map(|r| {
+                    (
+                        r.time.to_bits(),
+                        r.thermal_energy.to_bits(),
+                        bits(&r.heat_in),
+                        bits(&r.heat_rate),
+                    )
+                })
+                .collect(),
             probe_rows: self
                 .probe_rows
                 .iter()
                 .map(|(t, r)| (t.to_bits(), bits(r)))
                 .collect(),
+            probe_next: self.probe_next,
             frames: self
                 .frames
                 .iter()
                 .map(|(t, f)| (t.to_bits(), f.clone()))
                 .collect(),
-            images_written: self.images_written.clone(),
-            image_ranges: self
-                .image_ranges
+            frame_previous_time: self.frame_previous.as_ref().map(|p| p.0.to_bits()),
+            images_written: self.images.written.clone(),
+            image_extremes: (
+                self.images.extremes.0.to_bits(),
+                self.images.extremes.1.to_bits(),
+            ),
+            image_kept: self
+                .images
+                .kept
                 .iter()
-                .map(|r| r.map(|(a, b)| (a.to_bits(), b.to_bits())))
+                .map(|(t, ks)| (t.to_bits(), ks.clone()))
                 .collect(),
         }
     }
 
-    fn from_header(h: Header, state: Vec<u8>) -> Checkpoint {
+    /// The large per-particle arrays, kept out of the JSON header.
+    fn fields(&self) -> Vec<u8> {
+        let previous: &[f64] = self.frame_previous.as_ref().map_or(&[], |p| &p.1[..]);
+        pack::<f64>(&[previous, &self.images.temperatures])
+    }
+
+    fn from_header(h: Header, state: Vec<u8>, fields: &[u8], file: &str) -> Result<Checkpoint> {
         let f = f64::from_bits;
-        Checkpoint {
+        let mut arrays = unpack_any::<f64>(fields, 2).map_err(|_| Error::Input {
+            file: file.to_string(),
+            message: "the checkpoint's temperature fields are damaged".into(),
+        })?;
+        let image_temperatures = arrays.pop().unwrap_or_default();
+        let previous = arrays.pop().unwrap_or_default();
+        Ok(Checkpoint {
             calor_version: h.calor_version,
             scene_hash: h.scene_hash,
             origin: h.origin,
@@ -202,32 +254,47 @@ impl Checkpoint {
             dt_stable: f(h.dt_stable),
             energy_initial: f(h.energy_initial),
             wall_seconds: f(h.wall_seconds),
+            energy_rows: h
+                .energy_rows
+                .into_iter()
+                .map(|(t, e, i, q)| EnergyRow {
+                    time: f(t),
+                    thermal_energy: f(e),
+                    heat_in: floats(&i),
+                    heat_rate: floats(&q),
+                })
+                .collect(),
             probe_rows: h
                 .probe_rows
                 .into_iter()
                 .map(|(t, r)| (f(t), floats(&r)))
                 .collect(),
+            probe_next: h.probe_next,
             frames: h.frames.into_iter().map(|(t, s)| (f(t), s)).collect(),
-            images_written: h.images_written,
-            image_ranges: h
-                .image_ranges
-                .into_iter()
-                .map(|r| r.map(|(a, b)| (f(a), f(b))))
-                .collect(),
+            frame_previous: h.frame_previous_time.map(|t| (f(t), previous)),
+            images: ImagesProgress {
+                written: h.images_written,
+                extremes: (f(h.image_extremes.0), f(h.image_extremes.1)),
+                kept: h.image_kept.into_iter().map(|(t, ks)| (f(t), ks)).collect(),
+                temperatures: image_temperatures,
+            },
             state,
-        }
+        })
     }
 
     /// The file's bytes.
     pub fn encode(&self) -> Vec<u8> {
         let header = serde_json::to_vec(&self.header()).expect("a header always serialises");
-        let mut b = Vec::with_capacity(40 + header.len() + self.state.len());
+        let fields = self.fields();
+        let mut b = Vec::with_capacity(48 + header.len() + self.state.len() + fields.len());
         b.extend_from_slice(MAGIC);
         b.extend_from_slice(&FORMAT.to_le_bytes());
         b.extend_from_slice(&(header.len() as u64).to_le_bytes());
         b.extend_from_slice(&header);
         b.extend_from_slice(&(self.state.len() as u64).to_le_bytes());
         b.extend_from_slice(&self.state);
+        b.extend_from_slice(&(fields.len() as u64).to_le_bytes());
+        b.extend_from_slice(&fields);
         let sum = fnv1a64(&b);
         b.extend_from_slice(&sum.to_le_bytes());
         b
@@ -250,7 +317,7 @@ impl Checkpoint {
             )));
         }
         let damaged = || bad("the checkpoint is truncated or damaged (checksum mismatch)".into());
-        if bytes.len() < 12 + 8 + 8 + 8 {
+        if bytes.len() < 12 + 8 + 8 + 8 + 8 {
             return Err(damaged());
         }
         let (body, sum) = bytes.split_at(bytes.len() - 8);
@@ -269,12 +336,13 @@ impl Checkpoint {
         };
         let (h0, hl) = take(12)?;
         let (s0, sl) = take(h0 + hl)?;
-        if s0 + sl != body.len() {
+        let (f0, fl) = take(s0 + sl)?;
+        if f0 + fl != body.len() {
             return Err(damaged());
         }
         let header: Header = serde_json::from_slice(&body[h0..h0 + hl])
             .map_err(|e| bad(format!("the checkpoint header is not readable: {e}")))?;
-        Ok(Checkpoint::from_header(header, body[s0..s0 + sl].to_vec()))
+        Checkpoint::from_header(header, body[s0..s0 + sl].to_vec(), &body[f0..f0 + fl], file)
     }
 
     /// Writes `dir/checkpoint.bin` atomically.
@@ -379,6 +447,34 @@ pub fn unpack<T: bytemuck::Pod>(bytes: &[u8], want: &[(usize, &str)]) -> Result<
     Ok(out)
 }
 
+/// Unpacks `count` arrays [`pack`] wrote, of whatever lengths they have.
+fn unpack_any<T: bytemuck::Pod>(bytes: &[u8], count: usize) -> Result<Vec<Vec<T>>> {
+    let size = std::mem::size_of::<T>();
+    let mut at = 0;
+    let mut out = Vec::with_capacity(count);
+    let bad = || Error::Input {
+        file: FILE.into(),
+        message: "the checkpoint's arrays are damaged".into(),
+    };
+    for _ in 0..count {
+        let len = bytes
+            .get(at..at + 8)
+            .map(|s| u64::from_le_bytes(s.try_into().expect("8 bytes")) as usize)
+            .ok_or_else(bad)?;
+        let end = len
+            .checked_mul(size)
+            .and_then(|b| b.checked_add(at + 8))
+            .ok_or_else(bad)?;
+        let data = bytes.get(at + 8..end).ok_or_else(bad)?;
+        out.push(bytemuck::pod_collect_to_vec(data));
+        at = end;
+    }
+    if at != bytes.len() {
+        return Err(bad());
+    }
+    Ok(out)
+}
+
 /// `--checkpoint-every`: a positive number followed by `s`, `m` or `h` (`30s`, `10m`, `2h`,
 /// `0.5s`).
 pub fn parse_duration(raw: &str) -> Result<Duration> {
@@ -436,6 +532,7 @@ mod tests {
                 stem: "bar-flux".into(),
                 path: None,
                 overrides: vec!["blocks.0.dx=0.02".into()],
+                keyword: false,
             },
             backend: "cpu".into(),
             adapter: None,
@@ -447,13 +544,25 @@ mod tests {
             dt_stable: 1.0 / 3.0,
             energy_initial: -1e-300,
             wall_seconds: 12.5,
+            energy_rows: vec![EnergyRow {
+                time: 0.1,
+                thermal_energy: 1.0 / 3.0,
+                heat_in: vec![-0.0, 1e-310],
+                heat_rate: vec![2.0 / 3.0, f64::MAX],
+            }],
             probe_rows: vec![
                 (0.0, vec![f64::MIN_POSITIVE, 0.1 + 0.2]),
                 (0.1, vec![1.0, -0.0]),
             ],
+            probe_next: 7,
             frames: vec![(0.0, "frames/00000.vtu".into())],
-            images_written: vec![1, 0],
-            image_ranges: vec![Some((0.0, 1.0 / 7.0)), None],
+            frame_previous: Some((0.1, vec![1.0 / 7.0, -2.5])),
+            images: ImagesProgress {
+                written: vec![1, 0],
+                extremes: (f64::INFINITY, f64::NEG_INFINITY),
+                kept: vec![(0.1, vec![0, 1])],
+                temperatures: vec![0.1 + 0.7, 3.0],
+            },
             state: pack::<f64>(&[&[1.0 / 3.0, 2.0], &[5e-324]]),
         };
         let bytes = c.encode();

@@ -9,7 +9,7 @@ use crate::backend::{Backend, Guard};
 use crate::checkpoint::{Checkpoint, SceneOrigin};
 use crate::error::{Error, Result};
 use crate::interrupt::Stop;
-use crate::output::summary::{BoundaryEnergy, Summary};
+use crate::output::summary::{BoundaryEnergy, EnergyRow, Summary};
 use crate::output::{self, csv, vtu};
 use crate::scene::{BoundaryKind, ValidScene};
 use crate::setup::Setup;
@@ -17,23 +17,18 @@ use crate::setup::Setup;
 #[derive(Clone, Debug)]
 pub struct RunOptions {
     pub out_dir: PathBuf,
-    /// Draw a progress bar (only shown when stderr is a terminal).
+    /// Show progress on stderr: a bar on a terminal, else a line every few seconds
+    /// (`progress.rs`).
     pub progress: bool,
+    /// How `--backend auto` chose the backend, and why (kept in `summary.json`).
+    pub backend_choice: Option<String>,
 }
 
 /// Largest number of steps handed to the backend at once (progress and watchdog granularity;
 /// the GPU records this many steps per submission at most).
 pub const CHUNK_STEPS: u64 = 256;
 
-/// Steps and step size to go from `t0` to `t1` with steps no longer than `dt`.
-pub fn segment_steps(t0: f64, t1: f64, dt: f64) -> (u64, f64) {
-    let span = t1 - t0;
-    if span <= 0.0 {
-        return (0, dt);
-    }
-    let n = ((span / dt) * (1.0 - 1e-12)).ceil().max(1.0) as u64;
-    (n, span / n as f64)
-}
+pub use crate::steps::segment_steps;
 
 /// Temperature bounds a stable run cannot leave (the discrete maximum principle): forward
 /// Euler below the stable dt makes each new temperature a convex combination of old ones plus
@@ -119,6 +114,20 @@ fn safe_c_th(c_th_used: f64) -> f64 {
 fn floor_2_digits(x: f64) -> f64 {
     let mag = 10f64.powf(x.log10().floor() - 1.0);
     (x / mag).floor() * mag
+}
+
+/// The `energy.csv` column prefix of condition `b`: `bc<b>_<kind>`.
+pub fn energy_column(b: usize, kind: &str) -> String {
+    format!("bc{b}_{kind}")
+}
+
+fn energy_csv_row(r: &EnergyRow) -> (f64, Vec<f64>) {
+    let mut v = vec![r.thermal_energy];
+    for (i, q) in r.heat_in.iter().zip(&r.heat_rate) {
+        v.push(*i);
+        v.push(*q);
+    }
+    (r.time, v)
 }
 
 /// What a finished run leaves besides its files.
@@ -211,95 +220,88 @@ pub fn run_long(
         }
     };
 
+    crate::render::check_slices(scene, &setup.state)?;
     output::create_dir(&opts.out_dir)?;
     if resume.is_none() {
         // A new run replaces the folder's outputs: an older run's checkpoint would resume
         // that run over them.
         let _ = std::fs::remove_file(opts.out_dir.join(crate::checkpoint::FILE));
     }
-    let frames_dir = opts.out_dir.join("frames");
-    if scene.vtu {
-        output::create_dir(&frames_dir)?;
-    }
+    let mut frames = if scene.vtu {
+        Some(vtu::Series::new(scene, setup, &opts.out_dir)?)
+    } else {
+        None
+    };
 
-    // A fresh backend holds the run's initial state, also when resuming: the watchdog and
-    // the images' colour range are the initial state's.
+    // A fresh backend holds the run's initial state, also when resuming: the watchdog is the
+    // initial state's.
     let initial = backend.temperatures()?;
     let energy_initial = match resume {
         Some(c) => c.energy_initial,
         None => backend.energy()?,
     };
+    let columns: Vec<String> = scene
+        .boundaries
+        .iter()
+        .enumerate()
+        .map(|(b, bc)| energy_column(b, bc.kind.name()))
+        .collect();
+    let books = |backend: &mut dyn Backend, t: f64, rows: &mut Vec<EnergyRow>| -> Result<()> {
+        rows.push(EnergyRow {
+            time: t,
+            thermal_energy: backend.energy()?,
+            heat_in: backend.boundary_energy()?,
+            heat_rate: backend.boundary_rates(t)?,
+        });
+        csv::write_energy(
+            &opts.out_dir.join("energy.csv"),
+            &columns,
+            &rows.iter().map(energy_csv_row).collect::<Vec<_>>(),
+        )
+    };
+    let watchdog = Watchdog::new(scene, setup, &initial, backend.epsilon());
+    let mut probes = crate::probes::ProbeLog::new(scene, setup);
+    let mut images = crate::render::RunImages::new(scene, &setup.state, &initial, &opts.out_dir)?;
+    let mut energy_rows = Vec::new();
     let mut temps = match resume {
         Some(c) => {
             backend.restore_state(&c.state)?;
+            energy_rows = c.energy_rows.clone();
+            probes.restore(&c.probe_rows, c.probe_next)?;
+            if let Some(f) = &mut frames {
+                f.restore(&c.frames, c.frame_previous.clone())?;
+            }
+            images.restore(&c.images)?;
             backend.temperatures()?
         }
-        None => initial.clone(),
-    };
-    let watchdog = Watchdog::new(scene, setup, &initial, backend.epsilon());
-    let probe_names: Vec<String> = scene.probes.iter().map(|p| p.name.clone()).collect();
-    let probe_row = |t: &[f64]| {
-        setup
-            .probe_particles
-            .iter()
-            .map(|&i| t[i])
-            .collect::<Vec<f64>>()
-    };
-    let write_frame = |frames: &mut Vec<(f64, String)>, t: f64, temps: &[f64]| -> Result<()> {
-        if scene.vtu {
-            let name = format!("{:05}.vtu", frames.len());
-            vtu::write_frame(&frames_dir.join(&name), &setup.state, temps, t)?;
-            frames.push((t, format!("frames/{name}")));
-            vtu::write_collection(&opts.out_dir.join("frames.pvd"), frames)?;
-        }
-        Ok(())
-    };
-    let mut images = crate::render::RunImages::new(scene, &setup.state, &initial, &opts.out_dir)?;
-    let (mut probe_rows, mut frames) = match resume {
-        Some(c) => {
-            images.restore(&c.images_written, &c.image_ranges);
-            (c.probe_rows.clone(), c.frames.clone())
-        }
         None => {
-            let mut frames = Vec::new();
-            write_frame(&mut frames, 0.0, &temps)?;
-            images.frame(0.0, &temps)?;
-            (vec![(0.0, probe_row(&temps))], frames)
+            probes.sample(0.0, &initial);
+            if let Some(f) = &mut frames {
+                f.write(&setup.state, 0.0, &initial)?;
+            }
+            books(backend, 0.0, &mut energy_rows)?;
+            images.frame(0.0, &initial)?;
+            initial.clone()
         }
     };
 
-    let total_steps: u64 = {
-        let mut t = 0.0;
-        scene
-            .output_times
-            .iter()
-            .map(|&t1| std::mem::replace(&mut t, t1))
-            .zip(&scene.output_times)
-            .map(|(t0, &t1)| segment_steps(t0, t1, dt).0)
-            .sum()
-    };
-    let bar = if opts.progress {
-        indicatif::ProgressBar::new(total_steps)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} {msg} [{bar:40}] {pos}/{len} steps, {eta} left",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    bar.set_message(scene.name.clone());
+    let (total_steps, dt_min, dt_max) = crate::steps::plan(&scene.output_times, dt);
+    let progress =
+        crate::progress::Progress::new(opts.progress, &scene.name, total_steps, scene.end_time);
 
     let (seg0, k0) = resume.map_or((0, 0), |c| (c.segment, c.step_in_segment));
     let mut steps = resume.map_or(0, |c| c.steps);
-    bar.set_position(steps);
     let wall_before = resume.map_or(0.0, |c| c.wall_seconds);
     let mut t_done = match seg0 {
         0 => 0.0,
         s => scene.output_times[s - 1],
     };
+    // The time the resumed checkpoint was at, as the loop computed it.
+    let resumed_from = resume.map(|c| {
+        let (_, h) = segment_steps(t_done, scene.output_times[c.segment], dt);
+        t_done + c.step_in_segment as f64 * h
+    });
+    progress.set(steps, resumed_from.unwrap_or(0.0));
     let mut failure = None;
     // The signal that stopped the run, and the time reached.
     let mut stopped: Option<(i32, f64)> = None;
@@ -315,7 +317,9 @@ pub fn run_long(
             let signal = long.stop.and_then(Stop::requested);
             if let Some(plan) = &long.checkpoint {
                 if signal.is_some() || last_checkpoint.elapsed() >= plan.every {
-                    let (images_written, image_ranges) = images.progress();
+                    let (probe_rows, probe_next) = probes.progress();
+                    let (frame_list, frame_previous) =
+                        frames.as_ref().map(|f| f.progress()).unwrap_or_default();
                     Checkpoint {
                         calor_version: env!("CARGO_PKG_VERSION").into(),
                         scene_hash: plan.scene_hash.clone(),
@@ -330,10 +334,12 @@ pub fn run_long(
                         dt_stable,
                         energy_initial,
                         wall_seconds: wall_before + started.elapsed().as_secs_f64(),
-                        probe_rows: probe_rows.clone(),
-                        frames: frames.clone(),
-                        images_written,
-                        image_ranges,
+                        energy_rows: energy_rows.clone(),
+                        probe_rows,
+                        probe_next,
+                        frames: frame_list,
+                        frame_previous,
+                        images: images.progress()?,
                         state: backend.save_state()?,
                     }
                     .write(&opts.out_dir)?;
@@ -345,7 +351,10 @@ pub fn run_long(
                 stopped = Some((sig, t_seg + k as f64 * h));
                 break 'outer;
             }
-            let chunk = backend.steps_per_advance().clamp(1, CHUNK_STEPS).min(n - k);
+            let mut chunk = backend.steps_per_advance().clamp(1, CHUNK_STEPS).min(n - k);
+            if let Some(m) = probes.steps_to_next(t_seg + k as f64 * h, h) {
+                chunk = chunk.min(m);
+            }
             if let Some(breach) = backend.advance(
                 t_seg + k as f64 * h,
                 h,
@@ -364,36 +373,55 @@ pub fn run_long(
             }
             k += chunk;
             steps += chunk;
-            bar.inc(chunk);
+            progress.set(steps, t_seg + k as f64 * h);
+            if k < n && probes.due(t_seg + k as f64 * h) {
+                probes.sample(t_seg + k as f64 * h, &backend.temperatures()?);
+            }
         }
         t_done = t_out;
         temps = backend.temperatures()?;
-        probe_rows.push((t_out, probe_row(&temps)));
-        write_frame(&mut frames, t_out, &temps)?;
-        images.frame(t_out, &temps)?;
-        csv::write_probes(&opts.out_dir.join("probes.csv"), &probe_names, &probe_rows)?;
-    }
-    bar.finish_and_clear();
-    warnings.extend(images.into_warnings());
-
-    if let Some((_, t)) = stopped {
-        // The outputs of the time reached: final.csv, and a last probe row at that time.
-        temps = backend.temperatures()?;
-        if probe_rows.last().is_none_or(|r| r.0 < t) {
-            probe_rows.push((t, probe_row(&temps)));
+        probes.sample(t_out, &temps);
+        if let Some(f) = &mut frames {
+            f.write(&setup.state, t_out, &temps)?;
         }
+        images.frame(t_out, &temps)?;
+        probes.write_csv(&opts.out_dir.join("probes.csv"))?;
+        books(backend, t_out, &mut energy_rows)?;
+    }
+    if let Some((_, t)) = stopped {
+        // The outputs of the time reached: probes, energy books, a frame and images of it
+        // (nothing new when the stop came right at an output time already written).
+        temps = backend.temperatures()?;
+        let framed = energy_rows.last().is_some_and(|r| r.time >= t);
+        probes.sample(t, &temps);
+        if !framed {
+            if let Some(f) = &mut frames {
+                f.write(&setup.state, t, &temps)?;
+            }
+            books(backend, t, &mut energy_rows)?;
+        }
+        images.stopped(t, &temps, framed)?;
         t_done = t;
     }
-    csv::write_probes(&opts.out_dir.join("probes.csv"), &probe_names, &probe_rows)?;
+    progress.finish();
+    warnings.extend(images.finish()?);
+
+    probes.write_csv(&opts.out_dir.join("probes.csv"))?;
+    probes.write_png(&opts.out_dir.join("probes.png"), scene, setup)?;
     csv::write_particles(&opts.out_dir.join("final.csv"), &setup.state, &temps)?;
 
     let energy_final = backend.energy()?;
     let per_bc = backend.boundary_energy()?;
     let energy_in: f64 = per_bc.iter().sum();
-    let scale = energy_initial
-        .abs()
-        .max(energy_final.abs())
-        .max(energy_in.abs());
+    let gross_bc = backend.boundary_gross()?;
+    let energy_gross: f64 = gross_bc.iter().sum();
+    // The balance is judged against the heat that crossed the conditions: a body with heat
+    // flowing through it can hold a constant energy while its books grow without bound.
+    let scale = if energy_gross > 0.0 {
+        energy_gross
+    } else {
+        energy_initial.abs().max(energy_final.abs())
+    };
     let energy_error_relative = if scale > 0.0 {
         (energy_final - energy_initial - energy_in).abs() / scale
     } else {
@@ -415,15 +443,6 @@ pub fn run_long(
             },
         });
     }
-    // The time the resumed checkpoint was at, as the loop computed it.
-    let resumed_from = resume.map(|c| {
-        let t0 = match c.segment {
-            0 => 0.0,
-            s => scene.output_times[s - 1],
-        };
-        let (_, h) = segment_steps(t0, scene.output_times[c.segment], dt);
-        t0 + c.step_in_segment as f64 * h
-    });
     let wall = started.elapsed().as_secs_f64();
     let summary = Summary {
         scene: scene.name.clone(),
@@ -436,6 +455,7 @@ pub fn run_long(
         .into(),
         backend: backend.name().into(),
         device: backend.device(),
+        backend_choice: opts.backend_choice.clone(),
         adapter: backend.adapter(),
         gpu_bytes: backend.gpu_bytes(),
         gpu_bytes_per_particle: backend
@@ -444,6 +464,9 @@ pub fn run_long(
         particles: setup.state.len(),
         steps,
         dt,
+        dt_mean: if steps > 0 { t_done / steps as f64 } else { dt },
+        dt_min,
+        dt_max,
         dt_stable,
         c_th: c_th_used,
         end_time: scene.end_time,
@@ -466,17 +489,22 @@ pub fn run_long(
         energy_initial,
         energy_final,
         energy_boundary_in: energy_in,
+        energy_gross,
         energy_error_relative,
         boundaries: scene
             .boundaries
             .iter()
-            .zip(&per_bc)
-            .map(|(b, &e)| BoundaryEnergy {
-                name: b.name.clone(),
-                kind: b.kind.name().into(),
-                energy_in: e,
+            .enumerate()
+            .map(|(b, bc)| BoundaryEnergy {
+                name: bc.name.clone(),
+                kind: bc.kind.name().into(),
+                column: columns[b].clone(),
+                energy_in: per_bc[b],
+                energy_gross: gross_bc[b],
+                heat_rate: energy_rows.last().map_or(0.0, |r| r.heat_rate[b]),
             })
             .collect(),
+        energy_history: energy_rows,
         warnings,
         error: failure.as_ref().map(|e| e.to_string()),
         resumed_from,

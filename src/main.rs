@@ -1,7 +1,6 @@
 //! The `calor` command line: parses arguments, calls the library, maps errors to exit codes
 //! (2 bad input, 3 instability, 128 + signal when interrupted, 1 other).
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -28,17 +27,31 @@ enum BackendArg {
     Cpu,
     /// wgpu compute shaders, f32 on the device.
     Gpu,
-    /// The GPU when an adapter exists, else the CPU (with a notice on stderr).
+    /// A hardware GPU adapter when there is one; with only a software adapter (e.g. Mesa's
+    /// lavapipe, which runs the shaders on the CPU) or none, the CPU path. The choice and why
+    /// are printed on stderr and kept in summary.json (`backend_choice`).
     Auto,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum FormatArg {
+    /// A TOML scene file (docs/scenes.md).
+    Toml,
+    /// An LS-DYNA keyword deck (the default for .k, .key and .dyn).
+    Keyword,
 }
 
 #[derive(Subcommand)]
 enum Command {
     /// Run a scene and write final.csv, probes.csv and summary.json (and frames when asked).
     Run {
-        /// A scene file, or a built-in scene name (see `calor scenes`).
+        /// A scene file, an LS-DYNA keyword deck (.k, .key, .dyn), or a built-in scene name
+        /// (see `calor scenes`).
         #[arg(default_value = "bar-dirichlet")]
         scene: String,
+        /// How to read the scene file [default: keyword for .k, .key and .dyn, else TOML].
+        #[arg(long, value_enum)]
+        format: Option<FormatArg>,
         /// Which backend computes.
         #[arg(long, value_enum, default_value = "cpu")]
         backend: BackendArg,
@@ -74,9 +87,11 @@ enum Command {
         #[arg(long, value_name = "DURATION", allow_hyphen_values = true)]
         checkpoint_every: Option<String>,
     },
-    /// Draw a saved `final.csv` or `.vtu` frame as a PNG image, without re-running.
+    /// Draw a saved `final.csv`, `.vtu` frame or `frames.pvd` series as PNG images, without
+    /// re-running.
     Render {
-        /// A `final.csv` or a `frames/NNNNN.vtu` file.
+        /// A `final.csv`, a `frames/NNNNN.vtu` frame, or a `frames.pvd` series (one image per
+        /// frame, `frames_NNNNN.png`, one colour range for all).
         file: PathBuf,
         /// x, y, z or iso.
         #[arg(long, default_value = "iso")]
@@ -99,32 +114,53 @@ enum Command {
         /// Unit shown in the caption "temperature [UNIT]".
         #[arg(long, default_value = calor::render::DEFAULT_UNIT)]
         unit: String,
-        /// Simulated time shown [default: the .vtu's time, or summary.json's next to the file].
+        /// Simulated time shown [default: the .vtu's time, or summary.json's next to the file];
+        /// with a .pvd, draw only the frame nearest this time.
         #[arg(long)]
         time: Option<f64>,
-        /// Output PNG [default: FILE with the extension .png].
+        /// Output PNG [default: FILE with the extension .png]; with a .pvd, the folder.
         #[arg(long)]
         out: Option<PathBuf>,
     },
     /// Run a scene on both backends from the same state and compare pass by pass; exit 0
     /// when every difference is within its tolerance, 1 otherwise.
     Check {
+        /// A scene file, or a built-in scene name (see `calor scenes`).
         #[arg(default_value = "bar-dirichlet")]
         scene: String,
         /// Steps to advance before comparing temperatures.
         #[arg(long, default_value_t = 100)]
         steps: u64,
+        /// Override a scene key by its dotted path, e.g. `--set blocks.0.dx=0.02`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// GPU adapter by (part of) its name [default: WGPU_ADAPTER_NAME, else the default].
         #[arg(long)]
         adapter: Option<String>,
     },
+    /// Convert an LS-DYNA keyword deck into a TOML scene plus the CSV of its particles
+    /// (`<out stem>.csv` beside it), so what was understood can be seen and edited.
+    Import {
+        /// The keyword deck (.k, .key, .dyn, or any name).
+        deck: PathBuf,
+        /// The TOML scene to write [default: the deck's path with the extension .toml, which
+        /// must not exist yet].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// List the GPU adapters with their backend, device type and limits.
     Info,
-    /// List the built-in scenes.
-    Scenes,
+    /// List the built-in scenes, or print one (`--show NAME`) to start a scene file from.
+    Scenes {
+        /// Print this built-in scene's TOML (e.g. `calor scenes --show bar-flux > my.toml`).
+        #[arg(long, value_name = "NAME")]
+        show: Option<String>,
+    },
     /// What accuracy costs: run every combination of --vary values and write study.csv,
-    /// study.md and study.png (error against wall time). No --vary: the preset on the seed bar.
+    /// study.md and study.png (error against wall time). No --vary: the preset on the paper's bar,
+    /// 120 runs up to 10000 particles, about 40 minutes when the GPU rows run on Mesa's
+    /// lavapipe (about 7 minutes with --backend cpu); an estimate is printed before starting.
+    /// On layered-slab: dx x both Laplacians with the heat-rate error.
     Study {
         /// A scene with an [analytic] closed form (a file or a built-in name).
         #[arg(default_value = "bar-dirichlet")]
@@ -142,6 +178,8 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // Before any wgpu instance exists: Mesa warns once per probe without a runtime dir.
+    let _runtime_dir = calor::runtime_dir::ensure();
     let cli = Cli::parse();
     match run(cli) {
         Ok(true) => ExitCode::SUCCESS,
@@ -178,8 +216,9 @@ fn run(cli: Cli) -> calor::Result<bool> {
                 unit,
                 time,
             };
-            let (out, drawn) = calor::render::cli::render_file(&file, &args, out.as_deref())?;
-            println!("{}: {drawn} particles -> {}", file.display(), out.display());
+            for (out, drawn) in calor::render::cli::render_file(&file, &args, out.as_deref())? {
+                println!("{}: {drawn} particles -> {}", file.display(), out.display());
+            }
             Ok(true)
         }
         Command::Study {
@@ -192,7 +231,55 @@ fn run(cli: Cli) -> calor::Result<bool> {
             calor::study::cli::run(&scene, &vary, &backend, &out)?;
             Ok(true)
         }
-        Command::Scenes => {
+        Command::Import { deck, out } => {
+            let out = match out {
+                Some(o) => o,
+                None => {
+                    // The default never replaces a file: a deck often sits beside its TOML twin.
+                    let o = deck.with_extension("toml");
+                    let csv = o.with_extension("csv");
+                    if let Some(p) = [&o, &csv].into_iter().find(|p| p.exists()) {
+                        return Err(calor::Error::Input {
+                            file: deck.display().to_string(),
+                            message: format!(
+                                "{} exists; name the scene to write with --out (an explicit --out replaces its files)",
+                                p.display()
+                            ),
+                        });
+                    }
+                    o
+                }
+            };
+            let (csv, warnings) = calor::scene::keyword::import(&deck, &out)?;
+            for w in &warnings {
+                eprintln!("warning: {w}");
+            }
+            println!(
+                "{} -> {} + {}",
+                deck.display(),
+                out.display(),
+                csv.display()
+            );
+            Ok(true)
+        }
+        Command::Scenes { show: Some(name) } => match builtin::get(&name) {
+            Some(b) => {
+                print!("{}", b.text);
+                Ok(true)
+            }
+            None => Err(calor::Error::Input {
+                file: "--show".into(),
+                message: format!(
+                    "no built-in scene named {name:?} (built-in scenes: {})",
+                    builtin::ALL
+                        .iter()
+                        .map(|b| b.name)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            }),
+        },
+        Command::Scenes { show: None } => {
             let width = builtin::ALL.iter().map(|b| b.name.len()).max().unwrap_or(0);
             for b in builtin::ALL {
                 println!("{:<width$}  {}", b.name, b.summary);
@@ -246,6 +333,7 @@ fn run(cli: Cli) -> calor::Result<bool> {
         }
         Command::Run {
             scene,
+            format,
             backend,
             out,
             set,
@@ -258,28 +346,37 @@ fn run(cli: Cli) -> calor::Result<bool> {
                 .as_deref()
                 .map(calor::checkpoint::parse_duration)
                 .transpose()?;
-            let src = calor::scene::SceneSource::resolve(&scene)?;
-            let scene = calor::scene::load(&src, &set)?;
+            let keyword = match format {
+                Some(FormatArg::Toml) => false,
+                Some(FormatArg::Keyword) => true,
+                None => calor::scene::keyword::is_deck(std::path::Path::new(&scene)),
+            };
+            let loaded = if keyword {
+                calor::load_scene_as(&scene, &set, true)?
+            } else {
+                calor::scene::load(&calor::scene::SceneSource::resolve(&scene)?, &set)?
+            };
+            // Where the scene came from, for a checkpoint to resolve it again.
+            let origin = calor::checkpoint::SceneOrigin::new(
+                &calor::scene::SceneSource::resolve(&scene)?,
+                &set,
+                keyword,
+            );
+            let scene = loaded;
             for w in &scene.warnings {
                 eprintln!("warning: {w}");
             }
             if explain {
                 println!(
-                    "scene {} ({}): {} particles in {} block(s), end time {}, {} output time(s)",
+                    "scene {} ({}): {} particles in {} block(s) and {} particle list(s), end time {}, {} output time(s)",
                     scene.name,
                     scene.file,
                     scene.particles(),
                     scene.blocks.len(),
+                    scene.clouds.len(),
                     scene.end_time,
                     scene.output_times.len()
                 );
-                match scene.fixed_dt {
-                    Some(dt) => println!("time step: fixed dt = {dt:e} (time.dt)"),
-                    None => println!(
-                        "time step: dt = C_th min(rho c h^2 / k) with C_th = {} (PHYSICS.md eq 12)",
-                        scene.c_th
-                    ),
-                }
                 let est = calor::resources::MemoryEstimate::new(&scene, backend == BackendArg::Gpu);
                 println!("memory: {}", est.describe());
                 match calor::resources::available() {
@@ -289,26 +386,34 @@ fn run(cli: Cli) -> calor::Result<bool> {
                     ),
                     None => println!("available: not known on this system (no check)"),
                 }
+                // The step plan needs the particles: only when they fit.
+                calor::resources::check_host(&scene, &est)?;
+                let setup = calor::setup::build(&scene)?;
+                print!("{}", calor::steps::StepPlan::of(&scene, &setup).explain());
                 print!("{}", Schedule::build(&scene).explain());
                 return Ok(true);
             }
             let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+            let mut backend_choice = None;
             let ctx = match backend {
                 BackendArg::Cpu => None,
                 BackendArg::Gpu => Some(calor::gpu::GpuContext::new(adapter.as_deref())?),
-                BackendArg::Auto => match calor::gpu::GpuContext::new(adapter.as_deref()) {
-                    Ok(c) => Some(c),
-                    Err(e) => {
-                        eprintln!("notice: no usable GPU ({e}); running on the CPU");
-                        None
-                    }
-                },
+                BackendArg::Auto => {
+                    let (ctx, why) = calor::gpu::context::auto_choice(adapter.as_deref());
+                    eprintln!("backend auto: {why}");
+                    backend_choice = Some(why);
+                    ctx
+                }
+            };
+            let opts = RunOptions {
+                out_dir: out_dir.clone(),
+                progress: true,
+                backend_choice,
             };
             if ctx.is_none() && profile {
                 eprintln!("notice: --profile times GPU passes; the CPU backend has none");
             }
-            let origin = calor::checkpoint::SceneOrigin::new(&src, &set);
-            launch(&scene, origin, out_dir, ctx.as_ref(), profile, every, None)
+            launch(&scene, origin, opts, ctx.as_ref(), profile, every, None)
         }
         Command::Resume {
             out_dir,
@@ -329,15 +434,12 @@ fn run(cli: Cli) -> calor::Result<bool> {
             };
             let every = every.or(Some(std::time::Duration::from_secs_f64(ckpt.every_seconds)));
             let origin = ckpt.origin.clone();
-            launch(
-                &scene,
-                origin,
+            let opts = RunOptions {
                 out_dir,
-                ctx.as_ref(),
-                false,
-                every,
-                Some(ckpt),
-            )
+                progress: true,
+                backend_choice: None,
+            };
+            launch(&scene, origin, opts, ctx.as_ref(), false, every, Some(ckpt))
         }
     }
 }
@@ -346,12 +448,13 @@ fn run(cli: Cli) -> calor::Result<bool> {
 fn launch(
     scene: &calor::scene::ValidScene,
     origin: calor::checkpoint::SceneOrigin,
-    out_dir: PathBuf,
+    opts: RunOptions,
     ctx: Option<&calor::gpu::GpuContext>,
     profile: bool,
     every: Option<std::time::Duration>,
     resume: Option<calor::checkpoint::Checkpoint>,
 ) -> calor::Result<bool> {
+    let out_dir = opts.out_dir.clone();
     let stop = calor::interrupt::Stop::install()?;
     // Warnings known before the first step are printed at once, not after the run.
     let printed = std::cell::RefCell::new(Vec::<String>::new());
@@ -362,10 +465,7 @@ fn launch(
     let (r, table) = calor::longrun::launch(calor::longrun::Launch {
         scene,
         origin,
-        opts: RunOptions {
-            out_dir: out_dir.clone(),
-            progress: std::io::stderr().is_terminal(),
-        },
+        opts,
         gpu: ctx.map(|c| {
             (
                 c,
@@ -393,11 +493,11 @@ fn launch(
         eprintln!("warning: {w}");
     }
     println!(
-        "{}: {} particles, {} steps of dt {:.3e} to t = {} on {} in {:.2} s ({:.2e} particle-steps/s); energy error {:.1e} -> {}",
+        "{}: {} particles, {} steps of {} to t = {} on {} in {:.2} s ({:.2e} particle-steps/s); energy error {:.1e} -> {}",
         s.scene,
         s.particles,
         s.steps,
-        s.dt,
+        calor::steps::describe_dt(s.dt_min, s.dt_max, s.dt_mean),
         s.time,
         s.backend,
         s.wall_seconds,

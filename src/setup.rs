@@ -4,7 +4,7 @@
 use rand::{Rng, SeedableRng};
 
 use crate::error::{Error, Result};
-use crate::physics::heat::MirrorPlanes;
+use crate::physics::heat::{MirrorPlanes, MirrorViews};
 use crate::scene::{InitialKind, Material, Selector, ValidScene};
 
 /// Per-particle state, structure of arrays, in scene order (blocks in order; within a block
@@ -16,10 +16,12 @@ pub struct State {
     pub density: Vec<f64>,
     pub temperature: Vec<f64>,
     pub material: Vec<u32>,
-    /// Smoothing length `h = h_over_dx * dx`.
+    /// Smoothing length `h = h_over_dx * dx` (particle lists: `h_over_spacing * V^(1/3)`).
     pub h: Vec<f64>,
-    /// Lattice spacing of the particle's block; `dx^2` is its share of a face.
+    /// Lattice spacing of the particle's block (particle lists: `V^(1/3)`); its square is
+    /// the particle's share of a surface.
     pub spacing: Vec<f64>,
+    /// Block index; particle list `c` is `blocks.len() + c`.
     pub block: Vec<u32>,
 }
 
@@ -56,8 +58,10 @@ pub struct Setup {
     pub sets: Vec<ParticleSet>,
     /// Nearest particle of each probe.
     pub probe_particles: Vec<usize>,
-    /// Each block's planar adiabatic faces, for the corrected Laplacian.
+    /// Each block's free faces (planar adiabatic, not touching another block).
     pub mirrors: Vec<MirrorPlanes>,
+    /// The free planes each particle sees, for the corrected Laplacian's image weights.
+    pub mirror_views: MirrorViews,
 }
 
 fn lattice_index(i: usize, counts: [usize; 3]) -> [usize; 3] {
@@ -82,19 +86,66 @@ pub fn block_ranges(scene: &ValidScene) -> Vec<(usize, usize)> {
         .collect()
 }
 
+/// Each particle list's index range `[start, end)`; lists follow the blocks.
+pub fn cloud_ranges(scene: &ValidScene) -> Vec<(usize, usize)> {
+    let mut start = scene.block_particles();
+    scene
+        .clouds
+        .iter()
+        .map(|c| {
+            let r = (start, start + c.particles());
+            start = r.1;
+            r
+        })
+        .collect()
+}
+
+/// Whether the `k`-th particle of block `b` lies in the outermost layer of `face`.
+fn on_face(scene: &ValidScene, b: usize, k: usize, face: crate::scene::Face) -> bool {
+    let (axis, upper) = face.axis_side();
+    let counts = scene.blocks[b].counts;
+    let want = if upper { counts[axis] - 1 } else { 0 };
+    lattice_index(k, counts)[axis] == want
+}
+
+/// Shares of surface particle `i` has in a selection: one per selected face it lies on (an
+/// edge particle of `face = ["xmin", "ymax"]` counts for both faces, as two conditions
+/// would count it), one for any other selector.
+fn face_shares(scene: &ValidScene, sel: &Selector, i: usize) -> usize {
+    match sel {
+        Selector::Faces { block, faces } => {
+            let lo = block_ranges(scene)[*block].0;
+            faces
+                .iter()
+                .filter(|&&f| on_face(scene, *block, i - lo, f))
+                .count()
+        }
+        _ => 1,
+    }
+}
+
 /// Indices of the particles a selector picks, in ascending order.
 pub fn select(scene: &ValidScene, state: &State, sel: &Selector) -> Vec<u32> {
     let block_ranges = block_ranges(scene);
     match *sel {
+        Selector::Part(c) => {
+            let (lo, hi) = cloud_ranges(scene)[c];
+            (lo as u32..hi as u32).collect()
+        }
+        Selector::Nodes(ref idx) => idx.clone(),
         Selector::All => (0..state.len() as u32).collect(),
         Selector::Block(b) => (block_ranges[b].0 as u32..block_ranges[b].1 as u32).collect(),
         Selector::Face { block, face } => {
-            let (axis, upper) = face.axis_side();
-            let counts = scene.blocks[block].counts;
-            let want = if upper { counts[axis] - 1 } else { 0 };
             let (lo, hi) = block_ranges[block];
             (lo..hi)
-                .filter(|&i| lattice_index(i - lo, counts)[axis] == want)
+                .filter(|&i| on_face(scene, block, i - lo, face))
+                .map(|i| i as u32)
+                .collect()
+        }
+        Selector::Faces { block, ref faces } => {
+            let (lo, hi) = block_ranges[block];
+            (lo..hi)
+                .filter(|&i| faces.iter().any(|&f| on_face(scene, block, i - lo, f)))
                 .map(|i| i as u32)
                 .collect()
         }
@@ -146,8 +197,30 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
             s.block.push(bi as u32);
         }
     }
+    // Particle lists: spacing s = V^(1/3), h = h_over_spacing s, m = rho V (scene/cloud.rs).
+    for (ci, c) in scene.clouds.iter().enumerate() {
+        let mat = &scene.materials[c.material];
+        for i in 0..c.particles() {
+            let spacing = c.spacing(i);
+            s.position.push(c.position[i]);
+            s.mass.push(mat.density * c.volume[i]);
+            s.density.push(mat.density);
+            s.temperature.push(c.temperature[i]);
+            s.material.push(c.material as u32);
+            s.h.push(c.h_over_spacing * spacing);
+            s.spacing.push(spacing);
+            s.block.push((scene.blocks.len() + ci) as u32);
+        }
+    }
 
-    for init in &scene.initial {
+    // Which initial condition set each particle last, to name it if the field ends up below
+    // absolute zero (only kept when the scene has one).
+    let mut last_initial: Vec<u32> = if scene.absolute_zero.is_some() {
+        vec![u32::MAX; n]
+    } else {
+        Vec::new()
+    };
+    for (k, init) in scene.initial.iter().enumerate() {
         let idx = select(scene, &s, &init.select);
         if idx.is_empty() {
             return Err(Error::scene(
@@ -191,6 +264,27 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
                 }
             }
         }
+        if !last_initial.is_empty() {
+            idx.iter()
+                .for_each(|&i| last_initial[i as usize] = k as u32);
+        }
+    }
+    if let Some((zero, why)) = &scene.absolute_zero {
+        if let Some(i) = (0..n).find(|&i| s.temperature[i] < *zero) {
+            let key = match last_initial[i] {
+                u32::MAX => format!("blocks.{}.temperature", s.block[i]),
+                k => scene.initial[k as usize].key.clone(),
+            };
+            let p = s.position[i];
+            return Err(Error::scene(
+                &scene.file,
+                key,
+                format!(
+                    "sets particle {i} at ({:.4e}, {:.4e}, {:.4e}) to T = {:e}, below absolute zero ({zero}, {why}): allowed >= {zero}",
+                    p[0], p[1], p[2], s.temperature[i]
+                ),
+            ));
+        }
     }
 
     let mut sets = Vec::with_capacity(scene.boundaries.len());
@@ -205,28 +299,73 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
         }
         let area = indices
             .iter()
-            .map(|&i| s.spacing[i as usize].powi(2))
+            .map(|&i| {
+                s.spacing[i as usize].powi(2) * face_shares(scene, &b.select, i as usize) as f64
+            })
             .collect();
         sets.push(ParticleSet { indices, area });
     }
 
-    let probe_particles = scene
-        .probes
-        .iter()
-        .map(|p| {
-            (0..s.len())
-                .min_by(|&a, &b| dist2(s.position[a], p.at).total_cmp(&dist2(s.position[b], p.at)))
-                .unwrap_or(0)
-        })
-        .collect();
+    // One temperature condition per particle: with two, the last would win and the other
+    // would report heat that never flowed.
+    let mut holder: Vec<Option<usize>> = vec![None; n];
+    for (b, (bc, set)) in scene.boundaries.iter().zip(&sets).enumerate() {
+        if !bc.kind.is_prescribed() {
+            continue;
+        }
+        for &i in &set.indices {
+            let i = i as usize;
+            if let Some(first) = holder[i] {
+                let p = s.position[i];
+                return Err(Error::scene(
+                    &scene.file,
+                    format!("{}.select", bc.key),
+                    format!(
+                        "holds particle {i} at ({:.4e}, {:.4e}, {:.4e}), which {} (\"{}\") already holds: allowed one temperature or load_curve condition per particle",
+                        p[0], p[1], p[2], scene.boundaries[first].key, scene.boundaries[first].name
+                    ),
+                ));
+            }
+            holder[i] = Some(b);
+        }
+    }
 
-    let mirrors = mirror_planes(scene, &s, &sets);
+    let mut probe_particles = Vec::with_capacity(scene.probes.len());
+    for (k, p) in scene.probes.iter().enumerate() {
+        let nearest = (0..s.len())
+            .min_by(|&a, &b| dist2(s.position[a], p.at).total_cmp(&dist2(s.position[b], p.at)))
+            .unwrap_or(0);
+        // A probe reads the nearest particle; farther than a spacing it is outside the body.
+        let d = dist2(s.position[nearest], p.at).sqrt();
+        let dx = s.spacing[nearest];
+        if d > dx {
+            let q = s.position[nearest];
+            return Err(Error::scene(
+                &scene.file,
+                format!("probes.{k}.at"),
+                format!(
+                    "{:?} is {d:.4e} from the nearest particle ({:.4e}, {:.4e}, {:.4e}), more than its spacing dx = {dx}: allowed within one spacing of a particle",
+                    p.at, q[0], q[1], q[2]
+                ),
+            ));
+        }
+        probe_particles.push(nearest);
+    }
+
+    let mut mirrors = mirror_planes(scene, &s, &sets);
+    // Particle lists have no planar faces (the corrected Laplacian refuses them).
+    mirrors.resize(
+        scene.blocks.len() + scene.clouds.len(),
+        MirrorPlanes::default(),
+    );
+    let mirror_views = mirror_views(scene, &s, &mirrors);
     Ok(Setup {
         state: s,
         materials: scene.materials.clone(),
         sets,
         probe_particles,
         mirrors,
+        mirror_views,
     })
 }
 
@@ -261,6 +400,20 @@ pub fn mirror_planes(scene: &ValidScene, state: &State, sets: &[ParticleSet]) ->
         })
         .collect();
     let ranges = block_ranges(scene);
+    // Planes of different blocks closer than this are one plane (the same bits), so that a
+    // pair across a cut sees the free faces its blocks share.
+    let tol = 1e-9 * support;
+    let mut seen: [[Vec<f64>; 2]; 3] = Default::default();
+    let mut snap = |a: usize, side: usize, p: f64| -> f64 {
+        let list = &mut seen[a][side];
+        match list.iter().find(|&&q| (q - p).abs() <= tol) {
+            Some(&q) => q,
+            None => {
+                list.push(p);
+                p
+            }
+        }
+    };
     scene
         .blocks
         .iter()
@@ -298,18 +451,65 @@ pub fn mirror_planes(scene: &ValidScene, state: &State, sets: &[ParticleSet]) ->
                         slab_hi[a] = plane + support;
                     }
                     // Boxes that only share an edge or a corner line do not touch.
-                    let tol = 1e-9 * support;
                     let touching = boxes.iter().enumerate().any(|(ci, (clo, chi))| {
                         ci != bi
                             && (0..3)
                                 .all(|d| clo[d] < slab_hi[d] - tol && chi[d] > slab_lo[d] + tol)
                     });
                     if !held && !touching {
-                        planes.0[a][side] = Some(plane);
+                        planes.0[a][side] = Some(snap(a, side, plane));
                     }
                 }
             }
             planes
         })
         .collect()
+}
+
+/// The free planes each particle sees (docs/accuracy.md, "Which faces are mirrors"): per axis
+/// and side, the nearest free face, of its own block or of a block whose face it lies over
+/// (inside the face's rectangle, on the body's side of the plane), within the kernel support.
+/// The image planes are then the body's free surfaces rather than each block's faces: a bar
+/// cut into touching blocks sees the same planes as the bar in one piece, and a pair across a
+/// cut gets images in the free faces both its particles see.
+pub fn mirror_views(scene: &ValidScene, state: &State, faces: &[MirrorPlanes]) -> MirrorViews {
+    let support = crate::physics::Kernel::SUPPORT * state.h.iter().cloned().fold(0.0, f64::max);
+    let boxes: Vec<([f64; 3], [f64; 3])> = scene.blocks.iter().map(|b| b.bounds()).collect();
+    let tol = 1e-9 * support;
+    let mut views: Vec<MirrorPlanes> = Vec::new();
+    let mut index: std::collections::HashMap<[[Option<u64>; 2]; 3], u32> = Default::default();
+    let mut view_of = Vec::with_capacity(state.len());
+    for i in 0..state.len() {
+        let x = state.position[i];
+        let own = state.block[i] as usize;
+        let mut view = MirrorPlanes::default();
+        for a in 0..3 {
+            for side in 0..2 {
+                let mut best: Option<f64> = None;
+                for (c, f) in faces.iter().enumerate() {
+                    let Some(p) = f.0[a][side] else { continue };
+                    let depth = if side == 0 { x[a] - p } else { p - x[a] };
+                    if depth <= 0.0 || depth >= support {
+                        continue;
+                    }
+                    let over = c == own
+                        || (0..3)
+                            .filter(|&d| d != a)
+                            .all(|d| x[d] > boxes[c].0[d] - tol && x[d] < boxes[c].1[d] + tol);
+                    let nearer = best.is_none_or(|q| (p - x[a]).abs() < (q - x[a]).abs());
+                    if over && nearer {
+                        best = Some(p);
+                    }
+                }
+                view.0[a][side] = best;
+            }
+        }
+        let key = view.0.map(|axis| axis.map(|p| p.map(f64::to_bits)));
+        let k = *index.entry(key).or_insert_with(|| {
+            views.push(view);
+            (views.len() - 1) as u32
+        });
+        view_of.push(k);
+    }
+    MirrorViews { views, view_of }
 }

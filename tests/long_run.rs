@@ -11,8 +11,11 @@ use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 /// bar-flux at dx = 0.02 to t = 1 (14794 steps) with a flux ramping in time, so every step's
-/// time enters the result, probes at four output times and VTU frames.
-const SCENE: [&str; 10] = [
+/// time enters the result, probes at the output times and every 0.01 (`probes_every`), VTU
+/// frames, `energy.csv`, and images at every output time: one with the run's automatic range
+/// (kept to the end of the run, so a checkpoint must carry those frames and the extremes),
+/// one with a fixed range (drawn as it goes).
+const SCENE: [&str; 12] = [
     "--set",
     "blocks.0.dx=0.02",
     "--set",
@@ -22,7 +25,9 @@ const SCENE: [&str; 10] = [
     "--set",
     "output.vtu=true",
     "--set",
-    "output.images=[]",
+    "output.probes_every=0.01",
+    "--set",
+    "output.images=[{ times = \"all\", size = [160, 96], name = \"auto\" }, { times = \"all\", view = \"x\", size = [160, 96], range = [0.0, 2.0], name = \"fixed\" }]",
 ];
 
 fn calor() -> Command {
@@ -82,31 +87,53 @@ fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
+/// The files in `dir/sub`, as `sub/NAME`, sorted.
+fn listing(dir: &Path, sub: &str) -> Vec<String> {
+    let mut v: Vec<String> = match std::fs::read_dir(dir.join(sub)) {
+        Ok(rd) => rd
+            .map(|e| format!("{sub}/{}", e.unwrap().file_name().to_string_lossy()))
+            .collect(),
+        Err(_) => Vec::new(),
+    };
+    v.sort();
+    v
+}
+
 /// Every output file of `a` (but summary.json, which holds wall times) equals `b`'s byte for
-/// byte: final.csv, probes.csv, frames.pvd and each frame.
+/// byte: final.csv, probes.csv, energy.csv, probes.png, frames.pvd, each frame and each image
+/// (when `b` has images); and `summary.json` holds the same numbers but for wall times and
+/// `resumed_from`.
 fn assert_same_outputs(a: &Path, b: &Path) {
     let mut files = vec![
         "final.csv".to_string(),
         "probes.csv".into(),
+        "energy.csv".into(),
+        "probes.png".into(),
         "frames.pvd".into(),
     ];
-    for e in std::fs::read_dir(b.join("frames")).unwrap() {
-        files.push(format!(
-            "frames/{}",
-            e.unwrap().file_name().to_string_lossy()
-        ));
-    }
-    assert!(files.len() > 4, "{files:?}");
+    let frames = listing(b, "frames");
+    let images = listing(b, "images");
+    assert!(frames.len() > 1, "{frames:?}");
+    assert_eq!(listing(a, "frames"), frames, "frame files");
+    assert_eq!(listing(a, "images"), images, "image files");
+    files.extend(frames);
+    files.extend(images);
     for f in &files {
         let x = std::fs::read(a.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
         let y = std::fs::read(b.join(f)).unwrap();
         assert!(x == y, "{f} differs from the uninterrupted run's");
     }
-    assert_eq!(
-        std::fs::read_dir(a.join("frames")).unwrap().count(),
-        files.len() - 3,
-        "frame count"
-    );
+    let (mut s, mut r) = (summary(a), summary(b));
+    for k in [
+        "wall_seconds",
+        "particle_steps_per_second",
+        "resumed_from",
+        "memory_peak_bytes",
+    ] {
+        s[k] = serde_json::Value::Null;
+        r[k] = serde_json::Value::Null;
+    }
+    assert_eq!(s, r, "summary.json but for wall times");
 }
 
 fn resume(dir: &Path, extra: &[&str]) -> std::process::Output {
@@ -145,6 +172,23 @@ fn a_run_killed_after_a_checkpoint_resumes_to_the_same_bytes() {
     let o = resume(&out, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_same_outputs(&out, want);
+    // What the comparison covers: probes every 0.01 between the output times, energy rows,
+    // both images at t = 0 and every output time.
+    let probe_rows = std::fs::read_to_string(want.join("probes.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert!(probe_rows > 100, "{probe_rows} probe rows");
+    assert_eq!(
+        std::fs::read_to_string(want.join("energy.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        6,
+        "energy.csv: header, t = 0 and four output times"
+    );
+    let images = listing(want, "images");
+    assert_eq!(images.len(), 10, "{images:?}");
     let s = summary(&out);
     let r = summary(want);
     let from = s["resumed_from"].as_f64().unwrap();
@@ -217,6 +261,32 @@ fn sigint_writes_the_time_reached_exits_130_and_resumes() {
         .lines()
         .count();
     assert_eq!(rows, 1251);
+    // energy.csv ends with the books at t (those of summary.json), probes.png is drawn, and
+    // each image request has a picture of t = 0, of each output time passed and of t.
+    let energy = std::fs::read_to_string(out.join("energy.csv")).unwrap();
+    let last: Vec<f64> = energy
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(last[0], t);
+    assert_eq!(last[1], s["energy_final"].as_f64().unwrap());
+    assert_eq!(last[2], energy_in);
+    let energy_rows = energy.lines().count() - 1;
+    assert!(energy_rows >= 2, "{energy}");
+    assert!(out.join("probes.png").exists());
+    let images = listing(&out, "images");
+    assert_eq!(images.len(), 2 * energy_rows, "{images:?}");
+    let n = energy_rows - 1;
+    for name in [
+        format!("images/auto_{n:05}.png"),
+        format!("images/fixed_{n:05}.png"),
+    ] {
+        assert!(images.contains(&name), "{name} in {images:?}");
+    }
+    assert_eq!(listing(&out, "frames").len(), energy_rows);
     // The stop wrote a checkpoint at the time reached (the interval alone would not have).
     let o = resume(&out, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -361,6 +431,7 @@ fn a_gpu_run_killed_after_a_checkpoint_resumes_to_the_same_bytes() {
             "output.times=[0.0625]".into(),
             "boundary.0.q=[[0.0, 0.0], [0.25, 2.0]]".into(),
             "output.vtu=true".into(),
+            "output.probes_every=0.01".into(),
             "output.images=[]".into(),
         ] {
             a.push("--set".into());

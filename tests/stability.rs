@@ -280,6 +280,7 @@ fn overflow_to_infinity_is_caught_as_an_instability() {
     let opts = calor::driver::RunOptions {
         out_dir: dir.path().to_path_buf(),
         progress: false,
+        backend_choice: None,
     };
     let e = calor::run_cpu(&scene, &opts).unwrap_err();
     assert_eq!(e.exit_code(), 3);
@@ -294,6 +295,7 @@ fn gpu_run(scene: &calor::scene::ValidScene) -> calor::Result<calor::driver::Run
     let opts = calor::driver::RunOptions {
         out_dir: dir.path().to_path_buf(),
         progress: false,
+        backend_choice: None,
     };
     calor::run_gpu(scene, &opts, ctx, &Default::default()).map(|(r, _)| r)
 }
@@ -305,6 +307,7 @@ fn gpu_temperature_offset_does_not_change_diffusion() {
     }
     let small = [
         "blocks.0.size=[0.08, 0.08, 0.08]",
+        "probes=[]",
         "initial.0.amplitude=0.01",
         "time.end=0.004",
         "output.images=[]",
@@ -332,6 +335,7 @@ fn gpu_temperature_offset_does_not_change_diffusion() {
         "noise",
         &[
             "blocks.0.size=[0.08, 0.08, 0.08]",
+            "probes=[]",
             "initial.0.amplitude=0.01",
             "time.end=0.004",
             "blocks.0.temperature=1000.0",

@@ -6,13 +6,15 @@ use super::buffers::{Alloc, Bind, Pipe, Plan};
 use super::params::{Entry, Step};
 use super::{GpuContext, Particles};
 use crate::error::Result;
+use crate::schedule::PassKind;
 
 pub struct Boundary {
     add_power: Pipe,
     prescribe: Pipe,
     bg_power: (wgpu::BindGroup, wgpu::BindGroup),
     bg_prescribe: (wgpu::BindGroup, wgpu::BindGroup),
-    /// Two-float heat put in, per entry.
+    /// Per entry, two-float heat put in and two-float gross (`[net hi, net lo, gross hi,
+    /// gross lo]`).
     pub acc: wgpu::Buffer,
     pub entries: usize,
 }
@@ -42,7 +44,7 @@ impl Boundary {
         let add_power = Pipe::new(ctx, &m, "add_power", &groups);
         let prescribe = Pipe::with_layouts(ctx, &m, "prescribe", add_power.layouts.clone());
         let entry_buf = alloc.init("boundary entries", entries, true)?;
-        let acc = alloc.zeroed("boundary energy", entries.len() as u64 * 8, true)?;
+        let acc = alloc.zeroed("boundary energy", entries.len() as u64 * 16, true)?;
         let bufs = [
             (0, &p.globals, None),
             (1, &p.temp, None),
@@ -67,19 +69,17 @@ impl Boundary {
         })
     }
 
-    /// One condition for one step; `offset` selects its `Step` record, `count` its entries.
-    pub fn record(&self, plan: &mut Plan, prescribed: bool, offset: u32, count: u32) {
+    /// One condition for one step, as the schedule's `pass` (which names it in `--profile`);
+    /// `offset` selects its `Step` record, `count` its entries.
+    pub fn record(&self, plan: &mut Plan, pass: PassKind, offset: u32, count: u32) {
+        let prescribed = pass == PassKind::PrescribedTemperature;
         let (pipe, bg) = if prescribed {
             (&self.prescribe, &self.bg_prescribe)
         } else {
             (&self.add_power, &self.bg_power)
         };
         plan.dispatch(
-            if prescribed {
-                "boundary_prescribe"
-            } else {
-                "boundary_power"
-            },
+            pass.name(),
             pipe,
             &[(&bg.0, &[]), (&bg.1, &[offset])],
             count as u64,

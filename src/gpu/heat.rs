@@ -1,4 +1,4 @@
-//! The `heat_exchange` pass (`shaders/heat.wgsl`), PHYSICS.md eq 11 in gather form: the
+//! The `heat_exchange` pass (`shaders/heat.wgsl`), docs/physics.md eq 11 in gather form: the
 //! on-the-fly form (kernel per pair each step) or the precomputed one (a CSR of f32 pair
 //! conductances built once on the GPU, then a sparse matrix-vector product per step).
 //! CPU twin: `cpu::heat`.
@@ -8,11 +8,14 @@ use super::scan::Scan;
 use super::{GpuContext, Particles};
 use crate::error::Result;
 
-/// The corrected Laplacian's setup inputs (`shaders/heat.wgsl`, build): each cell-order
-/// particle's block, and two records per block, `(lower planes, mask)` and `(upper planes, 0)`,
-/// planes relative to the grid origin. All masks are zero for the standard Laplacian.
+const HEAT_EXCHANGE: &str = crate::schedule::PassKind::HeatExchange.name();
+
+/// The corrected Laplacian's setup inputs (`shaders/heat.wgsl`, build): the mirror view of
+/// each cell-order particle (`setup::mirror_views`), and two records per view,
+/// `(lower planes, mask)` and `(upper planes, 0)`, planes relative to the grid origin. For the
+/// standard Laplacian one all-zero view.
 pub struct MirrorInputs {
-    pub block_of: Vec<u32>,
+    pub view_of: Vec<u32>,
     pub planes: Vec<[f32; 4]>,
 }
 
@@ -23,22 +26,26 @@ impl MirrorInputs {
         orig: &[u32],
         origin: [f64; 3],
     ) -> MirrorInputs {
-        let corrected = scene.laplacian == crate::physics::heat::Laplacian::Corrected;
-        let block_of = orig
-            .iter()
-            .map(|&o| setup.state.block[o as usize])
-            .collect();
-        let mut planes = Vec::with_capacity(2 * setup.mirrors.len());
-        for m in &setup.mirrors {
+        if scene.laplacian != crate::physics::heat::Laplacian::Corrected {
+            return MirrorInputs {
+                view_of: vec![0; orig.len().max(1)],
+                planes: vec![[0.0; 4]; 2],
+            };
+        }
+        let mv = &setup.mirror_views;
+        let view_of = orig.iter().map(|&o| mv.view_of[o as usize]).collect();
+        let mut planes = Vec::with_capacity(2 * mv.views.len());
+        for m in &mv.views {
             let mut lo = [0.0f32; 4];
             let mut hi = [0.0f32; 4];
             let mut mask = 0u32;
             for a in 0..3 {
-                if let (Some(p), true) = (m.0[a][0], corrected) {
+                // The same f64 plane gives the same f32 bits in every view that has it.
+                if let Some(p) = m.0[a][0] {
                     lo[a] = (p - origin[a]) as f32;
                     mask |= 1 << a;
                 }
-                if let (Some(p), true) = (m.0[a][1], corrected) {
+                if let Some(p) = m.0[a][1] {
                     hi[a] = (p - origin[a]) as f32;
                     mask |= 1 << (3 + a);
                 }
@@ -47,7 +54,7 @@ impl MirrorInputs {
             planes.push(lo);
             planes.push(hi);
         }
-        MirrorInputs { block_of, planes }
+        MirrorInputs { view_of, planes }
     }
 }
 
@@ -99,8 +106,9 @@ impl Heat {
         let mut plan = Plan::new(max_per_dim);
         let bg_geo_count = count.bind(ctx, 0, &geo_bufs);
         let bg_count = count.bind(ctx, 1, &[(0, &nb_start, None)]);
+        // Neighbour counts and offsets: the CSR neighbour list.
         plan.dispatch(
-            "heat_setup",
+            crate::schedule::PassKind::Neighbours.name(),
             &count,
             &[(&bg_geo_count, &[]), (&bg_count, &[])],
             n + 1,
@@ -111,6 +119,10 @@ impl Heat {
         let pairs = start[n as usize] as u64;
 
         let Some(mirrors) = mirrors else {
+            // The on-the-fly form keeps no table: the counts were only the diagnostic.
+            drop((bg_geo_count, bg_count));
+            scan.release(alloc);
+            alloc.release(nb_start);
             return Ok(Heat {
                 exchange,
                 precomputed: None,
@@ -139,22 +151,26 @@ impl Heat {
         );
         let csr_bufs = [(0, &nb_start, None), (1, &nb_index, None), (2, &nb_g, None)];
         // Needed only while the table is built; dropped with this scope.
-        let block_of = alloc.init("block of each particle (setup)", &mirrors.block_of, true)?;
+        let view_of = alloc.init(
+            "mirror view of each particle (setup)",
+            &mirrors.view_of,
+            true,
+        )?;
         let planes = alloc.init("mirror planes (setup)", &mirrors.planes, true)?;
         let mut build_bufs = csr_bufs.to_vec();
-        build_bufs.extend([(3, &block_of, None), (4, &planes, None)]);
+        build_bufs.extend([(3, &view_of, None), (4, &planes, None)]);
         let bg_geo_build = build.bind(ctx, 0, &geo_bufs);
         let bg_build = build.bind(ctx, 1, &build_bufs);
         let mut plan = Plan::new(max_per_dim);
         plan.dispatch(
-            "heat_setup",
+            crate::schedule::PassKind::Conductances.name(),
             &build,
             &[(&bg_geo_build, &[]), (&bg_build, &[])],
             n,
         );
         plan.submit(ctx, profiler)?;
         drop((bg_geo_build, bg_build));
-        alloc.release(block_of);
+        alloc.release(view_of);
         alloc.release(planes);
         let pre = Pipe::new(
             ctx,
@@ -185,10 +201,10 @@ impl Heat {
     pub fn record(&self, plan: &mut Plan) {
         match &self.precomputed {
             Some((pre, bg0, bg1)) => {
-                plan.dispatch("heat_exchange", pre, &[(bg0, &[]), (bg1, &[])], self.n)
+                plan.dispatch(HEAT_EXCHANGE, pre, &[(bg0, &[]), (bg1, &[])], self.n)
             }
             None => plan.dispatch(
-                "heat_exchange",
+                HEAT_EXCHANGE,
                 &self.exchange,
                 &[(&self.bg_exchange, &[])],
                 self.n,

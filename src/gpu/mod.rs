@@ -9,14 +9,16 @@
 //! | boundary        | `boundary.wgsl`        | `boundary.rs`    | `cpu/boundary.rs`     |
 //! | integrate       | `integrate.wgsl`       | `integrate.rs`   | `cpu/integrate.rs`    |
 //! | reduce          | `reduce.wgsl`          | `reduce.rs`      | `CpuBackend` sums     |
-//! | scan (CSR)      | `scan.wgsl`            | `scan.rs`        | `Neighbours::build`   |
+//! | scan            | `scan.wgsl`            | `scan.rs`        | running sums          |
 //!
 //! The state is uploaded once, sorted by cell and reordered on the device; a whole advance
 //! (up to 256 steps) is one submission, with per-step parameters in a uniform buffer bound at
 //! dynamic offsets. The host reads back only at output times, plus one small reduction per
-//! advance for the guard. Temperatures and energy accumulators are two-float (hi + lo) so
+//! advance for the guard and the per-entry energy books, which it folds into f64 sums and
+//! zeroes (`fold_books`). Temperatures and energy accumulators are two-float (hi + lo) so
 //! that increments far below an f32 ulp are kept: the energy balance then holds to about
-//! 1e-7 of the energy moved, instead of drifting with every rounding of T += dT.
+//! 1e-8 of the heat moved (1.9e-8 after 1e5 steps of flow through a held slab,
+//! `tests/conformance.rs`), instead of drifting with every rounding of T += dT.
 
 pub mod boundary;
 pub mod buffers;
@@ -81,7 +83,6 @@ pub fn shader_sources() -> Vec<(String, String)> {
 /// The cell-order particle arrays every pass binds.
 pub struct Particles {
     pub n: u32,
-    pub n_pad: u64,
     pub globals: wgpu::Buffer,
     /// `(x, y, z, h)`, positions relative to the grid origin.
     pub pos: wgpu::Buffer,
@@ -97,8 +98,6 @@ pub struct Particles {
     /// `(start, end)` per cell.
     pub cells: wgpu::Buffer,
     pub cells_count: u64,
-    /// The sorted `(cell, scene index)` keys.
-    pub keys: wgpu::Buffer,
 }
 
 /// The precomputed CSR read back: `(start, neighbour, conductance)`, cell order.
@@ -132,6 +131,12 @@ pub struct GpuBackend<'a> {
     /// Scene index of each cell-order particle.
     orig: Vec<u32>,
     position: Vec<[f64; 3]>,
+    /// Each condition's particles (scene order), and for held sets `sum m c` (the heat rate
+    /// of a prescribed curve's slope).
+    sets: Vec<Vec<u32>>,
+    held_heat_capacity: Vec<f64>,
+    /// Per condition, `[net, gross]` heat booked, folded from the device (`fold_books`).
+    folded: Vec<[f64; 2]>,
     max_per_dim: u32,
     profiler: Option<Profiler>,
     bytes: u64,
@@ -184,10 +189,8 @@ impl<'a> GpuBackend<'a> {
 
         let grid = cell_sort::grid(&state);
         let cells = grid.cells();
-        let n_pad = (n.max(1) as u64).next_power_of_two();
         let globals = Globals {
             n: n as u32,
-            n_pad: n_pad as u32,
             cells: cells as u32,
             kernel: match scene.kernel {
                 Kernel::Cubic => 0,
@@ -211,6 +214,7 @@ impl<'a> GpuBackend<'a> {
                     (1.0 / crate::physics::heat::lattice_constant(&p, scene.h_over_dx)) as f32
                 }
             },
+            _pad0: 0,
         };
         // Fail early, with sizes, when the conductance table cannot fit.
         if schedule.precomputed {
@@ -243,16 +247,16 @@ impl<'a> GpuBackend<'a> {
             .collect();
         let temp_in: Vec<[f32; 2]> = state.temperature.iter().map(|&t| split(t)).collect();
         let held_in: Vec<u32> = holder.iter().map(|h| h.is_some() as u32).collect();
-        let inputs = cell_sort::Inputs {
-            pos: alloc.init("positions (scene order)", &pos_in, true)?,
-            mat: alloc.init("materials (scene order)", &mat_in, true)?,
-            temp: alloc.init("temperatures (scene order)", &temp_in, true)?,
-            held: alloc.init("held (scene order)", &held_in, true)?,
-        };
+        // Scene-order inputs, permuted into cell order on the device, then freed.
+        let inputs = [
+            alloc.init("positions (scene order)", &pos_in, true)?,
+            alloc.init("materials (scene order)", &mat_in, true)?,
+            alloc.init("temperatures (scene order)", &temp_in, true)?,
+            alloc.init("held (scene order)", &held_in, true)?,
+        ];
         let nb = n as u64;
         let p = Particles {
             n: n as u32,
-            n_pad,
             globals: alloc.init("globals", &[globals], false)?,
             pos: alloc.zeroed("positions", nb * 16, true)?,
             mat: alloc.zeroed("materials", nb * 16, true)?,
@@ -262,7 +266,6 @@ impl<'a> GpuBackend<'a> {
             orig: alloc.zeroed("order", nb * 4, true)?,
             cells: alloc.zeroed("cell table", cells as u64 * 8, true)?,
             cells_count: cells as u64,
-            keys: alloc.zeroed("sort keys", n_pad * 8, true)?,
         };
 
         // Setup passes, in the schedule's order (profiled too).
@@ -271,11 +274,33 @@ impl<'a> GpuBackend<'a> {
         } else {
             None
         };
-        let sort = cell_sort::CellSort::new(ctx, &mut alloc, &p, &inputs)?;
+        // Particles never move in these scenes: sort once, then free the sort's buffers.
+        let sort = cell_sort::CellSort::new(
+            ctx,
+            &mut alloc,
+            &inputs[0],
+            None,
+            &cell_sort::sort_grid(&grid, n as u32),
+            &p.cells,
+            cells as u64,
+        )?;
+        let permute = cell_sort::Permute::new(
+            ctx,
+            &sort,
+            &cell_sort::Arrays {
+                vec4: vec![(&inputs[0], &p.pos), (&inputs[1], &p.mat)],
+                vec2: vec![(&inputs[2], &p.temp)],
+                u32s: vec![(&inputs[3], &p.held)],
+                order: Some(&p.orig),
+            },
+        )?;
         let mut plan = Plan::new(max_per_dim);
         sort.record(&mut plan);
+        permute.record(&mut plan);
         plan.submit(ctx, profiler.as_mut())?;
-        for b in [inputs.pos, inputs.mat, inputs.temp, inputs.held] {
+        drop(permute);
+        sort.release(&mut alloc);
+        for b in inputs {
             alloc.release(b);
         }
         let orig: Vec<u32> = read(ctx, &p.orig, n)?;
@@ -331,7 +356,7 @@ impl<'a> GpuBackend<'a> {
         let integrate = integrate::Integrate::new(ctx, &p, &steps)?;
         let reduce = reduce::Reduce::new(ctx, &mut alloc, &p)?;
         let temp_backup = alloc.zeroed("temperature backup", nb * 8, true)?;
-        let acc_backup = alloc.zeroed("boundary energy backup", entries.len() as u64 * 8, true)?;
+        let acc_backup = alloc.zeroed("boundary energy backup", entries.len() as u64 * 16, true)?;
         ctx.check_error()?;
         Ok(GpuBackend {
             ctx,
@@ -350,6 +375,22 @@ impl<'a> GpuBackend<'a> {
             every_step: schedule.every_step().map(|p| p.kind).collect(),
             orig,
             position: state.position.clone(),
+            sets: setup.sets.iter().map(|s| s.indices.clone()).collect(),
+            folded: vec![[0.0; 2]; scene.boundaries.len()],
+            held_heat_capacity: setup
+                .sets
+                .iter()
+                .map(|s| {
+                    s.indices
+                        .iter()
+                        .map(|&i| {
+                            let i = i as usize;
+                            state.mass[i]
+                                * setup.materials[state.material[i] as usize].specific_heat
+                        })
+                        .sum()
+                })
+                .collect(),
             max_per_dim,
             profiler,
             bytes: alloc.bytes,
@@ -446,7 +487,7 @@ impl<'a> GpuBackend<'a> {
                     for (b, kind_) in self.kinds.iter().enumerate() {
                         if PassKind::applying(kind_) == Some(pass) {
                             let off = self.offset(k, b as u64);
-                            self.boundary.record(plan, false, off, self.ranges[b].1);
+                            self.boundary.record(plan, pass, off, self.ranges[b].1);
                         }
                     }
                 }
@@ -458,7 +499,7 @@ impl<'a> GpuBackend<'a> {
                     for (b, kind_) in self.kinds.iter().enumerate() {
                         if kind_.is_prescribed() {
                             let off = self.offset(k, b as u64);
-                            self.boundary.record(plan, true, off, self.ranges[b].1);
+                            self.boundary.record(plan, pass, off, self.ranges[b].1);
                         }
                     }
                 }
@@ -477,7 +518,7 @@ impl<'a> GpuBackend<'a> {
             plan.copy(
                 &self.boundary.acc,
                 &self.acc_backup,
-                self.boundary.entries as u64 * 8,
+                self.boundary.entries as u64 * 16,
             );
         }
     }
@@ -489,7 +530,7 @@ impl<'a> GpuBackend<'a> {
             plan.copy(
                 &self.acc_backup,
                 &self.boundary.acc,
-                self.boundary.entries as u64 * 8,
+                self.boundary.entries as u64 * 16,
             );
         }
         self.submit(plan)
@@ -545,6 +586,7 @@ impl<'a> GpuBackend<'a> {
         self.reduce.record(&mut plan, Reduction::Bounds);
         self.submit(plan)?;
         if self.guard_ok(guard)? {
+            self.fold_books()?;
             return Ok(None);
         }
         self.restore()?;
@@ -586,11 +628,6 @@ impl<'a> GpuBackend<'a> {
         &self.orig
     }
 
-    /// The sorted `(cell, scene index)` keys (first `n`).
-    pub fn sorted_keys(&self) -> Result<Vec<[u32; 2]>> {
-        read(self.ctx, &self.p.keys, self.p.n as usize)
-    }
-
     /// `(start, end)` per cell.
     pub fn cell_table(&self) -> Result<Vec<[u32; 2]>> {
         read(self.ctx, &self.p.cells, self.globals.cells as usize)
@@ -602,6 +639,41 @@ impl<'a> GpuBackend<'a> {
             out[o as usize] = sorted[s];
         }
         out
+    }
+
+    /// Per condition, the heat booked so far: the f64 books folded on the host plus the sum
+    /// of its entries' two-float accumulators, `[net heat put in, gross]`.
+    fn books(&self) -> Result<Vec<[f64; 2]>> {
+        let acc: Vec<[f32; 4]> = read(self.ctx, &self.boundary.acc, self.boundary.entries)?;
+        Ok(self
+            .ranges
+            .iter()
+            .zip(&self.folded)
+            .map(|(&(first, count), f)| {
+                let mut sum = *f;
+                for v in &acc[first as usize..(first + count) as usize] {
+                    sum[0] += join([v[0], v[1]]);
+                    sum[1] += join([v[2], v[3]]);
+                }
+                sum
+            })
+            .collect())
+    }
+
+    /// Moves the device's per-entry books into the host's f64 books and zeroes them, after
+    /// every good advance of up to `CHUNK_STEPS` steps. A device accumulator then never holds
+    /// more than one chunk's heat: each step's increment stays within a few hundred of its
+    /// total, where the two-float sum keeps it whole, however long the run (measured on
+    /// lavapipe: a per-entry accumulator that grew past 2^-10 with increments of 2.5e-7 kept
+    /// only about 2e-4 of each, so the books of a slab with heat flowing through drifted).
+    fn fold_books(&mut self) -> Result<()> {
+        if self.boundary.entries == 0 {
+            return Ok(());
+        }
+        self.folded = self.books()?;
+        let mut plan = Plan::new(self.max_per_dim);
+        plan.clear(&self.boundary.acc);
+        self.submit(plan)
     }
 
     /// Densities in scene order (summed or rest, as the schedule set them).
@@ -648,10 +720,10 @@ impl<'a> GpuBackend<'a> {
     pub fn boundary_power(&mut self, b: usize, t: f64) -> Result<Vec<f64>> {
         let mut plan = Plan::new(self.max_per_dim);
         plan.clear(&self.p.power);
-        if !self.kinds[b].is_prescribed() {
+        if let Some(pass) = PassKind::applying(&self.kinds[b]) {
             self.write_steps(t, 0.0, 0, 1);
             self.boundary
-                .record(&mut plan, false, self.offset(0, b as u64), self.ranges[b].1);
+                .record(&mut plan, pass, self.offset(0, b as u64), self.ranges[b].1);
         }
         self.submit(plan)?;
         self.read_power()
@@ -709,37 +781,58 @@ impl Backend for GpuBackend<'_> {
     }
 
     fn boundary_energy(&mut self) -> Result<Vec<f64>> {
-        let acc: Vec<[f32; 2]> = read(self.ctx, &self.boundary.acc, self.boundary.entries)?;
-        Ok(self
-            .ranges
-            .iter()
-            .map(|&(first, count)| {
-                acc[first as usize..(first + count) as usize]
-                    .iter()
-                    .map(|&v| join(v))
-                    .sum()
+        Ok(self.books()?.iter().map(|b| b[0]).collect())
+    }
+
+    fn boundary_gross(&mut self) -> Result<Vec<f64>> {
+        Ok(self.books()?.iter().map(|b| b[1]).collect())
+    }
+
+    fn boundary_rates(&mut self, t: f64) -> Result<Vec<f64>> {
+        let exchange = self.heat_power()?;
+        (0..self.kinds.len())
+            .map(|b| match &self.kinds[b] {
+                BoundaryKind::Temperature { temperature }
+                | BoundaryKind::LoadCurve { temperature } => Ok(self.held_heat_capacity[b]
+                    * temperature.slope(t)
+                    - self.sets[b]
+                        .iter()
+                        .map(|&i| exchange[i as usize])
+                        .sum::<f64>()),
+                _ => Ok(self.boundary_power(b, t)?.iter().sum()),
             })
-            .collect())
+            .collect()
     }
 
     fn mean_neighbours(&self) -> f64 {
         self.heat.pairs as f64 / (self.p.n.max(1)) as f64
     }
 
-    /// The device's own bits: two-float temperatures and per-entry accumulators, cell order
-    /// (the sort is deterministic, so a rebuilt backend has the same order).
+    /// The device's own bits: two-float temperatures and per-entry `[net, gross]`
+    /// accumulators, cell order (the sort is deterministic, so a rebuilt backend has the same
+    /// order), and the host's folded f64 books; all as 32-bit words.
     fn save_state(&mut self) -> Result<Vec<u8>> {
         let t: Vec<[f32; 2]> = read(self.ctx, &self.p.temp, self.p.n as usize)?;
-        let acc: Vec<[f32; 2]> = read(self.ctx, &self.boundary.acc, self.boundary.entries)?;
-        Ok(crate::checkpoint::pack::<[f32; 2]>(&[&t, &acc]))
+        let acc: Vec<[f32; 4]> = read(self.ctx, &self.boundary.acc, self.boundary.entries)?;
+        let folded: Vec<u64> = self
+            .folded
+            .iter()
+            .flat_map(|f| [f[0].to_bits(), f[1].to_bits()])
+            .collect();
+        Ok(crate::checkpoint::pack::<u32>(&[
+            bytemuck::cast_slice(&t),
+            bytemuck::cast_slice(&acc),
+            bytemuck::cast_slice(&folded),
+        ]))
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
-        let parts = crate::checkpoint::unpack::<[f32; 2]>(
+        let parts = crate::checkpoint::unpack::<u32>(
             bytes,
             &[
-                (self.p.n as usize, "temperatures"),
-                (self.boundary.entries, "condition accumulators"),
+                (2 * self.p.n as usize, "temperature words"),
+                (4 * self.boundary.entries, "condition accumulator words"),
+                (4 * self.folded.len(), "folded book words"),
             ],
         )?;
         for (buf, data) in [(&self.p.temp, &parts[0]), (&self.boundary.acc, &parts[1])] {
@@ -749,6 +842,11 @@ impl Backend for GpuBackend<'_> {
                     .write_buffer(buf, 0, bytemuck::cast_slice(data));
             }
         }
+        let folded: Vec<u64> = bytemuck::pod_collect_to_vec(&parts[2]);
+        self.folded = folded
+            .chunks_exact(2)
+            .map(|f| [f64::from_bits(f[0]), f64::from_bits(f[1])])
+            .collect();
         self.ctx.check_error()
     }
 

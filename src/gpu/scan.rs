@@ -7,11 +7,16 @@ use super::params::ScanLevel;
 use super::GpuContext;
 use crate::error::Result;
 
+/// The scan builds neighbour-list offsets: part of the schedule's `neighbours` pass.
+const NEIGHBOURS: &str = crate::schedule::PassKind::Neighbours.name();
+
 pub struct Scan {
     blocks: Pipe,
     add: Pipe,
     /// Per level: its bind group and length; level 0 is the data itself.
     levels: Vec<(wgpu::BindGroup, u64)>,
+    /// The block sums and parameters of every level, its own buffers.
+    owned: Vec<wgpu::Buffer>,
 }
 
 impl Scan {
@@ -23,6 +28,7 @@ impl Scan {
         let blocks = Pipe::new(ctx, &m, "scan_blocks", &[layout]);
         let add = Pipe::with_layouts(ctx, &m, "add_sums", blocks.layouts.clone());
         let mut levels = Vec::new();
+        let mut owned = Vec::new();
         let mut cur = data.clone();
         let mut len = n;
         loop {
@@ -42,6 +48,8 @@ impl Scan {
                 &[(0, &params, None), (1, &cur, None), (2, &sums, None)],
             );
             levels.push((bg, len));
+            owned.push(params);
+            owned.push(sums.clone());
             if sums_len <= 1 {
                 break;
             }
@@ -52,15 +60,23 @@ impl Scan {
             blocks,
             add,
             levels,
+            owned,
         })
+    }
+
+    /// Frees the scan's own buffers (after its last run).
+    pub fn release(self, alloc: &mut Alloc) {
+        for b in self.owned {
+            alloc.release(b);
+        }
     }
 
     pub fn record(&self, plan: &mut Plan) {
         for (bg, len) in &self.levels {
-            plan.dispatch("scan", &self.blocks, &[(bg, &[])], *len);
+            plan.dispatch(NEIGHBOURS, &self.blocks, &[(bg, &[])], *len);
         }
         for (bg, len) in self.levels.iter().rev().skip(1) {
-            plan.dispatch("scan", &self.add, &[(bg, &[])], *len);
+            plan.dispatch(NEIGHBOURS, &self.add, &[(bg, &[])], *len);
         }
     }
 }

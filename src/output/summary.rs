@@ -11,7 +11,25 @@ use crate::error::Result;
 pub struct BoundaryEnergy {
     pub name: String,
     pub kind: String,
+    /// The prefix of its `energy.csv` columns, `bc<index>_<kind>`.
+    pub column: String,
+    /// Net heat it put in.
     pub energy_in: f64,
+    /// Heat it moved in either direction (per particle and step, magnitudes summed).
+    pub energy_gross: f64,
+    /// The power it puts in at `time` (a held set: the heat it conducts into the body plus
+    /// `sum m c dT/dt` of its curve).
+    pub heat_rate: f64,
+}
+
+/// The energy books at one output time (a row of `energy.csv`).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct EnergyRow {
+    pub time: f64,
+    pub thermal_energy: f64,
+    /// Per condition, scene order.
+    pub heat_in: Vec<f64>,
+    pub heat_rate: Vec<f64>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -23,6 +41,8 @@ pub struct Summary {
     pub status: String,
     pub backend: String,
     pub device: String,
+    /// `--backend auto`: which backend it chose and why (`null` otherwise).
+    pub backend_choice: Option<String>,
     /// The GPU adapter (`null` on the CPU backend).
     pub adapter: Option<String>,
     /// Bytes of device buffers the GPU backend allocated, in all and per particle.
@@ -30,7 +50,13 @@ pub struct Summary {
     pub gpu_bytes_per_particle: Option<f64>,
     pub particles: usize,
     pub steps: u64,
+    /// The step size asked for: `time.dt`, or the stability rule's `dt_stable`.
     pub dt: f64,
+    /// Steps are uniform within each interval between output times, so they are at most
+    /// `dt`: their mean (`time / steps`), smallest and largest.
+    pub dt_mean: f64,
+    pub dt_min: f64,
+    pub dt_max: f64,
     pub dt_stable: f64,
     pub c_th: f64,
     pub end_time: f64,
@@ -50,9 +76,14 @@ pub struct Summary {
     pub energy_final: f64,
     /// Net heat that entered through boundary conditions and sources.
     pub energy_boundary_in: f64,
-    /// `|E_final - E_initial - E_in|` over the largest of those magnitudes.
+    /// Gross heat the conditions moved, summed over them.
+    pub energy_gross: f64,
+    /// `|E_final - E_initial - E_in|` over `energy_gross` (over the larger of `|E_initial|`
+    /// and `|E_final|` when no condition moved heat).
     pub energy_error_relative: f64,
     pub boundaries: Vec<BoundaryEnergy>,
+    /// The energy books at t = 0 and every output time (what `energy.csv` holds).
+    pub energy_history: Vec<EnergyRow>,
     pub warnings: Vec<String>,
     pub error: Option<String>,
     /// The time of the checkpoint this run resumed from (`calor resume`), else `null`.

@@ -1,4 +1,4 @@
-//! The pairwise antisymmetric heat exchange (PHYSICS.md eq 11; seed eq 11):
+//! The pairwise antisymmetric heat exchange (docs/physics.md, eq 11):
 //!
 //! `c_i dT_i/dt = sum_j m_j / (rho_i rho_j) K_ij (T_i - T_j) (x_ij . grad_i W_ij) / (r^2 + eta^2)`.
 //!
@@ -52,7 +52,7 @@ pub struct PairSide {
 pub struct HeatParams {
     pub kernel: Kernel,
     pub mean: ConductivityMean,
-    /// `eta / h`; PHYSICS.md sets `eta^2 = 0.01 h^2`, so 0.1.
+    /// `eta / h`; docs/physics.md sets `eta^2 = 0.01 h^2`, so 0.1.
     pub eta_over_h: f64,
 }
 
@@ -73,7 +73,7 @@ pub enum Laplacian {
     /// Eq 11 as it stands: first order at free surfaces (kernel truncation).
     Standard,
     /// Eq 11 with image (mirror) weights across planar adiabatic block faces and the
-    /// interior lattice normalisation (PHYSICS.md, "Accuracy options"; `docs/accuracy.md`).
+    /// interior lattice normalisation (docs/physics.md, "The corrected Laplacian"; `docs/accuracy.md`).
     Corrected,
 }
 
@@ -87,7 +87,7 @@ impl Laplacian {
 }
 
 /// The shape of the pair weight, `phi(r^2) = -r^2 F(r) / (r^2 + eta^2) >= 0`
-/// (PHYSICS.md's `F_ij r^2`), so that `g_ij = V_i V_j K_ij phi`.
+/// (docs/physics.md's `F_ij r^2`), so that `g_ij = V_i V_j K_ij phi`.
 #[inline]
 pub fn pair_shape(p: &HeatParams, h: f64, r2: f64) -> f64 {
     let eta2 = p.eta_over_h * p.eta_over_h * h * h;
@@ -116,6 +116,45 @@ pub fn lattice_constant(p: &HeatParams, h_over_dx: f64) -> f64 {
 /// mirrored (held by a temperature condition, or touching another block).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MirrorPlanes(pub [[Option<f64>; 2]; 3]);
+
+impl MirrorPlanes {
+    /// The planes both sides see (same axis, side and position): the image planes of a
+    /// pair. Symmetric in `self` and `other`, so both sides of the pair get the same planes.
+    pub fn shared(&self, other: &MirrorPlanes) -> MirrorPlanes {
+        let mut out = MirrorPlanes::default();
+        for a in 0..3 {
+            for s in 0..2 {
+                if let (Some(p), Some(q)) = (self.0[a][s], other.0[a][s]) {
+                    if p.to_bits() == q.to_bits() {
+                        out.0[a][s] = Some(p);
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The free planes each particle sees (docs/accuracy.md): `views` holds the distinct sets,
+/// `view_of[i]` which one particle i sees. A pair's image planes are
+/// `views[view_of[i]].shared(&views[view_of[j]])`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MirrorViews {
+    pub views: Vec<MirrorPlanes>,
+    pub view_of: Vec<u32>,
+}
+
+impl MirrorViews {
+    /// The image planes of the pair (i, j), identical for (j, i).
+    pub fn pair(&self, i: usize, j: usize) -> MirrorPlanes {
+        let (a, b) = (self.view_of[i] as usize, self.view_of[j] as usize);
+        if a == b {
+            self.views[a]
+        } else {
+            self.views[a].shared(&self.views[b])
+        }
+    }
+}
 
 /// Sum of the pair shape over the pair itself and its images across the block's mirror
 /// planes: for each axis the identity or a reflection in one of its two planes (products of

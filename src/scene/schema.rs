@@ -20,7 +20,11 @@ pub struct Scene {
     #[serde(default)]
     pub heat: HeatSpec,
     pub materials: BTreeMap<String, MaterialSpec>,
+    #[serde(default)]
     pub blocks: Vec<BlockSpec>,
+    /// Particle lists read from CSV files (`scene/cloud.rs`).
+    #[serde(default)]
+    pub particles: Vec<super::cloud::ParticlesSpec>,
     #[serde(default)]
     pub initial: Vec<InitialSpec>,
     #[serde(default)]
@@ -62,7 +66,7 @@ fn default_c_th() -> f64 {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DensityMode {
-    /// `rho = rho0` of the material (right for static solids, PHYSICS.md).
+    /// `rho = rho0` of the material (right for static solids, docs/physics.md).
     Rest,
     /// `rho_i = sum_j m_j W_ij`, computed once for static particles.
     Summation,
@@ -210,14 +214,20 @@ impl Face {
     }
 }
 
-/// Which particles a condition acts on: a block (or one face of it), a box, or both.
+/// Which particles a condition acts on: a block (or faces of it), a box, or both; or a
+/// particle list (`part`) or node ids (`nodes`).
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SelectSpec {
     pub block: Option<String>,
-    pub face: Option<Face>,
+    /// A face name or a list of them (`faces.rs` parses it, so errors name the key).
+    pub face: Option<toml::Value>,
+    /// `"all"`: every free face of the block.
+    pub faces: Option<toml::Value>,
     pub min: Option<[f64; 3]>,
     pub max: Option<[f64; 3]>,
+    pub part: Option<String>,
+    pub nodes: Option<Vec<u64>>,
 }
 
 /// One entry of `[[initial]]`; which keys apply depends on `kind`.
@@ -265,6 +275,8 @@ pub struct OutputSpec {
     #[serde(default)]
     pub times: Vec<f64>,
     pub every: Option<f64>,
+    /// Probe sampling interval, independent of output times (`probes.csv`, `probes.png`).
+    pub probes_every: Option<f64>,
     #[serde(default)]
     pub vtu: bool,
     #[serde(default)]

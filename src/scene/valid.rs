@@ -40,6 +40,14 @@ pub struct Block {
 }
 
 impl Block {
+    /// The lattice box: `origin` to `origin + counts dx`.
+    pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
+        (
+            self.origin,
+            [0, 1, 2].map(|a| self.origin[a] + self.counts[a] as f64 * self.dx),
+        )
+    }
+
     pub fn particles(&self) -> usize {
         self.counts.iter().product()
     }
@@ -53,11 +61,21 @@ pub enum Selector {
         block: usize,
         face: Face,
     },
+    /// Several faces of one block (`face = [...]` or `faces = "all"`); a particle on k of them
+    /// gets k shares of surface.
+    Faces {
+        block: usize,
+        faces: Vec<Face>,
+    },
     Region {
         block: Option<usize>,
         min: [f64; 3],
         max: [f64; 3],
     },
+    /// Every particle of one particle list (`ValidScene::clouds` index).
+    Part(usize),
+    /// Particles by node id, resolved to particle indices (ascending, distinct).
+    Nodes(Vec<u32>),
 }
 
 #[derive(Clone, Debug)]
@@ -162,9 +180,14 @@ pub struct ValidScene {
     pub memory_budget_bytes: f64,
     pub materials: Vec<Material>,
     pub blocks: Vec<Block>,
+    /// `[[particles]]`: particle lists, numbered after every block's particles.
+    pub clouds: Vec<super::cloud::Cloud>,
     pub initial: Vec<Initial>,
     pub boundaries: Vec<Boundary>,
     pub probes: Vec<Probe>,
+    /// `output.probes_every`: probes are also sampled at the first step end at or after each
+    /// multiple of it.
+    pub probes_every: Option<f64>,
     /// Sorted, distinct, in `(0, end]`, ending with `end`.
     pub output_times: Vec<f64>,
     pub vtu: bool,
@@ -172,10 +195,17 @@ pub struct ValidScene {
     /// `[[output.images]]`; their times are among `output_times` (or t = 0).
     pub images: Vec<ImageRequest>,
     pub warnings: Vec<String>,
+    /// Absolute zero on the scene's scale (`-t_abs`) when a radiation condition fixes it,
+    /// and which key does; no temperature may lie below it.
+    pub absolute_zero: Option<(f64, String)>,
 }
 
 impl ValidScene {
     pub fn particles(&self) -> usize {
+        self.block_particles() + self.clouds.iter().map(|c| c.particles()).sum::<usize>()
+    }
+    /// Particles in blocks; particle lists follow them in scene order.
+    pub fn block_particles(&self) -> usize {
         self.blocks.iter().map(Block::particles).sum()
     }
 }
@@ -292,7 +322,12 @@ fn reject_unused(
 
 /// Check a parsed scene. `file` names it in messages; `default_name` is used when the scene
 /// has no `name`.
-pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidScene> {
+pub fn validate(
+    scene: Scene,
+    file: &str,
+    default_name: &str,
+    files: &super::cloud::ParticleFiles,
+) -> Result<ValidScene> {
     let ck = Checker { file };
     let mut warnings = Vec::new();
 
@@ -344,10 +379,13 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
         material_index.insert(name.clone(), materials.len() - 1);
     }
 
-    if scene.blocks.is_empty() {
-        return Err(ck.err("blocks", "at least one block is required"));
+    if scene.blocks.is_empty() && scene.particles.is_empty() {
+        return Err(ck.err(
+            "blocks",
+            "at least one block or [[particles]] list is required",
+        ));
     }
-    let mut blocks = Vec::new();
+    let mut blocks: Vec<Block> = Vec::new();
     let mut block_index = BTreeMap::new();
     let mut total = 0usize;
     for (i, b) in scene.blocks.iter().enumerate() {
@@ -383,6 +421,16 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
                     format!("block holds no particle: size {s} is less than half of dx = {dx}"),
                 ));
             }
+            // A block smaller than its spacing would silently grow to one particle's span.
+            if dx > s * (1.0 + 1e-9) {
+                return Err(ck.err(
+                    &format!("{base}.dx"),
+                    format!(
+                        "dx = {dx} is larger than the block's size along {} ({s}): allowed (0, {s}]",
+                        ["x", "y", "z"][a]
+                    ),
+                ));
+            }
             if ((n * dx - s) / s).abs() > 1e-6 {
                 warnings.push(format!("{base}.size.{a} = {s} is not a multiple of dx = {dx}: the lattice has {n} particles spanning {}", n * dx));
             }
@@ -402,6 +450,23 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
             ));
         }
         let temperature = ck.finite(&format!("{base}.temperature"), b.temperature)?;
+        // Lattice boxes may touch but not overlap: overlapping lattices double the density
+        // there (and the same block twice makes coincident particles).
+        let hi = [0, 1, 2].map(|a| origin[a] + counts[a] as f64 * dx);
+        for (j, o) in blocks.iter().enumerate() {
+            let (olo, ohi) = o.bounds();
+            let tol = 1e-9 * dx.min(o.dx);
+            let overlap = (0..3).all(|a| origin[a] < ohi[a] - tol && hi[a] > olo[a] + tol);
+            if overlap {
+                return Err(ck.err(
+                    &format!("{base}.origin"),
+                    format!(
+                        "block \"{name}\" [{:?} to {:?}] overlaps blocks.{j} (\"{}\") [{:?} to {:?}]: blocks may touch but not overlap",
+                        origin, hi, o.name, olo, ohi
+                    ),
+                ));
+            }
+        }
         let jitter = ck.within(&format!("{base}.jitter"), b.jitter, 0.0, 0.45, false)?;
         blocks.push(Block {
             name,
@@ -415,7 +480,83 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
         });
     }
 
+    let clouds = super::cloud::validate(&scene.particles, file, files, &material_index, h_over_dx)?;
+    total = clouds
+        .iter()
+        .fold(total, |t, c| t.saturating_add(c.particles()));
+    if total > MAX_PARTICLES {
+        return Err(ck.err(
+            "particles",
+            format!("the scene would hold {total} particles, more than the limit {MAX_PARTICLES}"),
+        ));
+    }
+    if !clouds.is_empty() && scene.heat.laplacian == Laplacian::Corrected {
+        return Err(ck.err(
+            "heat.laplacian",
+            "\"corrected\" needs the planar faces of box blocks; a scene with [[particles]] lists must use \"standard\"",
+        ));
+    }
+    let cloud_index: BTreeMap<&str, usize> = clouds
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (c.name.as_str(), i))
+        .collect();
+    let node_index = {
+        let mut m = std::collections::HashMap::new();
+        let mut k = blocks.iter().map(Block::particles).sum::<usize>();
+        for c in &clouds {
+            for &id in &c.id {
+                m.insert(id, k as u32);
+                k += 1;
+            }
+        }
+        m
+    };
+
     let select = |key: &str, s: &SelectSpec| -> Result<Selector> {
+        if s.part.is_some() || s.nodes.is_some() {
+            let others = [
+                ("block", s.block.is_some()),
+                ("face", s.face.is_some()),
+                ("min", s.min.is_some()),
+                ("max", s.max.is_some()),
+                ("nodes", s.part.is_some() && s.nodes.is_some()),
+            ];
+            if let Some((name, _)) = others.iter().find(|(_, set)| *set) {
+                return Err(ck.err(
+                    &format!("{key}.{name}"),
+                    "`part` and `nodes` each stand alone in a selector (particle lists have no faces)",
+                ));
+            }
+        }
+        if let Some(part) = &s.part {
+            return cloud_index
+                .get(part.as_str())
+                .map(|&c| Selector::Part(c))
+                .ok_or_else(|| {
+                    ck.err(
+                        &format!("{key}.part"),
+                        format!(
+                            "no [[particles]] list named \"{part}\" (lists: {})",
+                            cloud_index.keys().cloned().collect::<Vec<_>>().join(", ")
+                        ),
+                    )
+                });
+        }
+        if let Some(nodes) = &s.nodes {
+            let mut idx = Vec::with_capacity(nodes.len());
+            for (j, id) in nodes.iter().enumerate() {
+                idx.push(*node_index.get(id).ok_or_else(|| {
+                    ck.err(
+                        &format!("{key}.nodes.{j}"),
+                        format!("no particle has node id {id}"),
+                    )
+                })?);
+            }
+            idx.sort_unstable();
+            idx.dedup();
+            return Ok(Selector::Nodes(idx));
+        }
         let block = match &s.block {
             Some(name) => Some(*block_index.get(name).ok_or_else(|| {
                 let names: Vec<_> = blocks.iter().map(|b| b.name.clone()).collect();
@@ -426,16 +567,58 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
             })?),
             None => None,
         };
-        match (s.face, s.min, s.max) {
-            (Some(_), _, _) if block.is_none() => {
-                Err(ck.err(&format!("{key}.face"), "a face needs `block` too"))
+        let faces = match (&s.face, &s.faces) {
+            (Some(_), Some(_)) => {
+                return Err(ck.err(key, "give either `face` or `faces`, not both"))
             }
-            (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
-                Err(ck.err(key, "give either `face` or `min`/`max`, not both"))
-            }
-            (Some(face), None, None) => Ok(Selector::Face {
-                block: block.unwrap(),
-                face,
+            (Some(v), None) => Some(
+                super::faces::parse_faces(v).map_err(|m| ck.err(&format!("{key}.face"), m))?,
+            ),
+            (None, Some(v)) => match (v.as_str(), block) {
+                (Some("all"), Some(b)) => {
+                    let free = super::faces::free_faces(&blocks, b);
+                    if free.is_empty() {
+                        return Err(ck.err(
+                            &format!("{key}.faces"),
+                            "the block has no free face: another block lies against each of them",
+                        ));
+                    }
+                    Some(free)
+                }
+                (Some("all"), None) => {
+                    return Err(ck.err(&format!("{key}.faces"), "`faces` needs `block` too"))
+                }
+                _ => {
+                    return Err(ck.err(
+                        &format!("{key}.faces"),
+                        format!(
+                            "expected \"all\" (every free face of the block), got {v}; for some faces use face = [\"xmin\", ...]"
+                        ),
+                    ))
+                }
+            },
+            (None, None) => None,
+        };
+        let face_key = if s.face.is_some() { "face" } else { "faces" };
+        match (faces, s.min, s.max) {
+            (Some(_), _, _) if block.is_none() => Err(ck.err(
+                &format!("{key}.{face_key}"),
+                format!("`{face_key}` needs `block` too"),
+            )),
+            (Some(_), Some(_), _) | (Some(_), _, Some(_)) => Err(ck.err(
+                key,
+                format!("give either `{face_key}` or `min`/`max`, not both"),
+            )),
+            (Some(faces), None, None) => Ok(if faces.len() == 1 {
+                Selector::Face {
+                    block: block.unwrap(),
+                    face: faces[0],
+                }
+            } else {
+                Selector::Faces {
+                    block: block.unwrap(),
+                    faces,
+                }
             }),
             (None, Some(min), Some(max)) => {
                 let min = ck.vec3(&format!("{key}.min"), min)?;
@@ -693,6 +876,20 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
                 .filter(|&t| t <= end_time),
         );
     }
+    let probes_every = match scene.output.probes_every {
+        Some(every) => {
+            let every = ck.positive("output.probes_every", every)?;
+            let n = (end_time / every).floor();
+            if n > 1_000_000.0 {
+                return Err(ck.err(
+                    "output.probes_every",
+                    format!("would take {n} probe samples; the limit is 1000000"),
+                ));
+            }
+            Some(every)
+        }
+        None => None,
+    };
     let images = images(&ck, &scene.output.images, end_time)?;
     for img in &images {
         if let ImageTimes::At(times) = &img.times {
@@ -708,8 +905,53 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
         *last = end_time;
     }
 
+    let no_blocks = blocks.is_empty();
+    let name = match scene.name {
+        Some(n) => scene_name(&ck, n)?,
+        None => default_name.to_string(),
+    };
+    let absolute_zero = absolute_zero(&ck, &scene.boundary, &boundaries)?;
+    if let Some((zero, why)) = &absolute_zero {
+        let below = |key: String, v: f64| -> Result<()> {
+            if v < *zero {
+                return Err(ck.err(
+                    &key,
+                    format!("T = {v} is below absolute zero ({zero}, {why}): allowed >= {zero}"),
+                ));
+            }
+            Ok(())
+        };
+        for (i, b) in blocks.iter().enumerate() {
+            below(format!("blocks.{i}.temperature"), b.temperature)?;
+        }
+        for init in &initial {
+            if let InitialKind::Uniform { temperature } = init.kind {
+                below(format!("{}.temperature", init.key), temperature)?;
+            }
+        }
+        for b in &boundaries {
+            let curve = match &b.kind {
+                BoundaryKind::Temperature { temperature }
+                | BoundaryKind::LoadCurve { temperature } => (temperature, "temperature"),
+                BoundaryKind::Convection { t_inf, .. } | BoundaryKind::Radiation { t_inf, .. } => {
+                    (t_inf, "t_inf")
+                }
+                _ => continue,
+            };
+            match curve.0 {
+                Curve::Constant(v) => below(format!("{}.{}", b.key, curve.1), *v)?,
+                Curve::Linear(p) => {
+                    for (k, &(_, v)) in p.iter().enumerate() {
+                        below(format!("{}.{}.{k}.1", b.key, curve.1), v)?;
+                    }
+                }
+            }
+        }
+    }
+
     Ok(ValidScene {
-        name: scene.name.unwrap_or_else(|| default_name.to_string()),
+        name,
+        absolute_zero,
         description: scene.description.unwrap_or_default(),
         file: file.to_string(),
         end_time,
@@ -725,12 +967,20 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
         memory_budget_bytes: memory_budget_mib * 1024.0 * 1024.0,
         materials,
         blocks,
+        clouds,
         initial,
         boundaries,
         probes,
+        probes_every,
         output_times,
         vtu: scene.output.vtu,
         analytic: match scene.analytic {
+            Some(_) if no_blocks => {
+                return Err(ck.err(
+                    "analytic",
+                    "the closed forms take their geometry from blocks; this scene has none",
+                ));
+            }
             Some(a) if !matches!(a.axis, 'x' | 'y' | 'z') => {
                 return Err(ck.err(
                     "analytic.axis",
@@ -742,6 +992,56 @@ pub fn validate(scene: Scene, file: &str, default_name: &str) -> Result<ValidSce
         images,
         warnings,
     })
+}
+
+/// The scene name names the output folder `out/<name>`: one path component, no separators.
+fn scene_name(ck: &Checker, n: String) -> Result<String> {
+    let bad = n.is_empty()
+        || n == "."
+        || n == ".."
+        || n.contains(['/', '\\'])
+        || n.chars().any(char::is_control);
+    if bad {
+        return Err(ck.err(
+            "name",
+            format!("{n:?} cannot name the output folder out/<name>: allowed a non-empty name without '/', '\\' or control characters, not \".\" or \"..\""),
+        ));
+    }
+    Ok(n)
+}
+
+/// Absolute zero on the scene's temperature scale, `-t_abs`, when a radiation condition
+/// fixes the scale (PHYSICS.md: `T_abs` is the offset to absolute temperature), with why.
+/// Radiation conditions that disagree on `t_abs` are an error.
+fn absolute_zero(
+    ck: &Checker,
+    specs: &[BoundarySpec],
+    boundaries: &[Boundary],
+) -> Result<Option<(f64, String)>> {
+    let mut found: Option<(f64, String)> = None;
+    for (spec, b) in specs.iter().zip(boundaries) {
+        if let BoundaryKind::Radiation { t_abs, .. } = b.kind {
+            let key = format!("{}.t_abs", b.key);
+            let why = if spec.t_abs.is_some() {
+                format!("{key} = {t_abs}")
+            } else {
+                format!("{key} defaults to 0: kelvin")
+            };
+            match &found {
+                Some((zero, first)) if -t_abs != *zero => {
+                    return Err(ck.err(
+                        &key,
+                        format!(
+                            "t_abs = {t_abs} differs from {first}: one temperature scale per scene"
+                        ),
+                    ));
+                }
+                Some(_) => {}
+                None => found = Some((-t_abs, why)),
+            }
+        }
+    }
+    Ok(found)
 }
 
 /// Check `[[output.images]]` entries.
