@@ -387,9 +387,13 @@ fn run(cli: Cli) -> calor::Result<bool> {
                     None => println!("available: not known on this system (no check)"),
                 }
                 // The step plan needs the particles: only when they fit.
-                calor::resources::check_host(&scene, &est)?;
-                let setup = calor::setup::build(&scene)?;
-                print!("{}", calor::steps::StepPlan::of(&scene, &setup).explain());
+                match calor::resources::check_host(&scene, &est) {
+                    Ok(()) => {
+                        let setup = calor::setup::build(&scene)?;
+                        print!("{}", calor::steps::StepPlan::of(&scene, &setup).explain());
+                    }
+                    Err(e) => println!("step plan: not built, the particles do not fit: {e}"),
+                }
                 print!("{}", Schedule::build(&scene).explain());
                 return Ok(true);
             }

@@ -408,9 +408,10 @@ fn a_bad_checkpoint_interval_is_a_clear_error() {
     }
 }
 
-/// On the GPU the checkpoint holds the device's own bits, so the resumed run is bit-identical
-/// too. bar-flux at dx = 0.04 (225 particles), 1000 steps (four submissions of 256) or, on a
-/// fast GPU, as many as take about 3 s.
+/// On the GPU the checkpoint holds the device's own bits and the host's folded energy books,
+/// so the resumed run is bit-identical too (energy.csv and summary.json included). bar-flux at
+/// dx = 0.04 (225 particles), 1000 steps (submissions of up to 256, cut at each
+/// `probes_every` sample) or, on a fast GPU, as many as take about 3 s.
 #[cfg(unix)]
 #[test]
 fn a_gpu_run_killed_after_a_checkpoint_resumes_to_the_same_bytes() {
