@@ -272,7 +272,11 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
     if let Some((zero, why)) = &scene.absolute_zero {
         if let Some(i) = (0..n).find(|&i| s.temperature[i] < *zero) {
             let key = match last_initial[i] {
-                u32::MAX => format!("blocks.{}.temperature", s.block[i]),
+                // Particle lists follow the blocks; their temperatures come from the list.
+                u32::MAX => match s.block[i] as usize {
+                    b if b < scene.blocks.len() => format!("blocks.{b}.temperature"),
+                    b => format!("particles.{}.temperature", b - scene.blocks.len()),
+                },
                 k => scene.initial[k as usize].key.clone(),
             };
             let p = s.position[i];

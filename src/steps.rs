@@ -86,12 +86,19 @@ impl StepPlan {
         let (dt_stable, limit) = match best {
             Some((i, t)) => {
                 let m = &setup.materials[st.material[i] as usize];
-                let b = &scene.blocks[st.block[i] as usize];
+                // Particle lists are numbered after the blocks.
+                let k = st.block[i] as usize;
+                let body = match scene.blocks.get(k) {
+                    Some(b) => format!("block {}", b.name),
+                    None => format!(
+                        "particle list {}",
+                        scene.clouds[k - scene.blocks.len()].name
+                    ),
+                };
                 (
                     scene.c_th * t,
                     format!(
-                        "block {} ({}): rho c h^2 / k = {} x {} x {}^2 / {} = {t:.4e}",
-                        b.name,
+                        "{body} ({}): rho c h^2 / k = {} x {} x {}^2 / {} = {t:.4e}",
                         m.name,
                         short(st.density[i]),
                         short(m.specific_heat),

@@ -954,7 +954,11 @@ fn bad_particle_lists_exit_2_naming_the_file_line_or_key() {
 #[test]
 fn the_format_flag_reads_any_file_name_as_a_deck() {
     let dir = tempfile::tempdir().unwrap();
-    let deck = write(dir.path(), "model.txt", &render(&all_cards(), Form::Free));
+    // Without the whole-body load curve: it would hold particles a temperature set holds too,
+    // which a run refuses (one temperature condition per particle).
+    let mut cards = all_cards();
+    cards.retain(|(name, _)| *name != "LOAD_THERMAL_LOAD_CURVE");
+    let deck = write(dir.path(), "model.txt", &render(&cards, Form::Free));
     let run = |extra: &[&str]| {
         let mut args = vec!["run", deck.to_str().unwrap(), "--explain"];
         args.extend_from_slice(extra);

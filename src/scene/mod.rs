@@ -4,8 +4,8 @@
 
 pub mod builtin;
 pub mod cloud;
-pub mod keyword;
 pub mod faces;
+pub mod keyword;
 pub mod schema;
 pub mod valid;
 
