@@ -28,8 +28,8 @@ fn run_with_no_arguments_writes_the_three_files() {
     assert_eq!(lines.count(), 10_000);
     let probes = std::fs::read_to_string(out.join("probes.csv")).unwrap();
     assert!(probes.starts_with("time,x0.105,x0.255,x0.505\n"));
-    // t = 0 plus the four output times.
-    assert_eq!(probes.lines().count(), 6);
+    // Header, t = 0 and 40 samples every 0.0025 (the output times among them).
+    assert_eq!(probes.lines().count(), 42);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     for key in [
