@@ -27,6 +27,20 @@ pub enum PassKind {
 }
 
 impl PassKind {
+    /// Every pass, in declaration order.
+    pub const ALL: [PassKind; 10] = [
+        PassKind::Neighbours,
+        PassKind::Density,
+        PassKind::Conductances,
+        PassKind::HeatExchange,
+        PassKind::PrescribedTemperature,
+        PassKind::Flux,
+        PassKind::Convection,
+        PassKind::Radiation,
+        PassKind::Source,
+        PassKind::Integrate,
+    ];
+
     /// The every-step pass that applies a power condition (none for prescribed ones).
     pub fn applying(kind: &BoundaryKind) -> Option<PassKind> {
         match kind {
@@ -131,22 +145,7 @@ pub const AUXILIARY: &[(&str, &str, &str)] = &[
 
 /// Every name a pass goes by in `--explain`, `--profile` and `calor check`.
 pub fn all_names() -> Vec<&'static str> {
-    use PassKind::*;
-    let mut v: Vec<&str> = [
-        Neighbours,
-        Density,
-        Conductances,
-        HeatExchange,
-        PrescribedTemperature,
-        Flux,
-        Convection,
-        Radiation,
-        Source,
-        Integrate,
-    ]
-    .iter()
-    .map(|p| p.name())
-    .collect();
+    let mut v: Vec<&str> = PassKind::ALL.iter().map(|p| p.name()).collect();
     v.extend(AUXILIARY.iter().map(|a| a.0));
     v
 }
