@@ -161,6 +161,8 @@ fn si_and_mm_ms_tonne_give_the_same_profile() {
         "blocks.0.dx=0.02",
         "time.end=7220.0",
         "output.times=[]",
+        // The scene's probe interval scaled with the time (40 samples).
+        "output.probes_every=180.5",
     ];
     let mm = [
         "materials.bar.density=7.85e-9",
@@ -170,6 +172,7 @@ fn si_and_mm_ms_tonne_give_the_same_profile() {
         "blocks.0.dx=20.0",
         "time.end=7220000.0",
         "output.times=[]",
+        "output.probes_every=180500.0",
     ];
     let a = run_cpu("bar-dirichlet", &si);
     let b = run_cpu("bar-dirichlet", &mm);
@@ -485,6 +488,7 @@ fn gpu_degenerate_bodies_and_unit_systems_match_the_cpu() {
         "materials.bar.conductivity=50.0",
         "blocks.0.size=[1.0, 0.1, 0.1]",
         "time.end=722.0",
+        "output.probes_every=18.05",
     ]);
     let mut mm: Vec<&str> = common.to_vec();
     mm.extend([
@@ -493,6 +497,7 @@ fn gpu_degenerate_bodies_and_unit_systems_match_the_cpu() {
         "blocks.0.size=[1000.0, 100.0, 100.0]",
         "blocks.0.dx=20.0",
         "time.end=722000.0",
+        "output.probes_every=18050.0",
     ]);
     let a = gpu_run(&load("bar-dirichlet", &si)).unwrap();
     let b = gpu_run(&load("bar-dirichlet", &mm)).unwrap();
