@@ -6,10 +6,13 @@
 
 pub mod backend;
 pub mod check;
+pub mod checkpoint;
 pub mod cpu;
 pub mod driver;
 pub mod error;
 pub mod gpu;
+pub mod interrupt;
+pub mod longrun;
 pub mod output;
 pub mod physics;
 pub mod plot;
@@ -17,6 +20,7 @@ pub mod probes;
 pub mod progress;
 pub mod reference;
 pub mod render;
+pub mod resources;
 pub mod runtime_dir;
 pub mod scene;
 pub mod schedule;

@@ -70,6 +70,28 @@ impl ProbeLog {
         self.rows.push((t, row));
     }
 
+    /// The rows so far and the index of the next `probes_every` sample (a checkpoint).
+    pub fn progress(&self) -> (Vec<(f64, Vec<f64>)>, u64) {
+        (self.rows.clone(), self.next)
+    }
+
+    /// Continue from a checkpoint's [`ProbeLog::progress`]; rows of another probe count are
+    /// refused.
+    pub fn restore(&mut self, rows: &[(f64, Vec<f64>)], next: u64) -> Result<()> {
+        if rows.iter().any(|r| r.1.len() != self.particles.len()) || next == 0 {
+            return Err(crate::error::Error::Input {
+                file: crate::checkpoint::FILE.into(),
+                message: format!(
+                    "the checkpoint's probe rows do not fit the scene's {} probe(s)",
+                    self.particles.len()
+                ),
+            });
+        }
+        self.rows = rows.to_vec();
+        self.next = next;
+        Ok(())
+    }
+
     pub fn write_csv(&self, path: &Path) -> Result<()> {
         csv::write_probes(path, &self.names, &self.rows)
     }

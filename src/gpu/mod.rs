@@ -808,6 +808,48 @@ impl Backend for GpuBackend<'_> {
         self.heat.pairs as f64 / (self.p.n.max(1)) as f64
     }
 
+    /// The device's own bits: two-float temperatures and per-entry `[net, gross]`
+    /// accumulators, cell order (the sort is deterministic, so a rebuilt backend has the same
+    /// order), and the host's folded f64 books; all as 32-bit words.
+    fn save_state(&mut self) -> Result<Vec<u8>> {
+        let t: Vec<[f32; 2]> = read(self.ctx, &self.p.temp, self.p.n as usize)?;
+        let acc: Vec<[f32; 4]> = read(self.ctx, &self.boundary.acc, self.boundary.entries)?;
+        let folded: Vec<u64> = self
+            .folded
+            .iter()
+            .flat_map(|f| [f[0].to_bits(), f[1].to_bits()])
+            .collect();
+        Ok(crate::checkpoint::pack::<u32>(&[
+            bytemuck::cast_slice(&t),
+            bytemuck::cast_slice(&acc),
+            bytemuck::cast_slice(&folded),
+        ]))
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
+        let parts = crate::checkpoint::unpack::<u32>(
+            bytes,
+            &[
+                (2 * self.p.n as usize, "temperature words"),
+                (4 * self.boundary.entries, "condition accumulator words"),
+                (4 * self.folded.len(), "folded book words"),
+            ],
+        )?;
+        for (buf, data) in [(&self.p.temp, &parts[0]), (&self.boundary.acc, &parts[1])] {
+            if !data.is_empty() {
+                self.ctx
+                    .queue
+                    .write_buffer(buf, 0, bytemuck::cast_slice(data));
+            }
+        }
+        let folded: Vec<u64> = bytemuck::pod_collect_to_vec(&parts[2]);
+        self.folded = folded
+            .chunks_exact(2)
+            .map(|f| [f64::from_bits(f[0]), f64::from_bits(f[1])])
+            .collect();
+        self.ctx.check_error()
+    }
+
     fn epsilon(&self) -> f64 {
         f32::EPSILON as f64
     }

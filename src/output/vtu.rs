@@ -46,6 +46,9 @@ fn field<T: Copy>(
     }
 }
 
+/// A frame's time and temperatures.
+pub type Frame = (f64, Vec<f64>);
+
 /// The `.vtu` frames of one run and their `frames.pvd`: the per-particle data that does not
 /// change is computed once.
 pub struct Series {
@@ -127,6 +130,32 @@ impl Series {
         self.frames.push((t, format!("frames/{name}")));
         write_collection(&self.pvd, &self.frames)?;
         self.previous = Some((t, temperature.to_vec()));
+        Ok(())
+    }
+
+    /// The frames so far and the last one's temperatures (the next heat rate needs them),
+    /// for a checkpoint.
+    pub fn progress(&self) -> (Vec<(f64, String)>, Option<Frame>) {
+        (self.frames.clone(), self.previous.clone())
+    }
+
+    /// Continue from a checkpoint's [`Series::progress`]; temperatures of another particle
+    /// count are refused.
+    pub fn restore(&mut self, frames: &[(f64, String)], previous: Option<Frame>) -> Result<()> {
+        if previous
+            .as_ref()
+            .is_some_and(|p| p.1.len() != self.heat_capacity.len())
+        {
+            return Err(crate::error::Error::Input {
+                file: crate::checkpoint::FILE.into(),
+                message: format!(
+                    "the checkpoint's last frame does not have the scene's {} particles",
+                    self.heat_capacity.len()
+                ),
+            });
+        }
+        self.frames = frames.to_vec();
+        self.previous = previous;
         Ok(())
     }
 }

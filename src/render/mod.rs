@@ -601,4 +601,104 @@ impl<'a> RunImages<'a> {
         }
         Ok(self.warnings)
     }
+
+    /// The images of a run stopped at time `t` (a signal): every request not drawn at `t`
+    /// already gets a frame of the time reached (`framed`: `frame(t, ..)` was called).
+    pub fn stopped(&mut self, t: f64, temperature: &[f64], framed: bool) -> Result<()> {
+        self.extremes.add(temperature);
+        if self.gpu.is_none() {
+            return Ok(());
+        }
+        let mut later = Vec::new();
+        for k in 0..self.requests.len() {
+            if framed && self.due(&self.requests[k].times, t) {
+                continue;
+            }
+            match self.requests[k].options.range {
+                Some(range) => self.draw(k, t, temperature, range)?,
+                None => later.push(k),
+            }
+        }
+        if !later.is_empty() {
+            if self.spool.is_none() {
+                self.spool = Some(Spool::new(temperature.len())?);
+            }
+            if let Some(sp) = &mut self.spool {
+                sp.push(t, later, temperature)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// How far the images have got, for a checkpoint: images drawn per request, the run's
+    /// extremes so far and the kept frames with their temperatures.
+    pub fn progress(&mut self) -> Result<ImagesProgress> {
+        let mut kept = Vec::new();
+        let mut temperatures = Vec::new();
+        if let Some(sp) = &mut self.spool {
+            for f in 0..sp.frames.len() {
+                temperatures.extend(sp.read(f)?);
+                kept.push(sp.frames[f].clone());
+            }
+        }
+        Ok(ImagesProgress {
+            written: self.written.clone(),
+            extremes: (self.extremes.lo, self.extremes.hi),
+            kept,
+            temperatures,
+        })
+    }
+
+    /// Continue where a checkpoint's [`RunImages::progress`] was: numbering, automatic range
+    /// and the frames still to draw. A checkpoint of other requests or particles is refused.
+    pub fn restore(&mut self, p: &ImagesProgress) -> Result<()> {
+        let n = self.state.len();
+        let bad = |message: String| Error::Input {
+            file: crate::checkpoint::FILE.into(),
+            message,
+        };
+        if p.written.len() != self.written.len() {
+            return Err(bad(format!(
+                "the checkpoint has {} image request(s), the scene {}",
+                p.written.len(),
+                self.written.len()
+            )));
+        }
+        if p.temperatures.len() != p.kept.len() * n
+            || p.kept
+                .iter()
+                .flat_map(|f| &f.1)
+                .any(|&k| k >= p.written.len())
+        {
+            return Err(bad(
+                "the checkpoint's kept image frames do not fit the scene".into(),
+            ));
+        }
+        self.written = p.written.clone();
+        self.extremes = Extremes {
+            lo: p.extremes.0,
+            hi: p.extremes.1,
+        };
+        self.spool = None;
+        if !p.kept.is_empty() {
+            let mut sp = Spool::new(n)?;
+            for (f, (t, ks)) in p.kept.iter().enumerate() {
+                sp.push(*t, ks.clone(), &p.temperatures[f * n..(f + 1) * n])?;
+            }
+            self.spool = Some(sp);
+        }
+        Ok(())
+    }
+}
+
+/// What [`RunImages`] has accumulated, as a checkpoint keeps it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ImagesProgress {
+    pub written: Vec<usize>,
+    /// The run's extremes so far (`Extremes`), `(lo, hi)`.
+    pub extremes: (f64, f64),
+    /// Frames kept for the automatic range: time and the requests due.
+    pub kept: Vec<(f64, Vec<usize>)>,
+    /// Their temperatures, one field of every particle per kept frame.
+    pub temperatures: Vec<f64>,
 }
