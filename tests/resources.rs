@@ -4,21 +4,9 @@
 
 mod common;
 
-use std::path::Path;
 use std::process::Command;
 
-fn calor(dir: &Path, args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_calor"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run calor");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::calor_in as calor;
 
 #[cfg(unix)]
 #[test]

@@ -116,3 +116,17 @@ temperature = {t0}
 "#
     )
 }
+
+/// Run the calor binary in `dir`: exit code, stdout, stderr.
+pub fn calor_in(dir: &std::path::Path, args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_calor"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run calor");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
