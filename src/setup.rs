@@ -393,16 +393,6 @@ impl State {
 /// another block lies against (within the kernel support beyond the face).
 pub fn mirror_planes(scene: &ValidScene, state: &State, sets: &[ParticleSet]) -> Vec<MirrorPlanes> {
     let support = crate::physics::Kernel::SUPPORT * state.h.iter().cloned().fold(0.0, f64::max);
-    let boxes: Vec<([f64; 3], [f64; 3])> = scene
-        .blocks
-        .iter()
-        .map(|b| {
-            (
-                b.origin,
-                [0, 1, 2].map(|a| b.origin[a] + b.counts[a] as f64 * b.dx),
-            )
-        })
-        .collect();
     let ranges = block_ranges(scene);
     // Planes of different blocks closer than this are one plane (the same bits), so that a
     // pair across a cut sees the free faces its blocks share.
@@ -423,7 +413,7 @@ pub fn mirror_planes(scene: &ValidScene, state: &State, sets: &[ParticleSet]) ->
         .iter()
         .enumerate()
         .map(|(bi, b)| {
-            let (lo, hi) = boxes[bi];
+            let (lo, hi) = b.bounds();
             let mut planes = MirrorPlanes::default();
             for a in 0..3 {
                 for (side, plane) in [(0usize, lo[a]), (1, hi[a])] {
@@ -444,22 +434,15 @@ pub fn mirror_planes(scene: &ValidScene, state: &State, sets: &[ParticleSet]) ->
                         }
                     }
                     let held = 2 * is_held.iter().filter(|&&h| h).count() >= layer_particles;
-                    // The slab beyond the face, one support deep, over the face's extent.
-                    let mut slab_lo = lo;
-                    let mut slab_hi = hi;
-                    if side == 0 {
-                        slab_lo[a] = plane - support;
-                        slab_hi[a] = plane;
-                    } else {
-                        slab_lo[a] = plane;
-                        slab_hi[a] = plane + support;
-                    }
-                    // Boxes that only share an edge or a corner line do not touch.
-                    let touching = boxes.iter().enumerate().any(|(ci, (clo, chi))| {
-                        ci != bi
-                            && (0..3)
-                                .all(|d| clo[d] < slab_hi[d] - tol && chi[d] > slab_lo[d] + tol)
-                    });
+                    // A block within the support beyond the face: images would reach into it.
+                    let touching = crate::scene::faces::face_covered(
+                        &scene.blocks,
+                        bi,
+                        a,
+                        side == 1,
+                        support,
+                        tol,
+                    );
                     if !held && !touching {
                         planes.0[a][side] = Some(snap(a, side, plane));
                     }

@@ -58,37 +58,42 @@ pub fn parse_faces(v: &toml::Value) -> Result<Vec<Face>, String> {
     Ok(faces)
 }
 
-/// The lattice's box: `origin` to `origin + counts dx`.
-fn lattice_box(b: &Block) -> ([f64; 3], [f64; 3]) {
-    (
-        b.origin,
-        [0, 1, 2].map(|a| b.origin[a] + b.counts[a] as f64 * b.dx),
-    )
+/// Whether another block's lattice overlaps the slab `depth` deep just outside face (`axis`,
+/// `upper`) of block `bi`, over the face's extent, by more than `tol` (blocks that share only
+/// an edge or a corner line do not). Face selectors ask with half a spacing (a block lying
+/// against the face); the corrected Laplacian with the kernel support (a block its images
+/// would reach into).
+pub fn face_covered(
+    blocks: &[Block],
+    bi: usize,
+    axis: usize,
+    upper: bool,
+    depth: f64,
+    tol: f64,
+) -> bool {
+    let (lo, hi) = blocks[bi].bounds();
+    let (mut slab_lo, mut slab_hi) = (lo, hi);
+    if upper {
+        slab_lo[axis] = hi[axis];
+        slab_hi[axis] = hi[axis] + depth;
+    } else {
+        slab_lo[axis] = lo[axis] - depth;
+        slab_hi[axis] = lo[axis];
+    }
+    blocks.iter().enumerate().any(|(ci, c)| {
+        let (clo, chi) = c.bounds();
+        ci != bi && (0..3).all(|d| clo[d] < slab_hi[d] - tol && chi[d] > slab_lo[d] + tol)
+    })
 }
 
-/// The free faces of block `bi`: those no other block's lattice lies against, i.e. overlaps
-/// the half-spacing slab just outside the face over the face's extent (blocks that share
-/// only an edge or a corner line do not touch).
+/// The free faces of block `bi`: those no other block's lattice lies against.
 pub fn free_faces(blocks: &[Block], bi: usize) -> Vec<Face> {
-    let (lo, hi) = lattice_box(&blocks[bi]);
     let depth = 0.5 * blocks[bi].dx;
-    let tol = 1e-9 * depth;
     ALL_FACES
         .into_iter()
         .filter(|f| {
             let (a, upper) = f.axis_side();
-            let (mut slab_lo, mut slab_hi) = (lo, hi);
-            if upper {
-                slab_lo[a] = hi[a];
-                slab_hi[a] = hi[a] + depth;
-            } else {
-                slab_lo[a] = lo[a] - depth;
-                slab_hi[a] = lo[a];
-            }
-            !blocks.iter().enumerate().any(|(ci, c)| {
-                let (clo, chi) = lattice_box(c);
-                ci != bi && (0..3).all(|d| clo[d] < slab_hi[d] - tol && chi[d] > slab_lo[d] + tol)
-            })
+            !face_covered(blocks, bi, a, upper, depth, 1e-9 * depth)
         })
         .collect()
 }
