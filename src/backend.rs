@@ -3,6 +3,10 @@
 
 use crate::error::Result;
 
+/// Largest number of steps handed to the backend at once (progress and watchdog granularity;
+/// the GPU records this many steps per submission at most).
+pub const CHUNK_STEPS: u64 = 256;
+
 /// Bounds the temperatures must stay within when the scene has no source that can leave
 /// them (the discrete maximum principle); breaching them, or any NaN, is an instability.
 #[derive(Clone, Copy, Debug)]
@@ -42,6 +46,16 @@ pub trait Backend {
     /// (same order as the scene's): for a held set, the heat it conducts into its neighbours
     /// plus `sum m c dT/dt` of its prescribed curve; for power conditions, their power.
     fn boundary_rates(&mut self, t: f64) -> Result<Vec<f64>>;
+    /// Densities in scene order (the density pass's result; `calor check`).
+    fn densities(&mut self) -> Result<Vec<f64>>;
+    /// Eq 11's `P_i` on the current temperatures (scene order), nothing else changed.
+    fn heat_power(&mut self) -> Result<Vec<f64>>;
+    /// The power thermal condition `b` adds at time `t` (scene order), nothing else changed;
+    /// zeros for a prescribed one.
+    fn condition_power(&mut self, b: usize, t: f64) -> Result<Vec<f64>>;
+    /// Replaces the temperatures (scene order), so that passes can be compared on the same
+    /// input.
+    fn set_temperatures(&mut self, t: &[f64]) -> Result<()>;
     /// Mean neighbours per particle (diagnostic).
     fn mean_neighbours(&self) -> f64;
     /// Relative round-off of the backend's arithmetic (f64 or f32 epsilon).
@@ -50,7 +64,7 @@ pub trait Backend {
     /// `CHUNK_STEPS` in one submission; the CPU takes one at a time, so a stop request is seen
     /// after the step in progress and every step's time is the driver's `t_seg + k dt`.
     fn steps_per_advance(&self) -> u64 {
-        crate::driver::CHUNK_STEPS
+        CHUNK_STEPS
     }
     /// The state that evolves (temperatures and energy books), as bytes that
     /// [`Backend::restore_state`] on a backend of the same kind and scene restores bit for bit

@@ -7,16 +7,17 @@
 use std::fmt::Write;
 
 use crate::backend::{Backend, Guard};
-use crate::cpu::{boundary as cpu_boundary, heat as cpu_heat, CpuBackend};
+use crate::cpu::{heat as cpu_heat, CpuBackend, Neighbours};
+use crate::effects::{conditions, density, heat, integrate, Effect};
 use crate::error::Result;
 use crate::gpu::{GpuBackend, GpuContext, GpuOptions};
 use crate::physics::heat::HeatParams;
-use crate::scene::{BoundaryKind, ValidScene};
-use crate::schedule::{PassKind, Schedule};
+use crate::scene::{BoundaryKind, Material, ValidScene};
+use crate::schedule::Schedule;
 use crate::setup::{Setup, State};
 
-/// f32 unit round-off.
-pub const EPS32: f64 = f32::EPSILON as f64 * 0.5;
+pub use crate::effects::heat::{position_error, power_tolerance};
+pub use crate::effects::EPS32;
 
 #[derive(Clone, Debug)]
 pub struct Row {
@@ -91,31 +92,9 @@ fn row(field: String, diff: f64, scale: f64, tolerance: f64, what: &str) -> Row 
     }
 }
 
-/// Relative error f32 positions put into a pair's r^2: coordinates are stored relative to
-/// the grid origin, so each carries up to `EPS32 * extent` absolute error, and
-/// `r^2 = |x_i - x_j|^2` over the smallest spacing magnifies that by `2 extent / dx`.
-pub fn position_error(state: &State) -> f64 {
-    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    for p in &state.position {
-        for a in 0..3 {
-            lo[a] = lo[a].min(p[a]);
-            hi[a] = hi[a].max(p[a]);
-        }
-    }
-    let dx = state.spacing.iter().cloned().fold(f64::INFINITY, f64::min);
-    let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0, f64::max);
-    if state.is_empty() || extent <= 0.0 {
-        return 0.0;
-    }
-    2.0 * EPS32 * extent / dx
-}
-
-/// Tolerance of the heat exchange power relative to `max_i sum_j |g_ij (T_j - T_i)|`: the
-/// pair conductance in f32 carries the position error above (through r^2 and F(r), at most
-/// twice) plus about 20 rounded operations (kernel, mean, volumes: 32 EPS32 with margin),
-/// and the f32 sum over up to ~100 neighbours adds 100 EPS32 of the summed magnitudes.
-pub fn power_tolerance(state: &State) -> f64 {
-    4.0 * position_error(state) + 132.0 * EPS32
+/// The effect's tolerance for a state (every effect `calor check` compares has one).
+fn tolerance(effect: &Effect, state: &State) -> f64 {
+    effect.tolerance.map_or(0.0, |f| f(state))
 }
 
 /// Compare the backends on `scene` over `steps` steps.
@@ -139,17 +118,34 @@ pub fn check_setup(
     let schedule = Schedule::build(scene);
     let mut cpu = CpuBackend::new(scene, setup.clone(), &schedule);
     let mut gpu = GpuBackend::new(ctx, scene, &setup, &schedule, opts)?;
-    let mut rows = Vec::new();
+    compare(scene, &setup, steps, &mut cpu, &mut gpu)
+}
 
-    // Density: rest densities are f32 roundings (EPS32); a summation adds the f32 kernel
-    // (~16 EPS32) and a sum of <= ~100 positive terms (100 EPS32 relative).
-    let rho_g = gpu.densities()?;
-    let rho_c = &cpu.state.density;
+/// The backends compared pass by pass through the `Backend` trait: `reference` is the f64
+/// CPU, `device` the f32 GPU, both built from `setup`.
+pub fn compare(
+    scene: &ValidScene,
+    setup: &Setup,
+    steps: u64,
+    reference: &mut dyn Backend,
+    device: &mut dyn Backend,
+) -> Result<Report> {
+    let mut rows = Vec::new();
+    let n = setup.state.len();
+    // The CPU's state as its passes see it (densities and the initial hold applied), for the
+    // scales of the comparisons.
+    let mut state = setup.state.clone();
+    state.density = reference.densities()?;
+    state.temperature = reference.temperatures()?;
+    let materials = &setup.materials;
+    let nb = Neighbours::build(&state);
+
+    let rho_c = &state.density;
     rows.push(row(
-        "density".into(),
-        max_abs_diff(rho_c, &rho_g),
+        density::NAME.into(),
+        max_abs_diff(rho_c, &device.densities()?),
         max_abs(rho_c),
-        128.0 * EPS32,
+        tolerance(&density::DENSITY, &state),
         "max rho",
     ));
 
@@ -159,45 +155,33 @@ pub fn check_setup(
         mean: scene.conductivity_mean,
         eta_over_h: scene.eta_over_h,
     };
-    let n = cpu.state.len();
-    let p_cpu = cpu.heat_power();
-    let terms = pair_term_scale(&cpu, &params);
-    let terms_sum0 = pair_term_sum(&cpu, &params);
-    let p_gpu = gpu.heat_power()?;
+    let p_cpu = reference.heat_power()?;
+    let terms_sum0 = pair_term_sum(&state, materials, &nb, &params);
     rows.push(row(
-        format!("{} power (eq 11)", PassKind::HeatExchange.name()),
-        max_abs_diff(&p_cpu, &p_gpu),
-        terms,
-        power_tolerance(&setup.state),
+        format!("{} power (eq 11)", heat::HEAT_EXCHANGE_NAME),
+        max_abs_diff(&p_cpu, &device.heat_power()?),
+        pair_term_scale(&state, materials, &nb, &params),
+        tolerance(&heat::HEAT_EXCHANGE, &state),
         "max_i sum_j |g_ij (T_j - T_i)|",
     ));
 
-    // Each power condition at t = 0 on the initial state. Flux and source are one or two
-    // f32 products of f32-rounded inputs (4 EPS32 of max |P|); convection and radiation
-    // difference the ambient and particle temperature, so their scale is the magnitude
-    // of the terms before cancelling, and the factored fourth powers add ~8 roundings.
-    let mut held = vec![false; n];
-    for (bc, set) in scene.boundaries.iter().zip(&setup.sets) {
-        if bc.kind.is_prescribed() {
-            set.indices.iter().for_each(|&i| held[i as usize] = true);
-        }
-    }
+    // Each power condition at t = 0 on the initial state, against its scale (the
+    // conditions' effects say why each).
     for (b, (bc, set)) in scene.boundaries.iter().zip(&setup.sets).enumerate() {
-        if bc.kind.is_prescribed() {
+        let Some(effect) = conditions::applying(&bc.kind) else {
             continue;
-        }
-        let mut pc = vec![0.0; n];
-        cpu_boundary::add_power(&bc.kind, 0.0, &cpu.state, set, &held, &mut pc);
-        let pg = gpu.boundary_power(b, 0.0)?;
-        let (scale, tol, what) = match &bc.kind {
+        };
+        let pc = reference.condition_power(b, 0.0)?;
+        let pg = device.condition_power(b, 0.0)?;
+        let (scale, what) = match &bc.kind {
             BoundaryKind::Convection { h, t_inf } => {
                 let t_max = set
                     .indices
                     .iter()
-                    .map(|&i| cpu.state.temperature[i as usize].abs())
+                    .map(|&i| state.temperature[i as usize].abs())
                     .fold(t_inf.eval(0.0).abs(), f64::max);
                 let a_max = set.area.iter().cloned().fold(0.0, f64::max);
-                (h * t_max * a_max, 16.0 * EPS32, "h max|T| A")
+                (h * t_max * a_max, "h max|T| A")
             }
             BoundaryKind::Radiation {
                 emissivity,
@@ -208,70 +192,60 @@ pub fn check_setup(
                 let t_max = set
                     .indices
                     .iter()
-                    .map(|&i| (cpu.state.temperature[i as usize] + t_abs).abs())
+                    .map(|&i| (state.temperature[i as usize] + t_abs).abs())
                     .fold((t_inf.eval(0.0) + t_abs).abs(), f64::max);
                 let a_max = set.area.iter().cloned().fold(0.0, f64::max);
                 (
                     emissivity * stefan_boltzmann * t_max.powi(4) * a_max,
-                    64.0 * EPS32,
                     "eps sigma max|T + T_abs|^4 A",
                 )
             }
-            _ => (max_abs(&pc), 8.0 * EPS32, "max |P|"),
+            _ => (max_abs(&pc), "max |P|"),
         };
         rows.push(row(
-            format!(
-                "{} {}",
-                PassKind::applying(&bc.kind).map_or("boundary", PassKind::name),
-                bc.name
-            ),
+            format!("{} {}", effect.name, bc.name),
             max_abs_diff(&pc, &pg),
             scale,
-            tol,
+            tolerance(effect, &state),
             what,
         ));
     }
 
     // Temperatures after `steps` steps of the CPU's stable dt, from the same state.
-    let t0 = cpu.temperatures()?;
-    let e0_c = cpu.energy()?;
-    let e0_g = gpu.energy()?;
-    let dt = scene.fixed_dt.unwrap_or(cpu.stable_dt(scene.c_th)?);
+    let t0 = reference.temperatures()?;
+    let e0_c = reference.energy()?;
+    let e0_g = device.energy()?;
+    let dt = scene.fixed_dt.unwrap_or(reference.stable_dt(scene.c_th)?);
     let guard = Guard { bounds: None };
-    let mut done = 0;
-    while done < steps {
-        let k = crate::driver::CHUNK_STEPS.min(steps - done);
-        cpu.advance(done as f64 * dt, dt, k, &guard)?;
-        gpu.advance(done as f64 * dt, dt, k, &guard)?;
-        done += k;
-    }
-    let tc = cpu.temperatures()?;
-    let tg = gpu.temperatures()?;
+    run_steps(reference, steps, dt, &guard)?;
+    run_steps(device, steps, dt, &guard)?;
+    let tc = reference.temperatures()?;
+    let tg = device.temperatures()?;
     let change: Vec<f64> = tc.iter().zip(&t0).map(|(a, b)| a - b).collect();
     // Each step's increment carries the power's relative error, and forward Euler below
     // the stable dt is a contraction, so the error of the change stays within a few times
     // the power tolerance of the change's scale; plus the f32 rounding of T itself
-    // (two-float, so negligible). Factor 4 for the mixing of the two.
+    // (two-float, so negligible).
     rows.push(row(
         format!("temperature after {steps} steps"),
         max_abs_diff(&tc, &tg),
         max_abs(&change).max(EPS32 * max_abs(&tc)),
-        4.0 * power_tolerance(&setup.state),
+        tolerance(&integrate::INTEGRATE, &state),
         "max(|T(N) - T(0)|, EPS32 |T|) (CPU)",
     ));
 
     // The heat exchange again, on the evolved (no longer uniform) temperatures: the CPU's,
     // given to both, so the pass is compared on the same input.
-    let p_cpu = cpu.heat_power();
-    let t_gpu = gpu.temperatures()?;
-    gpu.set_temperatures(&tc)?;
-    let p_gpu = gpu.heat_power()?;
-    gpu.set_temperatures(&t_gpu)?;
+    let p_cpu = reference.heat_power()?;
+    device.set_temperatures(&tc)?;
+    let p_gpu = device.heat_power()?;
+    device.set_temperatures(&tg)?;
+    state.temperature = tc.clone();
     rows.push(row(
-        format!("{} power at step {steps}", PassKind::HeatExchange.name()),
+        format!("{} power at step {steps}", heat::HEAT_EXCHANGE_NAME),
         max_abs_diff(&p_cpu, &p_gpu),
-        pair_term_scale(&cpu, &params),
-        power_tolerance(&setup.state),
+        pair_term_scale(&state, materials, &nb, &params),
+        tolerance(&heat::HEAT_EXCHANGE, &state),
         "max_i sum_j |g_ij (T_j - T_i)|",
     ));
 
@@ -281,21 +255,20 @@ pub fn check_setup(
     // <= ~100 terms, off by <= 100 EPS32 sum_j |g_ij (T_j - T_i)|, so over N steps the
     // balance is off by <= 100 EPS32 N dt sum_i S_i (S_i the pair-term magnitude at the
     // start or the end, whichever is larger), or of the energy moved if that is larger.
-    let e1_g = gpu.energy()?;
-    let in_g: f64 = gpu.boundary_energy()?.iter().sum();
-    let e1_c = cpu.energy()?;
-    let in_c: f64 = cpu.boundary_energy()?.iter().sum();
+    let e1_g = device.energy()?;
+    let in_g: f64 = device.boundary_energy()?.iter().sum();
+    let e1_c = reference.energy()?;
+    let in_c: f64 = reference.boundary_energy()?.iter().sum();
     // Energy moved: what the conditions put in, or what conduction carried from particle to
     // particle, sum m c |T(N) - T(0)| (CPU), whichever is larger.
     let carried: f64 = (0..n)
         .map(|i| {
-            cpu.state.mass[i]
-                * cpu.materials()[cpu.state.material[i] as usize].specific_heat
-                * change[i].abs()
+            state.mass[i] * materials[state.material[i] as usize].specific_heat * change[i].abs()
         })
         .sum();
     let scale = carried.max(in_c.abs()).max((e1_c - e0_c).abs());
-    let pair_energy = steps as f64 * dt * terms_sum0.max(pair_term_sum(&cpu, &params));
+    let pair_energy =
+        steps as f64 * dt * terms_sum0.max(pair_term_sum(&state, materials, &nb, &params));
     rows.push(row(
         "energy balance (GPU)".into(),
         (e1_g - e0_g - in_g).abs(),
@@ -307,7 +280,7 @@ pub fn check_setup(
         "energy in through the conditions".into(),
         (in_g - in_c).abs(),
         scale,
-        4.0 * power_tolerance(&setup.state),
+        tolerance(&integrate::INTEGRATE, &state),
         "energy moved (CPU)",
     ));
     Ok(Report {
@@ -318,17 +291,25 @@ pub fn check_setup(
     })
 }
 
+fn run_steps(backend: &mut dyn Backend, steps: u64, dt: f64, guard: &Guard) -> Result<()> {
+    let mut done = 0;
+    while done < steps {
+        let k = backend.steps_per_advance().min(steps - done);
+        backend.advance(done as f64 * dt, dt, k, guard)?;
+        done += k;
+    }
+    Ok(())
+}
+
 /// `S_i = sum_j |g_ij (T_j - T_i)|`, the magnitude of the pair terms before they cancel.
-fn pair_terms(cpu: &CpuBackend, params: &HeatParams) -> Vec<f64> {
-    let s = &cpu.state;
-    let nb = cpu.neighbours();
+fn pair_terms(s: &State, materials: &[Material], nb: &Neighbours, params: &HeatParams) -> Vec<f64> {
     (0..s.len())
         .map(|i| {
             nb.of(i)
                 .iter()
                 .map(|&j| {
                     let j = j as usize;
-                    (cpu_heat::conductance(s, cpu.materials(), params, i, j)
+                    (cpu_heat::conductance(s, materials, params, i, j)
                         * (s.temperature[j] - s.temperature[i]))
                         .abs()
                 })
@@ -337,10 +318,12 @@ fn pair_terms(cpu: &CpuBackend, params: &HeatParams) -> Vec<f64> {
         .collect()
 }
 
-fn pair_term_scale(cpu: &CpuBackend, params: &HeatParams) -> f64 {
-    pair_terms(cpu, params).into_iter().fold(0.0, f64::max)
+fn pair_term_scale(s: &State, materials: &[Material], nb: &Neighbours, params: &HeatParams) -> f64 {
+    pair_terms(s, materials, nb, params)
+        .into_iter()
+        .fold(0.0, f64::max)
 }
 
-fn pair_term_sum(cpu: &CpuBackend, params: &HeatParams) -> f64 {
-    pair_terms(cpu, params).into_iter().sum()
+fn pair_term_sum(s: &State, materials: &[Material], nb: &Neighbours, params: &HeatParams) -> f64 {
+    pair_terms(s, materials, nb, params).into_iter().sum()
 }

@@ -24,9 +24,7 @@ pub struct RunOptions {
     pub backend_choice: Option<String>,
 }
 
-/// Largest number of steps handed to the backend at once (progress and watchdog granularity;
-/// the GPU records this many steps per submission at most).
-pub const CHUNK_STEPS: u64 = 256;
+pub use crate::backend::CHUNK_STEPS;
 
 pub use crate::steps::segment_steps;
 

@@ -287,9 +287,9 @@ fn run(cli: Cli) -> calor::Result<bool> {
             Ok(true)
         }
         Command::Info => {
-            let adapters = calor::gpu::context::list_adapters();
+            let adapters = calor::device::list_adapters();
             if adapters.is_empty() {
-                println!("{}", calor::gpu::context::NO_ADAPTER_HELP);
+                println!("{}", calor::device::NO_ADAPTER_HELP);
             }
             for a in adapters {
                 println!("{}", a.name);
@@ -403,7 +403,7 @@ fn run(cli: Cli) -> calor::Result<bool> {
                 BackendArg::Cpu => None,
                 BackendArg::Gpu => Some(calor::gpu::GpuContext::new(adapter.as_deref())?),
                 BackendArg::Auto => {
-                    let (ctx, why) = calor::gpu::context::auto_choice(adapter.as_deref());
+                    let (ctx, why) = calor::device::auto_choice(adapter.as_deref());
                     eprintln!("backend auto: {why}");
                     backend_choice = Some(why);
                     ctx

@@ -1,86 +1,27 @@
 //! The one place that decides which passes run, in what order and how often, from the
-//! validated scene. Both backends execute the schedule; `calor run --explain` prints it.
+//! validated scene: it asks every effect of the registry (`effects::REGISTRY`, in step
+//! order) when it runs. Both backends execute the schedule; `calor run --explain` prints it.
 
 use std::fmt::Write;
 
+use crate::effects::{Decisions, Effect, REGISTRY};
 use crate::physics::heat::Laplacian;
-use crate::scene::{BoundaryKind, DensityMode, HeatForm, ValidScene};
+use crate::scene::{HeatForm, ValidScene};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PassKind {
-    /// Cell-list sort and neighbour lists.
-    Neighbours,
-    /// Rest density, or density summation.
-    Density,
-    /// Pair conductances of eq 11, computed once (`heat.form = "precomputed"`).
-    Conductances,
-    /// Eq 11, the pairwise heat exchange.
-    HeatExchange,
-    /// Temperature and load-curve conditions: hold sets at `T(t)`.
-    PrescribedTemperature,
-    Flux,
-    Convection,
-    Radiation,
-    Source,
-    /// Forward Euler on the free particles.
-    Integrate,
-}
+pub use crate::effects::When;
 
-impl PassKind {
-    /// Every pass, in declaration order.
-    pub const ALL: [PassKind; 10] = [
-        PassKind::Neighbours,
-        PassKind::Density,
-        PassKind::Conductances,
-        PassKind::HeatExchange,
-        PassKind::PrescribedTemperature,
-        PassKind::Flux,
-        PassKind::Convection,
-        PassKind::Radiation,
-        PassKind::Source,
-        PassKind::Integrate,
-    ];
-
-    /// The every-step pass that applies a power condition (none for prescribed ones).
-    pub fn applying(kind: &BoundaryKind) -> Option<PassKind> {
-        match kind {
-            BoundaryKind::Flux { .. } => Some(PassKind::Flux),
-            BoundaryKind::Convection { .. } => Some(PassKind::Convection),
-            BoundaryKind::Radiation { .. } => Some(PassKind::Radiation),
-            BoundaryKind::Source { .. } => Some(PassKind::Source),
-            BoundaryKind::Temperature { .. } | BoundaryKind::LoadCurve { .. } => None,
-        }
-    }
-
-    pub const fn name(self) -> &'static str {
-        match self {
-            PassKind::Neighbours => "neighbours",
-            PassKind::Density => "density",
-            PassKind::Conductances => "conductances",
-            PassKind::HeatExchange => "heat_exchange",
-            PassKind::PrescribedTemperature => "prescribed_temperature",
-            PassKind::Flux => "flux_boundary",
-            PassKind::Convection => "convection_boundary",
-            PassKind::Radiation => "radiation_boundary",
-            PassKind::Source => "volumetric_source",
-            PassKind::Integrate => "integrate",
-        }
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum When {
-    /// Once, before the first step.
-    Setup,
-    /// Every time step, in schedule order.
-    EveryStep,
-}
-
+/// One entry of the schedule: an effect's pass, when it runs and why.
 #[derive(Clone, Debug)]
 pub struct Pass {
-    pub kind: PassKind,
+    pub effect: &'static Effect,
     pub when: When,
     pub reason: String,
+}
+
+impl Pass {
+    pub fn name(&self) -> &'static str {
+        self.effect.name
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -145,93 +86,31 @@ pub const AUXILIARY: &[(&str, &str, &str)] = &[
 
 /// Every name a pass goes by in `--explain`, `--profile` and `calor check`.
 pub fn all_names() -> Vec<&'static str> {
-    let mut v: Vec<&str> = PassKind::ALL.iter().map(|p| p.name()).collect();
+    let mut v: Vec<&str> = REGISTRY.iter().map(|e| e.name).collect();
     v.extend(AUXILIARY.iter().map(|a| a.0));
     v
 }
 
 impl Schedule {
     pub fn build(scene: &ValidScene) -> Schedule {
-        let mut passes = Vec::new();
-        let mut add = |kind, when, reason: String| passes.push(Pass { kind, when, reason });
-        add(
-            PassKind::Neighbours,
-            When::Setup,
-            "particles never move (conduction only): cells and neighbour lists are built once"
-                .into(),
-        );
-        add(
-            PassKind::Density,
-            When::Setup,
-            match scene.density {
-                DensityMode::Rest => {
-                    "sph.density = \"rest\": m/rho stays the particle volume dx^3 (docs/physics.md), set once"
-                        .into()
-                }
-                DensityMode::Summation => {
-                    "sph.density = \"summation\": rho = sum m W, once, since particles do not move".into()
-                }
-            },
-        );
-        let users = |pred: &dyn Fn(&BoundaryKind) -> bool| -> Vec<String> {
-            scene
-                .boundaries
-                .iter()
-                .filter(|b| pred(&b.kind))
-                .map(|b| format!("{} ({})", b.key, b.name))
-                .collect()
+        let (precomputed, precomputed_why) = choose_precomputed(scene);
+        let d = Decisions {
+            precomputed,
+            precomputed_why,
         };
-        let prescribed = users(&|k| k.is_prescribed());
-        if !prescribed.is_empty() {
-            add(
-                PassKind::PrescribedTemperature,
-                When::Setup,
-                format!("hold at T(0): {}", prescribed.join(", ")),
-            );
-        }
-        let (precomputed, why) = choose_precomputed(scene);
-        if precomputed {
-            add(PassKind::Conductances, When::Setup, why.clone());
-        }
-        add(
-            PassKind::HeatExchange,
-            When::EveryStep,
-            format!(
-                "eq 11 ({} Laplacian), {} kernel, h = {} dx, {} mean conductivity, eta = {} h; {}",
-                scene.laplacian.name(),
-                scene.kernel.name(),
-                scene.h_over_dx,
-                scene.conductivity_mean.name(),
-                scene.eta_over_h,
-                if precomputed {
-                    "from the stored pair weights"
-                } else {
-                    why.as_str()
+        let mut passes = Vec::new();
+        for when in [When::Setup, When::EveryStep] {
+            for effect in REGISTRY {
+                for (w, reason) in (effect.rule)(scene, &d) {
+                    if w == when {
+                        passes.push(Pass {
+                            effect,
+                            when,
+                            reason,
+                        });
+                    }
                 }
-            ),
-        );
-        for kind in [
-            PassKind::Flux,
-            PassKind::Convection,
-            PassKind::Radiation,
-            PassKind::Source,
-        ] {
-            let u = users(&|k| PassKind::applying(k) == Some(kind));
-            if !u.is_empty() {
-                add(kind, When::EveryStep, u.join(", "));
             }
-        }
-        add(
-            PassKind::Integrate,
-            When::EveryStep,
-            "forward Euler on the particles no condition holds".into(),
-        );
-        if !prescribed.is_empty() {
-            add(
-                PassKind::PrescribedTemperature,
-                When::EveryStep,
-                format!("hold at T(t + dt): {}", prescribed.join(", ")),
-            );
         }
         Schedule {
             passes,
@@ -239,8 +118,14 @@ impl Schedule {
         }
     }
 
-    pub fn has(&self, kind: PassKind) -> bool {
-        self.passes.iter().any(|p| p.kind == kind)
+    /// Whether a pass of this name runs at all.
+    pub fn has(&self, name: &str) -> bool {
+        self.passes.iter().any(|p| p.name() == name)
+    }
+
+    /// The names of the every-step passes, in order.
+    pub fn every_step_names(&self) -> Vec<&'static str> {
+        self.every_step().map(Pass::name).collect()
     }
 
     pub fn every_step(&self) -> impl Iterator<Item = &Pass> {
@@ -256,7 +141,7 @@ impl Schedule {
         ] {
             let _ = writeln!(s, "{label}:");
             for p in self.passes.iter().filter(|p| p.when == when) {
-                let _ = writeln!(s, "  {:<24} {}", p.kind.name(), p.reason);
+                let _ = writeln!(s, "  {:<24} {}", p.name(), p.reason);
             }
         }
         let _ = writeln!(s, "besides:");

@@ -6,7 +6,7 @@ mod common;
 
 use calor::backend::{Backend, Guard};
 use calor::cpu::CpuBackend;
-use calor::schedule::{PassKind, Schedule};
+use calor::schedule::Schedule;
 use common::*;
 
 #[test]
@@ -98,19 +98,15 @@ fn every_builtin_scene_balances_its_energy() {
 fn a_static_scene_runs_only_what_it_needs() {
     let scene = load("noise", &[]);
     let s = Schedule::build(&scene);
-    let every: Vec<PassKind> = s.every_step().map(|p| p.kind).collect();
-    assert_eq!(every, vec![PassKind::HeatExchange, PassKind::Integrate]);
-    assert!(
-        s.has(PassKind::Neighbours) && s.has(PassKind::Density) && s.has(PassKind::Conductances)
-    );
+    assert_eq!(s.every_step_names(), ["heat_exchange", "integrate"]);
+    assert!(s.has("neighbours") && s.has("density") && s.has("conductances"));
     let bar = load("bar-flux", &["heat.form=\"on_the_fly\""]);
     let s = Schedule::build(&bar);
-    let every: Vec<PassKind> = s.every_step().map(|p| p.kind).collect();
     assert_eq!(
-        every,
-        vec![PassKind::HeatExchange, PassKind::Flux, PassKind::Integrate]
+        s.every_step_names(),
+        ["heat_exchange", "flux_boundary", "integrate"]
     );
-    assert!(!s.has(PassKind::Conductances));
+    assert!(!s.has("conductances"));
     assert!(s.explain().contains("boundary.0 (heated face)"));
 }
 

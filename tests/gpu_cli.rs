@@ -61,7 +61,7 @@ fn run_on_the_gpu_writes_the_same_outputs_with_adapter() {
     assert!(calor(&args).status.success());
     let s2: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out2.join("summary.json")).unwrap()).unwrap();
-    let hardware = calor::gpu::context::list_adapters()
+    let hardware = calor::device::list_adapters()
         .iter()
         .any(|a| a.device_type != "Cpu");
     assert_eq!(s2["backend"], if hardware { "gpu" } else { "cpu" });

@@ -11,5 +11,5 @@ fn context_opens_with_adapter_limits() {
         ctx.adapter.limits().max_storage_buffer_binding_size
     );
     assert!(!ctx.report.name.is_empty());
-    assert!(!calor::gpu::context::list_adapters().is_empty());
+    assert!(!calor::device::list_adapters().is_empty());
 }

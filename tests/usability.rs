@@ -175,7 +175,7 @@ fn backend_auto_prefers_hardware_and_says_why() {
     let choice = summary["backend_choice"].as_str().unwrap().to_string();
     assert!(err.contains(&format!("backend auto: {choice}")), "{err}");
     let software = ctx.report.device_type == "Cpu";
-    let all = calor::gpu::context::list_adapters();
+    let all = calor::device::list_adapters();
     let hardware = all.iter().any(|a| a.device_type != "Cpu");
     if hardware {
         assert_eq!(summary["backend"], "gpu", "{choice}");

@@ -6,39 +6,23 @@ pub mod density;
 pub mod heat;
 pub mod integrate;
 pub mod neighbours;
+pub mod world;
 
 use crate::backend::{Backend, Breach, Guard};
 use crate::error::Result;
-use crate::physics::heat::{HeatParams, Laplacian};
+use crate::physics::heat::HeatParams;
 use crate::physics::timestep;
-use crate::scene::{BoundaryKind, DensityMode, Material, ValidScene};
-use crate::schedule::{PassKind, Schedule, When};
-use crate::setup::{ParticleSet, Setup, State};
+use crate::scene::{BoundaryKind, Material, ValidScene};
+use crate::schedule::{Schedule, When};
+use crate::setup::{Setup, State};
+use world::{Conditions, CpuPass, CpuWorld, StepInfo, Thermal};
 
 pub use neighbours::Neighbours;
 
 pub struct CpuBackend {
-    pub state: State,
-    materials: Vec<Material>,
-    kinds: Vec<BoundaryKind>,
-    sets: Vec<ParticleSet>,
-    /// The every-step passes of the schedule, in order.
-    every_step: Vec<PassKind>,
-    params: HeatParams,
-    neighbours: Neighbours,
-    conductances: Option<heat::Conductances>,
-    /// Which boundary (index) holds each particle, if any.
-    holder: Vec<Option<u32>>,
-    held: Vec<bool>,
-    power: Vec<f64>,
-    next: Vec<f64>,
-    energy_in: Vec<f64>,
-    /// Gross heat per condition (`Backend::boundary_gross`).
-    gross: Vec<f64>,
-    /// Per-step scratch for the heat each condition puts in and its gross (no allocation per
-    /// step).
-    gained: Vec<f64>,
-    gained_gross: Vec<f64>,
+    pub world: CpuWorld,
+    /// The CPU twins of the schedule's every-step passes, in order.
+    every_step: Vec<Box<dyn CpuPass>>,
 }
 
 impl CpuBackend {
@@ -54,190 +38,86 @@ impl CpuBackend {
             }
         }
         let held = holder.iter().map(Option::is_some).collect();
-        let mirrors = setup.mirror_views.clone();
-        let mut be = CpuBackend {
+        let conditions = scene.boundaries.len();
+        let mut world = CpuWorld {
             state: setup.state,
             materials: setup.materials,
-            kinds: scene.boundaries.iter().map(|b| b.kind.clone()).collect(),
-            sets: setup.sets,
-            every_step: schedule.every_step().map(|p| p.kind).collect(),
-            params: HeatParams {
-                kernel: scene.kernel,
-                mean: scene.conductivity_mean,
-                eta_over_h: scene.eta_over_h,
-            },
             neighbours: Neighbours::default(),
-            conductances: None,
-            holder,
-            held,
-            power: vec![0.0; n],
-            next: vec![0.0; n],
-            energy_in: vec![0.0; scene.boundaries.len()],
-            gross: vec![0.0; scene.boundaries.len()],
-            gained: vec![0.0; scene.boundaries.len()],
-            gained_gross: vec![0.0; scene.boundaries.len()],
+            thermal: Thermal {
+                params: HeatParams {
+                    kernel: scene.kernel,
+                    mean: scene.conductivity_mean,
+                    eta_over_h: scene.eta_over_h,
+                },
+                mirror_views: setup.mirror_views,
+                conductances: None,
+                power: vec![0.0; n],
+                next: vec![0.0; n],
+            },
+            conditions: Conditions {
+                kinds: scene.boundaries.iter().map(|b| b.kind.clone()).collect(),
+                sets: setup.sets,
+                holder,
+                held,
+                energy_in: vec![0.0; conditions],
+                gross: vec![0.0; conditions],
+                gained: vec![0.0; conditions],
+                gained_gross: vec![0.0; conditions],
+            },
         };
         for pass in schedule.passes.iter().filter(|p| p.when == When::Setup) {
-            match pass.kind {
-                PassKind::Neighbours => be.neighbours = Neighbours::build(&be.state),
-                PassKind::Density if scene.density == DensityMode::Summation => {
-                    be.state.density =
-                        density::density_summation(&be.state, &be.neighbours, scene.kernel);
-                }
-                PassKind::Conductances => {
-                    be.conductances = Some(match scene.laplacian {
-                        Laplacian::Standard => heat::Conductances::build(
-                            &be.state,
-                            &be.materials,
-                            &be.neighbours,
-                            &be.params,
-                        ),
-                        Laplacian::Corrected => heat::Conductances::build_corrected(
-                            &be.state,
-                            &be.materials,
-                            &be.neighbours,
-                            &be.params,
-                            &mirrors,
-                            scene.h_over_dx,
-                        ),
-                    })
-                }
-                // The initial hold is part of the initial state, not heat put in.
-                PassKind::PrescribedTemperature => {
-                    be.prescribe(0.0);
-                    be.energy_in.iter_mut().for_each(|e| *e = 0.0);
-                    be.gross.iter_mut().for_each(|e| *e = 0.0);
-                }
-                _ => {}
-            }
+            (pass.effect.cpu)(scene, When::Setup).setup(&mut world);
         }
-        be
+        let every_step = schedule
+            .every_step()
+            .map(|p| (p.effect.cpu)(scene, When::EveryStep))
+            .collect();
+        CpuBackend { world, every_step }
+    }
+
+    pub fn state(&self) -> &State {
+        &self.world.state
     }
 
     /// The heat exchange power on the current temperatures, computed as a step computes it
     /// (stored or recomputed weights, standard or corrected Laplacian).
     pub fn heat_power(&self) -> Vec<f64> {
-        let mut p = vec![0.0; self.state.len()];
-        match &self.conductances {
-            Some(c) => heat::heat_exchange_precomputed(&self.state, &self.neighbours, c, &mut p),
-            None => heat::heat_exchange(
-                &self.state,
-                &self.materials,
-                &self.neighbours,
-                &self.params,
-                &mut p,
-            ),
-        }
+        let mut p = vec![0.0; self.world.state.len()];
+        crate::effects::heat::cpu::exchange_power(&self.world, &mut p);
         p
     }
 
     pub fn neighbours(&self) -> &Neighbours {
-        &self.neighbours
+        &self.world.neighbours
     }
 
     pub fn materials(&self) -> &[Material] {
-        &self.materials
+        &self.world.materials
     }
 
-    /// Hold every prescribed set at its value at time `t`, counting the energy it takes.
-    fn prescribe(&mut self, t: f64) {
-        for (b, kind) in self.kinds.iter().enumerate() {
-            if let BoundaryKind::Temperature { temperature }
-            | BoundaryKind::LoadCurve { temperature } = kind
-            {
-                let (e, gross) = boundary::prescribe(
-                    &mut self.state,
-                    &self.materials,
-                    &self.sets[b],
-                    temperature.eval(t),
-                );
-                self.energy_in[b] += e;
-                self.gross[b] += gross;
-            }
-        }
-    }
-
-    /// One forward-Euler step from `t` to `t + dt`; `Some(particle)` if the guard tripped.
+    /// One step from `t` to `t + dt`: the schedule's every-step passes in order; `Some(particle)`
+    /// if the guard tripped (the heat books of the step are then not committed).
     fn step(&mut self, t: f64, dt: f64, guard: &Guard) -> Option<usize> {
-        // Heat each condition puts in this step; committed only if the step is good.
-        let mut gained = std::mem::take(&mut self.gained);
-        let mut gained_gross = std::mem::take(&mut self.gained_gross);
-        gained.iter_mut().for_each(|g| *g = 0.0);
-        gained_gross.iter_mut().for_each(|g| *g = 0.0);
-        for k in 0..self.every_step.len() {
-            let pass = self.every_step[k];
-            match pass {
-                PassKind::HeatExchange => {
-                    match &self.conductances {
-                        Some(c) => heat::heat_exchange_precomputed(
-                            &self.state,
-                            &self.neighbours,
-                            c,
-                            &mut self.power,
-                        ),
-                        None => heat::heat_exchange(
-                            &self.state,
-                            &self.materials,
-                            &self.neighbours,
-                            &self.params,
-                            &mut self.power,
-                        ),
-                    }
-                    // What flows out of a held particle is heat its condition puts in.
-                    for (i, h) in self.holder.iter().enumerate() {
-                        if let Some(b) = h {
-                            let q = dt * self.power[i];
-                            gained[*b as usize] -= q;
-                            gained_gross[*b as usize] += q.abs();
-                        }
-                    }
-                }
-                PassKind::Flux | PassKind::Convection | PassKind::Radiation | PassKind::Source => {
-                    for (b, kind) in self.kinds.iter().enumerate() {
-                        if PassKind::applying(kind) == Some(pass) {
-                            let (p, gross) = boundary::add_power(
-                                kind,
-                                t,
-                                &self.state,
-                                &self.sets[b],
-                                &self.held,
-                                &mut self.power,
-                            );
-                            gained[b] += dt * p;
-                            gained_gross[b] += dt * gross;
-                        }
-                    }
-                }
-                PassKind::Integrate => {
-                    if let Some(bad) = integrate::forward_euler(
-                        &self.state,
-                        &self.materials,
-                        &self.power,
-                        &self.held,
-                        dt,
-                        guard.bounds,
-                        &mut self.next,
-                    ) {
-                        self.gained = gained;
-                        self.gained_gross = gained_gross;
-                        return Some(bad);
-                    }
-                    std::mem::swap(&mut self.state.temperature, &mut self.next);
-                }
-                // Prescribing books into energy_in and gross directly: it runs after the
-                // integration, so the step is good by then.
-                PassKind::PrescribedTemperature => self.prescribe(t + dt),
-                PassKind::Neighbours | PassKind::Density | PassKind::Conductances => {}
+        let info = StepInfo {
+            t,
+            dt,
+            bounds: guard.bounds,
+        };
+        let c = &mut self.world.conditions;
+        c.gained.iter_mut().for_each(|g| *g = 0.0);
+        c.gained_gross.iter_mut().for_each(|g| *g = 0.0);
+        for pass in &mut self.every_step {
+            if let Some(bad) = pass.step(&mut self.world, &info) {
+                return Some(bad);
             }
         }
-        for (e, g) in self.energy_in.iter_mut().zip(&gained) {
+        let c = &mut self.world.conditions;
+        for (e, g) in c.energy_in.iter_mut().zip(&c.gained) {
             *e += g;
         }
-        for (e, g) in self.gross.iter_mut().zip(&gained_gross) {
+        for (e, g) in c.gross.iter_mut().zip(&c.gained_gross) {
             *e += g;
         }
-        self.gained = gained;
-        self.gained_gross = gained_gross;
         None
     }
 }
@@ -252,8 +132,8 @@ impl Backend for CpuBackend {
     }
 
     fn stable_dt(&mut self, c_th: f64) -> Result<f64> {
-        let s = &self.state;
-        let m = &self.materials;
+        let s = &self.world.state;
+        let m = &self.world.materials;
         Ok(timestep::thermal_dt(
             c_th,
             (0..s.len()).map(|i| {
@@ -266,8 +146,8 @@ impl Backend for CpuBackend {
     fn advance(&mut self, t0: f64, dt: f64, steps: u64, guard: &Guard) -> Result<Option<Breach>> {
         for k in 0..steps {
             if let Some(i) = self.step(t0 + k as f64 * dt, dt, guard) {
-                let t = self.next[i];
-                let p = self.state.position[i];
+                let t = self.world.thermal.next[i];
+                let p = self.world.state.position[i];
                 return Ok(Some(Breach {
                     step: k,
                     message: format!(
@@ -281,36 +161,37 @@ impl Backend for CpuBackend {
     }
 
     fn temperatures(&mut self) -> Result<Vec<f64>> {
-        Ok(self.state.temperature.clone())
+        Ok(self.world.state.temperature.clone())
     }
 
     fn energy(&mut self) -> Result<f64> {
-        Ok(self.state.energy(&self.materials))
+        Ok(self.world.state.energy(&self.world.materials))
     }
 
     fn boundary_energy(&mut self) -> Result<Vec<f64>> {
-        Ok(self.energy_in.clone())
+        Ok(self.world.conditions.energy_in.clone())
     }
 
     fn boundary_gross(&mut self) -> Result<Vec<f64>> {
-        Ok(self.gross.clone())
+        Ok(self.world.conditions.gross.clone())
     }
 
     fn boundary_rates(&mut self, t: f64) -> Result<Vec<f64>> {
-        let exchange = self.heat_power();
-        let mut scratch = vec![0.0; self.state.len()];
-        Ok((0..self.kinds.len())
-            .map(|b| match &self.kinds[b] {
+        let exchange = CpuBackend::heat_power(self);
+        let mut scratch = vec![0.0; self.world.state.len()];
+        Ok((0..self.world.conditions.kinds.len())
+            .map(|b| match &self.world.conditions.kinds[b] {
                 BoundaryKind::Temperature { temperature }
                 | BoundaryKind::LoadCurve { temperature } => {
                     let slope = temperature.slope(t);
-                    self.sets[b]
+                    self.world.conditions.sets[b]
                         .indices
                         .iter()
                         .map(|&i| {
                             let i = i as usize;
-                            let mc = self.state.mass[i]
-                                * self.materials[self.state.material[i] as usize].specific_heat;
+                            let mc = self.world.state.mass[i]
+                                * self.world.materials[self.world.state.material[i] as usize]
+                                    .specific_heat;
                             mc * slope - exchange[i]
                         })
                         .sum()
@@ -319,9 +200,9 @@ impl Backend for CpuBackend {
                     boundary::add_power(
                         kind,
                         t,
-                        &self.state,
-                        &self.sets[b],
-                        &self.held,
+                        &self.world.state,
+                        &self.world.conditions.sets[b],
+                        &self.world.conditions.held,
                         &mut scratch,
                     )
                     .0
@@ -330,8 +211,38 @@ impl Backend for CpuBackend {
             .collect())
     }
 
+    fn densities(&mut self) -> Result<Vec<f64>> {
+        Ok(self.world.state.density.clone())
+    }
+
+    fn heat_power(&mut self) -> Result<Vec<f64>> {
+        Ok(CpuBackend::heat_power(self))
+    }
+
+    fn condition_power(&mut self, b: usize, t: f64) -> Result<Vec<f64>> {
+        let w = &self.world;
+        let mut p = vec![0.0; w.state.len()];
+        let c = &w.conditions;
+        if !c.kinds[b].is_prescribed() {
+            boundary::add_power(&c.kinds[b], t, &w.state, &c.sets[b], &c.held, &mut p);
+        }
+        Ok(p)
+    }
+
+    fn set_temperatures(&mut self, t: &[f64]) -> Result<()> {
+        if t.len() != self.world.state.len() {
+            return Err(crate::Error::Gpu(format!(
+                "{} temperatures for {} particles",
+                t.len(),
+                self.world.state.len()
+            )));
+        }
+        self.world.state.temperature = t.to_vec();
+        Ok(())
+    }
+
     fn mean_neighbours(&self) -> f64 {
-        self.neighbours.pairs() as f64 / self.state.len().max(1) as f64
+        self.world.neighbours.pairs() as f64 / self.world.state.len().max(1) as f64
     }
 
     fn steps_per_advance(&self) -> u64 {
@@ -340,9 +251,9 @@ impl Backend for CpuBackend {
 
     fn save_state(&mut self) -> Result<Vec<u8>> {
         Ok(crate::checkpoint::pack::<f64>(&[
-            &self.state.temperature,
-            &self.energy_in,
-            &self.gross,
+            &self.world.state.temperature,
+            &self.world.conditions.energy_in,
+            &self.world.conditions.gross,
         ]))
     }
 
@@ -350,14 +261,17 @@ impl Backend for CpuBackend {
         let mut parts = crate::checkpoint::unpack::<f64>(
             bytes,
             &[
-                (self.state.len(), "temperatures"),
-                (self.energy_in.len(), "condition energy books"),
-                (self.gross.len(), "condition gross books"),
+                (self.world.state.len(), "temperatures"),
+                (
+                    self.world.conditions.energy_in.len(),
+                    "condition energy books",
+                ),
+                (self.world.conditions.gross.len(), "condition gross books"),
             ],
         )?;
-        self.gross = parts.pop().unwrap_or_default();
-        self.energy_in = parts.pop().unwrap_or_default();
-        self.state.temperature = parts.pop().unwrap_or_default();
+        self.world.conditions.gross = parts.pop().unwrap_or_default();
+        self.world.conditions.energy_in = parts.pop().unwrap_or_default();
+        self.world.state.temperature = parts.pop().unwrap_or_default();
         Ok(())
     }
 

@@ -6,7 +6,6 @@ use super::buffers::{Alloc, Bind, Pipe, Plan};
 use super::params::{Entry, Step};
 use super::{GpuContext, Particles};
 use crate::error::Result;
-use crate::schedule::PassKind;
 
 pub struct Boundary {
     add_power: Pipe,
@@ -69,17 +68,24 @@ impl Boundary {
         })
     }
 
-    /// One condition for one step, as the schedule's `pass` (which names it in `--profile`);
-    /// `offset` selects its `Step` record, `count` its entries.
-    pub fn record(&self, plan: &mut Plan, pass: PassKind, offset: u32, count: u32) {
-        let prescribed = pass == PassKind::PrescribedTemperature;
+    /// One condition for one step, as the schedule's pass `name` (which names it in
+    /// `--profile`): a prescribed hold or a power condition; `offset` selects its `Step`
+    /// record, `count` its entries.
+    pub fn record(
+        &self,
+        plan: &mut Plan,
+        name: &'static str,
+        prescribed: bool,
+        offset: u32,
+        count: u32,
+    ) {
         let (pipe, bg) = if prescribed {
             (&self.prescribe, &self.bg_prescribe)
         } else {
             (&self.add_power, &self.bg_power)
         };
         plan.dispatch(
-            pass.name(),
+            name,
             pipe,
             &[(&bg.0, &[]), (&bg.1, &[offset])],
             count as u64,

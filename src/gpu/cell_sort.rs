@@ -19,7 +19,7 @@ use crate::error::{Error, Result};
 use crate::physics::Kernel;
 use crate::setup::State;
 
-const NEIGHBOURS: &str = crate::schedule::PassKind::Neighbours.name();
+const NEIGHBOURS: &str = crate::effects::neighbours::NAME;
 
 /// Cells are this much wider than the support, so that f32 rounding of positions can never
 /// put two particles within the support more than one cell apart (pairs are then symmetric).

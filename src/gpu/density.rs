@@ -60,13 +60,13 @@ impl Density {
 
     pub fn record(&self, plan: &mut Plan) {
         plan.dispatch(
-            crate::schedule::PassKind::Density.name(),
+            crate::effects::density::NAME,
             &self.sum,
             &[(&self.bg_sum, &[])],
             self.n,
         );
         plan.dispatch(
-            crate::schedule::PassKind::Density.name(),
+            crate::effects::density::NAME,
             &self.store,
             &[(&self.bg_store, &[])],
             self.n,

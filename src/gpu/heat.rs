@@ -8,7 +8,7 @@ use super::scan::Scan;
 use super::{GpuContext, Particles};
 use crate::error::Result;
 
-const HEAT_EXCHANGE: &str = crate::schedule::PassKind::HeatExchange.name();
+const HEAT_EXCHANGE: &str = crate::effects::heat::HEAT_EXCHANGE_NAME;
 
 /// The corrected Laplacian's setup inputs (`shaders/heat.wgsl`, build): the mirror view of
 /// each cell-order particle (`setup::mirror_views`), and two records per view,
@@ -108,7 +108,7 @@ impl Heat {
         let bg_count = count.bind(ctx, 1, &[(0, &nb_start, None)]);
         // Neighbour counts and offsets: the CSR neighbour list.
         plan.dispatch(
-            crate::schedule::PassKind::Neighbours.name(),
+            crate::effects::neighbours::NAME,
             &count,
             &[(&bg_geo_count, &[]), (&bg_count, &[])],
             n + 1,
@@ -163,7 +163,7 @@ impl Heat {
         let bg_build = build.bind(ctx, 1, &build_bufs);
         let mut plan = Plan::new(max_per_dim);
         plan.dispatch(
-            crate::schedule::PassKind::Conductances.name(),
+            crate::effects::heat::CONDUCTANCES_NAME,
             &build,
             &[(&bg_geo_build, &[]), (&bg_build, &[])],
             n,

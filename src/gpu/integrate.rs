@@ -56,7 +56,7 @@ impl Integrate {
     /// One step; `offset` selects the step's `Step` record (its `dt`).
     pub fn record(&self, plan: &mut Plan, offset: u32) {
         plan.dispatch(
-            crate::schedule::PassKind::Integrate.name(),
+            crate::effects::integrate::NAME,
             &self.pipe,
             &[(&self.bg.0, &[]), (&self.bg.1, &[offset])],
             self.n,

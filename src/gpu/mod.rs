@@ -1,5 +1,7 @@
 //! The GPU backend: f32 on the device, wgpu compute passes, one owner per shader in
-//! `shaders/` and each the twin of the CPU pass of the same name:
+//! `shaders/` and each the twin of the CPU pass of the same name. The every-step passes are
+//! the effects' GPU twins (`effects::<effect>::gpu`, trait [`passes::GpuPass`]), built from the
+//! schedule and recorded in its order; this module owns the buffers and the chunked advance.
 //!
 //! | pass            | shader                 | owner            | CPU twin              |
 //! |-----------------|------------------------|------------------|-----------------------|
@@ -23,28 +25,31 @@
 pub mod boundary;
 pub mod buffers;
 pub mod cell_sort;
-pub mod context;
 pub mod density;
 pub mod heat;
 pub mod integrate;
 pub mod params;
+pub mod passes;
 pub mod reduce;
 pub mod scan;
 
-pub use context::GpuContext;
+/// The wgpu context lives below both `gpu/` and `render/` (`crate::device`).
+pub use crate::device::GpuContext;
 
+use crate::backend::CHUNK_STEPS;
 use crate::backend::{Backend, Breach, Guard};
-use crate::driver::CHUNK_STEPS;
 use crate::error::{Error, Result};
 use crate::physics::heat::ConductivityMean;
 use crate::physics::heat::Laplacian;
 use crate::physics::Kernel;
 use crate::scene::{BoundaryKind, DensityMode, ValidScene};
-use crate::schedule::{PassKind, Schedule};
+use crate::schedule::Schedule;
 use crate::setup::Setup;
 use buffers::{read, Alloc, Plan, Profiler};
-use params::{join, kind, split, Entry, Globals, Step};
+use params::{join, split, Entry, Globals, Step};
+use passes::{GpuParts, GpuPass};
 use reduce::Reduction;
+use std::rc::Rc;
 
 /// Shared by every particle pass, prepended to each.
 pub const COMMON: &str = include_str!("../../shaders/common.wgsl");
@@ -116,9 +121,8 @@ pub struct GpuBackend<'a> {
     ctx: &'a GpuContext,
     p: Particles,
     pub globals: Globals,
-    heat: heat::Heat,
-    boundary: boundary::Boundary,
-    integrate: integrate::Integrate,
+    heat: Rc<heat::Heat>,
+    boundary: Rc<boundary::Boundary>,
     reduce: reduce::Reduce,
     steps: wgpu::Buffer,
     stride: u64,
@@ -127,7 +131,11 @@ pub struct GpuBackend<'a> {
     kinds: Vec<BoundaryKind>,
     /// `(first entry, entries)` per boundary condition.
     ranges: Vec<(u32, u32)>,
-    every_step: Vec<PassKind>,
+    /// The GPU twins of the schedule's every-step passes, in order, each with the index of
+    /// its first `Step` record within a step's records.
+    every_step: Vec<(Box<dyn GpuPass>, usize)>,
+    /// `Step` records per step (at least one, so a step's slots never overlap the next's).
+    slots_per_step: usize,
     /// Scene index of each cell-order particle.
     orig: Vec<u32>,
     position: Vec<[f64; 3]>,
@@ -350,10 +358,44 @@ impl<'a> GpuBackend<'a> {
 
         let stride = (limits.min_uniform_buffer_offset_alignment as u64)
             .max(std::mem::size_of::<Step>() as u64);
-        let slots = CHUNK_STEPS * (scene.boundaries.len() as u64 + 1);
-        let steps = alloc.zeroed("step parameters", slots * stride, false)?;
-        let boundary = boundary::Boundary::new(ctx, &mut alloc, &p, &entries, &steps)?;
-        let integrate = integrate::Integrate::new(ctx, &p, &steps)?;
+        // Records per step: the owners bind the record buffer before the passes that fill it
+        // exist, so it is sized for the most they can ask: one per condition (each is applied
+        // by one pass) and one for the integration.
+        let slots_per_step: usize = scene.boundaries.len() + 1;
+        let steps = alloc.zeroed(
+            "step parameters",
+            CHUNK_STEPS * slots_per_step as u64 * stride,
+            false,
+        )?;
+        let boundary = Rc::new(boundary::Boundary::new(
+            ctx, &mut alloc, &p, &entries, &steps,
+        )?);
+        let integrate = Rc::new(integrate::Integrate::new(ctx, &p, &steps)?);
+        let heat = Rc::new(heat);
+        let parts = GpuParts {
+            heat: heat.clone(),
+            boundary: boundary.clone(),
+            integrate,
+            kinds: scene.boundaries.iter().map(|b| b.kind.clone()).collect(),
+            ranges: ranges.clone(),
+        };
+        let mut every_step = Vec::new();
+        let mut used = 0;
+        for pass in schedule.every_step() {
+            let build = pass
+                .effect
+                .gpu
+                .ok_or_else(|| Error::Gpu(format!("the pass {} has no GPU twin", pass.name())))?;
+            let twin = build(&parts)?;
+            let first = used;
+            used += twin.slots();
+            every_step.push((twin, first));
+        }
+        if used > slots_per_step {
+            return Err(Error::Gpu(format!(
+                "the every-step passes need {used} step records per step, {slots_per_step} were allocated"
+            )));
+        }
         let reduce = reduce::Reduce::new(ctx, &mut alloc, &p)?;
         let temp_backup = alloc.zeroed("temperature backup", nb * 8, true)?;
         let acc_backup = alloc.zeroed("boundary energy backup", entries.len() as u64 * 16, true)?;
@@ -364,7 +406,6 @@ impl<'a> GpuBackend<'a> {
             globals,
             heat,
             boundary,
-            integrate,
             reduce,
             steps,
             stride,
@@ -372,7 +413,8 @@ impl<'a> GpuBackend<'a> {
             acc_backup,
             kinds: scene.boundaries.iter().map(|b| b.kind.clone()).collect(),
             ranges,
-            every_step: schedule.every_step().map(|p| p.kind).collect(),
+            every_step,
+            slots_per_step,
             orig,
             position: state.position.clone(),
             sets: setup.sets.iter().map(|s| s.indices.clone()).collect(),
@@ -412,99 +454,35 @@ impl<'a> GpuBackend<'a> {
         self.profiler.as_ref().map(Profiler::table)
     }
 
-    fn slots_per_step(&self) -> u64 {
-        self.kinds.len() as u64 + 1
-    }
-
-    fn offset(&self, k: u64, slot: u64) -> u32 {
-        ((k * self.slots_per_step() + slot) * self.stride) as u32
+    fn offset(&self, k: u64, slot: usize) -> u32 {
+        ((k * self.slots_per_step as u64 + slot as u64) * self.stride) as u32
     }
 
     /// The `Step` records for steps `first..first + count` of an advance from `t0`, written
-    /// into slots `0..count` (curves evaluated in f64 at each step's time, as on the CPU).
+    /// into slots `0..count`, each pass's from its `write_step`.
     fn write_steps(&self, t0: f64, dt: f64, first: u64, count: u64) {
-        let mut data = vec![0u8; (count * self.slots_per_step() * self.stride) as usize];
+        let mut data = vec![0u8; (count * self.slots_per_step as u64 * self.stride) as usize];
+        let mut records = vec![Step::default(); self.slots_per_step];
         for k in 0..count {
             let t = t0 + (first + k) as f64 * dt;
-            for (b, kind_) in self.kinds.iter().enumerate() {
-                let (first_e, n_e) = self.ranges[b];
-                let mut s = Step {
-                    dt: dt as f32,
-                    first: first_e,
-                    count: n_e,
-                    ..Default::default()
-                };
-                match kind_ {
-                    BoundaryKind::Flux { q } => {
-                        s.kind = kind::FLUX;
-                        s.value = q.eval(t) as f32;
-                    }
-                    BoundaryKind::Convection { h, t_inf } => {
-                        s.kind = kind::CONVECTION;
-                        s.coef = *h as f32;
-                        s.value = t_inf.eval(t) as f32;
-                    }
-                    BoundaryKind::Radiation {
-                        emissivity,
-                        t_inf,
-                        t_abs,
-                        stefan_boltzmann,
-                    } => {
-                        s.kind = kind::RADIATION;
-                        s.coef = (emissivity * stefan_boltzmann) as f32;
-                        s.value = t_inf.eval(t) as f32;
-                        s.t_abs = *t_abs as f32;
-                    }
-                    BoundaryKind::Source { power } => {
-                        s.kind = kind::SOURCE;
-                        s.value = power.eval(t) as f32;
-                    }
-                    BoundaryKind::Temperature { temperature }
-                    | BoundaryKind::LoadCurve { temperature } => {
-                        s.kind = kind::PRESCRIBED;
-                        [s.value, s.value_lo] = split(temperature.eval(t + dt));
-                    }
-                }
-                let at = self.offset(k, b as u64) as usize;
-                data[at..at + 32].copy_from_slice(bytemuck::bytes_of(&s));
+            for (twin, base) in &self.every_step {
+                twin.write_step(t, dt, &mut records[*base..*base + twin.slots()]);
             }
-            let s = Step {
-                dt: dt as f32,
-                ..Default::default()
-            };
-            let at = self.offset(k, self.kinds.len() as u64) as usize;
-            data[at..at + 32].copy_from_slice(bytemuck::bytes_of(&s));
+            for (slot, r) in records.iter().enumerate() {
+                let at = self.offset(k, slot) as usize;
+                data[at..at + std::mem::size_of::<Step>()].copy_from_slice(bytemuck::bytes_of(r));
+            }
         }
         self.ctx.queue.write_buffer(&self.steps, 0, &data);
     }
 
     /// The dispatches of step `k` (its records in slot `k`), in the schedule's order.
     fn record_step(&self, plan: &mut Plan, k: u64) {
-        for &pass in &self.every_step {
-            match pass {
-                PassKind::HeatExchange => self.heat.record(plan),
-                PassKind::Flux | PassKind::Convection | PassKind::Radiation | PassKind::Source => {
-                    for (b, kind_) in self.kinds.iter().enumerate() {
-                        if PassKind::applying(kind_) == Some(pass) {
-                            let off = self.offset(k, b as u64);
-                            self.boundary.record(plan, pass, off, self.ranges[b].1);
-                        }
-                    }
-                }
-                PassKind::Integrate => {
-                    self.integrate
-                        .record(plan, self.offset(k, self.kinds.len() as u64));
-                }
-                PassKind::PrescribedTemperature => {
-                    for (b, kind_) in self.kinds.iter().enumerate() {
-                        if kind_.is_prescribed() {
-                            let off = self.offset(k, b as u64);
-                            self.boundary.record(plan, pass, off, self.ranges[b].1);
-                        }
-                    }
-                }
-                PassKind::Neighbours | PassKind::Density | PassKind::Conductances => {}
-            }
+        for (twin, base) in &self.every_step {
+            let offsets: Vec<u32> = (0..twin.slots())
+                .map(|s| self.offset(k, base + s))
+                .collect();
+            twin.record(plan, &offsets);
         }
     }
 
@@ -677,7 +655,7 @@ impl<'a> GpuBackend<'a> {
     }
 
     /// Densities in scene order (summed or rest, as the schedule set them).
-    pub fn densities(&self) -> Result<Vec<f64>> {
+    fn read_densities(&self) -> Result<Vec<f64>> {
         let m: Vec<[f32; 4]> = read(self.ctx, &self.p.mat, self.p.n as usize)?;
         Ok(self.to_scene(&m.iter().map(|v| v[3] as f64).collect::<Vec<_>>()))
     }
@@ -689,7 +667,7 @@ impl<'a> GpuBackend<'a> {
 
     /// Replaces the temperatures (scene order), e.g. with another backend's, so a pass can be
     /// compared on the same input.
-    pub fn set_temperatures(&mut self, t: &[f64]) -> Result<()> {
+    fn write_temperatures(&mut self, t: &[f64]) -> Result<()> {
         if t.len() != self.orig.len() {
             return Err(Error::Gpu(format!(
                 "{} temperatures for {} particles",
@@ -707,7 +685,7 @@ impl<'a> GpuBackend<'a> {
     }
 
     /// Eq 11's `P_i` for the current temperatures (scene order), nothing else changed.
-    pub fn heat_power(&mut self) -> Result<Vec<f64>> {
+    fn exchange_power(&mut self) -> Result<Vec<f64>> {
         let mut plan = Plan::new(self.max_per_dim);
         self.heat.record(&mut plan);
         self.submit(plan)?;
@@ -720,10 +698,18 @@ impl<'a> GpuBackend<'a> {
     pub fn boundary_power(&mut self, b: usize, t: f64) -> Result<Vec<f64>> {
         let mut plan = Plan::new(self.max_per_dim);
         plan.clear(&self.p.power);
-        if let Some(pass) = PassKind::applying(&self.kinds[b]) {
-            self.write_steps(t, 0.0, 0, 1);
+        if let Some(effect) = crate::effects::conditions::applying(&self.kinds[b]) {
+            let s = crate::effects::conditions::gpu::condition_step(
+                &self.kinds[b],
+                self.ranges[b],
+                t,
+                0.0,
+            );
+            self.ctx
+                .queue
+                .write_buffer(&self.steps, 0, bytemuck::bytes_of(&s));
             self.boundary
-                .record(&mut plan, pass, self.offset(0, b as u64), self.ranges[b].1);
+                .record(&mut plan, effect.name, false, 0, self.ranges[b].1);
         }
         self.submit(plan)?;
         self.read_power()
@@ -789,7 +775,7 @@ impl Backend for GpuBackend<'_> {
     }
 
     fn boundary_rates(&mut self, t: f64) -> Result<Vec<f64>> {
-        let exchange = self.heat_power()?;
+        let exchange = self.exchange_power()?;
         (0..self.kinds.len())
             .map(|b| match &self.kinds[b] {
                 BoundaryKind::Temperature { temperature }
@@ -802,6 +788,22 @@ impl Backend for GpuBackend<'_> {
                 _ => Ok(self.boundary_power(b, t)?.iter().sum()),
             })
             .collect()
+    }
+
+    fn densities(&mut self) -> Result<Vec<f64>> {
+        self.read_densities()
+    }
+
+    fn heat_power(&mut self) -> Result<Vec<f64>> {
+        self.exchange_power()
+    }
+
+    fn condition_power(&mut self, b: usize, t: f64) -> Result<Vec<f64>> {
+        self.boundary_power(b, t)
+    }
+
+    fn set_temperatures(&mut self, t: &[f64]) -> Result<()> {
+        self.write_temperatures(t)
     }
 
     fn mean_neighbours(&self) -> f64 {

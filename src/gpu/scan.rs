@@ -8,7 +8,7 @@ use super::GpuContext;
 use crate::error::Result;
 
 /// The scan builds neighbour-list offsets: part of the schedule's `neighbours` pass.
-const NEIGHBOURS: &str = crate::schedule::PassKind::Neighbours.name();
+const NEIGHBOURS: &str = crate::effects::neighbours::NAME;
 
 pub struct Scan {
     blocks: Pipe,

@@ -4,8 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use super::{overlay, pipeline, Colormap, RenderOptions, Renderer, Slice, View};
+use crate::device::GpuContext;
 use crate::error::{Error, Result};
-use crate::gpu::GpuContext;
 use crate::output::{csv, vtu};
 
 /// The options as typed.

@@ -24,8 +24,8 @@ pub use colormap::Colormap;
 pub use overlay::Layout;
 pub use pipeline::Renderer;
 
+use crate::device::GpuContext;
 use crate::error::{Error, Result};
-use crate::gpu::GpuContext;
 use crate::scene::ValidScene;
 use crate::setup::State;
 

@@ -9,8 +9,8 @@ use wgpu::util::DeviceExt;
 
 use super::camera::Rect;
 use super::colormap::{Colormap, LUT_SIZE};
+use crate::device::GpuContext;
 use crate::error::{Error, Result};
-use crate::gpu::GpuContext;
 
 pub const PARTICLES_WGSL: &str = include_str!("../../shaders/render_particles.wgsl");
 pub const FIELD_WGSL: &str = include_str!("../../shaders/render_field.wgsl");

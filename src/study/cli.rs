@@ -103,7 +103,7 @@ pub fn run(scene: &str, vary: &[String], backends: &[String], out: &Path) -> Res
         StudyBackend::Cpu => crate::run_cpu(scene, opts),
         StudyBackend::Gpu => match &ctx {
             Some(ctx) => crate::run_gpu(scene, opts, ctx, &Default::default()).map(|(r, _)| r),
-            None => Err(Error::Gpu(crate::gpu::context::NO_ADAPTER_HELP.into())),
+            None => Err(Error::Gpu(crate::device::NO_ADAPTER_HELP.into())),
         },
     };
     let rows = super::run(&src, &grids, &mut runner, |n, total, label| {

@@ -1,5 +1,6 @@
-//! The headless GPU context: one instance, adapter, device and queue, created once and passed
-//! to every pass owner (no global state, so tests can share one device).
+//! The headless wgpu context, below both `gpu/` (compute) and `render/` (images): one
+//! instance, adapter, device and queue, created once and passed to every pass owner (no global
+//! state, so tests can share one device).
 //!
 //! Adapter choice: `--adapter NAME` or `WGPU_ADAPTER_NAME` (case-insensitive substring of the
 //! adapter name), else the default high-performance adapter. Backends: `WGPU_BACKEND`
