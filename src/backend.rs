@@ -56,6 +56,12 @@ pub trait Backend {
     /// Replaces the temperatures (scene order), so that passes can be compared on the same
     /// input.
     fn set_temperatures(&mut self, t: &[f64]) -> Result<()>;
+    /// Whether the step limit changes as the state evolves (moving particles): the driver
+    /// then asks [`Backend::stable_dt`] before every advance and re-plans the rest of the
+    /// output interval with it.
+    fn dt_varies(&self) -> bool {
+        false
+    }
     /// Mean neighbours per particle (diagnostic).
     fn mean_neighbours(&self) -> f64;
     /// Relative round-off of the backend's arithmetic (f64 or f32 epsilon).

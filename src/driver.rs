@@ -294,12 +294,24 @@ pub fn run_long(
         0 => 0.0,
         s => scene.output_times[s - 1],
     };
+    // Moving particles: the step limit changes as the state does, so it is asked for before
+    // every advance and the rest of the interval re-planned with it (outputs still land on
+    // their times). Otherwise every interval takes equal steps of the one `dt`.
+    let varying = backend.dt_varies();
     // The time the resumed checkpoint was at, as the loop computed it.
     let resumed_from = resume.map(|c| {
+        if varying {
+            return c.time;
+        }
         let (_, h) = segment_steps(t_done, scene.output_times[c.segment], dt);
         t_done + c.step_in_segment as f64 * h
     });
-    progress.set(steps, resumed_from.unwrap_or(0.0));
+    let mut t_now = resumed_from.unwrap_or(0.0);
+    let (mut h_min, mut h_max) = (dt_min, dt_max);
+    if varying {
+        (h_min, h_max) = (f64::INFINITY, 0.0);
+    }
+    progress.set(steps, t_now);
     let mut failure = None;
     // The signal that stopped the run, and the time reached.
     let mut stopped: Option<(i32, f64)> = None;
@@ -309,7 +321,7 @@ pub fn run_long(
         let (n, h) = segment_steps(t_done, t_out, dt);
         let t_seg = t_done;
         let mut k = if seg == seg0 { k0 } else { 0 };
-        while k < n {
+        while if varying { t_now < t_out } else { k < n } {
             // Between advances the state is a step boundary: a checkpoint taken here resumes
             // into the same sequence of advances (and step times) as an uninterrupted run.
             let signal = long.stop.and_then(Stop::requested);
@@ -328,6 +340,7 @@ pub fn run_long(
                         segment: seg,
                         step_in_segment: k,
                         steps,
+                        time: t_now,
                         dt,
                         dt_stable,
                         energy_initial,
@@ -346,23 +359,29 @@ pub fn run_long(
                 }
             }
             if let Some(sig) = signal {
-                stopped = Some((sig, t_seg + k as f64 * h));
+                stopped = Some((sig, t_now));
                 break 'outer;
             }
-            let mut chunk = backend.steps_per_advance().clamp(1, CHUNK_STEPS).min(n - k);
-            if let Some(m) = probes.steps_to_next(t_seg + k as f64 * h, h) {
+            // This advance: from `t0`, steps of `step`, at most `left` of them to `t_out`.
+            let (t0, step, left) = if varying {
+                let limit = backend.stable_dt(scene.c_th)?;
+                let limit = scene.fixed_dt.map_or(limit, |f| f.min(limit));
+                let (m, hh) = segment_steps(t_now, t_out, limit);
+                (t_now, hh, m)
+            } else {
+                (t_seg + k as f64 * h, h, n - k)
+            };
+            let mut chunk = backend.steps_per_advance().clamp(1, CHUNK_STEPS).min(left);
+            if let Some(m) = probes.steps_to_next(t0, step) {
                 chunk = chunk.min(m);
             }
-            if let Some(breach) = backend.advance(
-                t_seg + k as f64 * h,
-                h,
-                chunk,
-                &watchdog.guard(t_seg + (k + chunk) as f64 * h),
-            )? {
-                let step = steps + breach.step + 1;
+            if let Some(breach) =
+                backend.advance(t0, step, chunk, &watchdog.guard(t0 + chunk as f64 * step))?
+            {
+                let step_no = steps + breach.step + 1;
                 failure = Some(Error::Unstable {
-                    step,
-                    time: t_seg + (k + breach.step + 1) as f64 * h,
+                    step: step_no,
+                    time: t0 + (breach.step + 1) as f64 * step,
                     message: breach.message,
                     safe_c_th: safe_c_th(c_th_used),
                     advice: advice(c_th_used),
@@ -371,12 +390,23 @@ pub fn run_long(
             }
             k += chunk;
             steps += chunk;
-            progress.set(steps, t_seg + k as f64 * h);
-            if k < n && probes.due(t_seg + k as f64 * h) {
-                probes.sample(t_seg + k as f64 * h, &backend.temperatures()?);
+            h_min = h_min.min(step);
+            h_max = h_max.max(step);
+            // Fixed steps keep the time as `t_seg + k h`, bit for bit what a resumed run
+            // computes.
+            let more = if varying { chunk < left } else { k < n };
+            t_now = match (varying, more) {
+                (_, false) => t_out,
+                (true, true) => t0 + chunk as f64 * step,
+                (false, true) => t_seg + k as f64 * h,
+            };
+            progress.set(steps, t_now);
+            if more && probes.due(t_now) {
+                probes.sample(t_now, &backend.temperatures()?);
             }
         }
         t_done = t_out;
+        t_now = t_out;
         temps = backend.temperatures()?;
         probes.sample(t_out, &temps);
         if let Some(f) = &mut frames {
@@ -386,6 +416,11 @@ pub fn run_long(
         probes.write_csv(&opts.out_dir.join("probes.csv"))?;
         books(backend, t_out, &mut energy_rows)?;
     }
+    let (dt_min, dt_max) = if h_max > 0.0 {
+        (h_min, h_max)
+    } else {
+        (dt_min, dt_max)
+    };
     if let Some((_, t)) = stopped {
         // The outputs of the time reached: probes, energy books, a frame and images of it
         // (nothing new when the stop came right at an output time already written).
