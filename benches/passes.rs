@@ -2,8 +2,14 @@
 //! whole step for both heat forms (with its per-pass timestamp profile), on cubic lattices
 //! (cubic spline, h = 1.3 dx), plus bytes per particle. Prints a table and writes
 //! `target/bench.csv`. `CALOR_BENCH_SIZES=10000,100000,1000000` picks the particle counts
-//! (default 10^4 and 10^5); `CALOR_BENCH_BACKENDS=cpu,gpu` the backends (default both, GPU
-//! when an adapter exists).
+//! (default 10^4 and 10^5; empty for none); `CALOR_BENCH_BACKENDS=cpu,gpu` the backends
+//! (default both, GPU when an adapter exists).
+//!
+//! First, with the CPU backend: "cpu on-the-fly heat, seed bar", the issue 8 figure (PySPH
+//! runs the same operator at 3.05e6 particle-steps/s, `scripts/pysph-compare.sh`): the heat
+//! pass alone, the neighbour rebuild a moving particle pays every step, and the whole step.
+//! With the GPU: the cost of a re-sort (counting sort + permutes) against a heat pass at
+//! `CALOR_RESORT_SIDE`^3 particles (default 46, 97,336; 100 for 10^6).
 
 use std::io::Write;
 use std::time::Instant;
@@ -64,6 +70,12 @@ fn main() {
         "{:<10} {:<26} {:>10} {:>14} {:>16} {:>12}",
         "backend", "pass", "N", "particles/s", "interactions/s", "bytes/part."
     );
+    if backends.contains("cpu") {
+        rows.extend(seed_bar_rows());
+    }
+    if let Some(ctx) = &ctx {
+        rows.extend(resort_rows(ctx));
+    }
     for &n in &sizes {
         let side = (n as f64).cbrt().round() as usize;
         let scene = cube_scene(side);
@@ -241,4 +253,197 @@ fn gpu_rows(ctx: &GpuContext, side: usize) -> Vec<String> {
         ));
     }
     rows
+}
+
+/// "cpu on-the-fly heat, seed bar": `bar-dirichlet --set heat.form=on_the_fly` (10^4
+/// particles, 1.3 dx), with the run's own thread pool.
+fn seed_bar_rows() -> Vec<String> {
+    let scene = calor::load_scene("bar-dirichlet", &["heat.form=on_the_fly".to_string()])
+        .expect("bar-dirichlet");
+    let setup = calor::setup::build(&scene).expect("setup");
+    let st = &setup.state;
+    let np = st.len();
+    let reps = 50;
+    let mut nb = Neighbours::build(st);
+    let pairs = nb.pairs() as f64;
+    let p = HeatParams {
+        kernel: scene.kernel,
+        mean: scene.conductivity_mean,
+        eta_over_h: scene.eta_over_h,
+    };
+    let mut power = vec![0.0; np];
+    // Best of `reps` single passes: the pass is ~1 ms, so each timing is one pass.
+    let t_heat = time(reps, || {
+        heat::heat_exchange(st, &setup.materials, &nb, &p, &mut power)
+    });
+    let t_general = time(reps, || {
+        heat::heat_exchange_general(st, &setup.materials, &nb, &p, &mut power)
+    });
+    let t_nb = time(reps, || nb = Neighbours::build(st));
+    let schedule = Schedule::build(&scene);
+    let mut be = CpuBackend::new(&scene, setup.clone(), &schedule);
+    let dt = be.stable_dt(scene.c_th).unwrap();
+    let guard = Guard { bounds: None };
+    let steps = 20;
+    let t_step = time(5, || {
+        be.advance(0.0, dt, steps, &guard).unwrap();
+    }) / steps as f64;
+    let case = "cpu on-the-fly heat, seed bar";
+    println!(
+        "{case}: {np} particles, {:.1} neighbours each, {} threads",
+        pairs / np as f64,
+        rayon::current_num_threads()
+    );
+    let mut rows = Vec::new();
+    for (pass, t) in [
+        ("seed bar heat_exchange", t_heat),
+        ("seed bar heat (general)", t_general),
+        ("seed bar neighbours", t_nb),
+        ("seed bar whole step", t_step),
+        ("seed bar step + rebuild", t_step + t_nb),
+    ] {
+        let ps = np as f64 / t;
+        println!(
+            "{:<10} {:<26} {:>10} {:>14.3e} {:>16.3e} {:>9.3} ms",
+            "cpu",
+            pass,
+            np,
+            ps,
+            pairs / t,
+            t * 1e3
+        );
+        rows.push(format!("cpu,{pass},{np},{t:e},{ps:e},{:e},", pairs / t));
+    }
+    println!(
+        "{case}: {:.2e} particle-steps/s = {:.2}x PySPH's 3.05e6; whole static step {:.2e}, \
+         with the neighbour rebuild of a moving step {:.2e}",
+        np as f64 / t_heat,
+        np as f64 / t_heat / 3.05e6,
+        np as f64 / t_step,
+        np as f64 / (t_step + t_nb)
+    );
+    rows
+}
+
+/// A re-sort (the counting sort and the permutes of the four particle arrays and the ids, as
+/// a re-sort of cell-order arrays runs them) against the GPU heat pass and whole step, on a
+/// lattice of `CALOR_RESORT_SIDE`^3 particles; issue 8 asks that it cost less than the heat
+/// pass at 10^6 particles.
+fn resort_rows(ctx: &GpuContext) -> Vec<String> {
+    use calor::gpu::buffers::{wait, Alloc, Plan};
+    use calor::gpu::cell_sort;
+    let side: usize = std::env::var("CALOR_RESORT_SIDE")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(46);
+    let best = |reps: usize, f: &mut dyn FnMut()| time(reps, f);
+    let mut scene = cube_scene(side);
+    scene.heat_form = calor::scene::HeatForm::OnTheFly;
+    let s = calor::setup::build(&scene).expect("setup");
+    let n = s.state.len();
+    let mut gpu = match GpuBackend::new(
+        ctx,
+        &scene,
+        &s,
+        &Schedule::build(&scene),
+        &GpuOptions::default(),
+    ) {
+        Ok(b) => b,
+        Err(e) => {
+            println!("{:<10} {:<26} {:>10} {e}", "gpu", "re-sort", n);
+            return Vec::new();
+        }
+    };
+    let dt = gpu.stable_dt(0.1).unwrap();
+    let step = best(3, &mut || {
+        gpu.advance(0.0, dt, 1, &Guard { bounds: None }).unwrap();
+        gpu.energy().unwrap();
+    });
+    let heat = best(3, &mut || {
+        gpu.heat_power().unwrap();
+    });
+    let grid = cell_sort::grid(&s.state);
+    let g = cell_sort::sort_grid(&grid, n as u32);
+    let mut alloc = Alloc::new(ctx);
+    let pos: Vec<[f32; 4]> = s
+        .state
+        .position
+        .iter()
+        .map(|p| {
+            let r = [0, 1, 2].map(|a| (p[a] - grid.origin[a]) as f32);
+            [r[0], r[1], r[2], s.state.h[0] as f32]
+        })
+        .collect();
+    let nb = n as u64;
+    let ids: Vec<u32> = (0..n as u32).collect();
+    let mut b = |label: &str, bytes: u64| alloc.zeroed(label, bytes, true).unwrap();
+    let (pos2, mat, mat2, temp, temp2, held, held2, ids2) = (
+        b("p", nb * 16),
+        b("m", nb * 16),
+        b("m2", nb * 16),
+        b("t", nb * 8),
+        b("t2", nb * 8),
+        b("h", nb * 4),
+        b("h2", nb * 4),
+        b("i2", nb * 4),
+    );
+    let cells = b("c", g.cells as u64 * 8);
+    let pos1 = alloc.init("p", &pos, true).unwrap();
+    let ids1 = alloc.init("i", &ids, true).unwrap();
+    let sort = cell_sort::CellSort::new(
+        ctx,
+        &mut alloc,
+        &pos1,
+        Some(&ids1),
+        &g,
+        &cells,
+        g.cells as u64,
+    )
+    .unwrap();
+    let permute = cell_sort::Permute::new(
+        ctx,
+        &sort,
+        &cell_sort::Arrays {
+            vec4: vec![(&pos1, &pos2), (&mat, &mat2)],
+            vec2: vec![(&temp, &temp2)],
+            u32s: vec![(&held, &held2), (&ids1, &ids2)],
+            order: None,
+        },
+    )
+    .unwrap();
+    let max = ctx.limits().max_compute_workgroups_per_dimension;
+    let sort_only = best(3, &mut || {
+        let mut plan = Plan::new(max);
+        sort.record(&mut plan);
+        plan.submit(ctx, None).unwrap();
+        wait(ctx).unwrap();
+    });
+    let resort = best(3, &mut || {
+        let mut plan = Plan::new(max);
+        sort.record(&mut plan);
+        permute.record(&mut plan);
+        plan.submit(ctx, None).unwrap();
+        wait(ctx).unwrap();
+    });
+    println!(
+        "gpu re-sort: N {n}, {} cells: counting sort {:.3} ms, sort + permutes {:.3} ms, heat pass {:.3} ms, whole step {:.3} ms ({})",
+        g.cells,
+        sort_only * 1e3,
+        resort * 1e3,
+        heat * 1e3,
+        step * 1e3,
+        if resort < heat {
+            "a re-sort costs less than a heat pass"
+        } else {
+            "a re-sort costs MORE than a heat pass"
+        }
+    );
+    [
+        ("counting sort", sort_only),
+        ("sort + permutes", resort),
+        ("heat pass", heat),
+    ]
+    .iter()
+    .map(|(pass, t)| format!("gpu,{pass},{n},{t:e},{:e},,", n as f64 / t))
+    .collect()
 }

@@ -7,6 +7,7 @@ use rayon::prelude::*;
 use super::neighbours::Neighbours;
 use crate::physics::heat::{
     lattice_constant, mirrored_shape, pair_conductance, HeatParams, MirrorViews, PairSide,
+    ShapeConstants,
 };
 use crate::physics::kernel::pair_h;
 use crate::scene::Material;
@@ -20,7 +21,7 @@ fn side(state: &State, materials: &[Material], i: usize) -> PairSide {
     }
 }
 
-/// The conductance of the pair (i, j), identical for (j, i).
+/// The conductance of the pair (i, j), identical for (j, i) and to what the heat passes use.
 pub fn conductance(
     state: &State,
     materials: &[Material],
@@ -38,8 +39,149 @@ pub fn conductance(
     )
 }
 
+/// The per-particle constants of one heat pass, gathered once per pass into contiguous arrays
+/// (instead of `m / rho` and `materials[material[i]]` per pair), and what is uniform: one h
+/// (the pair weight's constants are then hoisted out of the pair loop) and one conductivity
+/// (then `K_ij` is one number). Every fast path computes the same operations on the same
+/// operands as `pair_conductance`, so all paths give identical bits.
+struct PairWeights<'a> {
+    p: HeatParams,
+    position: &'a [[f64; 3]],
+    h: &'a [f64],
+    volume: Vec<f64>,
+    conductivity: Vec<f64>,
+    /// `ShapeConstants` of the common h, when every particle has the same h.
+    shape: Option<ShapeConstants>,
+    /// `K_ij` of the common conductivity, when every particle has the same one.
+    k: Option<f64>,
+}
+
+/// Whether every value has the same bits (true for none).
+fn uniform(v: &[f64]) -> Option<f64> {
+    let first = *v.first()?;
+    v.iter()
+        .all(|x| x.to_bits() == first.to_bits())
+        .then_some(first)
+}
+
+impl<'a> PairWeights<'a> {
+    /// `fast = false` takes the general path whatever is uniform (the reference the fast
+    /// paths are tested against).
+    fn new(state: &'a State, materials: &[Material], p: &HeatParams, fast: bool) -> Self {
+        let volume: Vec<f64> = (0..state.len()).map(|i| state.volume(i)).collect();
+        let conductivity: Vec<f64> = state
+            .material
+            .iter()
+            .map(|&m| materials[m as usize].conductivity)
+            .collect();
+        let (shape, k) = if fast {
+            (
+                uniform(&state.h).map(|h| ShapeConstants::new(p, pair_h(h, h))),
+                uniform(&conductivity).map(|k| p.mean.pair(k, k)),
+            )
+        } else {
+            (None, None)
+        };
+        PairWeights {
+            p: *p,
+            position: &state.position,
+            h: &state.h,
+            volume,
+            conductivity,
+            shape,
+            k,
+        }
+    }
+
+    /// `g_ij` by the general path: `pair_conductance` with the lower index first.
+    #[inline]
+    fn general(&self, i: usize, j: usize) -> f64 {
+        let (lo, hi) = if i < j { (i, j) } else { (j, i) };
+        let r2 = dist2(self.position[lo], self.position[hi]);
+        let s = |k: usize| PairSide {
+            volume: self.volume[k],
+            conductivity: self.conductivity[k],
+            h: self.h[k],
+        };
+        pair_conductance(&self.p, &s(lo), &s(hi), r2)
+    }
+
+    /// `g_ij` with one h (`c`) and one `K_ij` (`k`).
+    #[inline]
+    fn one_h_one_k(c: &ShapeConstants, k: f64, vv: f64, r2: f64) -> f64 {
+        vv * k * c.shape(r2)
+    }
+
+    /// `g_ij` with one h (`c`) and the pair's `K_ij`, lower index first.
+    #[inline]
+    fn one_h(&self, c: &ShapeConstants, i: usize, j: usize, vv: f64, r2: f64) -> f64 {
+        let (lo, hi) = if i < j { (i, j) } else { (j, i) };
+        vv * self
+            .p
+            .mean
+            .pair(self.conductivity[lo], self.conductivity[hi])
+            * c.shape(r2)
+    }
+
+    /// Writes `P_i` for every particle, through the fastest path that applies.
+    fn exchange(&self, nb: &Neighbours, temperature: &[f64], power: &mut [f64]) {
+        match (self.shape, self.k) {
+            (Some(c), Some(k)) => self.gather(nb, temperature, power, |_, _, vv, r2| {
+                Self::one_h_one_k(&c, k, vv, r2)
+            }),
+            (Some(c), None) => self.gather(nb, temperature, power, |i, j, vv, r2| {
+                self.one_h(&c, i, j, vv, r2)
+            }),
+            _ => power.par_iter_mut().enumerate().for_each(|(i, out)| {
+                let ti = temperature[i];
+                let mut sum = 0.0;
+                for &j in nb.of(i) {
+                    let j = j as usize;
+                    sum += self.general(i, j) * (temperature[j] - ti);
+                }
+                *out = sum;
+            }),
+        }
+    }
+
+    /// The gather loop of the one-h paths; `g(i, j, V_i V_j, r^2)` is the rest of the
+    /// conductance (`V_i V_j` and `r^2` are symmetric in i and j bit for bit).
+    #[inline]
+    fn gather(
+        &self,
+        nb: &Neighbours,
+        temperature: &[f64],
+        power: &mut [f64],
+        g: impl Fn(usize, usize, f64, f64) -> f64 + Sync,
+    ) {
+        let (x, v) = (self.position, &self.volume[..]);
+        power.par_iter_mut().enumerate().for_each(|(i, out)| {
+            let (xi, vi, ti) = (x[i], v[i], temperature[i]);
+            let mut sum = 0.0;
+            for &j in nb.of(i) {
+                let j = j as usize;
+                sum += g(i, j, vi * v[j], dist2(xi, x[j])) * (temperature[j] - ti);
+            }
+            *out = sum;
+        });
+    }
+
+    /// `g_ij` for one neighbour entry, by the path `exchange` takes (the same bits).
+    #[inline]
+    fn g(&self, i: usize, j: usize) -> f64 {
+        let vv = self.volume[i] * self.volume[j];
+        let r2 = dist2(self.position[i], self.position[j]);
+        match (self.shape, self.k) {
+            (Some(c), Some(k)) => Self::one_h_one_k(&c, k, vv, r2),
+            (Some(c), None) => self.one_h(&c, i, j, vv, r2),
+            _ => self.general(i, j),
+        }
+    }
+}
+
 /// Writes `P_i` (power into particle i from its neighbours) into `power`, recomputing the
-/// kernel for every pair (the `on_the_fly` form).
+/// kernel for every pair (the `on_the_fly` form). Takes the fast path when every particle has
+/// the same h (and one conductivity): the same bits as `heat_exchange_general`.
 pub fn heat_exchange(
     state: &State,
     materials: &[Material],
@@ -47,15 +189,19 @@ pub fn heat_exchange(
     p: &HeatParams,
     power: &mut [f64],
 ) {
-    power.par_iter_mut().enumerate().for_each(|(i, out)| {
-        let ti = state.temperature[i];
-        let mut sum = 0.0;
-        for &j in nb.of(i) {
-            let j = j as usize;
-            sum += conductance(state, materials, p, i, j) * (state.temperature[j] - ti);
-        }
-        *out = sum;
-    });
+    PairWeights::new(state, materials, p, true).exchange(nb, &state.temperature, power);
+}
+
+/// `heat_exchange` by the general path only (per-pair h and `K_ij`), whatever is uniform:
+/// the reference its fast paths are tested against.
+pub fn heat_exchange_general(
+    state: &State,
+    materials: &[Material],
+    nb: &Neighbours,
+    p: &HeatParams,
+    power: &mut [f64],
+) {
+    PairWeights::new(state, materials, p, false).exchange(nb, &state.temperature, power);
 }
 
 /// The pair conductances of every neighbour entry, for particles that never move: the heat
@@ -73,13 +219,11 @@ impl Conductances {
         nb: &Neighbours,
         p: &HeatParams,
     ) -> Conductances {
+        let w = PairWeights::new(state, materials, p, true);
+        let w = &w;
         let g = (0..state.len())
             .into_par_iter()
-            .flat_map_iter(|i| {
-                nb.of(i)
-                    .iter()
-                    .map(move |&j| conductance(state, materials, p, i, j as usize))
-            })
+            .flat_map_iter(|i| nb.of(i).iter().map(move |&j| w.g(i, j as usize)))
             .collect();
         Conductances { g }
     }

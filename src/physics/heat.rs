@@ -90,8 +90,37 @@ impl Laplacian {
 /// (docs/physics.md's `F_ij r^2`), so that `g_ij = V_i V_j K_ij phi`.
 #[inline]
 pub fn pair_shape(p: &HeatParams, h: f64, r2: f64) -> f64 {
-    let eta2 = p.eta_over_h * p.eta_over_h * h * h;
-    -r2 * p.kernel.f(r2.sqrt(), h) / (r2 + eta2)
+    ShapeConstants::new(p, h).shape(r2)
+}
+
+/// What `pair_shape` needs of the pair's smoothing length, worked out once per pair, or once
+/// per pass when every particle has the same h (the CPU's fast path): both give the same bits.
+#[derive(Clone, Copy, Debug)]
+pub struct ShapeConstants {
+    kernel: Kernel,
+    inv_h: f64,
+    norm: f64,
+    eta2: f64,
+}
+
+impl ShapeConstants {
+    #[inline]
+    pub fn new(p: &HeatParams, h: f64) -> ShapeConstants {
+        ShapeConstants {
+            kernel: p.kernel,
+            inv_h: 1.0 / h,
+            norm: p.kernel.norm(h),
+            eta2: p.eta_over_h * p.eta_over_h * h * h,
+        }
+    }
+
+    /// `phi(r^2) = sigma(h) psi(q) / (r^2 + eta^2)` (`Kernel::minus_r2_f_over_norm`): one
+    /// square root and one division per pair.
+    #[inline]
+    pub fn shape(&self, r2: f64) -> f64 {
+        let q = r2.sqrt() * self.inv_h;
+        self.norm * self.kernel.minus_r2_f_over_norm(q) / (r2 + self.eta2)
+    }
 }
 
 /// The interior lattice constant `c_inf = sum_j V_j F_ij r_ij^2 / 3` on a full cubic lattice

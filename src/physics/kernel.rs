@@ -80,6 +80,42 @@ impl Kernel {
         }
     }
 
+    /// The normalisation `sigma(h)` of `W = sigma(h) w(q)`: `1 / (pi h^3)` for the cubic,
+    /// `21 / (16 pi h^3)` for Wendland C2.
+    #[inline]
+    pub fn norm(self, h: f64) -> f64 {
+        match self {
+            Kernel::Cubic => 1.0 / (PI * h * h * h),
+            Kernel::Wendland => 21.0 / (16.0 * PI * h * h * h),
+        }
+    }
+
+    /// `psi(q) = -r^2 F(r, h) / sigma(h) >= 0` with `q = r / h`: the heat exchange's pair
+    /// weight needs `r^2 F` only, and in this form it costs no division (the branches of `f`
+    /// multiplied by `-r^2 = -q^2 h^2`). Zero for `q >= 2`; branch-free, so the pair loop
+    /// does not mispredict on the `q < 1` boundary.
+    #[inline]
+    pub fn minus_r2_f_over_norm(self, q: f64) -> f64 {
+        match self {
+            Kernel::Cubic => {
+                // q < 1: q^2 (3 - 2.25 q); 1 <= q < 2: 0.75 (2 - q)^2 q.
+                let inner = q * q * (3.0 - 2.25 * q);
+                let t = (2.0 - q).max(0.0);
+                let outer = 0.75 * t * t * q;
+                if q < 1.0 {
+                    inner
+                } else {
+                    outer
+                }
+            }
+            Kernel::Wendland => {
+                // 5 q^2 (1 - q/2)^3.
+                let t = (1.0 - 0.5 * q).max(0.0);
+                5.0 * q * q * t * t * t
+            }
+        }
+    }
+
     /// `grad_i W_ij` for `x_ij = x_i - x_j`.
     pub fn grad(self, xij: [f64; 3], h: f64) -> [f64; 3] {
         let r = (xij[0] * xij[0] + xij[1] * xij[1] + xij[2] * xij[2]).sqrt();
