@@ -157,3 +157,44 @@ fn heat_pass_is_bit_identical_across_thread_counts() {
     assert_eq!(one, run(2));
     assert_eq!(one, run(5));
 }
+
+#[test]
+fn neighbour_lists_equal_a_brute_force_search() {
+    // Mixed h (the general support test) and one h (the one-number support), on a jittered
+    // cloud whose upper half in x is moved away (empty cells, a wide grid), and on a cloud far
+    // from the origin (the cell margin against rounding).
+    for (mixed, shift) in [(true, 0.0), (false, 0.0), (false, 1e4)] {
+        let mut s = cloud(1.0, 20.0, 5);
+        let st = &mut s.state;
+        for i in 0..st.len() {
+            if mixed {
+                st.h[i] = [1.2, 1.5][st.material[i] as usize] * st.spacing[i];
+            }
+            if st.position[i][0] > 0.4 {
+                st.position[i][0] += 0.7;
+            }
+            for a in 0..3 {
+                st.position[i][a] += shift;
+            }
+        }
+        let nb = Neighbours::build(st);
+        let mut pairs = 0;
+        for i in 0..st.len() {
+            let brute: Vec<u32> = (0..st.len())
+                .filter(|&j| {
+                    let s = 2.0 * 0.5 * (st.h[i] + st.h[j]);
+                    j != i && dist2(st.position[i], st.position[j]) < s * s
+                })
+                .map(|j| j as u32)
+                .collect();
+            assert_eq!(
+                nb.of(i),
+                &brute[..],
+                "particle {i} (mixed h {mixed}, shift {shift})"
+            );
+            pairs += brute.len();
+        }
+        assert_eq!(nb.pairs(), pairs);
+        assert!(pairs > 20 * st.len(), "{pairs} pairs");
+    }
+}

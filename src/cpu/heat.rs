@@ -6,10 +6,11 @@ use rayon::prelude::*;
 
 use super::neighbours::Neighbours;
 use crate::physics::heat::{
-    lattice_constant, mirrored_shape, pair_conductance, HeatParams, MirrorViews, PairSide,
-    ShapeConstants,
+    lattice_constant, mirrored_shape, pair_conductance, ConductivityMean, HeatParams, MirrorViews,
+    PairSide, ShapeConstants,
 };
 use crate::physics::kernel::pair_h;
+use crate::physics::Kernel;
 use crate::scene::Material;
 use crate::setup::{dist2, State};
 
@@ -106,33 +107,10 @@ impl<'a> PairWeights<'a> {
         pair_conductance(&self.p, &s(lo), &s(hi), r2)
     }
 
-    /// `g_ij` with one h (`c`) and one `K_ij` (`k`).
-    #[inline]
-    fn one_h_one_k(c: &ShapeConstants, k: f64, vv: f64, r2: f64) -> f64 {
-        vv * k * c.shape(r2)
-    }
-
-    /// `g_ij` with one h (`c`) and the pair's `K_ij`, lower index first.
-    #[inline]
-    fn one_h(&self, c: &ShapeConstants, i: usize, j: usize, vv: f64, r2: f64) -> f64 {
-        let (lo, hi) = if i < j { (i, j) } else { (j, i) };
-        vv * self
-            .p
-            .mean
-            .pair(self.conductivity[lo], self.conductivity[hi])
-            * c.shape(r2)
-    }
-
     /// Writes `P_i` for every particle, through the fastest path that applies.
     fn exchange(&self, nb: &Neighbours, temperature: &[f64], power: &mut [f64]) {
-        match (self.shape, self.k) {
-            (Some(c), Some(k)) => self.gather(nb, temperature, power, |_, _, vv, r2| {
-                Self::one_h_one_k(&c, k, vv, r2)
-            }),
-            (Some(c), None) => self.gather(nb, temperature, power, |i, j, vv, r2| {
-                self.one_h(&c, i, j, vv, r2)
-            }),
-            _ => power.par_iter_mut().enumerate().for_each(|(i, out)| {
+        let Some(c) = self.shape else {
+            return power.par_iter_mut().enumerate().for_each(|(i, out)| {
                 let ti = temperature[i];
                 let mut sum = 0.0;
                 for &j in nb.of(i) {
@@ -140,30 +118,82 @@ impl<'a> PairWeights<'a> {
                     sum += self.general(i, j) * (temperature[j] - ti);
                 }
                 *out = sum;
-            }),
+            });
+        };
+        // One loop per kernel (a constant in each), so nothing in the pair loop branches.
+        match (c.kernel(), self.k) {
+            (Kernel::Cubic, Some(k)) => {
+                self.gather::<false, _>(nb, temperature, power, &OneK::<false> { c, k })
+            }
+            (Kernel::Wendland, Some(k)) => {
+                self.gather::<false, _>(nb, temperature, power, &OneK::<true> { c, k })
+            }
+            (_, None) => self.gather::<true, _>(
+                nb,
+                temperature,
+                power,
+                &PairK {
+                    c,
+                    mean: self.p.mean,
+                },
+            ),
         }
     }
 
-    /// The gather loop of the one-h paths; `g(i, j, V_i V_j, r^2)` is the rest of the
-    /// conductance (`V_i V_j` and `r^2` are symmetric in i and j bit for bit).
-    #[inline]
-    fn gather(
+    /// The gather loop of the one-h paths; `w.g(V_i V_j, (k_lo, k_hi), r^2)` is the
+    /// conductance (`V_i V_j` and `r^2` are symmetric in i and j bit for bit; the
+    /// conductivities, lower index first, only when `PAIR_K`). Per particle: its neighbours'
+    /// operands are gathered into contiguous scratch, the weights computed in one straight
+    /// loop over it that the compiler vectorises (packed square roots and divisions, SSE2 on
+    /// any x86-64), then the terms summed in list order: the bits of the one-pair loop.
+    #[inline(always)]
+    fn gather<const PAIR_K: bool, W: PairWeight>(
         &self,
         nb: &Neighbours,
         temperature: &[f64],
         power: &mut [f64],
-        g: impl Fn(usize, usize, f64, f64) -> f64 + Sync,
+        w: &W,
     ) {
-        let (x, v) = (self.position, &self.volume[..]);
-        power.par_iter_mut().enumerate().for_each(|(i, out)| {
-            let (xi, vi, ti) = (x[i], v[i], temperature[i]);
-            let mut sum = 0.0;
-            for &j in nb.of(i) {
-                let j = j as usize;
-                sum += g(i, j, vi * v[j], dist2(xi, x[j])) * (temperature[j] - ti);
-            }
-            *out = sum;
-        });
+        let (x, v, k) = (self.position, &self.volume[..], &self.conductivity[..]);
+        power
+            .par_iter_mut()
+            .enumerate()
+            .for_each_init(Scratch::default, |s, (i, out)| {
+                let (xi, vi, ti) = (x[i], v[i], temperature[i]);
+                s.clear();
+                for &j in nb.of(i) {
+                    let j = j as usize;
+                    s.vv.push(vi * v[j]);
+                    s.r2.push(dist2(xi, x[j]));
+                    s.dt.push(temperature[j] - ti);
+                    if PAIR_K {
+                        s.kk.push(if i < j { (k[i], k[j]) } else { (k[j], k[i]) });
+                    }
+                }
+                s.term.resize(s.vv.len(), 0.0);
+                if PAIR_K {
+                    for (t, (&kk, (&vv, (&r2, &dt)))) in s
+                        .term
+                        .iter_mut()
+                        .zip(s.kk.iter().zip(s.vv.iter().zip(s.r2.iter().zip(&s.dt))))
+                    {
+                        *t = w.g(vv, kk, r2) * dt;
+                    }
+                } else {
+                    for (t, (&vv, (&r2, &dt))) in s
+                        .term
+                        .iter_mut()
+                        .zip(s.vv.iter().zip(s.r2.iter().zip(&s.dt)))
+                    {
+                        *t = w.g(vv, (0.0, 0.0), r2) * dt;
+                    }
+                }
+                let mut sum = 0.0;
+                for &t in &s.term {
+                    sum += t;
+                }
+                *out = sum;
+            });
     }
 
     /// `g_ij` for one neighbour entry, by the path `exchange` takes (the same bits).
@@ -171,11 +201,77 @@ impl<'a> PairWeights<'a> {
     fn g(&self, i: usize, j: usize) -> f64 {
         let vv = self.volume[i] * self.volume[j];
         let r2 = dist2(self.position[i], self.position[j]);
+        let (lo, hi) = if i < j { (i, j) } else { (j, i) };
+        let kk = (self.conductivity[lo], self.conductivity[hi]);
         match (self.shape, self.k) {
-            (Some(c), Some(k)) => Self::one_h_one_k(&c, k, vv, r2),
-            (Some(c), None) => self.one_h(&c, i, j, vv, r2),
+            (Some(c), Some(k)) if c.kernel() == Kernel::Cubic => {
+                OneK::<false> { c, k }.g(vv, kk, r2)
+            }
+            (Some(c), Some(k)) => OneK::<true> { c, k }.g(vv, kk, r2),
+            (Some(c), None) => PairK {
+                c,
+                mean: self.p.mean,
+            }
+            .g(vv, kk, r2),
             _ => self.general(i, j),
         }
+    }
+}
+
+/// The conductance of the one-h paths from `V_i V_j`, the pair's conductivities (lower index
+/// first) and `r^2`: the operations of `pair_conductance` on the same operands.
+trait PairWeight: Sync {
+    fn g(&self, vv: f64, kk: (f64, f64), r2: f64) -> f64;
+}
+
+/// One h and one conductivity (`k = K_ij`); the kernel a constant (Wendland or cubic).
+struct OneK<const WENDLAND: bool> {
+    c: ShapeConstants,
+    k: f64,
+}
+
+impl<const WENDLAND: bool> PairWeight for OneK<WENDLAND> {
+    #[inline(always)]
+    fn g(&self, vv: f64, _: (f64, f64), r2: f64) -> f64 {
+        let kernel = if WENDLAND {
+            Kernel::Wendland
+        } else {
+            Kernel::Cubic
+        };
+        vv * self.k * self.c.shape_for(kernel, r2)
+    }
+}
+
+/// One h, `K_ij` per pair.
+struct PairK {
+    c: ShapeConstants,
+    mean: ConductivityMean,
+}
+
+impl PairWeight for PairK {
+    #[inline(always)]
+    fn g(&self, vv: f64, (k_lo, k_hi): (f64, f64), r2: f64) -> f64 {
+        vv * self.mean.pair(k_lo, k_hi) * self.c.shape(r2)
+    }
+}
+
+/// Per-thread scratch of the one-h pair loop: one particle's neighbour operands.
+#[derive(Default)]
+struct Scratch {
+    vv: Vec<f64>,
+    r2: Vec<f64>,
+    dt: Vec<f64>,
+    kk: Vec<(f64, f64)>,
+    term: Vec<f64>,
+}
+
+impl Scratch {
+    fn clear(&mut self) {
+        self.vv.clear();
+        self.r2.clear();
+        self.dt.clear();
+        self.kk.clear();
+        self.term.clear();
     }
 }
 

@@ -1,7 +1,7 @@
 //! Cell-list neighbour search (CPU twin of the GPU `cell_sort` pass): bin particles into
-//! cubic cells of at least the support radius, counting-sort them by cell (stable, so the
-//! order is deterministic), then gather each particle's neighbours from the 27 cells around
-//! it. No O(N^2) anywhere.
+//! cubic cells (the GPU's of at least the support radius, the CPU lists' of half of it),
+//! counting-sort them by cell (stable, so the order is deterministic), then gather each
+//! particle's neighbours from the cells around it. No O(N^2) anywhere.
 
 use rayon::prelude::*;
 
@@ -133,55 +133,117 @@ impl Neighbours {
         self.index.len()
     }
 
+    /// Every particle's neighbours. Cells of half the largest support: the 5 x 5 x 5 cells
+    /// around a particle cover its support with about half the candidates of 3 x 3 x 3 cells of
+    /// the full support, and the cells of a row (x fastest) are one contiguous run of the
+    /// cell-ordered positions; rows and row ends farther than the support are skipped
+    /// (conservatively: a particle may sit a rounding outside its cell). Candidates are
+    /// scanned without a branch on the distance test, in parallel over fixed blocks of
+    /// particles (the lists do not depend on the thread count), each list sorted ascending.
     pub fn build(state: &State) -> Neighbours {
+        const BLOCK: usize = 256;
+        const REACH: u32 = 2;
+        let n = state.len();
         let h_max = state.h.iter().cloned().fold(0.0, f64::max);
-        let cells = CellList::build(&state.position, Kernel::SUPPORT * h_max);
+        let cells = CellList::build(&state.position, 0.5 * Kernel::SUPPORT * h_max);
         let g = &cells.grid;
-        let lists: Vec<Vec<u32>> = (0..state.len())
+        let sorted_position: Vec<[f64; 3]> = cells
+            .sorted
+            .iter()
+            .map(|&j| state.position[j as usize])
+            .collect();
+        let sorted_h: Vec<f64> = cells.sorted.iter().map(|&j| state.h[j as usize]).collect();
+        // One h: the squared pair support is one number (the same bits as per pair).
+        let one_h = state
+            .h
+            .first()
+            .filter(|&&h0| state.h.iter().all(|h| h.to_bits() == h0.to_bits()))
+            .map(|&h0| {
+                let s = Kernel::SUPPORT * pair_h(h0, h0);
+                s * s
+            });
+        // Distance from a coordinate to a cell's slab along an axis, less a margin for a
+        // particle binned a rounding across the cell's face.
+        let scale = (0..3).fold(0.0f64, |m, a| {
+            m.max(g.origin[a].abs())
+                .max((g.origin[a] + g.dims[a] as f64 * g.cell).abs())
+        });
+        let margin = 1e-9 * (g.cell + scale);
+        let gap = |a: usize, p: f64, c: u32| {
+            let lo = g.origin[a] + c as f64 * g.cell;
+            ((lo - p).max(p - (lo + g.cell)) - margin).max(0.0)
+        };
+        let window = |c: u32, dim: u32| c.saturating_sub(REACH)..=(c + REACH).min(dim - 1);
+        let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
             .into_par_iter()
-            .map(|i| {
-                let pi = state.position[i];
-                let c = g.coord(pi);
-                let mut out = Vec::new();
-                for dz in -1i64..=1 {
-                    for dy in -1i64..=1 {
-                        for dx in -1i64..=1 {
-                            let n = [c[0] as i64 + dx, c[1] as i64 + dy, c[2] as i64 + dz];
-                            if (0..3).any(|a| n[a] < 0 || n[a] >= g.dims[a] as i64) {
+            .map(|b| {
+                let mut lens = Vec::with_capacity(BLOCK);
+                let mut index = Vec::new();
+                let mut buf: Vec<u32> = Vec::new();
+                for i in b * BLOCK..((b + 1) * BLOCK).min(n) {
+                    let (pi, hi) = (state.position[i], state.h[i]);
+                    let reach = Kernel::SUPPORT * pair_h(hi, h_max);
+                    let reach2 = reach * reach;
+                    let c = g.coord(pi);
+                    let mut len = 0;
+                    for z in window(c[2], g.dims[2]) {
+                        let gz = gap(2, pi[2], z);
+                        for y in window(c[1], g.dims[1]) {
+                            let gy = gap(1, pi[1], y);
+                            let gyz = gy * gy + gz * gz;
+                            if gyz >= reach2 {
                                 continue;
                             }
-                            let ci = g.index([n[0] as u32, n[1] as u32, n[2] as u32]) as usize;
-                            for &j in &cells.sorted
-                                [cells.cell_start[ci] as usize..cells.cell_start[ci + 1] as usize]
-                            {
-                                if j as usize == i {
-                                    continue;
-                                }
-                                let support =
-                                    Kernel::SUPPORT * pair_h(state.h[i], state.h[j as usize]);
-                                if crate::setup::dist2(pi, state.position[j as usize])
-                                    < support * support
-                                {
-                                    out.push(j);
-                                }
+                            let near_x = |x: u32| {
+                                let gx = gap(0, pi[0], x);
+                                gx * gx + gyz < reach2
+                            };
+                            let (mut x0, mut x1) = (
+                                c[0].saturating_sub(REACH),
+                                (c[0] + REACH).min(g.dims[0] - 1),
+                            );
+                            while x0 < c[0] && !near_x(x0) {
+                                x0 += 1;
+                            }
+                            while x1 > c[0] && !near_x(x1) {
+                                x1 -= 1;
+                            }
+                            let a = cells.cell_start[g.index([x0, y, z]) as usize] as usize;
+                            let e = cells.cell_start[g.index([x1, y, z]) as usize + 1] as usize;
+                            if buf.len() < len + (e - a) {
+                                buf.resize(len + (e - a), 0);
+                            }
+                            for k in a..e {
+                                let j = cells.sorted[k];
+                                let s2 = one_h.unwrap_or_else(|| {
+                                    let s = Kernel::SUPPORT * pair_h(hi, sorted_h[k]);
+                                    s * s
+                                });
+                                let near = crate::setup::dist2(pi, sorted_position[k]) < s2;
+                                buf[len] = j;
+                                len += (near && j as usize != i) as usize;
                             }
                         }
                     }
+                    let list = &mut buf[..len];
+                    list.sort_unstable();
+                    index.extend_from_slice(list);
+                    lens.push(len as u32);
                 }
-                out.sort_unstable();
-                out
+                (lens, index)
             })
             .collect();
-        let mut start = Vec::with_capacity(state.len() + 1);
+        let total: usize = blocks.iter().map(|(_, idx)| idx.len()).sum();
+        let mut start = Vec::with_capacity(n + 1);
+        let mut index = Vec::with_capacity(total);
         start.push(0u64);
-        let mut total = 0u64;
-        for l in &lists {
-            total += l.len() as u64;
-            start.push(total);
-        }
-        let mut index = Vec::with_capacity(total as usize);
-        for l in lists {
-            index.extend(l);
+        let mut at = 0u64;
+        for (lens, idx) in blocks {
+            for l in lens {
+                at += l as u64;
+                start.push(at);
+            }
+            index.extend(idx);
         }
         Neighbours { start, index }
     }

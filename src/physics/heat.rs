@@ -114,12 +114,24 @@ impl ShapeConstants {
         }
     }
 
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+
     /// `phi(r^2) = sigma(h) psi(q) / (r^2 + eta^2)` (`Kernel::minus_r2_f_over_norm`): one
     /// square root and one division per pair.
     #[inline]
     pub fn shape(&self, r2: f64) -> f64 {
+        self.shape_for(self.kernel, r2)
+    }
+
+    /// `shape` with the kernel (which must be `self.kernel()`) passed as a constant, so a
+    /// pair loop specialised per kernel has no branch on it: the same bits.
+    #[inline(always)]
+    pub fn shape_for(&self, kernel: Kernel, r2: f64) -> f64 {
+        debug_assert_eq!(kernel, self.kernel);
         let q = r2.sqrt() * self.inv_h;
-        self.norm * self.kernel.minus_r2_f_over_norm(q) / (r2 + self.eta2)
+        self.norm * kernel.minus_r2_f_over_norm(q) / (r2 + self.eta2)
     }
 }
 

@@ -94,7 +94,7 @@ impl Kernel {
     /// weight needs `r^2 F` only, and in this form it costs no division (the branches of `f`
     /// multiplied by `-r^2 = -q^2 h^2`). Zero for `q >= 2`; branch-free, so the pair loop
     /// does not mispredict on the `q < 1` boundary.
-    #[inline]
+    #[inline(always)]
     pub fn minus_r2_f_over_norm(self, q: f64) -> f64 {
         match self {
             Kernel::Cubic => {
