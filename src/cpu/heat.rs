@@ -142,10 +142,10 @@ impl<'a> PairWeights<'a> {
 
     /// The gather loop of the one-h paths; `w.g(V_i V_j, (k_lo, k_hi), r^2)` is the
     /// conductance (`V_i V_j` and `r^2` are symmetric in i and j bit for bit; the
-    /// conductivities, lower index first, only when `PAIR_K`). Per particle: its neighbours'
-    /// operands are gathered into contiguous scratch, the weights computed in one straight
-    /// loop over it that the compiler vectorises (packed square roots and divisions, SSE2 on
-    /// any x86-64), then the terms summed in list order: the bits of the one-pair loop.
+    /// conductivities, lower index first, only when `PAIR_K`). The entries go in batches of
+    /// `BATCH`: their operands gathered into small arrays, the weights computed in one
+    /// straight loop the compiler vectorises (packed square roots and divisions, SSE2 on any
+    /// x86-64), the terms then summed in list order: the bits of the one-pair loop.
     #[inline(always)]
     fn gather<const PAIR_K: bool, W: PairWeight>(
         &self,
@@ -154,46 +154,50 @@ impl<'a> PairWeights<'a> {
         power: &mut [f64],
         w: &W,
     ) {
+        const BATCH: usize = 8;
         let (x, v, k) = (self.position, &self.volume[..], &self.conductivity[..]);
-        power
-            .par_iter_mut()
-            .enumerate()
-            .for_each_init(Scratch::default, |s, (i, out)| {
-                let (xi, vi, ti) = (x[i], v[i], temperature[i]);
-                s.clear();
-                for &j in nb.of(i) {
+        let pair_k = |i: usize, j: usize| {
+            if !PAIR_K {
+                (0.0, 0.0)
+            } else if i < j {
+                (k[i], k[j])
+            } else {
+                (k[j], k[i])
+            }
+        };
+        power.par_iter_mut().enumerate().for_each(|(i, out)| {
+            let (xi, vi, ti) = (x[i], v[i], temperature[i]);
+            let mut batches = nb.of(i).chunks_exact(BATCH);
+            let mut sum = 0.0;
+            for b in &mut batches {
+                let mut vv = [0.0; BATCH];
+                let mut r2 = [0.0; BATCH];
+                let mut dt = [0.0; BATCH];
+                let mut kk = [(0.0, 0.0); BATCH];
+                for (m, &j) in b.iter().enumerate() {
                     let j = j as usize;
-                    s.vv.push(vi * v[j]);
-                    s.r2.push(dist2(xi, x[j]));
-                    s.dt.push(temperature[j] - ti);
-                    if PAIR_K {
-                        s.kk.push(if i < j { (k[i], k[j]) } else { (k[j], k[i]) });
-                    }
+                    vv[m] = vi * v[j];
+                    r2[m] = dist2(xi, x[j]);
+                    dt[m] = temperature[j] - ti;
+                    kk[m] = pair_k(i, j);
                 }
-                s.term.resize(s.vv.len(), 0.0);
-                if PAIR_K {
-                    for (t, (&kk, (&vv, (&r2, &dt)))) in s
-                        .term
-                        .iter_mut()
-                        .zip(s.kk.iter().zip(s.vv.iter().zip(s.r2.iter().zip(&s.dt))))
-                    {
-                        *t = w.g(vv, kk, r2) * dt;
-                    }
-                } else {
-                    for (t, (&vv, (&r2, &dt))) in s
-                        .term
-                        .iter_mut()
-                        .zip(s.vv.iter().zip(s.r2.iter().zip(&s.dt)))
-                    {
-                        *t = w.g(vv, (0.0, 0.0), r2) * dt;
-                    }
+                let mut term = [0.0; BATCH];
+                for (t, ((&vv, &kk), (&r2, &dt))) in term
+                    .iter_mut()
+                    .zip(vv.iter().zip(&kk).zip(r2.iter().zip(&dt)))
+                {
+                    *t = w.g(vv, kk, r2) * dt;
                 }
-                let mut sum = 0.0;
-                for &t in &s.term {
+                for t in term {
                     sum += t;
                 }
-                *out = sum;
-            });
+            }
+            for &j in batches.remainder() {
+                let j = j as usize;
+                sum += w.g(vi * v[j], pair_k(i, j), dist2(xi, x[j])) * (temperature[j] - ti);
+            }
+            *out = sum;
+        });
     }
 
     /// `g_ij` for one neighbour entry, by the path `exchange` takes (the same bits).
@@ -252,26 +256,6 @@ impl PairWeight for PairK {
     #[inline(always)]
     fn g(&self, vv: f64, (k_lo, k_hi): (f64, f64), r2: f64) -> f64 {
         vv * self.mean.pair(k_lo, k_hi) * self.c.shape(r2)
-    }
-}
-
-/// Per-thread scratch of the one-h pair loop: one particle's neighbour operands.
-#[derive(Default)]
-struct Scratch {
-    vv: Vec<f64>,
-    r2: Vec<f64>,
-    dt: Vec<f64>,
-    kk: Vec<(f64, f64)>,
-    term: Vec<f64>,
-}
-
-impl Scratch {
-    fn clear(&mut self) {
-        self.vv.clear();
-        self.r2.clear();
-        self.dt.clear();
-        self.kk.clear();
-        self.term.clear();
     }
 }
 
