@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs the PySPH peer baseline (../shared/peers/pysph/bar_conduction.py, the same operator)
 # and calor on the seed bar at dx = 0.01 back to back on this machine, and prints
-# particle-steps per second for each and the ratio. Needs PySPH in $PYSPH_VENV
+# particle-steps per second for each and the ratio (calor in its default heat form and in
+# the on-the-fly form moving particles use). Needs PySPH in $PYSPH_VENV
 # (default /tmp/pysph-venv; install: ../shared/peers/pysph/INSTALL.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -28,11 +29,15 @@ PY
 )"
 ./target/release/calor run bar-dirichlet --out "$work/calor" --set 'output.images=[]' > "$work/calor.log"
 calor_rate="$(python3 -c "import json,sys; print(json.load(open('$work/calor/summary.json'))['particle_steps_per_second'])")"
-python3 - "$pysph_rate" "$calor_rate" <<'PY'
+# The on-the-fly form (what moving particles use; issue 8 asks for at least 2x PySPH).
+./target/release/calor run bar-dirichlet --out "$work/calor-fly" --set 'output.images=[]' --set heat.form=on_the_fly > "$work/calor-fly.log"
+fly_rate="$(python3 -c "import json,sys; print(json.load(open('$work/calor-fly/summary.json'))['particle_steps_per_second'])")"
+python3 - "$pysph_rate" "$calor_rate" "$fly_rate" <<'PY'
 import sys
-p, c = float(sys.argv[1]), float(sys.argv[2])
+p, c, f = float(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3])
 print(f"PySPH (OpenMP, cached NNPS): {p:.3e} particle-steps/s")
 print(f"calor cpu:                   {c:.3e} particle-steps/s")
 print(f"ratio calor/PySPH:           {c / p:.1f}x")
+print(f"calor cpu on_the_fly:        {f:.3e} particle-steps/s ({f / p:.1f}x PySPH)")
 PY
 echo "logs: $work"
