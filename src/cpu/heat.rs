@@ -57,7 +57,7 @@ struct PairWeights<'a> {
     k: Option<f64>,
 }
 
-/// Whether every value has the same bits (true for none).
+/// The common value when every value has the same bits (`None` for an empty slice).
 fn uniform(v: &[f64]) -> Option<f64> {
     let first = *v.first()?;
     v.iter()
