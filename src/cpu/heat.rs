@@ -6,9 +6,11 @@ use rayon::prelude::*;
 
 use super::neighbours::Neighbours;
 use crate::physics::heat::{
-    lattice_constant, mirrored_shape, pair_conductance, HeatParams, MirrorViews, PairSide,
+    lattice_constant, mirrored_shape, pair_conductance, ConductivityMean, HeatParams, MirrorViews,
+    PairSide, ShapeConstants,
 };
 use crate::physics::kernel::pair_h;
+use crate::physics::Kernel;
 use crate::scene::Material;
 use crate::setup::{dist2, State};
 
@@ -20,7 +22,7 @@ fn side(state: &State, materials: &[Material], i: usize) -> PairSide {
     }
 }
 
-/// The conductance of the pair (i, j), identical for (j, i).
+/// The conductance of the pair (i, j), identical for (j, i) and to what the heat passes use.
 pub fn conductance(
     state: &State,
     materials: &[Material],
@@ -38,8 +40,228 @@ pub fn conductance(
     )
 }
 
+/// The per-particle constants of one heat pass, gathered once per pass into contiguous arrays
+/// (instead of `m / rho` and `materials[material[i]]` per pair), and what is uniform: one h
+/// (the pair weight's constants are then hoisted out of the pair loop) and one conductivity
+/// (then `K_ij` is one number). Every fast path computes the same operations on the same
+/// operands as `pair_conductance`, so all paths give identical bits.
+struct PairWeights<'a> {
+    p: HeatParams,
+    position: &'a [[f64; 3]],
+    h: &'a [f64],
+    volume: Vec<f64>,
+    conductivity: Vec<f64>,
+    /// `ShapeConstants` of the common h, when every particle has the same h.
+    shape: Option<ShapeConstants>,
+    /// `K_ij` of the common conductivity, when every particle has the same one.
+    k: Option<f64>,
+}
+
+/// The common value when every value has the same bits (`None` for an empty slice).
+fn uniform(v: &[f64]) -> Option<f64> {
+    let first = *v.first()?;
+    v.iter()
+        .all(|x| x.to_bits() == first.to_bits())
+        .then_some(first)
+}
+
+impl<'a> PairWeights<'a> {
+    /// `fast = false` takes the general path whatever is uniform (the reference the fast
+    /// paths are tested against).
+    fn new(state: &'a State, materials: &[Material], p: &HeatParams, fast: bool) -> Self {
+        let volume: Vec<f64> = (0..state.len()).map(|i| state.volume(i)).collect();
+        let conductivity: Vec<f64> = state
+            .material
+            .iter()
+            .map(|&m| materials[m as usize].conductivity)
+            .collect();
+        let (shape, k) = if fast {
+            (
+                uniform(&state.h).map(|h| ShapeConstants::new(p, pair_h(h, h))),
+                uniform(&conductivity).map(|k| p.mean.pair(k, k)),
+            )
+        } else {
+            (None, None)
+        };
+        PairWeights {
+            p: *p,
+            position: &state.position,
+            h: &state.h,
+            volume,
+            conductivity,
+            shape,
+            k,
+        }
+    }
+
+    /// `g_ij` by the general path: `pair_conductance` with the lower index first.
+    #[inline]
+    fn general(&self, i: usize, j: usize) -> f64 {
+        let (lo, hi) = if i < j { (i, j) } else { (j, i) };
+        let r2 = dist2(self.position[lo], self.position[hi]);
+        let s = |k: usize| PairSide {
+            volume: self.volume[k],
+            conductivity: self.conductivity[k],
+            h: self.h[k],
+        };
+        pair_conductance(&self.p, &s(lo), &s(hi), r2)
+    }
+
+    /// Writes `P_i` for every particle, through the fastest path that applies.
+    fn exchange(&self, nb: &Neighbours, temperature: &[f64], power: &mut [f64]) {
+        let Some(c) = self.shape else {
+            return power.par_iter_mut().enumerate().for_each(|(i, out)| {
+                let ti = temperature[i];
+                let mut sum = 0.0;
+                for &j in nb.of(i) {
+                    let j = j as usize;
+                    sum += self.general(i, j) * (temperature[j] - ti);
+                }
+                *out = sum;
+            });
+        };
+        // One loop per kernel (a constant in each), so nothing in the pair loop branches.
+        match (c.kernel(), self.k) {
+            (Kernel::Cubic, Some(k)) => {
+                self.gather::<false, _>(nb, temperature, power, &OneK::<false> { c, k })
+            }
+            (Kernel::Wendland, Some(k)) => {
+                self.gather::<false, _>(nb, temperature, power, &OneK::<true> { c, k })
+            }
+            (_, None) => self.gather::<true, _>(
+                nb,
+                temperature,
+                power,
+                &PairK {
+                    c,
+                    mean: self.p.mean,
+                },
+            ),
+        }
+    }
+
+    /// The gather loop of the one-h paths; `w.g(V_i V_j, (k_lo, k_hi), r^2)` is the
+    /// conductance (`V_i V_j` and `r^2` are symmetric in i and j bit for bit; the
+    /// conductivities, lower index first, only when `PAIR_K`). The entries go in batches of
+    /// `BATCH`: their operands gathered into small arrays, the weights computed in one
+    /// straight loop the compiler vectorises (packed square roots and divisions, SSE2 on any
+    /// x86-64), the terms then summed in list order: the bits of the one-pair loop.
+    #[inline(always)]
+    fn gather<const PAIR_K: bool, W: PairWeight>(
+        &self,
+        nb: &Neighbours,
+        temperature: &[f64],
+        power: &mut [f64],
+        w: &W,
+    ) {
+        const BATCH: usize = 8;
+        let (x, v, k) = (self.position, &self.volume[..], &self.conductivity[..]);
+        let pair_k = |i: usize, j: usize| {
+            if !PAIR_K {
+                (0.0, 0.0)
+            } else if i < j {
+                (k[i], k[j])
+            } else {
+                (k[j], k[i])
+            }
+        };
+        power.par_iter_mut().enumerate().for_each(|(i, out)| {
+            let (xi, vi, ti) = (x[i], v[i], temperature[i]);
+            let mut batches = nb.of(i).chunks_exact(BATCH);
+            let mut sum = 0.0;
+            for b in &mut batches {
+                let mut vv = [0.0; BATCH];
+                let mut r2 = [0.0; BATCH];
+                let mut dt = [0.0; BATCH];
+                let mut kk = [(0.0, 0.0); BATCH];
+                for (m, &j) in b.iter().enumerate() {
+                    let j = j as usize;
+                    vv[m] = vi * v[j];
+                    r2[m] = dist2(xi, x[j]);
+                    dt[m] = temperature[j] - ti;
+                    kk[m] = pair_k(i, j);
+                }
+                let mut term = [0.0; BATCH];
+                for (t, ((&vv, &kk), (&r2, &dt))) in term
+                    .iter_mut()
+                    .zip(vv.iter().zip(&kk).zip(r2.iter().zip(&dt)))
+                {
+                    *t = w.g(vv, kk, r2) * dt;
+                }
+                for t in term {
+                    sum += t;
+                }
+            }
+            for &j in batches.remainder() {
+                let j = j as usize;
+                sum += w.g(vi * v[j], pair_k(i, j), dist2(xi, x[j])) * (temperature[j] - ti);
+            }
+            *out = sum;
+        });
+    }
+
+    /// `g_ij` for one neighbour entry, by the path `exchange` takes (the same bits).
+    #[inline]
+    fn g(&self, i: usize, j: usize) -> f64 {
+        let vv = self.volume[i] * self.volume[j];
+        let r2 = dist2(self.position[i], self.position[j]);
+        let (lo, hi) = if i < j { (i, j) } else { (j, i) };
+        let kk = (self.conductivity[lo], self.conductivity[hi]);
+        match (self.shape, self.k) {
+            (Some(c), Some(k)) if c.kernel() == Kernel::Cubic => {
+                OneK::<false> { c, k }.g(vv, kk, r2)
+            }
+            (Some(c), Some(k)) => OneK::<true> { c, k }.g(vv, kk, r2),
+            (Some(c), None) => PairK {
+                c,
+                mean: self.p.mean,
+            }
+            .g(vv, kk, r2),
+            _ => self.general(i, j),
+        }
+    }
+}
+
+/// The conductance of the one-h paths from `V_i V_j`, the pair's conductivities (lower index
+/// first) and `r^2`: the operations of `pair_conductance` on the same operands.
+trait PairWeight: Sync {
+    fn g(&self, vv: f64, kk: (f64, f64), r2: f64) -> f64;
+}
+
+/// One h and one conductivity (`k = K_ij`); the kernel a constant (Wendland or cubic).
+struct OneK<const WENDLAND: bool> {
+    c: ShapeConstants,
+    k: f64,
+}
+
+impl<const WENDLAND: bool> PairWeight for OneK<WENDLAND> {
+    #[inline(always)]
+    fn g(&self, vv: f64, _: (f64, f64), r2: f64) -> f64 {
+        let kernel = if WENDLAND {
+            Kernel::Wendland
+        } else {
+            Kernel::Cubic
+        };
+        vv * self.k * self.c.shape_for(kernel, r2)
+    }
+}
+
+/// One h, `K_ij` per pair.
+struct PairK {
+    c: ShapeConstants,
+    mean: ConductivityMean,
+}
+
+impl PairWeight for PairK {
+    #[inline(always)]
+    fn g(&self, vv: f64, (k_lo, k_hi): (f64, f64), r2: f64) -> f64 {
+        vv * self.mean.pair(k_lo, k_hi) * self.c.shape(r2)
+    }
+}
+
 /// Writes `P_i` (power into particle i from its neighbours) into `power`, recomputing the
-/// kernel for every pair (the `on_the_fly` form).
+/// kernel for every pair (the `on_the_fly` form). Takes the fast path when every particle has
+/// the same h (and one conductivity): the same bits as `heat_exchange_general`.
 pub fn heat_exchange(
     state: &State,
     materials: &[Material],
@@ -47,15 +269,19 @@ pub fn heat_exchange(
     p: &HeatParams,
     power: &mut [f64],
 ) {
-    power.par_iter_mut().enumerate().for_each(|(i, out)| {
-        let ti = state.temperature[i];
-        let mut sum = 0.0;
-        for &j in nb.of(i) {
-            let j = j as usize;
-            sum += conductance(state, materials, p, i, j) * (state.temperature[j] - ti);
-        }
-        *out = sum;
-    });
+    PairWeights::new(state, materials, p, true).exchange(nb, &state.temperature, power);
+}
+
+/// `heat_exchange` by the general path only (per-pair h and `K_ij`), whatever is uniform:
+/// the reference its fast paths are tested against.
+pub fn heat_exchange_general(
+    state: &State,
+    materials: &[Material],
+    nb: &Neighbours,
+    p: &HeatParams,
+    power: &mut [f64],
+) {
+    PairWeights::new(state, materials, p, false).exchange(nb, &state.temperature, power);
 }
 
 /// The pair conductances of every neighbour entry, for particles that never move: the heat
@@ -73,13 +299,11 @@ impl Conductances {
         nb: &Neighbours,
         p: &HeatParams,
     ) -> Conductances {
+        let w = PairWeights::new(state, materials, p, true);
+        let w = &w;
         let g = (0..state.len())
             .into_par_iter()
-            .flat_map_iter(|i| {
-                nb.of(i)
-                    .iter()
-                    .map(move |&j| conductance(state, materials, p, i, j as usize))
-            })
+            .flat_map_iter(|i| nb.of(i).iter().map(move |&j| w.g(i, j as usize)))
             .collect();
         Conductances { g }
     }
