@@ -13,6 +13,7 @@ pub mod driver;
 pub mod effects;
 pub mod error;
 pub mod gpu;
+pub mod grid;
 pub mod interrupt;
 pub mod longrun;
 pub mod output;

@@ -14,8 +14,8 @@ use super::buffers::{read, Alloc, Bind, Pipe, Plan};
 use super::params::SortGrid;
 use super::scan::Scan;
 use super::GpuContext;
-use crate::cpu::neighbours::CellGrid;
 use crate::error::{Error, Result};
+use crate::grid::CellGrid;
 use crate::physics::Kernel;
 use crate::setup::State;
 
