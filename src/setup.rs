@@ -12,6 +12,8 @@ use crate::scene::{InitialKind, Material, Selector, ValidScene};
 #[derive(Clone, Debug, Default)]
 pub struct State {
     pub position: Vec<[f64; 3]>,
+    /// Zero unless `[[initial]] kind = "velocity"` sets it.
+    pub velocity: Vec<[f64; 3]>,
     pub mass: Vec<f64>,
     pub density: Vec<f64>,
     pub temperature: Vec<f64>,
@@ -56,6 +58,8 @@ pub struct Setup {
     pub materials: Vec<Material>,
     /// One per `scene.boundaries` entry, same order.
     pub sets: Vec<ParticleSet>,
+    /// One per `scene.velocity_conditions` entry, same order (areas unused: `dx^2`).
+    pub velocity_sets: Vec<ParticleSet>,
     /// Nearest particle of each probe.
     pub probe_particles: Vec<usize>,
     /// Each block's free faces (planar adiabatic, not touching another block).
@@ -167,6 +171,7 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
     let n = scene.particles();
     let mut s = State {
         position: Vec::with_capacity(n),
+        velocity: vec![[0.0; 3]; n],
         mass: Vec::with_capacity(n),
         density: Vec::with_capacity(n),
         temperature: Vec::with_capacity(n),
@@ -230,6 +235,21 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
             ));
         }
         match init.kind {
+            InitialKind::Velocity {
+                velocity,
+                angular_velocity,
+                center,
+            } => {
+                let w = glam::DVec3::from_array(angular_velocity);
+                let c = glam::DVec3::from_array(center);
+                for &i in &idx {
+                    let arm = glam::DVec3::from_array(s.position[i as usize]) - c;
+                    s.velocity[i as usize] =
+                        (glam::DVec3::from_array(velocity) + w.cross(arm)).to_array();
+                }
+                // Sets no temperature: not the condition to name for one below zero.
+                continue;
+            }
             InitialKind::Uniform { temperature } => idx
                 .iter()
                 .for_each(|&i| s.temperature[i as usize] = temperature),
@@ -334,6 +354,40 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
         }
     }
 
+    let mut velocity_sets = Vec::with_capacity(scene.velocity_conditions.len());
+    for v in &scene.velocity_conditions {
+        let indices = select(scene, &s, &v.selector);
+        if indices.is_empty() {
+            return Err(Error::scene(
+                &scene.file,
+                format!("{}.select", v.key),
+                "selects no particle",
+            ));
+        }
+        let area = indices
+            .iter()
+            .map(|&i| s.spacing[i as usize].powi(2))
+            .collect();
+        velocity_sets.push(ParticleSet { indices, area });
+    }
+    if let Some((lo, hi)) = scene.mechanics.as_ref().and_then(|m| m.domain) {
+        let outside = (0..n).find(|&i| {
+            let p = s.position[i];
+            (0..3).any(|a| p[a] < lo[a] || p[a] > hi[a])
+        });
+        if let Some(i) = outside {
+            let p = s.position[i];
+            return Err(Error::scene(
+                &scene.file,
+                "mechanics.domain",
+                format!(
+                    "particle {i} at ({:.4e}, {:.4e}, {:.4e}) lies outside the domain {lo:?} to {hi:?}: the domain must contain every particle",
+                    p[0], p[1], p[2]
+                ),
+            ));
+        }
+    }
+
     let mut probe_particles = Vec::with_capacity(scene.probes.len());
     for (k, p) in scene.probes.iter().enumerate() {
         let nearest = (0..s.len())
@@ -367,6 +421,7 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
         state: s,
         materials: scene.materials.clone(),
         sets,
+        velocity_sets,
         probe_particles,
         mirrors,
         mirror_views,

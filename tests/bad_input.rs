@@ -89,7 +89,7 @@ fn missing_and_unknown_keys() {
     rejects(
         &GOOD.replace("conductivity = 1.0", ""),
         &[],
-        &["materials.steel", "missing field `conductivity`"],
+        &["materials.steel.conductivity", "required", "conduction"],
     );
     rejects(
         &GOOD.replace("end = 0.01", "end = 0.01\nende = 2"),

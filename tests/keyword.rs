@@ -563,38 +563,36 @@ fn bad_decks_exit_2_naming_file_line_and_column() {
             let l = line_of(&t, "*MAT_THERMAL_ISOTROPIC_TD");
             (t, format!("{deck}:{l}:1:"), "only *MAT_THERMAL_ISOTROPIC")
         },
-        // Mechanics cards: refused, not ignored.
+        // Plasticity and contact cards: refused, not ignored.
         {
             let t = good.replace(
                 "*END",
-                "*MAT_ELASTIC\n         2    7800.0     2.1E11       0.3\n*END",
+                "*MAT_JOHNSON_COOK\n         2    8930.0     4.6E10\n*END",
             );
-            let l = line_of(&t, "*MAT_ELASTIC");
+            let l = line_of(&t, "*MAT_JOHNSON_COOK");
             (
                 t,
                 format!("{deck}:{l}:1:"),
-                "needs motion, not yet implemented",
+                "needs plasticity (issue 9), not yet implemented",
             )
         },
         {
-            let t = good.replace(
-                "*END",
-                "*INITIAL_VELOCITY_GENERATION\n         1         2       0.0     -50.0\n*END",
-            );
-            let l = line_of(&t, "*INITIAL_VELOCITY_GENERATION");
-            (
-                t,
-                format!("{deck}:{l}:1:"),
-                "needs motion, not yet implemented",
-            )
+            let t = good.replace("*END", "*RIGIDWALL_PLANAR\n         0\n*END");
+            let l = line_of(&t, "*RIGIDWALL_PLANAR");
+            (t, format!("{deck}:{l}:1:"), "needs plasticity (issue 9)")
         },
+        // A structural analysis with no structural material.
         {
             let t = good.replace(
                 "*CONTROL_SOLUTION\n$ a comment line\n         1",
                 "*CONTROL_SOLUTION\n$ a comment line\n         2",
             );
             let l = line_of(&t, "*CONTROL_SOLUTION") + 2;
-            (t, format!("{deck}:{l}:1:"), "needs motion")
+            (
+                t,
+                format!("{deck}:{l}:1:"),
+                "no part with particles has a structural material",
+            )
         },
     ];
     for (text, at, what) in cases {
@@ -973,4 +971,286 @@ fn the_format_flag_reads_any_file_name_as_a_deck() {
         .contains("8 particles in 0 block(s) and 1 particle list(s)"));
     // Read as TOML it is not valid TOML: exit 2.
     assert_eq!(run(&[]).status.code(), Some(2));
+}
+
+/// A structural deck: *MAT_ELASTIC, *MAT_ADD_THERMAL_EXPANSION (a curve of temperature and
+/// MULT), *LOAD_THERMAL_LOAD_CURVE, *INITIAL_VELOCITY_GENERATION (translation + spin about an
+/// axis), *INITIAL_VELOCITY_NODE, *BOUNDARY_SPC_SET.
+fn mechanics_cards(solution: &'static str) -> Cards {
+    use L::*;
+    let nodes: Vec<(L, Vec<&'static str>)> = (0..8)
+        .map(|i| {
+            let c = |b: usize| if (i >> b) & 1 == 1 { "0.15" } else { "0.05" };
+            let id: &'static str = Box::leak((i + 1).to_string().into_boxed_str());
+            (Node, vec![id, c(0), c(1), c(2), "", ""])
+        })
+        .collect();
+    vec![
+        ("CONTROL_SOLUTION", vec![(Std, vec![solution])]),
+        ("CONTROL_TERMINATION", vec![(Std, vec!["0.01"])]),
+        (
+            "PART",
+            vec![
+                (Text, vec!["cube"]),
+                (Std, vec!["1", "1", "2", "", "", "", "", ""]),
+            ],
+        ),
+        ("SECTION_SPH", vec![(Std, vec!["1", "1.3"])]),
+        (
+            "MAT_ELASTIC_TITLE",
+            vec![
+                (Text, vec!["steel"]),
+                (Std, vec!["2", "7850.0", "2.0E11", "0.3"]),
+            ],
+        ),
+        (
+            "MAT_ADD_THERMAL_EXPANSION",
+            vec![(Std, vec!["1", "9", "0.5"])],
+        ),
+        (
+            "DEFINE_CURVE",
+            vec![
+                (Std, vec!["9"]),
+                (Curve, vec!["0.0", "1.0E-5"]),
+                (Curve, vec!["1000.0", "2.0E-5"]),
+            ],
+        ),
+        (
+            "DEFINE_CURVE",
+            vec![
+                (Std, vec!["7"]),
+                (Curve, vec!["0.0", "0.0"]),
+                (Curve, vec!["0.01", "100.0"]),
+            ],
+        ),
+        ("LOAD_THERMAL_LOAD_CURVE", vec![(Std, vec!["7"])]),
+        ("NODE", nodes),
+        ("ELEMENT_SPH", vec![(Sph, vec!["1", "1", "-1.0D-3", "8"])]),
+        (
+            "SET_NODE_LIST",
+            vec![(Std, vec!["1"]), (Std, vec!["1", "2", "3", "4"])],
+        ),
+        (
+            "BOUNDARY_SPC_SET",
+            vec![(Std, vec!["1", "0", "0", "0", "1", "1", "1", "1"])],
+        ),
+        (
+            "INITIAL_VELOCITY_GENERATION",
+            vec![
+                (Std, vec!["1", "2", "2.0", "1.0", "0.0", "0.0"]),
+                (Std, vec!["0.1", "0.1", "0.1", "0.0", "0.0", "3.0"]),
+            ],
+        ),
+        (
+            "INITIAL_VELOCITY_NODE",
+            vec![(Std, vec!["8", "0.0", "0.0", "-3.0"])],
+        ),
+        (
+            "CONTROL_SPH",
+            vec![(Std, vec!["", "", "", "", "", "", "", ""])],
+        ),
+    ]
+}
+
+/// The TOML a demanding user would write for `mechanics_cards("0")`.
+const MECHANICS_TOML: &str = r#"
+name = "mech"
+
+[time]
+end = 0.01
+
+[heat]
+conduction = false
+
+[sph]
+h_over_dx = 1.3
+
+[mechanics]
+
+[materials.steel_part1]
+density = 7850.0
+youngs_modulus = 2.0e11
+poisson_ratio = 0.3
+expansion = [[0.0, 1.0e-5], [1000.0, 2.0e-5]]
+expansion_scale = 0.5
+
+[[particles]]
+name = "cube"
+file = "mech.csv"
+part = 1
+material = "steel_part1"
+h_over_spacing = 1.3
+
+[[boundary]]
+kind = "load_curve"
+select = {}
+temperature = [[0.0, 0.0], [0.01, 100.0]]
+
+[[initial]]
+kind = "velocity"
+velocity = [1.0, 0.0, 0.0]
+angular_velocity = [0.0, 0.0, 2.0]
+center = [0.1, 0.1, 0.1]
+select = { part = "cube" }
+
+[[initial]]
+kind = "velocity"
+velocity = [0.0, 0.0, -3.0]
+select = { nodes = [8] }
+
+[[velocity]]
+kind = "fixed"
+axes = ["z"]
+select = { nodes = [1, 2, 3, 4] }
+"#;
+
+/// A scene's Debug text without what names its source (file labels, warnings).
+fn comparable(mut s: calor::scene::ValidScene) -> String {
+    s.file.clear();
+    s.warnings.clear();
+    for c in &mut s.clouds {
+        c.file.clear();
+    }
+    format!("{s:?}")
+}
+
+#[test]
+fn a_mechanics_deck_gives_the_same_scene_as_its_toml() {
+    let dir = tempfile::tempdir().unwrap();
+    let deck = write(
+        dir.path(),
+        "mech.k",
+        &render(&mechanics_cards("0"), Form::Fixed),
+    );
+    let from_deck = keyword::load(&deck, &[]).unwrap_or_else(|e| panic!("{e}"));
+    // The ignored *CONTROL_SPH is listed; the rotational DOFs draw a warning.
+    assert!(
+        from_deck
+            .warnings
+            .iter()
+            .any(|w| w.contains("*CONTROL_SPH")),
+        "{:?}",
+        from_deck.warnings
+    );
+    assert!(from_deck.warnings.iter().any(|w| w.contains("DOFRX")));
+    let csv = "id,x,y,z,volume,part\n".to_string()
+        + &(0..8)
+            .map(|i| {
+                let c = |b: usize| if (i >> b) & 1 == 1 { 0.15 } else { 0.05 };
+                format!("{},{},{},{},0.001,1\n", i + 1, c(0), c(1), c(2))
+            })
+            .collect::<String>();
+    write(dir.path(), "mech.csv", &csv);
+    let toml_path = write(dir.path(), "mech.toml", MECHANICS_TOML);
+    let from_toml =
+        calor::load_scene(&toml_path.display().to_string(), &[]).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(comparable(from_deck.clone()), comparable(from_toml));
+
+    // What it reads as: E, nu; alpha(T) with MULT; v0 + w x (x - c), node 8 overridden; z held
+    // on the lower layer; no conduction (SOLN = 0), the load curve applies.
+    let m = &from_deck.materials[0];
+    let el = m.elastic.unwrap();
+    assert!((el.youngs() - 2.0e11).abs() < 1e-3 && (el.poisson() - 0.3).abs() < 1e-15);
+    let ex = m.expansion.as_ref().unwrap();
+    assert_eq!(ex.mult, 0.5);
+    assert!(!from_deck.conduction && from_deck.mechanics.is_some());
+    let setup = calor::setup::build(&from_deck).unwrap();
+    let st = &setup.state;
+    for i in 0..8 {
+        let p = st.position[i];
+        let want = if i == 7 {
+            [0.0, 0.0, -3.0]
+        } else {
+            [1.0 - 2.0 * (p[1] - 0.1), 2.0 * (p[0] - 0.1), 0.0]
+        };
+        assert!(
+            (0..3).all(|a| (st.velocity[i][a] - want[a]).abs() < 1e-14),
+            "node {}: {:?} vs {want:?}",
+            i + 1,
+            st.velocity[i]
+        );
+    }
+    assert_eq!(setup.velocity_sets[0].indices, vec![0, 1, 2, 3]);
+    assert_eq!(
+        from_deck.velocity_conditions[0].kind,
+        calor::scene::VelocityKind::Fixed {
+            axes: [false, false, true]
+        }
+    );
+
+    // A coupled analysis needs a thermal material on the part; a thermal-only one refuses
+    // a structural material.
+    for (soln, what) in [
+        ("2", "TMID is blank; a thermal material is required"),
+        ("1", "structural material 2 in a thermal-only analysis"),
+    ] {
+        let t = render(&mechanics_cards(soln), Form::Fixed);
+        let (code, err) = cli_fails(dir.path(), &t);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(what), "SOLN {soln}: {err}");
+    }
+}
+
+#[test]
+fn bad_mechanics_cards_exit_2_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = render(&mechanics_cards("0"), Form::Fixed);
+    let cases = [
+        (
+            "    2.0E11       0.3",
+            "    2.0E11       0.5",
+            "PR",
+            "(-1, 0.5)",
+        ),
+        ("    2.0E11       0.3", "   -2.0E11       0.3", "E", "> 0"),
+        (
+            "         1         9       0.5",
+            "         1         9       0.5         3",
+            "LCIDY",
+            "orthotropic",
+        ),
+        (
+            "         1         0         0         0         1",
+            "         1         5         0         0         1",
+            "CID",
+            "coordinate system",
+        ),
+        (
+            "         1         0         0         0         1",
+            "         1         0         0         0         2",
+            "DOFZ",
+            "0 (free) or 1 (held)",
+        ),
+        (
+            "       0.1       0.1       0.1       0.0       0.0       0.0",
+            "       0.1       0.1       0.1       0.0       0.0       0.0",
+            "NX",
+            "rotation axis",
+        ),
+        (
+            "         1         2       2.0",
+            "         1         7       2.0",
+            "STYP",
+            "1 (part set), 2 (part) or 3 (node set)",
+        ),
+    ];
+    for (from, to, field, what) in cases {
+        let t = if field == "NX" {
+            good.replace(
+                "       0.1       0.1       0.1       0.0       0.0       3.0",
+                from,
+            )
+        } else {
+            assert!(good.contains(from), "{from}");
+            good.replacen(from, to, 1)
+        };
+        let (code, err) = cli_fails(dir.path(), &t);
+        assert_eq!(code, 2, "{field}: {err}");
+        assert!(err.contains(field) && err.contains(what), "{field}: {err}");
+    }
+    // A variant calor does not read.
+    let t = good.replace("*MAT_ELASTIC_TITLE", "*MAT_ELASTIC_FLUID_TITLE");
+    let (code, err) = cli_fails(dir.path(), &t);
+    assert_eq!(code, 2);
+    assert!(err.contains("this variant is not supported"), "{err}");
 }

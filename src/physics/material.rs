@@ -9,7 +9,7 @@ use glam::DMat3;
 use super::curve::Curve;
 
 /// Isotropic elastic constants, bulk modulus `K` and shear modulus `G`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Elastic {
     pub bulk: f64,
     pub shear: f64,
@@ -199,7 +199,7 @@ pub fn radial_return(law: &Hardening, s_trial: DMat3, g: f64, ep: f64, dt: f64, 
 
 /// LS-DYNA's instantaneous thermal expansion (`*MAT_ADD_THERMAL_EXPANSION`): coefficient
 /// `alpha(T)` (a constant or a curve of temperature) times the scale factor `MULT`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct ThermalExpansion {
     pub alpha: Curve,
     pub mult: f64,

@@ -6,11 +6,16 @@ pub mod builtin;
 pub mod cloud;
 pub mod faces;
 pub mod keyword;
+pub mod mechanics;
 pub mod schema;
 pub mod valid;
 
 use std::path::Path;
 
+pub use mechanics::{
+    MechanicsSettings, MotionDensity, RigidMotion, VelocityCondition, VelocityGradient,
+    VelocityKind,
+};
 pub use schema::{DensityMode, Face, HeatForm, Scene};
 pub use valid::{
     Block, Boundary, BoundaryKind, Initial, InitialKind, Material, Probe, Selector, ValidScene,

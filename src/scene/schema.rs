@@ -34,6 +34,92 @@ pub struct Scene {
     #[serde(default)]
     pub output: OutputSpec,
     pub analytic: Option<AnalyticSpec>,
+    /// Particle motion under stress (`scene/mechanics.rs`); absent: particles never move.
+    pub mechanics: Option<MechanicsSpec>,
+    /// Velocity conditions on particle sets (`[[velocity]]`).
+    #[serde(default)]
+    pub velocity: Vec<VelocitySpec>,
+    /// Prescribed rigid motion of the whole body (`[motion]`), without mechanics.
+    pub motion: Option<MotionSpec>,
+}
+
+/// `[mechanics]`: what moves the particles and how (docs/scenes.md).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MechanicsSpec {
+    #[serde(default = "default_motion_density")]
+    pub density: super::mechanics::MotionDensity,
+    #[serde(default = "default_gradient")]
+    pub gradient: super::mechanics::VelocityGradient,
+    #[serde(default = "one")]
+    pub viscosity_alpha: f64,
+    #[serde(default = "one")]
+    pub viscosity_beta: f64,
+    #[serde(default)]
+    pub artificial_stress: f64,
+    #[serde(default = "default_artificial_stress_n")]
+    pub artificial_stress_n: i64,
+    #[serde(default)]
+    pub xsph: f64,
+    #[serde(default)]
+    pub gravity: [f64; 3],
+    #[serde(default = "default_c_cfl")]
+    pub c_cfl: f64,
+    #[serde(default = "default_c_force")]
+    pub c_force: f64,
+    pub domain: Option<DomainSpec>,
+}
+
+fn default_motion_density() -> super::mechanics::MotionDensity {
+    super::mechanics::MotionDensity::Continuity
+}
+fn default_gradient() -> super::mechanics::VelocityGradient {
+    super::mechanics::VelocityGradient::Corrected
+}
+fn one() -> f64 {
+    1.0
+}
+fn default_artificial_stress_n() -> i64 {
+    4
+}
+fn default_c_cfl() -> f64 {
+    0.3
+}
+fn default_c_force() -> f64 {
+    0.25
+}
+
+/// A fixed box for the neighbour grid.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainSpec {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+/// One `[[velocity]]` entry; which keys apply depends on `kind`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VelocitySpec {
+    pub kind: String,
+    pub name: Option<String>,
+    pub select: SelectSpec,
+    /// `fixed`: the axes held (default all three).
+    pub axes: Option<Vec<String>>,
+    /// `prescribed`: the axis driven.
+    pub axis: Option<String>,
+    /// `prescribed`: the velocity along `axis`, a number or `[[t, v], ...]`.
+    pub velocity: Option<CurveSpec>,
+}
+
+/// `[motion]`: a prescribed rigid motion.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionSpec {
+    pub kind: String,
+    pub velocity: Option<[f64; 3]>,
+    pub angular_velocity: Option<[f64; 3]>,
+    pub center: Option<[f64; 3]>,
 }
 
 /// The closed form a scene can be compared against (`calor study`, tests).
@@ -137,6 +223,13 @@ pub struct HeatSpec {
     /// Memory the precomputed pair weights may take, in MiB (`auto` only).
     #[serde(default = "default_budget")]
     pub memory_budget_mib: f64,
+    /// `false`: no conduction pass (temperature conditions still apply).
+    #[serde(default = "yes")]
+    pub conduction: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 fn default_laplacian() -> Laplacian {
@@ -155,6 +248,7 @@ impl Default for HeatSpec {
             form: default_form(),
             laplacian: default_laplacian(),
             memory_budget_mib: default_budget(),
+            conduction: true,
         }
     }
 }
@@ -163,8 +257,19 @@ impl Default for HeatSpec {
 #[serde(deny_unknown_fields)]
 pub struct MaterialSpec {
     pub density: f64,
-    pub specific_heat: f64,
-    pub conductivity: f64,
+    /// Required when the scene runs heat (`valid.rs`).
+    pub specific_heat: Option<f64>,
+    pub conductivity: Option<f64>,
+    /// Elastic constants: (`youngs_modulus`, `poisson_ratio`) or (`bulk_modulus`,
+    /// `shear_modulus`).
+    pub youngs_modulus: Option<f64>,
+    pub poisson_ratio: Option<f64>,
+    pub bulk_modulus: Option<f64>,
+    pub shear_modulus: Option<f64>,
+    /// Thermal expansion coefficient: a number or `[[T, alpha], ...]`.
+    pub expansion: Option<CurveSpec>,
+    /// `MULT` of `*MAT_ADD_THERMAL_EXPANSION` (default 1).
+    pub expansion_scale: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -243,6 +348,9 @@ pub struct InitialSpec {
     pub seed: Option<u64>,
     pub origin: Option<[f64; 3]>,
     pub gradient: Option<[f64; 3]>,
+    /// `kind = "velocity"`: translation and spin about `center`.
+    pub velocity: Option<[f64; 3]>,
+    pub angular_velocity: Option<[f64; 3]>,
 }
 
 /// One entry of `[[boundary]]`; which keys apply depends on `kind`.

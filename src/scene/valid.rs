@@ -15,8 +15,13 @@ use crate::render::{self, Colormap, ImageRequest, ImageTimes, RenderOptions, Vie
 pub struct Material {
     pub name: String,
     pub density: f64,
+    /// 0 when the scene runs no heat and the key is left out (`docs/scenes.md`).
     pub specific_heat: f64,
     pub conductivity: f64,
+    /// Bulk and shear moduli; required for every material of a `[mechanics]` scene.
+    pub elastic: Option<crate::physics::material::Elastic>,
+    /// `alpha(T)` and `MULT`.
+    pub expansion: Option<crate::physics::material::ThermalExpansion>,
 }
 
 impl Material {
@@ -96,6 +101,12 @@ pub enum InitialKind {
         origin: [f64; 3],
         gradient: [f64; 3],
         temperature: f64,
+    },
+    /// `v = velocity + angular_velocity x (x - center)`; sets no temperature.
+    Velocity {
+        velocity: [f64; 3],
+        angular_velocity: [f64; 3],
+        center: [f64; 3],
     },
 }
 
@@ -198,9 +209,21 @@ pub struct ValidScene {
     /// Absolute zero on the scene's scale (`-t_abs`) when a radiation condition fixes it,
     /// and which key does; no temperature may lie below it.
     pub absolute_zero: Option<(f64, String)>,
+    /// `heat.conduction`: whether the conduction pass runs (conditions apply either way).
+    pub conduction: bool,
+    /// `[mechanics]`: particles move under stress.
+    pub mechanics: Option<super::mechanics::MechanicsSettings>,
+    /// `[[velocity]]`, in scene order (only with `mechanics`).
+    pub velocity_conditions: Vec<super::mechanics::VelocityCondition>,
+    /// `[motion] kind = "rigid"` (never with `mechanics`).
+    pub rigid_motion: Option<super::mechanics::RigidMotion>,
 }
 
 impl ValidScene {
+    /// Whether particles move (under stress, or rigidly).
+    pub fn moves(&self) -> bool {
+        self.mechanics.is_some() || self.rigid_motion.is_some()
+    }
     pub fn particles(&self) -> usize {
         self.block_particles() + self.clouds.iter().map(|c| c.particles()).sum::<usize>()
     }
@@ -213,16 +236,16 @@ impl ValidScene {
 /// Largest particle count a scene may ask for (indices are u32 on the GPU).
 pub const MAX_PARTICLES: usize = 1 << 30;
 
-struct Checker<'a> {
-    file: &'a str,
+pub(super) struct Checker<'a> {
+    pub(super) file: &'a str,
 }
 
 impl Checker<'_> {
-    fn err(&self, key: &str, message: impl Into<String>) -> Error {
+    pub(super) fn err(&self, key: &str, message: impl Into<String>) -> Error {
         Error::scene(self.file, key, message)
     }
 
-    fn finite(&self, key: &str, v: f64) -> Result<f64> {
+    pub(super) fn finite(&self, key: &str, v: f64) -> Result<f64> {
         if v.is_finite() {
             Ok(v)
         } else {
@@ -230,7 +253,7 @@ impl Checker<'_> {
         }
     }
 
-    fn positive(&self, key: &str, v: f64) -> Result<f64> {
+    pub(super) fn positive(&self, key: &str, v: f64) -> Result<f64> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
@@ -238,7 +261,7 @@ impl Checker<'_> {
         }
     }
 
-    fn non_negative(&self, key: &str, v: f64) -> Result<f64> {
+    pub(super) fn non_negative(&self, key: &str, v: f64) -> Result<f64> {
         if v.is_finite() && v >= 0.0 {
             Ok(v)
         } else {
@@ -246,7 +269,7 @@ impl Checker<'_> {
         }
     }
 
-    fn within(&self, key: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<f64> {
+    pub(super) fn within(&self, key: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<f64> {
         let ok_lo = if lo_open { v > lo } else { v >= lo };
         if v.is_finite() && ok_lo && v <= hi {
             Ok(v)
@@ -256,14 +279,14 @@ impl Checker<'_> {
         }
     }
 
-    fn vec3(&self, key: &str, v: [f64; 3]) -> Result<[f64; 3]> {
+    pub(super) fn vec3(&self, key: &str, v: [f64; 3]) -> Result<[f64; 3]> {
         for (i, c) in v.iter().enumerate() {
             self.finite(&format!("{key}.{i}"), *c)?;
         }
         Ok(v)
     }
 
-    fn curve(&self, key: &str, c: &CurveSpec) -> Result<Curve> {
+    pub(super) fn curve(&self, key: &str, c: &CurveSpec) -> Result<Curve> {
         match c {
             CurveSpec::Constant(v) => Ok(Curve::Constant(self.finite(key, *v)?)),
             CurveSpec::Points(p) => {
@@ -292,14 +315,14 @@ impl Checker<'_> {
         }
     }
 
-    fn required<'v, T>(&self, key: &str, kind: &str, v: &'v Option<T>) -> Result<&'v T> {
+    pub(super) fn required<'v, T>(&self, key: &str, kind: &str, v: &'v Option<T>) -> Result<&'v T> {
         v.as_ref()
             .ok_or_else(|| self.err(key, format!("required for kind = \"{kind}\"")))
     }
 }
 
 /// Keys that must be absent for a given kind (they belong to other kinds).
-fn reject_unused(
+pub(super) fn reject_unused(
     ck: &Checker,
     base: &str,
     kind: &str,
@@ -366,16 +389,59 @@ pub fn validate(
     if scene.materials.is_empty() {
         return Err(ck.err("materials", "at least one material is required"));
     }
+    // The thermal properties are needed whenever a temperature can change or drives
+    // something; a purely mechanical scene may leave them out.
+    // A prescribed temperature (`temperature`, `load_curve`) and thermal expansion read
+    // neither `c` nor `k`; conduction and the power conditions do.
+    let power = scene
+        .boundary
+        .iter()
+        .find(|b| !matches!(b.kind.as_str(), "temperature" | "load_curve"));
+    let heat_reason = if scene.heat.conduction {
+        Some("the scene runs conduction (heat.conduction defaults to true)".to_string())
+    } else {
+        power.map(|b| {
+            format!(
+                "the scene has a [[boundary]] condition of kind \"{}\", which heats by power",
+                b.kind
+            )
+        })
+    };
     let mut materials = Vec::new();
     let mut material_index = BTreeMap::new();
     for (name, m) in &scene.materials {
         let base = format!("materials.{name}");
+        let thermal = |key: &str, v: Option<f64>| -> Result<f64> {
+            let key = format!("{base}.{key}");
+            match (v, &heat_reason) {
+                (Some(v), _) => ck.positive(&key, v),
+                (None, Some(why)) => Err(ck.err(
+                    &key,
+                    format!("required (a finite number > 0): {why}; it may be left out only with heat.conduction = false and no power condition (flux, convection, radiation, source)"),
+                )),
+                (None, None) => Ok(0.0),
+            }
+        };
+        let elastic = super::mechanics::elastic(&ck, &base, m)?;
+        if scene.mechanics.is_some() && elastic.is_none() {
+            return Err(ck.err(
+                &format!("{base}.youngs_modulus"),
+                format!("material \"{name}\" has no elastic constants, which [mechanics] needs: give youngs_modulus (> 0) and poisson_ratio (in (-1, 0.5)), or bulk_modulus and shear_modulus (> 0)"),
+            ));
+        }
         materials.push(Material {
             name: name.clone(),
             density: ck.positive(&format!("{base}.density"), m.density)?,
-            specific_heat: ck.positive(&format!("{base}.specific_heat"), m.specific_heat)?,
-            conductivity: ck.positive(&format!("{base}.conductivity"), m.conductivity)?,
+            specific_heat: thermal("specific_heat", m.specific_heat)?,
+            conductivity: thermal("conductivity", m.conductivity)?,
+            elastic,
+            expansion: super::mechanics::expansion(&ck, &base, m)?,
         });
+        if materials.last().is_some_and(|m| m.expansion.is_some()) && scene.mechanics.is_none() {
+            warnings.push(format!(
+                "{base}.expansion has no effect without [mechanics] (particles do not move)"
+            ));
+        }
         material_index.insert(name.clone(), materials.len() - 1);
     }
 
@@ -658,6 +724,8 @@ pub fn validate(
             ("seed", s.seed.is_some()),
             ("origin", s.origin.is_some()),
             ("gradient", s.gradient.is_some()),
+            ("velocity", s.velocity.is_some()),
+            ("angular_velocity", s.angular_velocity.is_some()),
         ];
         let k = s.kind.as_str();
         let key = |n: &str| format!("{base}.{n}");
@@ -709,10 +777,42 @@ pub fn validate(
                     temperature: ck.finite(&key("temperature"), s.temperature.unwrap_or(0.0))?,
                 }
             }
+            "velocity" => {
+                reject_unused(
+                    &ck,
+                    &base,
+                    k,
+                    &present,
+                    &["velocity", "angular_velocity", "center"],
+                )?;
+                if scene.mechanics.is_none() {
+                    return Err(ck.err(
+                        &key("kind"),
+                        "an initial velocity needs [mechanics] (without it particles never move, or [motion] prescribes their velocity)",
+                    ));
+                }
+                if s.velocity.is_none() && s.angular_velocity.is_none() {
+                    return Err(ck.err(
+                        &key("velocity"),
+                        "required for kind = \"velocity\" (or give angular_velocity)",
+                    ));
+                }
+                if s.center.is_some() && s.angular_velocity.is_none() {
+                    return Err(ck.err(&key("center"), "only used with `angular_velocity`"));
+                }
+                InitialKind::Velocity {
+                    velocity: ck.vec3(&key("velocity"), s.velocity.unwrap_or([0.0; 3]))?,
+                    angular_velocity: ck.vec3(
+                        &key("angular_velocity"),
+                        s.angular_velocity.unwrap_or([0.0; 3]),
+                    )?,
+                    center: ck.vec3(&key("center"), s.center.unwrap_or([0.0; 3]))?,
+                }
+            }
             other => {
                 return Err(ck.err(
                     &key("kind"),
-                    format!("unknown initial kind \"{other}\" (allowed: uniform, gaussian, noise, linear)"),
+                    format!("unknown initial kind \"{other}\" (allowed: uniform, gaussian, noise, linear, velocity)"),
                 ));
             }
         };
@@ -819,6 +919,32 @@ pub fn validate(
             select: sel,
             kind,
         });
+    }
+
+    let mechanics = match &scene.mechanics {
+        Some(m) => Some(super::mechanics::settings(&ck, m)?),
+        None => None,
+    };
+    let rigid_motion = match &scene.motion {
+        Some(m) => Some(super::mechanics::rigid_motion(&ck, m)?),
+        None => None,
+    };
+    if mechanics.is_some() && rigid_motion.is_some() {
+        return Err(ck.err(
+            "motion",
+            "[motion] prescribes a rigid motion and [mechanics] computes the motion from stress: give one of them, not both",
+        ));
+    }
+    let velocity_conditions = super::mechanics::velocity_conditions(&ck, &scene.velocity, &select)?;
+    if !velocity_conditions.is_empty() && mechanics.is_none() {
+        return Err(ck.err(
+            "velocity.0",
+            if rigid_motion.is_some() {
+                "[motion] moves every particle rigidly: velocity conditions need [mechanics] instead"
+            } else {
+                "velocity conditions need [mechanics] (without it particles never move)"
+            },
+        ));
     }
 
     let mut probes = Vec::new();
@@ -991,6 +1117,10 @@ pub fn validate(
         },
         images,
         warnings,
+        conduction: scene.heat.conduction,
+        mechanics,
+        velocity_conditions,
+        rigid_motion,
     })
 }
 

@@ -6,7 +6,7 @@ use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 use toml::{Table, Value};
 
-use super::cards::{BcKind, CurveRef, Deck, Target};
+use super::cards::{BcKind, CurveRef, Deck, Target, VelocityTarget};
 use super::lexer::{error, Loc};
 use crate::error::{Error, Result};
 use crate::scene::cloud::{ParticleTable, Row};
@@ -99,6 +99,38 @@ impl Resolver<'_> {
             }
         }
     }
+
+    /// `*MAT_ADD_THERMAL_EXPANSION`'s coefficient and scale: with LCID 0 the coefficient is
+    /// MULT itself (scale 1); else curve LCID of temperature, scaled by MULT.
+    fn temperature_curve(&self, c: &CurveRef) -> Result<(Value, f64)> {
+        match c {
+            CurveRef::Constant(v) => Ok((Value::Float(*v), 1.0)),
+            CurveRef::Curve { id, scale, at } => {
+                let def = self
+                    .deck
+                    .curves
+                    .get(id)
+                    .ok_or_else(|| error(at, format!("no *DEFINE_CURVE with LCID {id}")))?;
+                let alpha = if def.points.len() == 1 {
+                    Value::Float(def.points[0].1)
+                } else {
+                    Value::Array(
+                        def.points
+                            .iter()
+                            .map(|&(t, a)| float_array(&[t, a]))
+                            .collect(),
+                    )
+                };
+                Ok((alpha, *scale))
+            }
+        }
+    }
+}
+
+fn part_select(name: &str) -> Value {
+    let mut t = Table::new();
+    t.insert("part".into(), Value::String(name.to_string()));
+    Value::Table(t)
 }
 
 fn select(nodes: Option<Vec<u64>>) -> Value {
@@ -122,11 +154,43 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
     let (end_time, _) = d.end_time.clone().ok_or_else(|| {
         whole("no *CONTROL_TERMINATION card: its ENDTIM is the end time, required".into())
     })?;
-    if d.solution.is_none() {
-        warnings.push(format!(
-            "{label}: no *CONTROL_SOLUTION: read as a thermal-only analysis (SOLN = 1)"
-        ));
-    }
+    // SOLN: 0 structural, 1 thermal, 2 coupled. Without the card: thermal when no part has a
+    // structural material, else structural, coupled when the parts have thermal materials.
+    let structural = d
+        .sph
+        .iter()
+        .any(|s| d.parts.get(&s.part).is_some_and(|p| p.mid != 0));
+    let soln = match &d.solution {
+        Some((soln, at)) => {
+            if *soln != 1 && !structural {
+                return Err(error(
+                    at,
+                    format!("SOLN = {soln} asks for a structural analysis, but no part with particles has a structural material (MID of *PART): use SOLN = 1 or give *MAT_ELASTIC"),
+                ));
+            }
+            *soln
+        }
+        None => {
+            let thermal = d
+                .sph
+                .iter()
+                .all(|s| d.parts.get(&s.part).is_none_or(|p| p.tmid != 0));
+            let soln = match (structural, thermal) {
+                (false, _) => 1,
+                (true, false) => 0,
+                (true, true) => 2,
+            };
+            warnings.push(format!(
+                "{label}: no *CONTROL_SOLUTION: read as {} (SOLN = {soln})",
+                [
+                    "a structural analysis",
+                    "a thermal-only analysis",
+                    "a coupled analysis"
+                ][soln as usize]
+            ));
+            soln
+        }
+    };
     if d.nodes.is_empty() {
         return Err(whole("no *NODE cards: a deck needs particles".into()));
     }
@@ -196,16 +260,40 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
                     ),
                 ));
             }
-            if part.tmid == 0 {
+            if part.mid != 0 && soln == 1 {
+                return Err(error(
+                    &part.mid_at,
+                    format!(
+                        "part {}: structural material {} in a thermal-only analysis (SOLN = 1): use SOLN = 2 (coupled) or leave MID blank",
+                        s.part, part.mid
+                    ),
+                ));
+            }
+            if part.tmid == 0 && soln != 0 {
                 return Err(error(
                     &part.tmid_at,
                     format!(
-                        "part {}: TMID is blank; a thermal material is required",
+                        "part {}: TMID is blank; a thermal material is required (SOLN = {soln} solves heat)",
                         s.part
                     ),
                 ));
             }
-            if !d.thermal_mats.contains_key(&part.tmid) {
+            if part.mid == 0 && soln != 1 {
+                return Err(error(
+                    &part.mid_at,
+                    format!(
+                        "part {}: MID is blank; a structural analysis (SOLN = {soln}) needs a *MAT_ELASTIC for every part",
+                        s.part
+                    ),
+                ));
+            }
+            if part.mid != 0 && !d.elastic_mats.contains_key(&part.mid) {
+                return Err(error(
+                    &part.mid_at,
+                    format!("part {}: no *MAT_ELASTIC with MID {}", s.part, part.mid),
+                ));
+            }
+            if part.tmid != 0 && !d.thermal_mats.contains_key(&part.tmid) {
                 return Err(error(
                     &part.tmid_at,
                     format!(
@@ -262,10 +350,96 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
         }
     }
 
+    // One scene material per (MID, TMID, expansion of the part): expansion is per part.
+    let mut combos: BTreeMap<(i64, i64, Option<i64>), String> = BTreeMap::new();
+    let mut part_material: BTreeMap<i64, String> = BTreeMap::new();
+    let mut part_density: BTreeMap<i64, f64> = BTreeMap::new();
+    let mut materials = Table::new();
+    for pid in &used_parts {
+        let part = &d.parts[pid];
+        let elastic = d.elastic_mats.get(&part.mid);
+        let thermal = d.thermal_mats.get(&part.tmid);
+        let expansion = d.expansions.get(pid);
+        let density = match (elastic, thermal) {
+            (Some(e), Some(t)) if t.density > 0.0 && t.density != e.density => {
+                return Err(error(
+                    &t.at,
+                    format!(
+                        "TRO = {} differs from RO = {} of *MAT_ELASTIC {} (part {pid}): calor has one density per material (leave TRO blank or equal)",
+                        t.density, e.density, part.mid
+                    ),
+                ));
+            }
+            (Some(e), _) => e.density,
+            (None, Some(t)) if t.density > 0.0 => t.density,
+            (None, _) => {
+                return Err(error(
+                    &part.tmid_at,
+                    format!("part {pid}: thermal material {} has TRO blank and the part has no structural material to take the density from", part.tmid),
+                ));
+            }
+        };
+        part_density.insert(*pid, density);
+        let key = (part.mid, part.tmid, expansion.map(|_| *pid));
+        if let Some(name) = combos.get(&key) {
+            part_material.insert(*pid, name.clone());
+            continue;
+        }
+        let name = if part.mid == 0 && expansion.is_none() {
+            mat_names[&part.tmid].clone()
+        } else {
+            let mut n = elastic
+                .and_then(|e| e.title.clone())
+                .filter(|t| !t.starts_with("tmat") && !t.starts_with("mat"))
+                .unwrap_or_else(|| format!("mat{}", part.mid));
+            if part.tmid != 0 {
+                n = format!("{n}_{}", mat_names[&part.tmid]);
+            }
+            if expansion.is_some() {
+                n = format!("{n}_part{pid}");
+            }
+            n
+        };
+        let mut t = Table::new();
+        t.insert("density".into(), Value::Float(density));
+        if let Some(m) = thermal {
+            t.insert("specific_heat".into(), Value::Float(m.specific_heat));
+            t.insert("conductivity".into(), Value::Float(m.conductivity));
+        }
+        if let Some(e) = elastic {
+            t.insert("youngs_modulus".into(), Value::Float(e.youngs));
+            t.insert("poisson_ratio".into(), Value::Float(e.poisson));
+        }
+        if let Some(x) = expansion {
+            if part.mid == 0 {
+                return Err(error(
+                    &x.at,
+                    format!(
+                        "part {pid}: thermal expansion needs a structural material (MID of *PART)"
+                    ),
+                ));
+            }
+            let (alpha, scale) = r.temperature_curve(&x.alpha)?;
+            t.insert("expansion".into(), alpha);
+            t.insert("expansion_scale".into(), Value::Float(scale));
+        }
+        materials.insert(name.clone(), Value::Table(t));
+        combos.insert(key, name.clone());
+        part_material.insert(*pid, name);
+    }
+    for (pid, x) in &d.expansions {
+        if !used_parts.contains(pid) {
+            return Err(error(
+                &x.at,
+                format!("*MAT_ADD_THERMAL_EXPANSION: no *PART with PID {pid} has particles"),
+            ));
+        }
+    }
+
     let mut rows = Vec::with_capacity(d.nodes.len());
     for (i, n) in d.nodes.iter().enumerate() {
         let s = &d.sph[element[i].expect("checked above")];
-        let rho = d.thermal_mats[&d.parts[&s.part].tmid].density;
+        let rho = part_density[&s.part];
         rows.push(Row {
             id: n.id,
             position: n.position,
@@ -285,15 +459,27 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
     time.insert("end".into(), Value::Float(end_time));
     table.insert("time".into(), Value::Table(time));
 
-    let mut materials = Table::new();
+    // Thermal materials no part uses are kept (as before: a scene may define spares), when
+    // they have a density of their own.
     for (id, m) in &d.thermal_mats {
-        let mut t = Table::new();
-        t.insert("density".into(), Value::Float(m.density));
-        t.insert("specific_heat".into(), Value::Float(m.specific_heat));
-        t.insert("conductivity".into(), Value::Float(m.conductivity));
-        materials.insert(mat_names[id].clone(), Value::Table(t));
+        if m.density > 0.0 && !materials.contains_key(&mat_names[id]) {
+            let mut t = Table::new();
+            t.insert("density".into(), Value::Float(m.density));
+            t.insert("specific_heat".into(), Value::Float(m.specific_heat));
+            t.insert("conductivity".into(), Value::Float(m.conductivity));
+            materials.insert(mat_names[id].clone(), Value::Table(t));
+        }
     }
     table.insert("materials".into(), Value::Table(materials));
+    if soln != 1 {
+        // calor's defaults for the SPH solid (docs/scenes.md, `[mechanics]`).
+        table.insert("mechanics".into(), Value::Table(Table::new()));
+    }
+    if soln == 0 {
+        let mut heat = Table::new();
+        heat.insert("conduction".into(), Value::Boolean(false));
+        table.insert("heat".into(), Value::Table(heat));
+    }
 
     let mut part_names: BTreeMap<i64, String> = BTreeMap::new();
     let mut particles = Vec::new();
@@ -309,7 +495,7 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
         t.insert("name".into(), Value::String(name));
         t.insert("file".into(), Value::String(csv_name.to_string()));
         t.insert("part".into(), Value::Integer(*pid));
-        t.insert("material".into(), Value::String(mat_names[&p.tmid].clone()));
+        t.insert("material".into(), Value::String(part_material[pid].clone()));
         t.insert(
             "h_over_spacing".into(),
             Value::Float(d.sections[&p.section].0),
@@ -370,7 +556,9 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
     }
     // Heat generation of a thermal material: a volumetric source on each of its parts.
     for pid in &used_parts {
-        let m = &d.thermal_mats[&d.parts[pid].tmid];
+        let Some(m) = d.thermal_mats.get(&d.parts[pid].tmid) else {
+            continue;
+        };
         if let Some(g) = &m.generation {
             let mut t = Table::new();
             t.insert("kind".into(), Value::String("source".into()));
@@ -382,6 +570,66 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
         }
     }
     table.insert("boundary".into(), Value::Array(boundary));
+
+    // Initial velocities, in deck order (a later card overrides an earlier one).
+    let mut initial = Vec::new();
+    for iv in &d.initial_velocity {
+        let selects: Vec<Value> = match &iv.target {
+            VelocityTarget::Nodes(t) => vec![select(r.nodes(t)?)],
+            VelocityTarget::Part(pid, at) => {
+                let name = part_names
+                    .get(pid)
+                    .ok_or_else(|| error(at, format!("no *PART with PID {pid} has particles")))?;
+                vec![part_select(name)]
+            }
+            VelocityTarget::PartSet(sid, at) => {
+                let (parts, _) = d
+                    .part_sets
+                    .get(sid)
+                    .ok_or_else(|| error(at, format!("no *SET_PART_LIST with SID {sid}")))?;
+                parts
+                    .iter()
+                    .filter_map(|(pid, _)| part_names.get(pid).map(|n| part_select(n)))
+                    .collect()
+            }
+        };
+        for sel in selects {
+            let mut t = Table::new();
+            t.insert("kind".into(), Value::String("velocity".into()));
+            t.insert("velocity".into(), float_array(&iv.velocity));
+            if let Some((w, c)) = iv.spin {
+                t.insert("angular_velocity".into(), float_array(&w));
+                t.insert("center".into(), float_array(&c));
+            }
+            if sel.as_table().is_some_and(|t| !t.is_empty()) {
+                t.insert("select".into(), sel);
+            }
+            initial.push(Value::Table(t));
+        }
+    }
+    if !initial.is_empty() {
+        table.insert("initial".into(), Value::Array(initial));
+    }
+    let mut velocity = Vec::new();
+    for spc in &d.spcs {
+        let mut t = Table::new();
+        if let Some(n) = &spc.name {
+            t.insert("name".into(), Value::String(n.clone()));
+        }
+        t.insert("kind".into(), Value::String("fixed".into()));
+        let axes: Vec<Value> = ["x", "y", "z"]
+            .iter()
+            .zip(spc.axes)
+            .filter(|(_, held)| *held)
+            .map(|(a, _)| Value::String(a.to_string()))
+            .collect();
+        t.insert("axes".into(), Value::Array(axes));
+        t.insert("select".into(), select(r.nodes(&spc.target)?));
+        velocity.push(Value::Table(t));
+    }
+    if !velocity.is_empty() {
+        table.insert("velocity".into(), Value::Array(velocity));
+    }
 
     let mut probes = Vec::new();
     let mut probe_names = BTreeSet::new();

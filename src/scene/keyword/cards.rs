@@ -75,11 +75,59 @@ pub struct Sph {
 pub struct Part {
     pub heading: String,
     pub section: i64,
+    /// Structural material (`*MAT_ELASTIC`), 0 for none.
+    pub mid: i64,
     pub tmid: i64,
     pub at: Loc,
-    /// Locations of the SECID and TMID fields.
+    /// Locations of the SECID, MID and TMID fields.
     pub section_at: Loc,
+    pub mid_at: Loc,
     pub tmid_at: Loc,
+}
+
+/// `*MAT_ELASTIC`: RO, E, PR.
+#[derive(Clone, Debug)]
+pub struct ElasticMat {
+    pub title: Option<String>,
+    pub density: f64,
+    pub youngs: f64,
+    pub poisson: f64,
+    pub at: Loc,
+}
+
+/// `*MAT_ADD_THERMAL_EXPANSION` of one part: `alpha = MULT` (LCID 0) or `MULT` times curve
+/// LCID of temperature.
+#[derive(Clone, Debug)]
+pub struct Expansion {
+    pub alpha: CurveRef,
+    pub at: Loc,
+}
+
+/// What an initial velocity card acts on.
+#[derive(Clone, Debug)]
+pub enum VelocityTarget {
+    Nodes(Target),
+    Part(i64, Loc),
+    PartSet(i64, Loc),
+}
+
+/// `*INITIAL_VELOCITY(_GENERATION|_NODE)`: `v = velocity + omega x (x - center)`.
+#[derive(Clone, Debug)]
+pub struct InitialVelocity {
+    pub target: VelocityTarget,
+    pub velocity: [f64; 3],
+    /// Angular velocity vector and the point on its axis (`_GENERATION` only).
+    pub spin: Option<([f64; 3], [f64; 3])>,
+    pub at: Loc,
+}
+
+/// `*BOUNDARY_SPC_SET` / `_NODE`: translational DOFs held.
+#[derive(Clone, Debug)]
+pub struct Spc {
+    pub name: Option<String>,
+    pub target: Target,
+    pub axes: [bool; 3],
+    pub at: Loc,
 }
 
 #[derive(Clone, Debug)]
@@ -116,6 +164,11 @@ pub struct Deck {
     pub parts: BTreeMap<i64, Part>,
     pub sections: BTreeMap<i64, (f64, Loc)>,
     pub thermal_mats: BTreeMap<i64, ThermalMat>,
+    pub elastic_mats: BTreeMap<i64, ElasticMat>,
+    /// By part id.
+    pub expansions: BTreeMap<i64, Expansion>,
+    pub initial_velocity: Vec<InitialVelocity>,
+    pub spcs: Vec<Spc>,
     pub node_sets: BTreeMap<i64, (Vec<(u64, Loc)>, Loc)>,
     pub segment_sets: BTreeMap<i64, (Vec<(u64, Loc)>, Loc)>,
     pub part_sets: BTreeMap<i64, (Vec<(i64, Loc)>, Loc)>,
@@ -133,23 +186,25 @@ pub struct Deck {
     pub warnings: Vec<String>,
 }
 
-/// Keywords that need particle motion (mechanics issues): refused, never ignored.
-const NEEDS_MOTION: &[&str] = &[
-    "MAT_ELASTIC",
-    "MAT_001",
+/// Keywords that need plasticity or contact (issue 9): refused, never ignored.
+const NEEDS_PLASTICITY: &[&str] = &[
     "MAT_PLASTIC_KINEMATIC",
     "MAT_003",
     "MAT_JOHNSON_COOK",
     "MAT_015",
+    "RIGIDWALL_PLANAR",
+];
+
+/// The mechanics keywords read here; other variants of their families are refused.
+const MECHANICS: &[&str] = &[
+    "MAT_ELASTIC",
+    "MAT_001",
     "MAT_ADD_THERMAL_EXPANSION",
     "INITIAL_VELOCITY",
     "INITIAL_VELOCITY_GENERATION",
     "INITIAL_VELOCITY_NODE",
-    "INITIAL_VELOCITY_SET",
-    "RIGIDWALL_PLANAR",
     "BOUNDARY_SPC_SET",
     "BOUNDARY_SPC_NODE",
-    "CONTROL_SPH",
 ];
 
 /// Strip `_TITLE` / `_ID` options: (base keyword, title?, id?).
@@ -235,17 +290,27 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
     let mut params = Params::new();
     for b in blocks {
         let (base, title, id) = options(&b.keyword);
-        if NEEDS_MOTION.contains(&b.keyword.as_str())
-            || NEEDS_MOTION.contains(&base)
-            || b.keyword.starts_with("RIGIDWALL_PLANAR")
-            || b.keyword.starts_with("INITIAL_VELOCITY")
-            || b.keyword.starts_with("BOUNDARY_SPC")
-        {
+        if NEEDS_PLASTICITY.contains(&base) || b.keyword.starts_with("RIGIDWALL") {
             return Err(error(
                 &b.at,
                 format!(
-                    "*{}: needs motion, not yet implemented (calor runs thermal analyses only)",
+                    "*{}: needs plasticity (issue 9), not yet implemented (calor reads elastic solids: *MAT_ELASTIC)",
                     b.keyword
+                ),
+            ));
+        }
+        let family = ["MAT_ELASTIC", "MAT_001", "INITIAL_VELOCITY", "BOUNDARY_SPC"];
+        if family.iter().any(|f| base.starts_with(f)) && !MECHANICS.contains(&base) {
+            return Err(error(
+                &b.at,
+                format!(
+                    "*{}: this variant is not supported (calor reads {})",
+                    b.keyword,
+                    MECHANICS
+                        .iter()
+                        .map(|k| format!("*{k}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ),
             ));
         }
@@ -310,7 +375,7 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                     ];
                     if c.int(4, "TC", 0, p)? != 0 || c.int(5, "RC", 0, p)? != 0 {
                         d.warnings.push(format!(
-                            "{}: *NODE {nid}: TC/RC constraints have no effect: calor does not move particles",
+                            "{}: *NODE {nid}: TC/RC constraints are not read (hold nodes with *BOUNDARY_SPC_SET)",
                             c.loc(4)
                         ));
                     }
@@ -359,20 +424,29 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                     let pid = c.id(0, "PID", p)?;
                     let secid = c.int(1, "SECID", 0, p)?;
                     let mid = c.int(2, "MID", 0, p)?;
-                    if mid != 0 {
+                    if mid < 0 {
                         return Err(c.bad(
                             2,
                             "MID",
-                            format!("structural material {mid}: needs motion, not yet implemented (leave MID blank for a thermal-only part)"),
+                            format!("must be a material id >= 0, got {mid}"),
+                        ));
+                    }
+                    if c.int(3, "EOSID", 0, p)? != 0 {
+                        return Err(c.bad(
+                            3,
+                            "EOSID",
+                            "an equation of state is not supported: *MAT_ELASTIC's pressure is K (rho/rho0 - 1) (leave EOSID blank)",
                         ));
                     }
                     let tmid = c.int(7, "TMID", 0, p)?;
                     let part = Part {
                         heading: h.text(0),
                         section: secid,
+                        mid,
                         tmid,
                         at: c.loc(0),
                         section_at: c.loc(1),
+                        mid_at: c.loc(2),
                         tmid_at: c.loc(7),
                     };
                     if d.parts.insert(pid, part).is_some() {
@@ -433,12 +507,13 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                 let c1 = r.need(Layout::Standard, "TMID")?;
                 let c2 = r.need(Layout::Standard, "HC/TC")?;
                 let tmid = c1.id(0, "TMID", p)?;
+                // TRO = 0: the structural density (`build.rs` checks a part has one).
                 let tro = c1.real(1, "TRO", 0.0, p)?;
-                if tro <= 0.0 {
+                if tro < 0.0 {
                     return Err(c1.bad(
                         1,
                         "TRO",
-                        format!("the thermal density must be > 0 (calor reads no structural density), got {tro}"),
+                        format!("the thermal density must be > 0 (or blank for the structural density), got {tro}"),
                     ));
                 }
                 let tgrlc = c1.int(2, "TGRLC", 0, p)?;
@@ -482,6 +557,267 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                         "TMID",
                         format!("thermal material {tmid} is defined twice"),
                     ));
+                }
+            }
+            "MAT_ELASTIC" | "MAT_001" => {
+                let t = if title {
+                    Some(r.need(Layout::Text, "title")?.text(0))
+                } else {
+                    None
+                };
+                let c = r.need(Layout::Standard, "MID")?;
+                let mid = c.id(0, "MID", p)?;
+                let ro = c.real(1, "RO", 0.0, p)?;
+                if ro.is_nan() || ro <= 0.0 {
+                    return Err(c.bad(1, "RO", format!("the density must be > 0, got {ro}")));
+                }
+                let e = c.real(2, "E", 0.0, p)?;
+                if e.is_nan() || e <= 0.0 {
+                    return Err(c.bad(2, "E", format!("Young's modulus must be > 0, got {e}")));
+                }
+                let pr = c.real(3, "PR", 0.0, p)?;
+                if !(pr > -1.0 && pr < 0.5) {
+                    return Err(c.bad(
+                        3,
+                        "PR",
+                        format!("Poisson's ratio must be in (-1, 0.5), got {pr}"),
+                    ));
+                }
+                for (k, name) in [(4, "DA"), (5, "DB")] {
+                    if c.real(k, name, 0.0, p)? != 0.0 {
+                        return Err(c.bad(
+                            k,
+                            name,
+                            "beam damping has no meaning for SPH particles (leave blank)",
+                        ));
+                    }
+                }
+                if c.real(6, "K", 0.0, p)? != 0.0 {
+                    return Err(c.bad(
+                        6,
+                        "K",
+                        "the fluid option (a bulk modulus K) is not supported (leave blank)",
+                    ));
+                }
+                let m = ElasticMat {
+                    title: t.filter(|s| !s.is_empty()),
+                    density: ro,
+                    youngs: e,
+                    poisson: pr,
+                    at: c.loc(0),
+                };
+                if d.elastic_mats.insert(mid, m).is_some() {
+                    return Err(c.bad(0, "MID", format!("material {mid} is defined twice")));
+                }
+            }
+            "MAT_ADD_THERMAL_EXPANSION" => {
+                let c = r.need(Layout::Standard, "PID")?;
+                let pid = c.id(0, "PID", p)?;
+                let lcid = c.int(1, "LCID", 0, p)?;
+                if lcid < 0 {
+                    return Err(c.bad(1, "LCID", format!("must be a curve id >= 0, got {lcid}")));
+                }
+                let mult = c.real(2, "MULT", 1.0, p)?;
+                for (k, name) in [(3, "LCIDY"), (4, "MULTY"), (5, "LCIDZ"), (6, "MULTZ")] {
+                    if c.real(k, name, 0.0, p)? != 0.0 {
+                        return Err(c.bad(k, name, "orthotropic expansion is not supported: calor's thermal strain is isotropic (leave blank)"));
+                    }
+                }
+                let e = Expansion {
+                    alpha: CurveRef::new(lcid, mult, c.loc(1)),
+                    at: c.loc(0),
+                };
+                if d.expansions.insert(pid, e).is_some() {
+                    return Err(c.bad(
+                        0,
+                        "PID",
+                        format!("part {pid} has two *MAT_ADD_THERMAL_EXPANSION"),
+                    ));
+                }
+            }
+            "INITIAL_VELOCITY" => {
+                let c1 = r.need(Layout::Standard, "NSID")?;
+                let nsid = c1.int(0, "NSID", 0, p)?;
+                for (k, name) in [(1, "NSIDEX"), (2, "BOXID"), (3, "IRIGID"), (4, "ICID")] {
+                    if c1.int(k, name, 0, p)? != 0 {
+                        return Err(c1.bad(k, name, "not supported (leave blank)"));
+                    }
+                }
+                let c2 = r.need(Layout::Standard, "VX")?;
+                let velocity = [
+                    c2.real(0, "VX", 0.0, p)?,
+                    c2.real(1, "VY", 0.0, p)?,
+                    c2.real(2, "VZ", 0.0, p)?,
+                ];
+                for (k, name) in [(3, "VXR"), (4, "VYR"), (5, "VZR")] {
+                    if c2.real(k, name, 0.0, p)? != 0.0 {
+                        return Err(c2.bad(k, name, "SPH particles have no rotational degrees of freedom: give a spin with *INITIAL_VELOCITY_GENERATION (OMEGA)"));
+                    }
+                }
+                let target = if nsid == 0 {
+                    Target::All
+                } else if nsid > 0 {
+                    Target::NodeSet(nsid, c1.loc(0))
+                } else {
+                    return Err(c1.bad(0, "NSID", format!("must be a set id >= 0, got {nsid}")));
+                };
+                d.initial_velocity.push(InitialVelocity {
+                    target: VelocityTarget::Nodes(target),
+                    velocity,
+                    spin: None,
+                    at: c1.loc(0),
+                });
+            }
+            "INITIAL_VELOCITY_NODE" => {
+                while let Some(c) = r.repeat(Layout::Standard)? {
+                    let nid = c.id(0, "NID", p)?;
+                    let velocity = [
+                        c.real(1, "VX", 0.0, p)?,
+                        c.real(2, "VY", 0.0, p)?,
+                        c.real(3, "VZ", 0.0, p)?,
+                    ];
+                    for (k, name) in [(4, "VXR"), (5, "VYR"), (6, "VZR")] {
+                        if c.real(k, name, 0.0, p)? != 0.0 {
+                            return Err(c.bad(
+                                k,
+                                name,
+                                "SPH particles have no rotational degrees of freedom (leave blank)",
+                            ));
+                        }
+                    }
+                    if c.int(7, "ICID", 0, p)? != 0 {
+                        return Err(c.bad(
+                            7,
+                            "ICID",
+                            "a local coordinate system is not supported (leave blank)",
+                        ));
+                    }
+                    d.initial_velocity.push(InitialVelocity {
+                        target: VelocityTarget::Nodes(Target::Nodes(vec![(nid as u64, c.loc(0))])),
+                        velocity,
+                        spin: None,
+                        at: c.loc(0),
+                    });
+                }
+            }
+            "INITIAL_VELOCITY_GENERATION" => {
+                while let Some(c1) = r.repeat(Layout::Standard)? {
+                    let id = c1.id(0, "ID", p)?;
+                    let styp = c1.int(1, "STYP", 0, p)?;
+                    let target = match styp {
+                        1 => VelocityTarget::PartSet(id, c1.loc(0)),
+                        2 => VelocityTarget::Part(id, c1.loc(0)),
+                        3 => VelocityTarget::Nodes(Target::NodeSet(id, c1.loc(0))),
+                        other => {
+                            return Err(c1.bad(
+                                1,
+                                "STYP",
+                                format!(
+                                    "must be 1 (part set), 2 (part) or 3 (node set), got {other}"
+                                ),
+                            ))
+                        }
+                    };
+                    let omega = c1.real(2, "OMEGA", 0.0, p)?;
+                    let velocity = [
+                        c1.real(3, "VX", 0.0, p)?,
+                        c1.real(4, "VY", 0.0, p)?,
+                        c1.real(5, "VZ", 0.0, p)?,
+                    ];
+                    for (k, name) in [(6, "IVATN"), (7, "ICID")] {
+                        if c1.int(k, name, 0, p)? != 0 {
+                            return Err(c1.bad(k, name, "not supported (leave blank)"));
+                        }
+                    }
+                    let c2 = r.need(Layout::Standard, "XC")?;
+                    let center = [
+                        c2.real(0, "XC", 0.0, p)?,
+                        c2.real(1, "YC", 0.0, p)?,
+                        c2.real(2, "ZC", 0.0, p)?,
+                    ];
+                    let axis = [
+                        c2.real(3, "NX", 0.0, p)?,
+                        c2.real(4, "NY", 0.0, p)?,
+                        c2.real(5, "NZ", 0.0, p)?,
+                    ];
+                    for (k, name) in [(6, "PHASE"), (7, "IRIGID")] {
+                        if c2.int(k, name, 0, p)? != 0 {
+                            return Err(c2.bad(k, name, "not supported (leave blank)"));
+                        }
+                    }
+                    let spin = if omega != 0.0 {
+                        let n = axis.iter().map(|a| a * a).sum::<f64>().sqrt();
+                        if n.is_nan() || n <= 0.0 {
+                            return Err(c2.bad(
+                                3,
+                                "NX",
+                                "OMEGA needs a rotation axis: NX, NY, NZ are all 0",
+                            ));
+                        }
+                        Some((axis.map(|a| omega * a / n), center))
+                    } else {
+                        None
+                    };
+                    d.initial_velocity.push(InitialVelocity {
+                        target,
+                        velocity,
+                        spin,
+                        at: c1.loc(0),
+                    });
+                }
+            }
+            "BOUNDARY_SPC_SET" | "BOUNDARY_SPC_NODE" => {
+                while let Some((name, c)) = condition(&mut r, id, p)? {
+                    let target = if base == "BOUNDARY_SPC_SET" {
+                        Target::NodeSet(c.id(0, "NSID", p)?, c.loc(0))
+                    } else {
+                        Target::Nodes(vec![(c.id(0, "NID", p)? as u64, c.loc(0))])
+                    };
+                    if c.int(1, "CID", 0, p)? != 0 {
+                        return Err(c.bad(
+                            1,
+                            "CID",
+                            "a local coordinate system is not supported (leave blank)",
+                        ));
+                    }
+                    let mut axes = [false; 3];
+                    for (a, name) in ["DOFX", "DOFY", "DOFZ"].iter().enumerate() {
+                        axes[a] = match c.int(2 + a, name, 0, p)? {
+                            0 => false,
+                            1 => true,
+                            other => {
+                                return Err(c.bad(
+                                    2 + a,
+                                    name,
+                                    format!("must be 0 (free) or 1 (held), got {other}"),
+                                ))
+                            }
+                        };
+                    }
+                    let rotation = (5..8)
+                        .map(|k| c.int(k, ["DOFRX", "DOFRY", "DOFRZ"][k - 5], 0, p))
+                        .collect::<Result<Vec<_>>>()?;
+                    if rotation.iter().any(|&v| v != 0) {
+                        d.warnings.push(format!(
+                            "{}: *{} DOFRX/DOFRY/DOFRZ: SPH particles have no rotational degrees of freedom; ignored",
+                            c.loc(5),
+                            b.keyword
+                        ));
+                    }
+                    if !axes.contains(&true) {
+                        d.warnings.push(format!(
+                            "{}: *{} holds no translational degree of freedom: no effect",
+                            c.loc(2),
+                            b.keyword
+                        ));
+                        continue;
+                    }
+                    d.spcs.push(Spc {
+                        name,
+                        target,
+                        axes,
+                        at: c.loc(0),
+                    });
                 }
             }
             "SET_NODE_LIST" | "SET_PART_LIST" | "SET_SEGMENT" => {
@@ -725,15 +1061,10 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                 let c = r.need(Layout::Standard, "SOLN")?;
                 let soln = c.int(0, "SOLN", 0, p)?;
                 match soln {
-                    1 => {}
-                    0 | 2 => {
-                        return Err(c.bad(
-                            0,
-                            "SOLN",
-                            format!("{} analysis needs motion, not yet implemented: use SOLN = 1 (thermal only)", if soln == 0 { "a structural" } else { "a coupled" }),
-                        ))
+                    0..=2 => {}
+                    other => {
+                        return Err(c.bad(0, "SOLN", format!("must be 0, 1 or 2, got {other}")))
                     }
-                    other => return Err(c.bad(0, "SOLN", format!("must be 0, 1 or 2, got {other}"))),
                 }
                 d.solution = Some((soln, c.loc(0)));
             }
