@@ -79,6 +79,10 @@ fn noise_obeys_the_maximum_principle_and_decays() {
 #[test]
 fn every_builtin_scene_balances_its_energy() {
     for b in calor::scene::builtin::ALL {
+        // The thermal balance; scenes under stress keep mechanical books (tests/motion.rs).
+        if load(b.name, &[]).mechanics.is_some() {
+            continue;
+        }
         // Coarsened to keep the suite fast; the balance does not depend on resolution.
         let run = match b.name {
             "bar-dirichlet" | "bar-flux" => run_cpu(b.name, &["blocks.0.dx=0.02"]),

@@ -39,6 +39,36 @@ pub const ALL: &[Builtin] = &[
         summary: "Random temperature noise in an isolated cube: energy, maximum principle (case 5)",
         text: include_str!("../../scenes/noise.toml"),
     },
+    Builtin {
+        name: "expansion-cube",
+        summary: "The seed's example 2: a free unit cube heated by a load curve (MULT 0.5): diagonal 1.414 -> 2.016",
+        text: include_str!("../../scenes/expansion-cube.toml"),
+    },
+    Builtin {
+        name: "constrained-expansion",
+        summary: "A bar held axially at both ends, heated by dT: sigma_xx = -E alpha dT",
+        text: include_str!("../../scenes/constrained-expansion.toml"),
+    },
+    Builtin {
+        name: "elastic-wave",
+        summary: "A velocity pulse along a laterally confined bar: front speed sqrt((K + 4G/3)/rho)",
+        text: include_str!("../../scenes/elastic-wave.toml"),
+    },
+    Builtin {
+        name: "rod-impact",
+        summary: "A confined rod at v0 onto a held face: sigma = rho c v0 behind the front",
+        text: include_str!("../../scenes/rod-impact.toml"),
+    },
+    Builtin {
+        name: "oscillating-plate",
+        summary: "Gray, Monaghan & Swift 2001's clamped plate in its first bending mode: period 0.254",
+        text: include_str!("../../scenes/oscillating-plate.toml"),
+    },
+    Builtin {
+        name: "moving-bar",
+        summary: "The seed bar translating rigidly: the same temperatures as bar-dirichlet",
+        text: include_str!("../../scenes/moving-bar.toml"),
+    },
 ];
 
 pub fn get(name: &str) -> Option<&'static Builtin> {

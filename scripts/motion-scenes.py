@@ -1,0 +1,168 @@
+#!/usr/bin/env python3
+"""Writes the two motion scenes whose tables are sampled from formulas (issue 8, section 3):
+
+- scenes/expansion-cube.toml: the seed's example 2. The load curve is a smoothstep
+  T(t) = T1 (3 s^2 - 2 s^3), s = t / t_ramp, sampled at 41 points, so the heating starts and
+  ends with zero rate and excites no breathing oscillation.
+- scenes/oscillating-plate.toml: Gray, Monaghan & Swift 2001's plate. The initial transverse
+  velocity is the clamped-free first bending mode, v_z(x) = 0.01 c f(x) / f(L) with
+  f(x) = (cos kx - cosh kx) - (cos kL + cosh kL) / (sin kL + sinh kL) (sin kx - sinh kx),
+  kL = 1.875, x measured from the clamp's edge: one [[initial]] entry per particle column.
+
+Run from anywhere: python3 scripts/motion-scenes.py
+"""
+import math
+import pathlib
+
+root = pathlib.Path(__file__).resolve().parent.parent / "scenes"
+
+
+def expansion_cube():
+    t_ramp, t_end, t1 = 0.0105, 0.011, 1000.0
+    alpha = [(0.0, 5.0e-4), (1000.0, 9.18e-4)]
+    mult = 0.5
+    # Exact stretch: exp(MULT integral_0^T1 alpha dT) (alpha linear: trapezoid exact).
+    integral = 0.5 * (alpha[0][1] + alpha[1][1]) * (alpha[1][0] - alpha[0][0])
+    stretch = math.exp(mult * integral)
+    d0 = math.sqrt(2.0)
+    pts = []
+    for k in range(41):
+        s = k / 40
+        pts.append((t_ramp * s, t1 * (3 * s * s - 2 * s * s * s)))
+    curve = ",\n    ".join(f"[{t!r}, {v!r}]" for t, v in pts)
+    text = f"""# expansion-cube: the seed's example 2 (issue 8). Written by scripts/motion-scenes.py.
+# A free unit cube of an elastic solid (top-face diagonal sqrt(2) = 1.414) is heated uniformly
+# by a thermal load curve from T = 0 to {t1:g} with the expansion coefficient
+# alpha(T) = 5.0e-4 + 4.18e-7 T (the curve below) and expansion_scale (MULT) = {mult}: the exact
+# stretch is exp(MULT integral alpha dT) = exp({mult * integral:.6g}) = {stretch:.6f}, so the
+# diagonal goes from 1.414 to {d0 * stretch:.4f} (the seed: 2.015 with solid elements, 2.017 with
+# SPH). The ramp is a smoothstep over {t_ramp} s, 31 acoustic periods 2 L / c of the cube
+# (c = sqrt((K + 4G/3) / rho) = 5856 m/s), zero rate at both ends: no breathing oscillation.
+# Conduction is off (the temperature is uniform; the load curve sets it), so the thermal keys
+# are left out. Checked (tests/motion.rs): the diagonal, measured between the top face's corner
+# particles times n / (n - 1) (exact for a uniform stretch), against 1.414 x stretch.
+name = "expansion-cube"
+description = "The seed's example 2: a free unit cube heated by a load curve, MULT 0.5 on alpha(T): diagonal 1.414 -> {d0 * stretch:.3f}"
+
+[time]
+end = {t_end}
+
+[sph]
+# The cube grows by {stretch:.3f}; with h fixed, h / spacing goes from 1.5 to 1.05.
+h_over_dx = 1.5
+
+[heat]
+conduction = false
+
+[materials.solid]
+density = 7850.0
+youngs_modulus = 2.0e11
+poisson_ratio = 0.3
+expansion = [[{alpha[0][0]!r}, {alpha[0][1]!r}], [{alpha[1][0]!r}, {alpha[1][1]!r}]]
+expansion_scale = {mult}
+
+[[blocks]]
+name = "cube"
+material = "solid"
+origin = [0.0, 0.0, 0.0]
+size = [1.0, 1.0, 1.0]
+dx = 0.125
+temperature = 0.0
+
+[mechanics]
+density = "continuity"
+gradient = "corrected"
+
+[[boundary]]
+name = "thermal load"
+kind = "load_curve"
+select = {{ block = "cube" }}
+temperature = [
+    {curve},
+]
+"""
+    (root / "expansion-cube.toml").write_text(text)
+
+
+def oscillating_plate():
+    length, clamp, h, width, dx = 0.2, 0.05, 0.02, 0.015, 0.005
+    rho, e, nu = 1000.0, 2.0e6, 0.3975
+    k_bulk = e / (3 * (1 - 2 * nu))
+    g = e / (2 * (1 + nu))
+    c = math.sqrt((k_bulk + 4 * g / 3) / rho)
+    kl = 1.875
+    k = kl / length
+    omega = math.sqrt(e * h * h * k**4 / (12 * rho * (1 - nu * nu)))
+    period = 2 * math.pi / omega
+
+    def f(x):
+        a = (math.cos(kl) + math.cosh(kl)) / (math.sin(kl) + math.sinh(kl))
+        return (math.cos(k * x) - math.cosh(k * x)) - a * (math.sin(k * x) - math.sinh(k * x))
+
+    tip = 0.01 * c
+    n = round((clamp + length) / dx)
+    entries = []
+    for i in range(n):
+        x = (i + 0.5) * dx
+        xi = x - clamp
+        if xi <= 0:
+            continue
+        v = tip * f(xi) / f(length)
+        entries.append(
+            f"""[[initial]]
+kind = "velocity"
+velocity = [0.0, 0.0, {v!r}]
+select = {{ block = "plate", min = [{i * dx!r}, -1.0, -1.0], max = [{(i + 1) * dx!r}, 1.0, 1.0] }}
+"""
+        )
+    text = f"""# oscillating-plate: Gray, Monaghan & Swift 2001's oscillating plate (issue 8), as SPH codes
+# set it up. Written by scripts/motion-scenes.py. A plate of free length L = {length}, thickness
+# H = {h} (z), rho = {rho:g}, E = {e:g}, nu = {nu}, clamped over L/4 = {clamp} at x = 0 (every
+# particle with x < {clamp} held), in plane strain (3 particles across y, all held in y), is set
+# moving in its first clamped-free bending mode: v_z = 0.01 c f(x) / f(L) with x from the
+# clamp's edge, f the mode shape with kL = 1.875 and c = sqrt((K + 4G/3) / rho) = {c:.4f}
+# (tip speed {tip:.5f}). Plate theory gives the period 2 pi / sqrt(E H^2 k^4 / (12 rho (1 - nu^2)))
+# = {period:.5f}. Artificial stress (epsilon 0.3, n 4) keeps the tensile side from clumping.
+# dx = {dx}: 4 particles through the thickness, coarse enough for a test.
+name = "oscillating-plate"
+description = "Gray, Monaghan & Swift 2001: clamped plate L 0.2, H 0.02 in its first bending mode; plate theory period {period:.4f}"
+
+[time]
+end = {period:.6g}
+
+[heat]
+conduction = false
+
+[materials.plate]
+density = {rho}
+youngs_modulus = {e}
+poisson_ratio = {nu}
+
+[[blocks]]
+name = "plate"
+material = "plate"
+origin = [0.0, 0.0, 0.0]
+size = [{clamp + length!r}, {width}, {h}]
+dx = {dx}
+
+[mechanics]
+artificial_stress = 0.3
+artificial_stress_n = 4
+
+[[velocity]]
+name = "clamp"
+kind = "fixed"
+select = {{ block = "plate", min = [-1.0, -1.0, -1.0], max = [{clamp}, 1.0, 1.0] }}
+
+[[velocity]]
+name = "plane strain"
+kind = "fixed"
+axes = ["y"]
+select = {{ block = "plate" }}
+
+""" + "\n".join(entries)
+    (root / "oscillating-plate.toml").write_text(text)
+
+
+expansion_cube()
+oscillating_plate()

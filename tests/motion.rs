@@ -1,0 +1,449 @@
+//! The motion scenes against physics (issue 8, section 3), through the binary: `calor run NAME
+//! --backend cpu|gpu --out DIR`, reading `final.csv` (`id,x,y,z,temperature,material,dx,vx,vy,
+//! vz,ux,uy,uz,density,pressure,von_mises`) and `summary.json`.
+//!
+//! - `expansion-cube`: the top-face diagonal follows `1.414 exp(integral 0.5 alpha dT)`, the
+//!   stress stays near zero, the faces stay flat and the sides equal.
+//! - `constrained-expansion`: `sigma_xx = -E alpha dT` in the middle.
+//! - `elastic-wave`: the front moves at `sqrt((K + 4G/3)/rho)`.
+//! - `rod-impact`: `sigma = rho c v0` behind the front.
+//! - `oscillating-plate`: the first bending period of plate theory, energy bounded.
+//! - `moving-bar`: the static bar's temperatures, translating or rotating.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use calor::physics::material::Elastic;
+
+/// `final.csv` by column.
+struct Final {
+    cols: BTreeMap<String, Vec<f64>>,
+}
+
+impl Final {
+    fn read(path: &Path) -> Final {
+        let text =
+            std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let mut lines = text.lines();
+        let header: Vec<String> = lines
+            .next()
+            .expect("header")
+            .split(',')
+            .map(str::to_string)
+            .collect();
+        let mut cols: BTreeMap<String, Vec<f64>> =
+            header.iter().map(|h| (h.clone(), Vec::new())).collect();
+        for line in lines {
+            for (h, v) in header.iter().zip(line.split(',')) {
+                cols.get_mut(h).unwrap().push(v.parse().unwrap_or(f64::NAN));
+            }
+        }
+        Final { cols }
+    }
+
+    fn col(&self, name: &str) -> &[f64] {
+        self.cols
+            .get(name)
+            .unwrap_or_else(|| panic!("final.csv has no column {name}: {:?}", self.cols.keys()))
+    }
+
+    fn len(&self) -> usize {
+        self.col("id").len()
+    }
+
+    /// Position of the particle with scene index `id`.
+    fn position(&self, id: usize) -> [f64; 3] {
+        let row = self
+            .col("id")
+            .iter()
+            .position(|&v| v as usize == id)
+            .expect("id");
+        [self.col("x")[row], self.col("y")[row], self.col("z")[row]]
+    }
+}
+
+struct Run {
+    final_csv: Final,
+    summary: serde_json::Value,
+}
+
+/// `calor run NAME --backend B --out out --set ...` in a temporary folder.
+fn run(name: &str, backend: &str, sets: &[String]) -> Run {
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = vec!["run", name, "--backend", backend, "--out", "out"];
+    for s in sets {
+        args.push("--set");
+        args.push(s);
+    }
+    let (code, _, stderr) = common::calor_in(dir.path(), &args);
+    assert_eq!(code, 0, "{name} {sets:?}: {stderr}");
+    let out = dir.path().join("out");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    Run {
+        final_csv: Final::read(&out.join("final.csv")),
+        summary,
+    }
+}
+
+/// A number anywhere in `summary.json` under this key.
+fn find(v: &serde_json::Value, key: &str) -> Option<f64> {
+    match v {
+        serde_json::Value::Object(m) => m
+            .get(key)
+            .and_then(|x| x.as_f64())
+            .or_else(|| m.values().find_map(|x| find(x, key))),
+        _ => None,
+    }
+}
+
+fn elastic(name: &str) -> (Elastic, f64) {
+    let s = common::load(name, &[]);
+    let m = &s.materials[0];
+    (m.elastic.expect("elastic"), m.density)
+}
+
+/// Mean of `values` over the rows where `keep` holds.
+fn mean_where(f: &Final, values: &[f64], keep: impl Fn(usize) -> bool) -> f64 {
+    let rows: Vec<usize> = (0..f.len()).filter(|&r| keep(r)).collect();
+    assert!(!rows.is_empty());
+    rows.iter().map(|&r| values[r]).sum::<f64>() / rows.len() as f64
+}
+
+#[test]
+fn expansion_cube_follows_the_exact_stretch_stress_free() {
+    let scene = common::load("expansion-cube", &[]);
+    let m = &scene.materials[0];
+    let ex = m.expansion.as_ref().unwrap();
+    let (t0, t1) = (0.0, 1000.0);
+    let stretch = ex.stretch(t0, t1);
+    let n = scene.blocks[0].counts[0];
+    for backend in ["cpu", "gpu"] {
+        if backend == "gpu" && common::gpu().is_none() {
+            continue;
+        }
+        let r = run("expansion-cube", backend, &[]);
+        let f = &r.final_csv;
+        // The top face's corner particles (lattice (0, 0, n-1) and (n-1, n-1, n-1)) are a
+        // spacing in from the edges on each side: times n / (n - 1), exact for a uniform
+        // stretch, gives the face's diagonal.
+        let a = f.position(n * n * (n - 1));
+        let b = f.position(n * n * n - 1);
+        let corner = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+        let diagonal = corner * n as f64 / (n - 1) as f64;
+        let want = 2f64.sqrt() * stretch;
+        let err = (diagonal - want).abs() / want;
+        eprintln!(
+            "{backend}: diagonal {diagonal:.6} vs {want:.6} (1.414 x {stretch:.6}): {err:.2e}"
+        );
+        assert!(err < 2e-3, "{backend}: diagonal {diagonal} vs {want}");
+
+        // Stress near zero: von Mises against the stress the same strain would carry if it
+        // were mechanical, E x (log strain).
+        let e = m.elastic.unwrap().youngs();
+        let scale = e * stretch.ln();
+        let vm = f.col("von_mises").iter().cloned().fold(0.0, f64::max);
+        let p = f
+            .col("pressure")
+            .iter()
+            .map(|p| p.abs())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{backend}: max von Mises / (E ln s) {:.2e}, max |p| / (E ln s) {:.2e}",
+            vm / scale,
+            p / scale
+        );
+        assert!(
+            vm / scale < 1e-3 && p / scale < 1e-3,
+            "{backend}: vm {vm}, p {p}"
+        );
+
+        // Still a cube: each face's particle layer flat, and the three sides equal.
+        let layer = |axis: usize, upper: bool| -> Vec<usize> {
+            (0..f.len())
+                .filter(|&r| {
+                    let id = f.col("id")[r] as usize;
+                    let l = [id % n, (id / n) % n, id / (n * n)];
+                    l[axis] == if upper { n - 1 } else { 0 }
+                })
+                .collect()
+        };
+        let coord = ["x", "y", "z"];
+        let mut sides = [0.0; 3];
+        let mut worst_flat: f64 = 0.0;
+        for (axis, side) in sides.iter_mut().enumerate() {
+            let mean = |rows: &[usize]| {
+                rows.iter().map(|&r| f.col(coord[axis])[r]).sum::<f64>() / rows.len() as f64
+            };
+            let (lo, hi) = (layer(axis, false), layer(axis, true));
+            for rows in [&lo, &hi] {
+                let c = mean(rows);
+                let spread = rows
+                    .iter()
+                    .map(|&r| (f.col(coord[axis])[r] - c).abs())
+                    .fold(0.0, f64::max);
+                worst_flat = worst_flat.max(spread / stretch);
+            }
+            *side = (mean(&hi) - mean(&lo)) * n as f64 / (n - 1) as f64;
+        }
+        eprintln!("{backend}: sides {sides:?}, worst face deviation / side {worst_flat:.2e}");
+        assert!(
+            worst_flat < 1e-3,
+            "{backend}: a face bulged by {worst_flat}"
+        );
+        for s in sides {
+            assert!(
+                (s - stretch).abs() / stretch < 2e-3,
+                "{backend}: sides {sides:?}"
+            );
+        }
+        // The density is the rest density at the final temperature, rho0 exp(-3 theta).
+        let rho = f.col("density");
+        let rho_t = ex.density(m.density, t0, t1);
+        let worst = rho
+            .iter()
+            .map(|r| (r - rho_t).abs() / rho_t)
+            .fold(0.0, f64::max);
+        eprintln!("{backend}: density vs rho0 exp(-3 theta): worst {worst:.2e}");
+        assert!(worst < 6e-3, "{backend}: density off by {worst}");
+    }
+}
+
+#[test]
+fn constrained_expansion_carries_minus_e_alpha_dt() {
+    let scene = common::load("constrained-expansion", &[]);
+    let m = &scene.materials[0];
+    let e = m.elastic.unwrap().youngs();
+    let alpha_dt = m.expansion.as_ref().unwrap().log_stretch(0.0, 10.0);
+    let want = -e * alpha_dt;
+    let b = &scene.blocks[0];
+    let r = run("constrained-expansion", "cpu", &[]);
+    let f = &r.final_csv;
+    // The middle cross-section: lattice columns n/2 - 1 and n/2. Uniaxial stress, so
+    // sigma_xx = -3 p (sigma_yy = sigma_zz = 0).
+    let nx = b.counts[0];
+    let mid = |row: usize| {
+        let i = f.col("id")[row] as usize % nx;
+        i == nx / 2 - 1 || i == nx / 2
+    };
+    let p = mean_where(f, f.col("pressure"), mid);
+    let vm = mean_where(f, f.col("von_mises"), mid);
+    let sigma = -3.0 * p;
+    eprintln!(
+        "sigma_xx = -3p = {sigma:.5e} vs -E alpha dT = {want:.5e} ({:.2e}); von Mises {vm:.5e}",
+        (sigma - want) / want
+    );
+    assert!(
+        (sigma - want).abs() < 0.02 * want.abs(),
+        "{sigma} vs {want}"
+    );
+}
+
+/// Front position: where the mean `vx` of the particle columns, scanned from the far end,
+/// first reaches half of `pulse`; linear between columns.
+fn front(f: &Final, n: [usize; 3], dx: f64, pulse: f64) -> f64 {
+    let mut v = vec![0.0; n[0]];
+    let mut x = vec![0.0; n[0]];
+    let per = (n[1] * n[2]) as f64;
+    for r in 0..f.len() {
+        let i = f.col("id")[r] as usize % n[0];
+        v[i] += f.col("vx")[r] / per;
+        x[i] += f.col("x")[r] / per;
+    }
+    let half = 0.5 * pulse;
+    for i in (1..n[0]).rev() {
+        if (v[i - 1] - half) * pulse.signum() >= 0.0 && (v[i] - half) * pulse.signum() < 0.0 {
+            return x[i - 1] + (x[i] - x[i - 1]) * (v[i - 1] - half) / (v[i - 1] - v[i]);
+        }
+    }
+    panic!("no front in {v:?} (dx {dx})")
+}
+
+#[test]
+fn elastic_wave_front_moves_at_the_longitudinal_speed() {
+    let (el, rho) = elastic("elastic-wave");
+    let c = el.sound_speed(rho);
+    let scene = common::load("elastic-wave", &[]);
+    let b = &scene.blocks[0];
+    let times = [6.0e-5, 1.0e-4, 1.4e-4];
+    let fronts: Vec<f64> = times
+        .iter()
+        .map(|t| {
+            let r = run("elastic-wave", "cpu", &[format!("time.end={t}")]);
+            front(&r.final_csv, b.counts, b.dx, 1.0)
+        })
+        .collect();
+    // Least squares x = x0 + c t.
+    let k = times.len() as f64;
+    let (st, sx) = (times.iter().sum::<f64>(), fronts.iter().sum::<f64>());
+    let stt = times.iter().map(|t| t * t).sum::<f64>();
+    let stx = times.iter().zip(&fronts).map(|(t, x)| t * x).sum::<f64>();
+    let speed = (k * stx - st * sx) / (k * stt - st * st);
+    eprintln!(
+        "fronts {fronts:?} at {times:?}: speed {speed:.1} vs sqrt((K + 4G/3)/rho) = {c:.1} ({:.2e})",
+        (speed - c) / c
+    );
+    assert!((speed - c).abs() < 0.02 * c, "{speed} vs {c}");
+}
+
+#[test]
+fn rod_impact_stress_is_rho_c_v0_behind_the_front() {
+    let (el, rho) = elastic("rod-impact");
+    let c = el.sound_speed(rho);
+    let v0 = 1.0;
+    let want = -rho * c * v0;
+    let r = run("rod-impact", "cpu", &[]);
+    let f = &r.final_csv;
+    // Behind the front (at c t = 0.59) and clear of the held face: x in [0.1, 0.45].
+    let behind = |row: usize| (0.1..=0.45).contains(&f.col("x")[row]);
+    let p = mean_where(f, f.col("pressure"), behind);
+    let vm = mean_where(f, f.col("von_mises"), behind);
+    let vx = mean_where(f, f.col("vx"), behind);
+    // One-dimensional strain: sigma_xx = -p - 2/3 von Mises.
+    let sigma = -p - 2.0 / 3.0 * vm;
+    eprintln!(
+        "sigma_xx {sigma:.5e} vs -rho c v0 {want:.5e} ({:.2e}); vx behind {vx:.3e}",
+        (sigma - want) / want
+    );
+    assert!(
+        (sigma - want).abs() < 0.02 * want.abs(),
+        "{sigma} vs {want}"
+    );
+    assert!(
+        vx.abs() < 0.02 * v0,
+        "the rod behind the front is at rest: {vx}"
+    );
+}
+
+#[test]
+fn oscillating_plate_period_and_bounded_energy() {
+    let scene = common::load("oscillating-plate", &[]);
+    let m = &scene.materials[0];
+    let el = m.elastic.unwrap();
+    let (e, nu, rho) = (el.youngs(), el.poisson(), m.density);
+    let (l, h) = (0.2f64, 0.02f64);
+    let k = 1.875 / l;
+    let period = 2.0 * std::f64::consts::PI
+        / (e * h * h * k.powi(4) / (12.0 * rho * (1.0 - nu * nu))).sqrt();
+    assert!((period - 0.2541).abs() < 1e-3, "{period}");
+    let b = &scene.blocks[0];
+    let nx = b.counts[0];
+    // The tip: the last particle column; it starts at z displacement 0 moving up, and is back
+    // at 0 after half a period. Bracket that crossing at 0.475 and 0.525 periods (5%).
+    let tip = |t: f64| -> (f64, Run) {
+        let r = run("oscillating-plate", "cpu", &[format!("time.end={t}")]);
+        let f = &r.final_csv;
+        let uz = mean_where(f, f.col("uz"), |row| {
+            f.col("id")[row] as usize % nx == nx - 1
+        });
+        (uz, r)
+    };
+    let (t1, t2) = (0.475 * period, 0.525 * period);
+    let (u1, _) = tip(t1);
+    let (u2, r2) = tip(t2);
+    let half = t1 + (t2 - t1) * u1 / (u1 - u2);
+    eprintln!(
+        "tip uz {u1:.4e} at {t1:.4}, {u2:.4e} at {t2:.4}: period {:.4} vs plate theory {period:.4}",
+        2.0 * half
+    );
+    assert!(u1 > 0.0 && u2 < 0.0, "half period outside 5%: {u1}, {u2}");
+
+    // Energy bounded: kinetic + strain no more than the initial kinetic energy (plus the
+    // books' own balance), and no tensile clumping (no pair closer than half a spacing).
+    let s = &r2.summary;
+    let ke = find(s, "kinetic_energy").expect("kinetic_energy");
+    let se = find(s, "strain_energy").expect("strain_energy");
+    let err = find(s, "mechanical_energy_error").expect("mechanical_energy_error");
+    let setup = calor::setup::build(&scene).unwrap();
+    let ke0: f64 = (0..setup.state.len())
+        .map(|i| {
+            let v = setup.state.velocity[i];
+            0.5 * setup.state.mass[i] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        })
+        .sum();
+    eprintln!("KE0 {ke0:.4e}; at {t2:.4}: KE {ke:.4e} SE {se:.4e}, balance error {err:.2e}");
+    assert!(ke + se <= 1.01 * ke0, "energy grew: {} vs {ke0}", ke + se);
+    assert!(ke + se >= 0.5 * ke0, "energy lost: {} vs {ke0}", ke + se);
+    let f = &r2.final_csv;
+    let mut closest = f64::INFINITY;
+    for i in 0..f.len() {
+        for j in 0..i {
+            let d: f64 = ["x", "y", "z"]
+                .iter()
+                .map(|c| (f.col(c)[i] - f.col(c)[j]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            closest = closest.min(d);
+        }
+    }
+    eprintln!("closest pair {closest:.3e} (dx {})", b.dx);
+    assert!(closest > 0.5 * b.dx, "clumping: {closest}");
+}
+
+/// The moving bar's temperatures against the static bar's, coarsened and shortened.
+fn moving_bar(backend: &str, extra: &[&str], tol: f64) {
+    let mut sets: Vec<String> = ["blocks.0.dx=0.02", "time.end=0.01", "output.times=[]"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let static_sets = [
+        sets.clone(),
+        vec!["output.images=[]".into(), "output.probes_every=0.01".into()],
+    ]
+    .concat();
+    let fixed = run("bar-dirichlet", backend, &static_sets);
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    let moving = run("moving-bar", backend, &sets);
+    let (a, b) = (
+        fixed.final_csv.col("temperature"),
+        moving.final_csv.col("temperature"),
+    );
+    assert_eq!(a.len(), b.len());
+    // final.csv rows are in scene order (id) on both.
+    assert_eq!(fixed.final_csv.col("id"), moving.final_csv.col("id"));
+    let worst = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    let peak = a.iter().cloned().fold(0.0, f64::max);
+    eprintln!("{backend} {extra:?}: worst |T_moving - T_static| {worst:.2e} (T up to {peak})");
+    assert!(peak > 0.5, "the bar heated: {peak}");
+    assert!(worst <= tol, "{backend} {extra:?}: {worst}");
+    // And it did move: the rigid map of the initial positions.
+    let scene = common::load(
+        "moving-bar",
+        &sets.iter().map(|s| s.as_str()).collect::<Vec<_>>(),
+    );
+    let setup = calor::setup::build(&scene).unwrap();
+    let rigid = scene.rigid_motion.unwrap();
+    let t = scene.end_time;
+    for (row, &id) in moving.final_csv.col("id").iter().enumerate().step_by(97) {
+        let want = rigid.position(setup.state.position[id as usize], t);
+        let got = [
+            moving.final_csv.col("x")[row],
+            moving.final_csv.col("y")[row],
+            moving.final_csv.col("z")[row],
+        ];
+        assert!(
+            (0..3).all(|k| (got[k] - want[k]).abs() < 1e-9),
+            "particle {id}: {got:?} vs {want:?}"
+        );
+    }
+}
+
+#[test]
+fn moving_bar_has_the_static_bar_temperatures_cpu() {
+    moving_bar("cpu", &[], 1e-12);
+    moving_bar("cpu", &["motion.angular_velocity=[0.0, 0.0, 10.0]"], 1e-12);
+}
+
+#[test]
+fn moving_bar_has_the_static_bar_temperatures_gpu() {
+    if common::gpu().is_none() {
+        return;
+    }
+    moving_bar("gpu", &["motion.angular_velocity=[0.0, 0.0, 10.0]"], 2e-6);
+}
