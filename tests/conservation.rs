@@ -85,7 +85,7 @@ fn every_builtin_scene_balances_its_energy() {
         }
         // Coarsened to keep the suite fast; the balance does not depend on resolution.
         let run = match b.name {
-            "bar-dirichlet" | "bar-flux" => run_cpu(b.name, &["blocks.0.dx=0.02"]),
+            "bar-dirichlet" | "bar-flux" | "moving-bar" => run_cpu(b.name, &["blocks.0.dx=0.02"]),
             _ => run_cpu(b.name, &[]),
         };
         let s = &run.result.summary;
