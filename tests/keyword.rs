@@ -1145,6 +1145,20 @@ fn a_mechanics_deck_gives_the_same_scene_as_its_toml() {
     let from_toml =
         calor::load_scene(&toml_path.display().to_string(), &[]).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(comparable(from_deck.clone()), comparable(from_toml));
+    // `calor import` writes that scene: it reads back as the same scene.
+    let out = dir.path().join("imported").join("mech.toml");
+    let (code, _, err) = calor_in(
+        dir.path(),
+        &[
+            "import",
+            deck.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let imported = calor::load_scene(&out.display().to_string(), &[]).unwrap();
+    assert_eq!(comparable(imported), comparable(from_deck.clone()));
 
     // What it reads as: E, nu; alpha(T) with MULT; v0 + w x (x - c), node 8 overridden; z held
     // on the lower layer; no conduction (SOLN = 0), the load curve applies.
