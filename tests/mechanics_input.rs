@@ -603,6 +603,19 @@ fn bad_motion_and_initial_velocity() {
         &set("initial.0.velocity=[1.0, 0.0]"),
         &["initial.0.velocity"],
     );
+    // Weights computed once do not hold for moving particles.
+    for scene in [GOOD, rigid.as_str()] {
+        rejects(
+            scene,
+            &set("heat.form=\"precomputed\""),
+            &["heat.form", "particles move", "\"auto\" or \"on_the_fly\""],
+        );
+        rejects(
+            scene,
+            &set("heat.laplacian=\"corrected\""),
+            &["heat.laplacian", "particles move", "use \"standard\""],
+        );
+    }
     rejects(
         GOOD,
         &set("heat.conduct=false"),

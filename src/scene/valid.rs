@@ -935,6 +935,26 @@ pub fn validate(
             "[motion] prescribes a rigid motion and [mechanics] computes the motion from stress: give one of them, not both",
         ));
     }
+    // Weights computed once hold only while particles keep their places.
+    if mechanics.is_some() || rigid_motion.is_some() {
+        let moving = if mechanics.is_some() {
+            "[mechanics]"
+        } else {
+            "[motion]"
+        };
+        if scene.heat.form == HeatForm::Precomputed {
+            return Err(ck.err(
+                "heat.form",
+                format!("\"precomputed\" pair conductances are computed once, but particles move in a {moving} scene: use \"auto\" or \"on_the_fly\""),
+            ));
+        }
+        if scene.heat.laplacian == Laplacian::Corrected {
+            return Err(ck.err(
+                "heat.laplacian",
+                format!("\"corrected\" uses image weights across fixed block faces, computed once, but particles move in a {moving} scene: use \"standard\""),
+            ));
+        }
+    }
     let velocity_conditions = super::mechanics::velocity_conditions(&ck, &scene.velocity, &select)?;
     if !velocity_conditions.is_empty() && mechanics.is_none() {
         return Err(ck.err(
