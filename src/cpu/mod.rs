@@ -5,6 +5,7 @@ pub mod boundary;
 pub mod density;
 pub mod heat;
 pub mod integrate;
+pub mod motion;
 pub mod neighbours;
 
 use crate::backend::{Backend, Breach, Guard};

@@ -40,6 +40,14 @@ impl Elastic {
         self.bulk * (rho / rho0 - 1.0)
     }
 
+    /// The EOS with thermal strain (contract "Fields"): `p = K (rho / rho_T - 1)` about the
+    /// rest density at the current temperature, `rho_T = rho0 exp(-3 theta)`
+    /// ([`thermal_rest_density`]). This is the rate form
+    /// `dp/dt = -K (rho / rho_T) (tr eps_dot - 3 MULT alpha dT/dt)` integrated exactly.
+    pub fn pressure_thermal(&self, rho: f64, rho0: f64, theta: f64) -> f64 {
+        self.pressure(rho, thermal_rest_density(rho0, theta))
+    }
+
     /// Longitudinal (P-wave) sound speed of a laterally confined bar,
     /// `c = sqrt((K + 4 G / 3) / rho)`: the one the CFL limit uses.
     pub fn sound_speed(&self, rho: f64) -> f64 {
@@ -232,6 +240,12 @@ impl ThermalExpansion {
     pub fn density(&self, rho0: f64, t0: f64, t1: f64) -> f64 {
         rho0 * (-3.0 * self.log_stretch(t0, t1)).exp()
     }
+}
+
+/// The rest density after the isotropic thermal log strain `theta = integral MULT alpha dT`:
+/// `rho0 exp(-3 theta)`.
+pub fn thermal_rest_density(rho0: f64, theta: f64) -> f64 {
+    rho0 * (-3.0 * theta).exp()
 }
 
 /// The mechanical strain rate: the total one less the isotropic thermal rate.

@@ -182,6 +182,130 @@ pub fn force_dt(c_f: f64, h: f64, a_max: f64) -> f64 {
     }
 }
 
+/// Neighbour j's term of the gradient-correction moment
+/// `M_i = sum_j V_j (x_j - x_i) (x) grad_i W_ij` (Bonet & Lok 1999): for a linear field
+/// `v = A x + b` the plain sum is exactly `L_i = A M_i`, so `L_i M_i^-1 = A` whatever the
+/// particle arrangement (contract "Passes", `velocity_gradient`).
+pub fn correction_moment_pair(m_j: f64, rho_j: f64, x_ji: DVec3, grad_i: DVec3) -> DMat3 {
+    outer(x_ji * (m_j / rho_j), grad_i)
+}
+
+/// Below this fraction of the full lattice's `|det M|` a particle's moment is too
+/// ill-conditioned to invert (a corner or a nearly isolated particle) and the plain gradient
+/// is used for it.
+pub const CORRECTION_DET_FRACTION: f64 = 1e-3;
+
+/// `M` of an interior particle of a full cubic lattice of spacing 1 and `h = h_over_dx`:
+/// `sum_j (x_j - x_i) (x) grad_i W_ij` over the lattice points within the support (0.99348 I
+/// for the cubic spline at 1.3, 0.97890 I for Wendland C2). Scale-free: the sum is the same
+/// for every spacing.
+pub fn lattice_moment(kernel: Kernel, h_over_dx: f64) -> DMat3 {
+    let k = (Kernel::SUPPORT * h_over_dx).ceil() as i32;
+    let mut m = DMat3::ZERO;
+    for x in -k..=k {
+        for y in -k..=k {
+            for z in -k..=k {
+                let x_ji = DVec3::new(x as f64, y as f64, z as f64);
+                if x_ji == DVec3::ZERO || x_ji.length() >= Kernel::SUPPORT * h_over_dx {
+                    continue;
+                }
+                m += correction_moment_pair(1.0, 1.0, x_ji, grad_w(kernel, -x_ji, h_over_dx));
+            }
+        }
+    }
+    m
+}
+
+/// The corrected velocity gradient `L M^-1` when `|det M| >= threshold`, else `L` itself
+/// (`threshold` = [`CORRECTION_DET_FRACTION`] times the full lattice's `|det M|`).
+pub fn corrected_gradient(l: DMat3, moment: DMat3, threshold: f64) -> DMat3 {
+    let det = moment.determinant();
+    if det.abs() >= threshold && det.is_finite() {
+        l * moment.inverse()
+    } else {
+        l
+    }
+}
+
+/// A symmetric tensor from its six components `(xx, yy, zz, xy, yz, zx)` (the storage of
+/// the deviatoric stress and its rate).
+pub fn sym_from6(s: [f64; 6]) -> DMat3 {
+    DMat3::from_cols(
+        DVec3::new(s[0], s[3], s[5]),
+        DVec3::new(s[3], s[1], s[4]),
+        DVec3::new(s[5], s[4], s[2]),
+    )
+}
+
+/// The six components `(xx, yy, zz, xy, yz, zx)` of a symmetric tensor (the upper triangle;
+/// a Jaumann rate of a symmetric S is symmetric, so nothing is lost).
+pub fn sym_to6(m: DMat3) -> [f64; 6] {
+    [
+        m.x_axis.x, m.y_axis.y, m.z_axis.z, m.y_axis.x, m.z_axis.y, m.x_axis.z,
+    ]
+}
+
+/// A matrix from its row-major array `r[3 a + b] = L[a][b]` (the storage of the velocity
+/// gradient).
+pub fn mat_from_rows(r: [f64; 9]) -> DMat3 {
+    DMat3::from_cols_array(&r).transpose()
+}
+
+/// The row-major array `r[3 a + b] = L[a][b]` of a matrix.
+pub fn mat_to_rows(m: DMat3) -> [f64; 9] {
+    m.transpose().to_cols_array()
+}
+
+/// XSPH (PHYSICS.md, Density and motion), neighbour j's term of the position velocity's
+/// correction `epsilon_x sum_j (m_j / rho_ij) v_ji W_ij` (without epsilon_x), `rho_ij` the
+/// pair mean.
+pub fn xsph_pair(m_j: f64, rho_ij: f64, v_ji: DVec3, w_ij: f64) -> DVec3 {
+    v_ji * (m_j / rho_ij * w_ij)
+}
+
+/// One particle's side of the viscous dissipation (contract "Energy books"): neighbour j's
+/// term of `sum_j 1/2 m_j Pi_ij v_ij . grad_i W_ij` (>= 0: `Pi_ij > 0` only for approaching
+/// pairs, where `v_ij . grad_i W_ij > 0`). Times `m_i` and summed over i it is exactly the
+/// kinetic energy the viscous force takes out per unit time.
+pub fn viscous_dissipation_pair(m_j: f64, pi_ij: f64, v_ij: DVec3, grad_i: DVec3) -> f64 {
+    0.5 * m_j * pi_ij * v_ij.dot(grad_i)
+}
+
+/// The strain energy per volume of an elastic state, `S:S / (4G) + p^2 / (2K)` (contract
+/// "Energy books"; zero for a modulus that is zero, a material that carries no stress).
+pub fn strain_energy_density(s: DMat3, pressure: f64, bulk: f64, shear: f64) -> f64 {
+    let dev = if shear > 0.0 {
+        super::material::double_dot(s, s) / (4.0 * shear)
+    } else {
+        0.0
+    };
+    let vol = if bulk > 0.0 {
+        pressure * pressure / (2.0 * bulk)
+    } else {
+        0.0
+    };
+    dev + vol
+}
+
+/// Rigid motion (a `[motion]` scene): the position at time `t` of the point that started at
+/// `x0`, `x(t) = c + R(w t) (x0 - c) + v t`, and its velocity `v + w x (x(t) - c - v t)`.
+/// `R(w t)` turns by `|w| t` about `w`.
+pub fn rigid_map(
+    x0: DVec3,
+    center: DVec3,
+    velocity: DVec3,
+    angular: DVec3,
+    t: f64,
+) -> (DVec3, DVec3) {
+    let angle = angular.length() * t;
+    let arm = if angle != 0.0 {
+        DMat3::from_axis_angle(angular.normalize(), angle) * (x0 - center)
+    } else {
+        x0 - center
+    };
+    (center + arm + velocity * t, velocity + angular.cross(arm))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -436,5 +560,42 @@ mod tests {
         assert!(cfl_dt(0.3, h, c, 227.0) < cfl_dt(0.3, h, c, 0.0));
         assert_eq!(force_dt(0.25, h, 0.0), f64::INFINITY);
         assert!(rel(force_dt(0.25, h, 1e9), 0.25 * (h / 1e9f64).sqrt()) < 1e-15);
+    }
+
+    #[test]
+    fn lattice_moment_storage_and_rigid_map() {
+        // The same moments the lattice sums above measure.
+        for (kernel, moment) in [(Kernel::Cubic, 0.99348), (Kernel::Wendland, 0.97890)] {
+            let m = lattice_moment(kernel, 1.3);
+            assert!(m.abs_diff_eq(DMat3::from_diagonal(DVec3::splat(moment)), 1e-5));
+        }
+        // A singular moment keeps the plain gradient; a good one is inverted.
+        let l = DMat3::from_cols_array(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 10.0]);
+        let flat = DMat3::from_diagonal(DVec3::new(1.0, 1.0, 1e-9));
+        assert_eq!(corrected_gradient(l, flat, 1e-3), l);
+        let m = DMat3::from_diagonal(DVec3::new(0.5, 0.8, 0.9));
+        assert!(corrected_gradient(l * m, m, 1e-3).abs_diff_eq(l, 1e-14));
+        // Storage round trips.
+        let s = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        assert_eq!(sym_to6(sym_from6(s)), s);
+        assert_eq!(sym_from6(s), sym_from6(s).transpose());
+        let r = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
+        assert_eq!(mat_to_rows(mat_from_rows(r)), r);
+        // L[0][1] = r[1]: d v_x / d y is column y's x component.
+        assert_eq!(mat_from_rows(r).y_axis.x, 2.0);
+        // A quarter turn about z around (1, 0, 0), plus a drift.
+        let (x, v) = rigid_map(
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::X,
+            DVec3::new(0.0, 0.0, 1.0),
+            DVec3::new(0.0, 0.0, 0.5 * std::f64::consts::PI),
+            1.0,
+        );
+        assert!(x.abs_diff_eq(DVec3::new(1.0, 1.0, 1.0), 1e-15));
+        assert!(v.abs_diff_eq(DVec3::new(-0.5 * std::f64::consts::PI, 0.0, 1.0), 1e-15));
+        // Strain energy: S:S/(4G) + p^2/(2K); none without the modulus.
+        let dev = sym_from6([1.0, -1.0, 0.0, 0.5, 0.0, 0.0]);
+        assert_eq!(strain_energy_density(dev, 2.0, 4.0, 0.25), 2.5 + 0.5);
+        assert_eq!(strain_energy_density(dev, 0.0, 0.0, 0.0), 0.0);
     }
 }

@@ -1,0 +1,212 @@
+//! The CPU backend's motion: the fields of moving particles and the motion passes' f64 twins
+//! (`crate::effects::*::cpu`), run in the contract's order, with the energy books and the
+//! domain check. The heat passes stay in `cpu/mod.rs`; this runs the rest of a step.
+
+use glam::DVec3;
+
+use crate::backend::MechanicalBooks;
+use crate::cpu::Neighbours;
+use crate::effects::force::cpu::force;
+use crate::effects::integrate_motion::cpu::{
+    integrate_motion, integrate_velocity, VelocityConditions,
+};
+use crate::effects::motion_fields::{
+    DensityRule, MechanicalLimits, MotionFields, MotionMaterial, MotionParams,
+};
+use crate::effects::rigid_motion::cpu::{rigid_motion, Rigid};
+use crate::effects::stress_rate::cpu::stress_rate;
+use crate::effects::thermal_expansion::cpu::thermal_expansion;
+use crate::effects::velocity_gradient::cpu::{velocity_gradient, CorrectionThresholds};
+use crate::setup::State;
+
+/// What moves the particles.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Kinematics {
+    /// `[mechanics]`: stress, force and integration.
+    Mechanics(MotionParams),
+    /// `[motion] kind = "rigid"`: the rigid map, nothing deforms.
+    Rigid(Rigid),
+}
+
+/// The energy books accumulated over the steps (contract "Energy books").
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Accumulated {
+    pub viscous_dissipation: f64,
+    pub work_gravity: f64,
+    pub work_velocity_conditions: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct CpuMotion {
+    pub kinematics: Kinematics,
+    pub fields: MotionFields,
+    pub materials: Vec<MotionMaterial>,
+    pub conditions: VelocityConditions,
+    pub thresholds: CorrectionThresholds,
+    /// `[mechanics] domain`: a particle leaving it stops the run.
+    pub domain: Option<([f64; 3], [f64; 3])>,
+    pub books: Accumulated,
+    /// `KE + SE` of the initial state.
+    pub initial_energy: f64,
+}
+
+impl CpuMotion {
+    /// The motion of `state` from its initial velocities; for a `[mechanics]` scene the
+    /// accelerations of the initial state are computed at once (the first step's force limit
+    /// reads them).
+    pub fn new(
+        state: &mut State,
+        velocity: Vec<[f64; 3]>,
+        kinematics: Kinematics,
+        materials: Vec<MotionMaterial>,
+        conditions: VelocityConditions,
+        domain: Option<([f64; 3], [f64; 3])>,
+    ) -> CpuMotion {
+        let kernel = match &kinematics {
+            Kinematics::Mechanics(p) => p.kernel,
+            Kinematics::Rigid(_) => crate::physics::Kernel::Cubic,
+        };
+        let fields = MotionFields::new(state, velocity);
+        let mut m = CpuMotion {
+            thresholds: match kinematics {
+                Kinematics::Mechanics(_) => CorrectionThresholds::new(state, kernel),
+                Kinematics::Rigid(_) => CorrectionThresholds::default(),
+            },
+            kinematics,
+            fields,
+            materials,
+            conditions,
+            domain,
+            books: Accumulated::default(),
+            initial_energy: 0.0,
+        };
+        if let Kinematics::Mechanics(_) = m.kinematics {
+            let nb = Neighbours::build(state);
+            m.force(state, &nb);
+        }
+        m.initial_energy =
+            m.fields.kinetic_energy(state) + m.fields.strain_energy(state, &m.materials);
+        m
+    }
+
+    pub fn params(&self) -> Option<&MotionParams> {
+        match &self.kinematics {
+            Kinematics::Mechanics(p) => Some(p),
+            Kinematics::Rigid(_) => None,
+        }
+    }
+
+    /// `thermal_expansion`: brings `theta` up to the temperatures of `state`.
+    pub fn thermal_expansion(&mut self, state: &State) {
+        thermal_expansion(state, &mut self.fields, &self.materials);
+    }
+
+    /// Whether any material expands with temperature.
+    pub fn expands(&self) -> bool {
+        self.materials.iter().any(|m| m.expansion.is_some())
+    }
+
+    /// Summation density (when chosen) and `force`: the accelerations of the current state.
+    pub fn force(&mut self, state: &mut State, nb: &Neighbours) {
+        let Kinematics::Mechanics(p) = &self.kinematics else {
+            return;
+        };
+        if p.density == DensityRule::Summation {
+            state.density = super::density::density_summation(state, nb, p.kernel);
+        }
+        force(state, &mut self.fields, &self.materials, nb, p);
+    }
+
+    /// The rest of a `[mechanics]` step after `force` (symplectic Euler, kick then drift):
+    /// `integrate_velocity` (`v += dt a`, velocity conditions), `velocity_gradient` and
+    /// `stress_rate` of the new velocities at the current positions, `integrate_motion`
+    /// (`x`, `rho`, `S`). A `[motion]` scene runs `rigid_motion` to `t + dt` instead. Books
+    /// the work and the dissipation; `Err` names the first particle that left the domain or
+    /// whose position, velocity or density is no longer finite.
+    pub fn integrate(
+        &mut self,
+        state: &mut State,
+        nb: &Neighbours,
+        t: f64,
+        dt: f64,
+    ) -> std::result::Result<(), String> {
+        match &self.kinematics {
+            Kinematics::Mechanics(p) => {
+                let dissipation: f64 = self.fields.dissipation.iter().sum();
+                let work =
+                    integrate_velocity(state, &mut self.fields, &self.conditions, p, t + dt, dt);
+                self.books.viscous_dissipation += dt * dissipation;
+                self.books.work_gravity += work.gravity;
+                self.books.work_velocity_conditions += work.conditions;
+                velocity_gradient(state, &mut self.fields, nb, p, &self.thresholds);
+                stress_rate(state, &mut self.fields, &self.materials);
+                integrate_motion(state, &mut self.fields, &self.conditions, nb, p, dt);
+            }
+            Kinematics::Rigid(r) => rigid_motion(state, &mut self.fields, r, t + dt),
+        }
+        self.check(state)
+    }
+
+    /// The first particle outside the domain, or not finite.
+    fn check(&self, state: &State) -> std::result::Result<(), String> {
+        for i in 0..state.len() {
+            let (x, v) = (state.position[i], self.fields.velocity[i]);
+            let at = format!("({:.4e}, {:.4e}, {:.4e})", x[0], x[1], x[2]);
+            if !x.iter().chain(&v).all(|c| c.is_finite()) || !state.density[i].is_finite() {
+                return Err(format!(
+                    "particle {i} at {at} has a non-finite position, velocity or density"
+                ));
+            }
+            if let Some((lo, hi)) = self.domain {
+                if (0..3).any(|a| x[a] < lo[a] || x[a] > hi[a]) {
+                    return Err(format!(
+                        "particle {i} at {at} left the domain [{:?}, {:?}] (mechanics.domain)",
+                        lo, hi
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The mechanical time-step limits of the current state (none for rigid motion: its map
+    /// is exact for any step).
+    pub fn limits(&self, state: &State) -> Option<MechanicalLimits> {
+        self.params()
+            .map(|p| MechanicalLimits::of(state, &self.fields, &self.materials, p))
+    }
+
+    /// The energy books now.
+    pub fn books(&self, state: &State) -> MechanicalBooks {
+        let kinetic = self.fields.kinetic_energy(state);
+        let strain = self.fields.strain_energy(state, &self.materials);
+        MechanicalBooks::new(
+            kinetic,
+            strain,
+            self.books.viscous_dissipation,
+            self.books.work_gravity,
+            self.books.work_velocity_conditions,
+            self.initial_energy,
+        )
+    }
+
+    /// One whole step of a scene without heat passes (tests and isothermal scenes): the
+    /// neighbour search, `thermal_expansion`, `force` and the integration.
+    pub fn step(&mut self, state: &mut State, t: f64, dt: f64) -> std::result::Result<(), String> {
+        let nb = Neighbours::build(state);
+        if self.expands() {
+            self.thermal_expansion(state);
+        }
+        self.force(state, &nb);
+        self.integrate(state, &nb, t, dt)
+    }
+
+    /// `|v|` of the fastest particle (diagnostics).
+    pub fn speed_max(&self) -> f64 {
+        self.fields
+            .velocity
+            .iter()
+            .map(|v| DVec3::from_array(*v).length())
+            .fold(0.0, f64::max)
+    }
+}

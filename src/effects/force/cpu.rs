@@ -1,0 +1,123 @@
+//! The f64 twin of `force`: per-particle sides first (stress over rho^2, artificial stress,
+//! sound speed), then a gather per particle over its neighbours in ascending index. Each
+//! pair's bracket is evaluated from the same bits on both sides (`momentum_pair`), so
+//! `sum_i m_i a_i` is zero up to the rounding of the mass products.
+
+use glam::{DMat3, DVec3};
+use rayon::prelude::*;
+
+use crate::cpu::Neighbours;
+use crate::effects::motion_fields::{MotionFields, MotionMaterial, MotionParams};
+use crate::physics::kernel::pair_h;
+use crate::physics::mechanics::{
+    artificial_stress, artificial_stress_factor, artificial_viscosity, grad_w, momentum_pair,
+    viscous_dissipation_pair, MomentumSide,
+};
+use crate::setup::State;
+
+/// What a particle brings to each of its pairs.
+#[derive(Clone, Copy, Debug)]
+pub struct ForceSide {
+    pub momentum: MomentumSide,
+    pub sound_speed: f64,
+}
+
+/// Every particle's side, from the state at the start of the step.
+pub fn sides(
+    state: &State,
+    fields: &MotionFields,
+    materials: &[MotionMaterial],
+    params: &MotionParams,
+) -> Vec<ForceSide> {
+    (0..state.len())
+        .into_par_iter()
+        .map(|i| {
+            let rho = state.density[i];
+            let sigma = fields.sigma(state, materials, i);
+            let artificial = if params.artificial_stress > 0.0 {
+                artificial_stress(sigma, rho, params.artificial_stress)
+            } else {
+                DMat3::ZERO
+            };
+            ForceSide {
+                momentum: MomentumSide::new(sigma, rho, artificial),
+                sound_speed: materials[state.material[i] as usize]
+                    .elastic
+                    .sound_speed(rho),
+            }
+        })
+        .collect()
+}
+
+/// One particle's acceleration and dissipation rate.
+pub fn particle(
+    state: &State,
+    velocity: &[[f64; 3]],
+    sides: &[ForceSide],
+    nb: &Neighbours,
+    params: &MotionParams,
+    i: usize,
+) -> ([f64; 3], f64) {
+    let xi = DVec3::from_array(state.position[i]);
+    let vi = DVec3::from_array(velocity[i]);
+    let mut a = DVec3::ZERO;
+    let mut dissipation = 0.0;
+    for &j in nb.of(i) {
+        let j = j as usize;
+        let x_ij = xi - DVec3::from_array(state.position[j]);
+        let v_ij = vi - DVec3::from_array(velocity[j]);
+        let h = pair_h(state.h[i], state.h[j]);
+        let g = grad_w(params.kernel, x_ij, h);
+        let pi_ij = artificial_viscosity(
+            params.viscosity_alpha,
+            params.viscosity_beta,
+            h,
+            v_ij,
+            x_ij,
+            0.5 * (sides[i].sound_speed + sides[j].sound_speed),
+            0.5 * (state.density[i] + state.density[j]),
+        );
+        let f_n = if params.artificial_stress > 0.0 {
+            artificial_stress_factor(
+                params.kernel,
+                x_ij.length(),
+                h,
+                0.5 * (state.spacing[i] + state.spacing[j]),
+                params.artificial_stress_n,
+            )
+        } else {
+            0.0
+        };
+        a += momentum_pair(
+            state.mass[j],
+            &sides[i].momentum,
+            &sides[j].momentum,
+            pi_ij,
+            f_n,
+            g,
+        );
+        dissipation += viscous_dissipation_pair(state.mass[j], pi_ij, v_ij, g);
+    }
+    let a = a + DVec3::from_array(params.gravity);
+    (a.to_array(), state.mass[i] * dissipation)
+}
+
+/// Writes `fields.acceleration` and `fields.dissipation`.
+pub fn force(
+    state: &State,
+    fields: &mut MotionFields,
+    materials: &[MotionMaterial],
+    nb: &Neighbours,
+    params: &MotionParams,
+) {
+    let sides = sides(state, fields, materials, params);
+    let velocity = &fields.velocity;
+    fields
+        .acceleration
+        .par_iter_mut()
+        .zip(fields.dissipation.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (a, d))| {
+            (*a, *d) = particle(state, velocity, &sides, nb, params, i);
+        });
+}

@@ -1,0 +1,36 @@
+//! `force` (contract "Passes" 6; run first of the motion passes, from the state at the
+//! start of the step: `integrate_motion/mod.rs`): the momentum equation (seed eq 7, symmetric) and the
+//! artificial viscosity's dissipation rate.
+//!
+//! `a_i = sum_j m_j (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I + R_ij f_ij^n) . grad_i W_ij + g`
+//! (`physics::mechanics::momentum_pair`), `sigma = -p I + S`, `p = K (rho / rho_T - 1)`;
+//! Monaghan's `Pi_ij` (`artificial_viscosity`) with the pair means of `c = sqrt((K + 4G/3)/rho)`
+//! and `rho`, pair `h = (h_i + h_j)/2`; the artificial stress `R_i`
+//! (`artificial_stress`, Gray, Monaghan & Swift 2001) and `f_ij = W(r_ij) / W(dp)`, `dp`
+//! the pair's mean initial spacing, when `artificial_stress > 0`. The dissipation rate is
+//! `m_i sum_j 1/2 m_j Pi_ij v_ij . grad_i W_ij` (`viscous_dissipation_pair`).
+//!
+//! f32 tolerance 1e-3 of `max_i |a_i|`: the same position rounding as the velocity gradient
+//! (`x_ij` to ~1e-5 relative on a large body) in pair sums whose terms nearly cancel in a
+//! uniformly stressed interior (the acceleration there is a small difference of terms of the
+//! size of the boundary's), plus the eigen-decomposition of the artificial stress in f32.
+
+pub mod cpu;
+
+pub const SPEC: super::Spec = super::Spec {
+    name: "force",
+    reads: &[
+        "position",
+        "velocity",
+        "mass",
+        "density",
+        "rest_density",
+        "theta",
+        "stress",
+        "h",
+        "spacing",
+        "material",
+    ],
+    writes: &["acceleration", "dissipation"],
+    f32_tolerance: 1e-3,
+};

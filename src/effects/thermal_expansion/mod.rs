@@ -1,0 +1,19 @@
+//! `thermal_expansion` (contract "Passes" 3; LS-DYNA's `*MAT_ADD_THERMAL_EXPANSION`,
+//! PHYSICS.md "Thermo-mechanical coupling"): after the heat passes produced `T_{n+1}`,
+//! `theta += MULT integral_{T_e}^{T_{n+1}} alpha dT` (exact for the piecewise-linear curve:
+//! `ThermalExpansion::log_stretch`) and `T_e = T_{n+1}`. Particles of a material without
+//! `expansion` keep `theta = 0`. The pressure then reads `rho_T = rho0 exp(-3 theta)`.
+//!
+//! f32 tolerance 1e-6 of `max |theta|`: `theta` accumulates one small increment per step;
+//! with a constant alpha the sum telescopes to `MULT alpha (T - T0)` whatever the steps, and
+//! the f32 increments round to 6e-8 each; over 1e4 steps of a ramp random-walk rounding
+//! stays near 6e-6 of a single increment's share, below 1e-6 of the total.
+
+pub mod cpu;
+
+pub const SPEC: super::Spec = super::Spec {
+    name: "thermal_expansion",
+    reads: &["temperature", "expansion_temperature", "material"],
+    writes: &["theta", "expansion_temperature"],
+    f32_tolerance: 1e-6,
+};

@@ -1,0 +1,100 @@
+//! The f64 twin of `velocity_gradient`: a gather per particle (rayon), neighbours in
+//! ascending index, so the result does not depend on the thread count.
+
+use glam::{DMat3, DVec3};
+use rayon::prelude::*;
+
+use crate::cpu::Neighbours;
+use crate::effects::motion_fields::{DensityRule, GradientRule, MotionFields, MotionParams};
+use crate::physics::kernel::{pair_h, Kernel};
+use crate::physics::mechanics::{
+    continuity_pair, corrected_gradient, correction_moment_pair, grad_w, lattice_moment,
+    mat_to_rows, velocity_gradient_pair, CORRECTION_DET_FRACTION,
+};
+use crate::setup::State;
+
+/// The determinant cut-off of the corrected gradient for each particle:
+/// `CORRECTION_DET_FRACTION |det M|` of the full lattice of its own `h / spacing`
+/// (computed once per distinct ratio: one per block or particle list).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CorrectionThresholds {
+    pub per_particle: Vec<f64>,
+}
+
+impl CorrectionThresholds {
+    pub fn new(state: &State, kernel: Kernel) -> CorrectionThresholds {
+        let mut seen: Vec<(u64, f64)> = Vec::new();
+        let per_particle = (0..state.len())
+            .map(|i| {
+                let ratio = state.h[i] / state.spacing[i];
+                match seen.iter().find(|(r, _)| *r == ratio.to_bits()) {
+                    Some(&(_, t)) => t,
+                    None => {
+                        let t = CORRECTION_DET_FRACTION
+                            * lattice_moment(kernel, ratio).determinant().abs();
+                        seen.push((ratio.to_bits(), t));
+                        t
+                    }
+                }
+            })
+            .collect();
+        CorrectionThresholds { per_particle }
+    }
+}
+
+/// One particle's `L_i` (row-major) and `drho_dt_i`.
+pub fn particle(
+    state: &State,
+    velocity: &[[f64; 3]],
+    nb: &Neighbours,
+    params: &MotionParams,
+    threshold: f64,
+    i: usize,
+) -> ([f64; 9], f64) {
+    let xi = DVec3::from_array(state.position[i]);
+    let vi = DVec3::from_array(velocity[i]);
+    let mut l = DMat3::ZERO;
+    let mut moment = DMat3::ZERO;
+    let mut drho = 0.0;
+    for &j in nb.of(i) {
+        let j = j as usize;
+        let x_ji = DVec3::from_array(state.position[j]) - xi;
+        let v_ji = DVec3::from_array(velocity[j]) - vi;
+        let g = grad_w(params.kernel, -x_ji, pair_h(state.h[i], state.h[j]));
+        l += velocity_gradient_pair(state.mass[j], state.density[j], v_ji, g);
+        match params.gradient {
+            GradientRule::Corrected => {
+                moment += correction_moment_pair(state.mass[j], state.density[j], x_ji, g)
+            }
+            GradientRule::Standard => drho += continuity_pair(state.mass[j], -v_ji, g),
+        }
+    }
+    if params.gradient == GradientRule::Corrected {
+        l = corrected_gradient(l, moment, threshold);
+        drho = -state.density[i] * (l.x_axis.x + l.y_axis.y + l.z_axis.z);
+    }
+    if params.density == DensityRule::Summation {
+        drho = 0.0;
+    }
+    (mat_to_rows(l), drho)
+}
+
+/// Writes `fields.velocity_gradient` and `fields.drho_dt` from the state at the start of
+/// the step.
+pub fn velocity_gradient(
+    state: &State,
+    fields: &mut MotionFields,
+    nb: &Neighbours,
+    params: &MotionParams,
+    thresholds: &CorrectionThresholds,
+) {
+    let velocity = &fields.velocity;
+    fields
+        .velocity_gradient
+        .par_iter_mut()
+        .zip(fields.drho_dt.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (l, drho))| {
+            (*l, *drho) = particle(state, velocity, nb, params, thresholds.per_particle[i], i);
+        });
+}

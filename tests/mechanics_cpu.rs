@@ -1,0 +1,605 @@
+//! The CPU (f64 reference) twins of the motion passes (issue 8, contract "Passes"), each
+//! against a closed form or a conservation law, on small jittered blocks built from raw
+//! arrays.
+
+use calor::cpu::Neighbours;
+use calor::effects::force::cpu::force;
+use calor::effects::integrate_motion::cpu::{
+    integrate_motion, integrate_velocity, VelocityConditions, VelocityKind,
+};
+use calor::effects::motion_fields::{GradientRule, MotionFields, MotionMaterial, MotionParams};
+use calor::effects::rigid_motion::cpu::{rigid_motion, Rigid};
+use calor::effects::stress_rate::cpu::stress_rate;
+use calor::effects::thermal_expansion::cpu::thermal_expansion;
+use calor::effects::velocity_gradient::cpu::{velocity_gradient, CorrectionThresholds};
+use calor::physics::material::{double_dot, Elastic, ThermalExpansion};
+use calor::physics::mechanics::{mat_from_rows, strain_rate_and_spin, sym_from6, sym_to6};
+use calor::physics::{Curve, Kernel};
+use calor::setup::State;
+use glam::{DMat3, DVec3};
+use rand::{Rng, SeedableRng};
+
+const H_OVER_DX: f64 = 1.3;
+
+/// A block of `n^3` particles of spacing `dx` from the origin, jittered by `jitter dx`,
+/// material `mat`, density `rho`.
+fn block(n: [usize; 3], dx: f64, jitter: f64, rho: f64, mat: u32, seed: u64) -> State {
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let mut s = State::default();
+    for z in 0..n[2] {
+        for y in 0..n[1] {
+            for x in 0..n[0] {
+                let p = [x, y, z]
+                    .map(|k| (k as f64 + 0.5) * dx + jitter * dx * rng.random_range(-1.0..=1.0));
+                s.position.push(p);
+                s.mass.push(rho * dx * dx * dx);
+                s.density.push(rho);
+                s.temperature.push(20.0);
+                s.material.push(mat);
+                s.h.push(H_OVER_DX * dx);
+                s.spacing.push(dx);
+                s.block.push(mat);
+            }
+        }
+    }
+    s
+}
+
+/// Two blocks of different materials side by side along x, touching.
+fn two_materials(jitter: f64) -> State {
+    let mut a = block([6, 6, 6], 0.01, jitter, 7850.0, 0, 1);
+    let mut b = block([5, 6, 6], 0.01, jitter, 2700.0, 1, 2);
+    for p in &mut b.position {
+        p[0] += 0.06;
+    }
+    a.position.extend(b.position);
+    a.mass.extend(b.mass);
+    a.density.extend(b.density);
+    a.temperature.extend(b.temperature);
+    a.material.extend(b.material);
+    a.h.extend(b.h);
+    a.spacing.extend(b.spacing);
+    a.block.extend(b.block);
+    a
+}
+
+fn steel() -> MotionMaterial {
+    MotionMaterial::new(Some(Elastic::from_youngs(2e11, 0.3)), None)
+}
+
+fn aluminium() -> MotionMaterial {
+    MotionMaterial::new(Some(Elastic::from_youngs(7e10, 0.33)), None)
+}
+
+fn field(state: &State, f: impl Fn(DVec3) -> DVec3) -> Vec<[f64; 3]> {
+    state
+        .position
+        .iter()
+        .map(|&p| f(DVec3::from_array(p)).to_array())
+        .collect()
+}
+
+fn max_abs(m: DMat3) -> f64 {
+    m.to_cols_array().iter().fold(0.0f64, |a, v| a.max(v.abs()))
+}
+
+/// Particles at least `2h` from every face of an `n^3` block of spacing `dx`.
+fn interior(state: &State, n: usize, dx: f64) -> Vec<usize> {
+    let margin = 2.0 * H_OVER_DX * dx;
+    let size = n as f64 * dx;
+    (0..state.len())
+        .filter(|&i| {
+            state.position[i]
+                .iter()
+                .all(|&x| x > margin && x < size - margin)
+        })
+        .collect()
+}
+
+fn gradients(state: &State, v: Vec<[f64; 3]>, rule: GradientRule) -> MotionFields {
+    let mut params = MotionParams::elastic(Kernel::Cubic);
+    params.gradient = rule;
+    let nb = Neighbours::build(state);
+    let mut f = MotionFields::new(state, v);
+    velocity_gradient(
+        state,
+        &mut f,
+        &nb,
+        &params,
+        &CorrectionThresholds::new(state, Kernel::Cubic),
+    );
+    f
+}
+
+#[test]
+fn corrected_gradient_of_a_linear_field_is_exact_at_every_particle() {
+    let state = block([7, 6, 5], 0.01, 0.2, 2700.0, 0, 7);
+    let a = DMat3::from_cols_array(&[0.3, 0.1, -0.2, 0.05, -0.1, 0.4, 0.2, 0.0, 0.15]);
+    let b = DVec3::new(1.0, -2.0, 0.5);
+    let f = gradients(
+        &state,
+        field(&state, |x| a * x + b),
+        GradientRule::Corrected,
+    );
+    let worst = (0..state.len())
+        .map(|i| max_abs(mat_from_rows(f.velocity_gradient[i]) - a))
+        .fold(0.0f64, f64::max);
+    // Measured 2e-15: round-off of the 3x3 inverse.
+    assert!(worst <= 1e-12 * max_abs(a), "worst {worst:e}");
+    // Continuity with the corrected gradient: -rho tr(A) everywhere.
+    let tr = a.x_axis.x + a.y_axis.y + a.z_axis.z;
+    for i in 0..state.len() {
+        let want = -state.density[i] * tr;
+        assert!(
+            (f.drho_dt[i] - want).abs() <= 1e-12 * want.abs(),
+            "particle {i}"
+        );
+    }
+}
+
+#[test]
+fn standard_gradient_is_within_the_lattice_second_moment_in_the_interior() {
+    let n = 10;
+    let state = block([n; 3], 0.01, 0.0, 2700.0, 0, 0);
+    let a = DMat3::from_cols_array(&[0.3, 0.1, -0.2, 0.05, -0.1, 0.4, 0.2, 0.0, 0.15]);
+    let f = gradients(&state, field(&state, |x| a * x), GradientRule::Standard);
+    let inside = interior(&state, n, 0.01);
+    assert!(!inside.is_empty());
+    for &i in &inside {
+        let l = mat_from_rows(f.velocity_gradient[i]);
+        // The plain sum is A M with the lattice moment M = 0.99348 I (cubic, h = 1.3 dx).
+        assert!(max_abs(l - a) <= 0.0066 * max_abs(a), "particle {i}: {l:?}");
+        assert!(
+            max_abs(l - a * 0.99348) <= 1e-5 * max_abs(a),
+            "particle {i}: {l:?}"
+        );
+        // Eq 6 itself: sum m_j v_ij . grad W = -rho tr(A M).
+        let want = -state.density[i] * 0.99348 * (a.x_axis.x + a.y_axis.y + a.z_axis.z);
+        assert!((f.drho_dt[i] - want).abs() <= 1e-5 * want.abs());
+    }
+}
+
+#[test]
+fn rigid_rotation_has_no_strain_rate_and_its_spin_is_the_rotation() {
+    let state = block([6, 6, 6], 0.01, 0.25, 1000.0, 0, 3);
+    let w = DVec3::new(0.3, -0.5, 1.1);
+    let c = DVec3::splat(0.03);
+    let f = gradients(
+        &state,
+        field(&state, |x| w.cross(x - c)),
+        GradientRule::Corrected,
+    );
+    let cross = DMat3::from_cols(
+        DVec3::new(0.0, w.z, -w.y),
+        DVec3::new(-w.z, 0.0, w.x),
+        DVec3::new(w.y, -w.x, 0.0),
+    );
+    for i in 0..state.len() {
+        let (eps, omega) = strain_rate_and_spin(mat_from_rows(f.velocity_gradient[i]));
+        assert!(max_abs(eps) <= 1e-12 * w.length(), "particle {i}: {eps:?}");
+        assert!(max_abs(omega - cross) <= 1e-12 * w.length(), "particle {i}");
+        assert!(f.drho_dt[i].abs() <= 1e-12 * 1000.0 * w.length());
+    }
+}
+
+#[test]
+fn uniform_expansion_gives_minus_three_e_rho_everywhere() {
+    let state = two_materials(0.2);
+    let e = 0.7;
+    let f = gradients(&state, field(&state, |x| x * e), GradientRule::Corrected);
+    for i in 0..state.len() {
+        let want = -3.0 * e * state.density[i];
+        assert!(
+            (f.drho_dt[i] - want).abs() <= 1e-12 * want.abs(),
+            "particle {i}: {} vs {want}",
+            f.drho_dt[i]
+        );
+    }
+}
+
+/// A random state on the two-material cloud: velocities, densities off rest, deviatoric
+/// stresses and thermal strains.
+fn random_state(state: &mut State, seed: u64) -> MotionFields {
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    let v = (0..state.len())
+        .map(|_| [0; 3].map(|_| rng.random_range(-5.0..5.0)))
+        .collect();
+    let mut f = MotionFields::new(state, v);
+    for i in 0..state.len() {
+        state.density[i] *= 1.0 + rng.random_range(-0.01..0.01);
+        let s = DMat3::from_cols_array(&[0.0; 9].map(|_| rng.random_range(-1e8..1e8)));
+        f.stress[i] = sym_to6(calor::physics::material::deviator(s + s.transpose()));
+        f.theta[i] = rng.random_range(-1e-3..1e-3);
+    }
+    f
+}
+
+fn forces(state: &State, f: &mut MotionFields, params: &MotionParams) {
+    let nb = Neighbours::build(state);
+    force(state, f, &[steel(), aluminium()], &nb, params);
+}
+
+#[test]
+fn force_conserves_momentum_on_a_jittered_two_material_cloud() {
+    let mut state = two_materials(0.3);
+    let mut f = random_state(&mut state, 11);
+    let mut params = MotionParams::elastic(Kernel::Wendland);
+    params.artificial_stress = 0.3;
+    forces(&state, &mut f, &params);
+    let mut total = DVec3::ZERO;
+    let mut scale = 0.0;
+    for i in 0..state.len() {
+        let ma = DVec3::from_array(f.acceleration[i]) * state.mass[i];
+        total += ma;
+        scale += ma.length();
+    }
+    assert!(scale > 0.0);
+    // Measured 3e-17 of sum |m a|: the pair terms cancel but for the mass products' rounding.
+    assert!(total.length() <= 1e-14 * scale, "{total:?} of {scale:e}");
+    // The viscous dissipation is never negative.
+    assert!(f.dissipation.iter().all(|&d| d >= 0.0));
+    assert!(f.dissipation.iter().any(|&d| d > 0.0));
+}
+
+#[test]
+fn pressure_forces_conserve_angular_momentum() {
+    let mut state = two_materials(0.3);
+    let mut f = random_state(&mut state, 12);
+    f.stress.iter_mut().for_each(|s| *s = [0.0; 6]);
+    // Viscosity is central too (along x_ij); keep it on.
+    let params = MotionParams::elastic(Kernel::Cubic);
+    forces(&state, &mut f, &params);
+    let mut torque = DVec3::ZERO;
+    let mut scale = 0.0;
+    for i in 0..state.len() {
+        let x = DVec3::from_array(state.position[i]);
+        let ma = DVec3::from_array(f.acceleration[i]) * state.mass[i];
+        torque += x.cross(ma);
+        scale += x.length() * ma.length();
+    }
+    assert!(torque.length() <= 1e-14 * scale, "{torque:?} of {scale:e}");
+}
+
+#[test]
+fn uniform_stress_gives_no_interior_acceleration() {
+    let n = 10;
+    let mut state = block([n; 3], 0.01, 0.0, 7850.0, 0, 0);
+    let mut f = MotionFields::new(&state, vec![[0.0; 3]; state.len()]);
+    // A uniform stress: compressed (rho above rest) and sheared.
+    state.density.iter_mut().for_each(|r| *r *= 1.001);
+    let s = sym_to6(calor::physics::material::deviator(DMat3::from_cols_array(
+        &[3e8, 1e8, 0.0, 1e8, -1e8, 5e7, 0.0, 5e7, 2e8],
+    )));
+    f.stress.iter_mut().for_each(|x| *x = s);
+    let nb = Neighbours::build(&state);
+    force(
+        &state,
+        &mut f,
+        &[steel()],
+        &nb,
+        &MotionParams::elastic(Kernel::Cubic),
+    );
+    let a_max = f
+        .acceleration
+        .iter()
+        .map(|a| DVec3::from_array(*a).length())
+        .fold(0.0, f64::max);
+    assert!(a_max > 0.0, "the faces are pushed");
+    for i in interior(&state, n, 0.01) {
+        let a = DVec3::from_array(f.acceleration[i]).length();
+        assert!(a <= 1e-12 * a_max, "particle {i}: {a:e} of {a_max:e}");
+    }
+}
+
+#[test]
+fn rigid_rotation_rotates_the_stress_without_growing_it() {
+    let state = block([6, 6, 6], 0.01, 0.25, 7850.0, 0, 5);
+    let w = DVec3::new(0.3, -0.5, 1.1) * 100.0;
+    let mut f = gradients(
+        &state,
+        field(&state, |x| w.cross(x)),
+        GradientRule::Corrected,
+    );
+    let s0 = calor::physics::material::deviator(DMat3::from_cols_array(&[
+        3e8, 1e8, -5e7, 1e8, -1e8, 2e7, -5e7, 2e7, 4e7,
+    ]));
+    f.stress.iter_mut().for_each(|x| *x = sym_to6(s0));
+    stress_rate(&state, &mut f, &[steel()]);
+    let cross = DMat3::from_cols(
+        DVec3::new(0.0, w.z, -w.y),
+        DVec3::new(-w.z, 0.0, w.x),
+        DVec3::new(w.y, -w.x, 0.0),
+    );
+    let want = cross * s0 - s0 * cross;
+    let size = double_dot(s0, s0).sqrt();
+    for i in 0..state.len() {
+        let ds = sym_from6(f.ds_dt[i]);
+        // Objectivity: exactly the rate of S carried along by the spin, no strain response.
+        assert!(
+            max_abs(ds - want) <= 1e-9 * size * w.length(),
+            "particle {i}: {:?}",
+            ds - want
+        );
+        // No spurious growth: S : dS/dt = 0 (the rotation keeps S : S), and no trace.
+        assert!(double_dot(s0, ds).abs() <= 1e-9 * size * size * w.length());
+        assert!((ds.x_axis.x + ds.y_axis.y + ds.z_axis.z).abs() <= 1e-9 * size * w.length());
+    }
+}
+
+#[test]
+fn fixed_axes_never_move_and_prescribed_ones_follow_their_curve() {
+    let mut state = block([6, 4, 4], 0.01, 0.1, 7850.0, 0, 9);
+    let n = state.len();
+    let left: Vec<u32> = (0..n as u32)
+        .filter(|&i| state.position[i as usize][0] < 0.015)
+        .collect();
+    let right: Vec<u32> = (0..n as u32)
+        .filter(|&i| state.position[i as usize][0] > 0.045)
+        .collect();
+    let curve = Curve::Linear(vec![(0.0, 0.0), (1e-5, 2.0), (1.0, 2.0)]);
+    let conditions = VelocityConditions::new(
+        n,
+        vec![
+            (
+                left.clone(),
+                VelocityKind::Fixed {
+                    axes: [true, true, true],
+                },
+            ),
+            (
+                right.clone(),
+                VelocityKind::Fixed {
+                    axes: [false, true, false],
+                },
+            ),
+            (
+                right.clone(),
+                VelocityKind::Prescribed {
+                    axis: 0,
+                    velocity: curve.clone(),
+                },
+            ),
+        ],
+    );
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(4);
+    let v = (0..n)
+        .map(|_| [0; 3].map(|_| rng.random_range(-1.0..1.0)))
+        .collect();
+    let mut params = MotionParams::elastic(Kernel::Cubic);
+    params.xsph = 0.5;
+    params.gravity = [0.0, 0.0, -9.81];
+    let mut f = MotionFields::new(&state, v);
+    let start = state.position.clone();
+    let thresholds = CorrectionThresholds::new(&state, Kernel::Cubic);
+    let dt = 2e-7;
+    let mut shift = 0.0;
+    for k in 0..100 {
+        let t = k as f64 * dt;
+        let nb = Neighbours::build(&state);
+        force(&state, &mut f, &[steel()], &nb, &params);
+        integrate_velocity(&state, &mut f, &conditions, &params, t + dt, dt);
+        velocity_gradient(&state, &mut f, &nb, &params, &thresholds);
+        stress_rate(&state, &mut f, &[steel()]);
+        integrate_motion(&mut state, &mut f, &conditions, &nb, &params, dt);
+        shift += dt * curve.eval(t + dt);
+        for &i in &left {
+            assert_eq!(
+                state.position[i as usize], start[i as usize],
+                "held particle {i}"
+            );
+            assert_eq!(f.velocity[i as usize], [0.0; 3]);
+        }
+        for &i in &right {
+            let (x, x0) = (state.position[i as usize], start[i as usize]);
+            assert_eq!(x[1], x0[1], "particle {i} moved along y");
+            assert!(
+                (x[0] - x0[0] - shift).abs() <= 1e-15,
+                "particle {i}: {} vs {shift}",
+                x[0] - x0[0]
+            );
+            assert_eq!(f.velocity[i as usize][0], curve.eval(t + dt));
+        }
+    }
+    // The free particles did move, in all three directions.
+    let free = (0..n)
+        .find(|i| !left.contains(&(*i as u32)) && !right.contains(&(*i as u32)))
+        .unwrap();
+    assert!((0..3).all(|a| state.position[free][a] != start[free][a]));
+}
+
+/// The free elastic cube of the whole-step tests: steel, 6^3 particles, a divergence-free
+/// velocity perturbation.
+fn free_cube() -> (State, Vec<[f64; 3]>) {
+    let state = block([6, 6, 6], 0.01, 0.0, 7850.0, 0, 0);
+    let v = field(&state, |x| {
+        let c = x - DVec3::splat(0.03);
+        DVec3::new(c.y, c.z, c.x) * 50.0
+    });
+    (state, v)
+}
+
+/// The total mechanical energy error after `steps` whole steps of size `c_cfl`-limited dt.
+fn energy_drift(gradient: GradientRule, c_cfl: f64, steps: usize) -> (f64, f64, f64) {
+    use calor::cpu::motion::{CpuMotion, Kinematics};
+    let (mut state, v) = free_cube();
+    let mut params = MotionParams::elastic(Kernel::Cubic);
+    params.c_cfl = c_cfl;
+    params.gradient = gradient;
+    let mut m = CpuMotion::new(
+        &mut state,
+        v,
+        Kinematics::Mechanics(params),
+        vec![steel()],
+        VelocityConditions::new(216, vec![]),
+        None,
+    );
+    let dt = m.limits(&state).unwrap().dt();
+    let mut worst: f64 = 0.0;
+    for k in 0..steps {
+        m.step(&mut state, k as f64 * dt, dt).unwrap();
+        worst = worst.max(m.books(&state).mechanical_energy_error);
+    }
+    let b = m.books(&state);
+    (
+        worst,
+        b.strain_energy / b.initial_mechanical_energy,
+        b.viscous_dissipation / b.initial_mechanical_energy,
+    )
+}
+
+#[test]
+fn a_free_elastic_cube_keeps_its_energy_to_the_time_step_order() {
+    let (coarse, se, diss) = energy_drift(GradientRule::Standard, 0.3, 200);
+    let (fine, ..) = energy_drift(GradientRule::Standard, 0.15, 400);
+    let (corrected, ..) = energy_drift(GradientRule::Corrected, 0.3, 200);
+    let (corrected_fine, ..) = energy_drift(GradientRule::Corrected, 0.15, 400);
+    eprintln!("energy error: standard {coarse:e} (dt) {fine:e} (dt/2), corrected {corrected:e} (dt) {corrected_fine:e} (dt/2); strain {se}, dissipation {diss}");
+    // Energy moves between kinetic, strain and dissipation: all three books take part.
+    assert!(se > 0.01 && diss > 0.001, "strain {se}, dissipation {diss}");
+    // Measured 3.0e-2 at c_cfl = 0.3 over 200 steps, 1.5e-2 at 0.15 over 400.
+    assert!(coarse < 0.04, "coarse error {coarse}");
+    // First order (symplectic Euler): half the step, about half the error.
+    assert!(fine < 0.6 * coarse, "fine {fine} vs coarse {coarse}");
+    // The corrected gradient is not the dual of the (uncorrected) momentum operator: the
+    // strain energy it books at the faces is not the work the forces do there, an error
+    // of the particle arrangement, not of the step (measured 0.124 at dt, 0.113 at dt/2).
+    assert!(corrected > coarse && corrected_fine > 0.8 * corrected);
+}
+
+/// A free cube heated uniformly by a load-curve ramp (every particle held at `T(t)`, as the
+/// heat passes leave it): `thermal_expansion` and the motion passes grow it by
+/// `exp(integral MULT alpha dT)` and keep it stress-free. Returns the stretch error and the
+/// largest von Mises stress over the thermal stress `E theta` a held body would carry.
+fn free_expansion(log_stretch: f64) -> (f64, f64) {
+    use calor::cpu::motion::{CpuMotion, Kinematics};
+    let n = 6;
+    let dx = 0.01;
+    let mut state = block([n; 3], dx, 0.0, 7850.0, 0, 0);
+    let el = Elastic::from_youngs(2e11, 0.3);
+    // alpha(T) linear from 1e-5 at 0 to 3e-5 at 1000, MULT 0.5: integral over 20..T_end.
+    let exp = ThermalExpansion {
+        alpha: Curve::Linear(vec![(0.0, 1e-5), (1000.0, 3e-5)]),
+        mult: 0.5,
+    };
+    // The end temperature giving `log_stretch`, by bisection on the exact integral.
+    let (mut lo, mut hi) = (20.0, 1000.0);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if exp.log_stretch(20.0, mid) < log_stretch {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let t_end = 0.5 * (lo + hi);
+    let params = MotionParams::elastic(Kernel::Cubic);
+    let mut m = CpuMotion::new(
+        &mut state,
+        vec![[0.0; 3]; n * n * n],
+        Kinematics::Mechanics(params),
+        vec![MotionMaterial::new(Some(el), Some(exp.clone()))],
+        VelocityConditions::new(n * n * n, vec![]),
+        None,
+    );
+    // About 100 sound crossings of ramp, 30 of hold.
+    let crossing = n as f64 * dx / el.sound_speed(7850.0);
+    let (ramp, end) = (100.0 * crossing, 130.0 * crossing);
+    let load = Curve::Linear(vec![(0.0, 20.0), (ramp, t_end)]);
+    let corner = |s: &State, a: usize, b: usize| {
+        DVec3::from_array(s.position[a]).distance(DVec3::from_array(s.position[b]))
+    };
+    let top = n * n * (n - 1);
+    let (a, b) = (top, top + n * n - 1);
+    let d0 = corner(&state, a, b);
+    let mut t = 0.0;
+    let mut worst_vm: f64 = 0.0;
+    while t < end {
+        let dt = m.limits(&state).unwrap().dt().min(end - t);
+        state
+            .temperature
+            .iter_mut()
+            .for_each(|x| *x = load.eval(t + dt));
+        m.step(&mut state, t, dt).unwrap();
+        t += dt;
+        if t > ramp {
+            worst_vm = (0..state.len())
+                .map(|i| m.fields.von_mises(i))
+                .fold(worst_vm, f64::max);
+        }
+    }
+    let want = exp.stretch(20.0, t_end);
+    let stretch = corner(&state, a, b) / d0;
+    (
+        (stretch - want).abs() / want,
+        worst_vm / (el.youngs() * log_stretch),
+    )
+}
+
+#[test]
+fn a_free_cube_heated_uniformly_grows_by_the_exact_stretch_stress_free() {
+    // The seed's example 2: top-face diagonal 1.414 to 2.015-2.017, log stretch 0.355.
+    let (err, vm) = free_expansion(0.355);
+    eprintln!("stretch error {err:e}, von Mises / (E theta) {vm:e}");
+    // The issue asks 0.2%; measured 1.3e-7 (stretch) and 1.8e-4 (von Mises of E theta).
+    assert!(err < 1e-5, "stretch error {err}");
+    assert!(vm < 1e-3, "von Mises {vm} of E theta");
+}
+
+#[test]
+fn thermal_expansion_accumulates_the_exact_integral_along_any_path() {
+    let mut state = two_materials(0.0);
+    let exp = ThermalExpansion {
+        alpha: Curve::Linear(vec![(0.0, 1e-5), (500.0, 2e-5), (1000.0, 4e-5)]),
+        mult: 0.5,
+    };
+    // Material 0 expands, material 1 does not.
+    let mats = [MotionMaterial::new(None, Some(exp.clone())), aluminium()];
+    let mut f = MotionFields::new(&state, vec![[0.0; 3]; state.len()]);
+    // Up to 900 across the curve's knots in uneven steps, then back down to 300.
+    for t in [120.0, 480.0, 510.0, 900.0, 650.0, 300.0] {
+        state.temperature.iter_mut().for_each(|x| *x = t);
+        thermal_expansion(&state, &mut f, &mats);
+    }
+    let want = exp.log_stretch(20.0, 300.0);
+    for i in 0..state.len() {
+        if state.material[i] == 0 {
+            assert!(
+                (f.theta[i] - want).abs() <= 1e-15,
+                "{} vs {want}",
+                f.theta[i]
+            );
+            assert_eq!(f.expansion_temperature[i], 300.0);
+        } else {
+            assert_eq!((f.theta[i], f.expansion_temperature[i]), (0.0, 20.0));
+        }
+    }
+}
+
+#[test]
+fn rigid_motion_is_the_exact_map_and_keeps_every_distance() {
+    let mut state = block([5, 4, 3], 0.01, 0.2, 1000.0, 0, 21);
+    let mut f = MotionFields::new(&state, vec![[0.0; 3]; state.len()]);
+    let r = Rigid {
+        velocity: [0.3, -0.1, 0.2],
+        angular_velocity: [0.0, 0.0, 2.0],
+        center: [0.02, 0.02, 0.0],
+    };
+    let start = state.clone();
+    let t = 0.6;
+    rigid_motion(&mut state, &mut f, &r, t);
+    let (c, v) = (DVec3::from_array(r.center), DVec3::from_array(r.velocity));
+    let rot = DMat3::from_rotation_z(2.0 * t);
+    for i in 0..state.len() {
+        let x0 = DVec3::from_array(start.position[i]);
+        let want = c + rot * (x0 - c) + v * t;
+        let x = DVec3::from_array(state.position[i]);
+        assert!((x - want).length() <= 1e-15, "particle {i}");
+        let vel = v + DVec3::new(0.0, 0.0, 2.0).cross(want - c - v * t);
+        assert!((DVec3::from_array(f.velocity[i]) - vel).length() <= 1e-15);
+        for j in 0..i {
+            let d0 = x0.distance(DVec3::from_array(start.position[j]));
+            let d = x.distance(DVec3::from_array(state.position[j]));
+            assert!((d - d0).abs() <= 1e-16, "pair {i} {j}");
+        }
+    }
+}
