@@ -8,6 +8,7 @@ pub mod backend;
 pub mod check;
 pub mod checkpoint;
 pub mod cpu;
+pub mod device;
 pub mod driver;
 pub mod effects;
 pub mod error;
