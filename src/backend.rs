@@ -3,6 +3,10 @@
 
 use crate::error::Result;
 
+/// Largest number of steps handed to the backend at once (progress and watchdog granularity;
+/// the GPU records this many steps per submission at most).
+pub const CHUNK_STEPS: u64 = 256;
+
 /// Bounds the temperatures must stay within when the scene has no source that can leave
 /// them (the discrete maximum principle); breaching them, or any NaN, is an instability.
 #[derive(Clone, Copy, Debug)]
@@ -16,6 +20,54 @@ pub struct Breach {
     /// Steps completed before the bad state, counted from the start of this advance.
     pub step: u64,
     pub message: String,
+}
+
+/// The mechanical energy books of a moving scene (contract "Energy books"): kinetic
+/// `sum 1/2 m |v|^2`, strain `sum V (S:S/(4G) + p^2/(2K))`, and accumulated over the
+/// steps the artificial viscosity's dissipation, the work of gravity and of the velocity
+/// conditions.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MechanicalBooks {
+    pub kinetic_energy: f64,
+    pub strain_energy: f64,
+    pub viscous_dissipation: f64,
+    pub work_gravity: f64,
+    pub work_velocity_conditions: f64,
+    /// `KE0 + SE0`.
+    pub initial_mechanical_energy: f64,
+    /// `|KE + SE + dissipation - work - (KE0 + SE0)|` over the largest of `|work|`,
+    /// `KE + SE`, `KE0 + SE0` and the dissipation (0 when all are 0).
+    pub mechanical_energy_error: f64,
+}
+
+impl MechanicalBooks {
+    pub fn new(
+        kinetic_energy: f64,
+        strain_energy: f64,
+        viscous_dissipation: f64,
+        work_gravity: f64,
+        work_velocity_conditions: f64,
+        initial_mechanical_energy: f64,
+    ) -> MechanicalBooks {
+        let work = work_gravity + work_velocity_conditions;
+        let imbalance = (kinetic_energy + strain_energy + viscous_dissipation
+            - work
+            - initial_mechanical_energy)
+            .abs();
+        let scale = (work_gravity.abs() + work_velocity_conditions.abs())
+            .max(kinetic_energy + strain_energy)
+            .max(initial_mechanical_energy)
+            .max(viscous_dissipation);
+        MechanicalBooks {
+            kinetic_energy,
+            strain_energy,
+            viscous_dissipation,
+            work_gravity,
+            work_velocity_conditions,
+            initial_mechanical_energy,
+            mechanical_energy_error: if scale > 0.0 { imbalance / scale } else { 0.0 },
+        }
+    }
 }
 
 pub trait Backend {
@@ -42,6 +94,16 @@ pub trait Backend {
     /// (same order as the scene's): for a held set, the heat it conducts into its neighbours
     /// plus `sum m c dT/dt` of its prescribed curve; for power conditions, their power.
     fn boundary_rates(&mut self, t: f64) -> Result<Vec<f64>>;
+    /// Densities in scene order (the density pass's result; `calor check`).
+    fn densities(&mut self) -> Result<Vec<f64>>;
+    /// Eq 11's `P_i` on the current temperatures (scene order), nothing else changed.
+    fn heat_power(&mut self) -> Result<Vec<f64>>;
+    /// The power thermal condition `b` adds at time `t` (scene order), nothing else changed;
+    /// zeros for a prescribed one.
+    fn condition_power(&mut self, b: usize, t: f64) -> Result<Vec<f64>>;
+    /// Replaces the temperatures (scene order), so that passes can be compared on the same
+    /// input.
+    fn set_temperatures(&mut self, t: &[f64]) -> Result<()>;
     /// Mean neighbours per particle (diagnostic).
     fn mean_neighbours(&self) -> f64;
     /// Relative round-off of the backend's arithmetic (f64 or f32 epsilon).
@@ -50,7 +112,7 @@ pub trait Backend {
     /// `CHUNK_STEPS` in one submission; the CPU takes one at a time, so a stop request is seen
     /// after the step in progress and every step's time is the driver's `t_seg + k dt`.
     fn steps_per_advance(&self) -> u64 {
-        crate::driver::CHUNK_STEPS
+        CHUNK_STEPS
     }
     /// The state that evolves (temperatures and energy books), as bytes that
     /// [`Backend::restore_state`] on a backend of the same kind and scene restores bit for bit
@@ -58,6 +120,11 @@ pub trait Backend {
     fn save_state(&mut self) -> Result<Vec<u8>>;
     /// Replaces the evolving state with one [`Backend::save_state`] wrote.
     fn restore_state(&mut self, bytes: &[u8]) -> Result<()>;
+    /// The mechanical energy books of a scene whose particles move (`None` for a static
+    /// scene).
+    fn mechanical_books(&mut self) -> Result<Option<MechanicalBooks>> {
+        Ok(None)
+    }
     /// The GPU adapter's name (`None` on the CPU).
     fn adapter(&self) -> Option<String> {
         None
