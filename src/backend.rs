@@ -30,6 +30,9 @@ pub trait Backend {
     fn advance(&mut self, t0: f64, dt: f64, steps: u64, guard: &Guard) -> Result<Option<Breach>>;
     /// Temperatures in scene order.
     fn temperatures(&mut self) -> Result<Vec<f64>>;
+    /// Positions and fields in scene order, as the outputs read them at output times
+    /// (`snapshot.rs`): a body at rest gives its static positions and the temperatures.
+    fn snapshot(&mut self) -> Result<crate::snapshot::Snapshot>;
     /// `sum_i m_i c_i T_i`.
     fn energy(&mut self) -> Result<f64>;
     /// Net heat each boundary condition has put in so far (same order as the scene's).

@@ -8,15 +8,16 @@
 //! per-entry accumulators in cell order, and the host's folded f64 books), and what the outputs
 //! have accumulated: the `energy.csv` rows, the probe rows and the next `probes_every` sample,
 //! the VTU frame list and the last frame's temperatures (the next heat rate needs them), the
-//! images drawn, the run's temperature extremes and the frames kept for the automatic range. Everything else (particles, neighbours, weights) is rebuilt from the
+//! images drawn, each automatically ranged field's extremes and the frames kept for the
+//! automatic range. Everything else (particles, neighbours, weights) is rebuilt from the
 //! scene, which is why the checkpoint records where the scene came from and a hash of the
 //! resolved scene: a scene that resolves differently now is refused, as is a checkpoint of
 //! another calor version.
 //!
 //! Layout: `CALORCKP`, format (u32 LE), header length (u64 LE), header (JSON; every float as
 //! its IEEE-754 bits, so nothing is lost in decimal), state length (u64 LE), state bytes,
-//! fields length (u64 LE), fields (the last VTU frame's and the kept image frames'
-//! temperatures, f64 LE, as [`pack`] writes them), FNV-1a 64 of everything before (u64 LE).
+//! fields length (u64 LE), fields (the last VTU frame's temperatures and the kept image
+//! frames' records, f64 LE, as [`pack`] writes them), FNV-1a 64 of everything before (u64 LE).
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -31,7 +32,7 @@ use crate::scene::{builtin, SceneSource, ValidScene};
 /// The checkpoint's file name inside the output folder.
 pub const FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 8] = b"CALORCKP";
-const FORMAT: u32 = 2;
+const FORMAT: u32 = 3;
 
 /// FNV-1a, 64 bits: stable across platforms and Rust versions (unlike `DefaultHasher`).
 pub fn fnv1a64(bytes: &[u8]) -> u64 {
@@ -160,7 +161,7 @@ struct Header {
     frames: Vec<(u64, String)>,
     frame_previous_time: Option<u64>,
     images_written: Vec<usize>,
-    image_extremes: (u64, u64),
+    image_extremes: Vec<(u64, u64)>,
     image_kept: Vec<(u64, Vec<usize>)>,
 }
 
@@ -213,10 +214,12 @@ impl Checkpoint {
                 .collect(),
             frame_previous_time: self.frame_previous.as_ref().map(|p| p.0.to_bits()),
             images_written: self.images.written.clone(),
-            image_extremes: (
-                self.images.extremes.0.to_bits(),
-                self.images.extremes.1.to_bits(),
-            ),
+            image_extremes: self
+                .images
+                .extremes
+                .iter()
+                .map(|(lo, hi)| (lo.to_bits(), hi.to_bits()))
+                .collect(),
             image_kept: self
                 .images
                 .kept
@@ -229,7 +232,7 @@ impl Checkpoint {
     /// The large per-particle arrays, kept out of the JSON header.
     fn fields(&self) -> Vec<u8> {
         let previous: &[f64] = self.frame_previous.as_ref().map_or(&[], |p| &p.1[..]);
-        pack::<f64>(&[previous, &self.images.temperatures])
+        pack::<f64>(&[previous, &self.images.values])
     }
 
     fn from_header(h: Header, state: Vec<u8>, fields: &[u8], file: &str) -> Result<Checkpoint> {
@@ -238,7 +241,7 @@ impl Checkpoint {
             file: file.to_string(),
             message: "the checkpoint's temperature fields are damaged".into(),
         })?;
-        let image_temperatures = arrays.pop().unwrap_or_default();
+        let image_values = arrays.pop().unwrap_or_default();
         let previous = arrays.pop().unwrap_or_default();
         Ok(Checkpoint {
             calor_version: h.calor_version,
@@ -274,9 +277,13 @@ impl Checkpoint {
             frame_previous: h.frame_previous_time.map(|t| (f(t), previous)),
             images: ImagesProgress {
                 written: h.images_written,
-                extremes: (f(h.image_extremes.0), f(h.image_extremes.1)),
+                extremes: h
+                    .image_extremes
+                    .iter()
+                    .map(|&(lo, hi)| (f(lo), f(hi)))
+                    .collect(),
                 kept: h.image_kept.into_iter().map(|(t, ks)| (f(t), ks)).collect(),
-                temperatures: image_temperatures,
+                values: image_values,
             },
             state,
         })
@@ -559,9 +566,9 @@ mod tests {
             frame_previous: Some((0.1, vec![1.0 / 7.0, -2.5])),
             images: ImagesProgress {
                 written: vec![1, 0],
-                extremes: (f64::INFINITY, f64::NEG_INFINITY),
+                extremes: vec![(f64::INFINITY, f64::NEG_INFINITY), (-0.0, 1e300)],
                 kept: vec![(0.1, vec![0, 1])],
-                temperatures: vec![0.1 + 0.7, 3.0],
+                values: vec![0.1 + 0.7, 3.0],
             },
             state: pack::<f64>(&[&[1.0 / 3.0, 2.0], &[5e-324]]),
         };

@@ -235,7 +235,8 @@ pub fn run_long(
 
     // A fresh backend holds the run's initial state, also when resuming: the watchdog is the
     // initial state's.
-    let initial = backend.temperatures()?;
+    let snap0 = backend.snapshot()?;
+    let initial = snap0.temperature.clone();
     let energy_initial = match resume {
         Some(c) => c.energy_initial,
         None => backend.energy()?,
@@ -261,9 +262,11 @@ pub fn run_long(
     };
     let watchdog = Watchdog::new(scene, setup, &initial, backend.epsilon());
     let mut probes = crate::probes::ProbeLog::new(scene, setup);
-    let mut images = crate::render::RunImages::new(scene, &setup.state, &initial, &opts.out_dir)?;
+    let mut images =
+        crate::render::RunImages::new(scene, &setup.state, snap0.motion.is_some(), &opts.out_dir)?;
     let mut energy_rows = Vec::new();
-    let mut temps = match resume {
+    // The latest snapshot: what `final.csv` is written from.
+    let mut snap = match resume {
         Some(c) => {
             backend.restore_state(&c.state)?;
             energy_rows = c.energy_rows.clone();
@@ -272,16 +275,16 @@ pub fn run_long(
                 f.restore(&c.frames, c.frame_previous.clone())?;
             }
             images.restore(&c.images)?;
-            backend.temperatures()?
+            backend.snapshot()?
         }
         None => {
             probes.sample(0.0, &initial);
             if let Some(f) = &mut frames {
-                f.write(&setup.state, 0.0, &initial)?;
+                f.write(0.0, &snap0)?;
             }
             books(backend, 0.0, &mut energy_rows)?;
-            images.frame(0.0, &initial)?;
-            initial.clone()
+            images.frame(0.0, &snap0)?;
+            snap0
         }
     };
 
@@ -379,28 +382,28 @@ pub fn run_long(
             }
         }
         t_done = t_out;
-        temps = backend.temperatures()?;
-        probes.sample(t_out, &temps);
+        snap = backend.snapshot()?;
+        probes.sample(t_out, &snap.temperature);
         if let Some(f) = &mut frames {
-            f.write(&setup.state, t_out, &temps)?;
+            f.write(t_out, &snap)?;
         }
-        images.frame(t_out, &temps)?;
+        images.frame(t_out, &snap)?;
         probes.write_csv(&opts.out_dir.join("probes.csv"))?;
         books(backend, t_out, &mut energy_rows)?;
     }
     if let Some((_, t)) = stopped {
         // The outputs of the time reached: probes, energy books, a frame and images of it
         // (nothing new when the stop came right at an output time already written).
-        temps = backend.temperatures()?;
+        snap = backend.snapshot()?;
         let framed = energy_rows.last().is_some_and(|r| r.time >= t);
-        probes.sample(t, &temps);
+        probes.sample(t, &snap.temperature);
         if !framed {
             if let Some(f) = &mut frames {
-                f.write(&setup.state, t, &temps)?;
+                f.write(t, &snap)?;
             }
             books(backend, t, &mut energy_rows)?;
         }
-        images.stopped(t, &temps, framed)?;
+        images.stopped(t, &snap, framed)?;
         t_done = t;
     }
     progress.finish();
@@ -408,7 +411,7 @@ pub fn run_long(
 
     probes.write_csv(&opts.out_dir.join("probes.csv"))?;
     probes.write_png(&opts.out_dir.join("probes.png"), scene, setup)?;
-    csv::write_particles(&opts.out_dir.join("final.csv"), &setup.state, &temps)?;
+    csv::write_particles(&opts.out_dir.join("final.csv"), &setup.state, &snap)?;
 
     let energy_final = backend.energy()?;
     let per_bc = backend.boundary_energy()?;
@@ -522,7 +525,7 @@ pub fn run_long(
             }
             Ok(RunResult {
                 summary,
-                temperatures: temps,
+                temperatures: snap.temperature,
             })
         }
     }

@@ -25,6 +25,7 @@ pub mod runtime_dir;
 pub mod scene;
 pub mod schedule;
 pub mod setup;
+pub mod snapshot;
 pub mod steps;
 pub mod study;
 

@@ -57,7 +57,7 @@ fn draw(
     let renderer = Renderer::new(ctx).unwrap();
     let p = Particles {
         position: &state.position,
-        temperature,
+        value: temperature,
         spacing: &state.spacing,
     };
     render::render(ctx, &renderer, p, None, &scene.images[0].options, range).unwrap()

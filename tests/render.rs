@@ -225,7 +225,7 @@ fn draw(ctx: &calor::gpu::GpuContext, l: &Linear, opts: &RenderOptions) -> rende
     let renderer = Renderer::new(ctx).unwrap();
     let p = Particles {
         position: &l.state.position,
-        temperature: &l.state.temperature,
+        value: &l.state.temperature,
         spacing: &l.state.spacing,
     };
     render::render(ctx, &renderer, p, Some(0.001), opts, opts.range.unwrap()).unwrap()
@@ -343,7 +343,7 @@ fn slice_keeps_only_particles_within_half_a_spacing() {
     let renderer = Renderer::new(ctx).unwrap();
     let p = Particles {
         position: &l.state.position,
-        temperature: &l.state.temperature,
+        value: &l.state.temperature,
         spacing: &l.state.spacing,
     };
     let opts = &l.scene.images[0].options;

@@ -284,6 +284,13 @@ impl Backend for CpuBackend {
         Ok(self.state.temperature.clone())
     }
 
+    fn snapshot(&mut self) -> Result<crate::snapshot::Snapshot> {
+        Ok(crate::snapshot::Snapshot::at_rest(
+            self.state.position.clone(),
+            self.state.temperature.clone(),
+        ))
+    }
+
     fn energy(&mut self) -> Result<f64> {
         Ok(self.state.energy(&self.materials))
     }

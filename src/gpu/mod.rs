@@ -412,6 +412,11 @@ impl<'a> GpuBackend<'a> {
         self.profiler.as_ref().map(Profiler::table)
     }
 
+    /// The profile so far as `(pass, calls, total ms)` (`None` without timestamps).
+    pub fn profile_rows(&self) -> Option<Vec<(&'static str, u64, f64)>> {
+        self.profiler.as_ref().map(Profiler::rows)
+    }
+
     fn slots_per_step(&self) -> u64 {
         self.kinds.len() as u64 + 1
     }
@@ -766,6 +771,14 @@ impl Backend for GpuBackend<'_> {
     fn temperatures(&mut self) -> Result<Vec<f64>> {
         let t: Vec<[f32; 2]> = read(self.ctx, &self.p.temp, self.p.n as usize)?;
         Ok(self.to_scene(&t.into_iter().map(join).collect::<Vec<_>>()))
+    }
+
+    fn snapshot(&mut self) -> Result<crate::snapshot::Snapshot> {
+        // Conduction particles never move: the scene-order positions kept at upload.
+        Ok(crate::snapshot::Snapshot::at_rest(
+            self.position.clone(),
+            self.temperatures()?,
+        ))
     }
 
     fn energy(&mut self) -> Result<f64> {

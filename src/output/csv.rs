@@ -5,21 +5,51 @@ use std::path::Path;
 use super::write_atomic;
 use crate::error::Result;
 use crate::setup::State;
+use crate::snapshot::Snapshot;
 
-/// Header `id,x,y,z,temperature,material,dx`; `id` is the particle's index in scene order.
-pub fn write_particles(path: &Path, state: &State, temperature: &[f64]) -> Result<()> {
+/// Header `id,x,y,z,temperature,material,dx`; `id` is the particle's index in scene order and
+/// `x,y,z` where the snapshot has it. A scene whose particles move adds
+/// `vx,vy,vz,ux,uy,uz,density,pressure,von_mises` (velocity, displacement `x - x0`, density,
+/// pressure positive in compression, von Mises stress of the deviator).
+pub fn write_particles(path: &Path, state: &State, snap: &Snapshot) -> Result<()> {
     write_atomic(path, |w| {
-        writeln!(w, "id,x,y,z,temperature,material,dx")?;
-        for (i, (p, t)) in state.position.iter().zip(temperature).enumerate() {
-            writeln!(
+        write!(w, "id,x,y,z,temperature,material,dx")?;
+        if snap.motion.is_some() {
+            write!(w, ",{}", MOTION_COLUMNS.join(","))?;
+        }
+        writeln!(w)?;
+        for (i, (p, t)) in snap.position.iter().zip(&snap.temperature).enumerate() {
+            write!(
                 w,
                 "{i},{},{},{},{},{},{}",
                 p[0], p[1], p[2], t, state.material[i], state.spacing[i]
             )?;
+            if let Some(m) = &snap.motion {
+                let (v, u) = (m.velocity[i], m.displacement[i]);
+                write!(
+                    w,
+                    ",{},{},{},{},{},{},{},{},{}",
+                    v[0], v[1], v[2], u[0], u[1], u[2], m.density[i], m.pressure[i], m.von_mises[i]
+                )?;
+            }
+            writeln!(w)?;
         }
         Ok(())
     })
 }
+
+/// The columns `final.csv` adds after `dx` for a scene whose particles move.
+pub const MOTION_COLUMNS: [&str; 9] = [
+    "vx",
+    "vy",
+    "vz",
+    "ux",
+    "uy",
+    "uz",
+    "density",
+    "pressure",
+    "von_mises",
+];
 
 /// Header `time,<probe name>,...`.
 pub fn write_probes(path: &Path, names: &[String], rows: &[(f64, Vec<f64>)]) -> Result<()> {

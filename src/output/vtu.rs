@@ -8,6 +8,11 @@
 //! `heat_rate` (`m c (T(t_k) - T(t_k-1)) / (t_k - t_k-1)`: the mean power the particle
 //! gained over the interval ending at this frame, conduction and conditions together; 0 in
 //! the first frame). Summed over particles it is the body's energy change per time.
+//!
+//! Points are where the snapshot has the particles (deformed positions). A scene whose
+//! particles move adds `velocity` and `displacement` (`x - x0`, 3-component arrays),
+//! `density`, `pressure` (positive in compression) and `von_mises`, and its `volume` is the
+//! current `m / rho`.
 
 use std::path::{Path, PathBuf};
 
@@ -16,7 +21,8 @@ use base64::Engine;
 use super::write_atomic;
 use crate::error::{Error, Result};
 use crate::scene::ValidScene;
-use crate::setup::{Setup, State};
+use crate::setup::Setup;
+use crate::snapshot::Snapshot;
 
 fn b64_block(bytes: &[u8]) -> String {
     // VTK binary inline: a UInt64 byte count, then the data, base64 encoded together.
@@ -30,6 +36,8 @@ fn b64_block(bytes: &[u8]) -> String {
 pub struct Field {
     pub name: &'static str,
     pub vtk_type: &'static str,
+    /// 1 for a scalar, 3 for a vector.
+    pub components: u32,
     pub bytes: Vec<u8>,
 }
 
@@ -42,7 +50,21 @@ fn field<T: Copy>(
     Field {
         name,
         vtk_type,
+        components: 1,
         bytes: v.iter().flat_map(|&x| to(x)).collect(),
+    }
+}
+
+fn f64_field(name: &'static str, v: &[f64]) -> Field {
+    field(name, "Float64", v, |x| x.to_le_bytes().to_vec())
+}
+
+fn vector_field(name: &'static str, v: &[[f64; 3]]) -> Field {
+    Field {
+        name,
+        vtk_type: "Float64",
+        components: 3,
+        bytes: v.iter().flatten().flat_map(|x| x.to_le_bytes()).collect(),
     }
 }
 
@@ -57,7 +79,12 @@ pub struct Series {
     frames: Vec<(f64, String)>,
     /// `m c` per particle, for the heat rate.
     heat_capacity: Vec<f64>,
+    mass: Vec<f64>,
+    /// Arrays that never change: `material`, `id`, `spacing` (before `volume`), then `held`,
+    /// `conditions` (after it).
     fixed: Vec<Field>,
+    /// `m / rho` of the setup: the volume of a body at rest.
+    volume: Field,
     previous: Option<(f64, Vec<f64>)>,
 }
 
@@ -91,7 +118,6 @@ impl Series {
             field("spacing", "Float64", &st.spacing, |v| {
                 v.to_le_bytes().to_vec()
             }),
-            field("volume", "Float64", &volume, |v| v.to_le_bytes().to_vec()),
             field("held", "UInt8", &held, |v| vec![v]),
             field("conditions", "Int32", &conditions, |v| {
                 v.to_le_bytes().to_vec()
@@ -104,13 +130,16 @@ impl Series {
             pvd: out_dir.join("frames.pvd"),
             frames: Vec::new(),
             heat_capacity,
+            mass: st.mass.clone(),
             fixed,
+            volume: f64_field("volume", &volume),
             previous: None,
         })
     }
 
-    /// Write the frame at time `t` and rewrite `frames.pvd` to include it.
-    pub fn write(&mut self, state: &State, t: f64, temperature: &[f64]) -> Result<()> {
+    /// Write the frame of the snapshot at time `t` and rewrite `frames.pvd` to include it.
+    pub fn write(&mut self, t: f64, snap: &Snapshot) -> Result<()> {
+        let temperature = &snap.temperature;
         let rate: Vec<f64> = match &self.previous {
             Some((t0, prev)) if t > *t0 => (0..temperature.len())
                 .map(|i| self.heat_capacity[i] * (temperature[i] - prev[i]) / (t - t0))
@@ -118,15 +147,41 @@ impl Series {
             _ => vec![0.0; temperature.len()],
         };
         let name = format!("{:05}.vtu", self.frames.len());
-        let mut fields = vec![field("heat_rate", "Float64", &rate, |v| {
-            v.to_le_bytes().to_vec()
-        })];
-        fields.extend(self.fixed.iter().map(|f| Field {
+        let copy = |f: &Field| Field {
             name: f.name,
             vtk_type: f.vtk_type,
+            components: f.components,
             bytes: f.bytes.clone(),
-        }));
-        write_frame(&self.dir.join(&name), state, temperature, t, &fields)?;
+        };
+        let mut fields = vec![f64_field("heat_rate", &rate)];
+        fields.extend(self.fixed[..3].iter().map(copy));
+        match &snap.motion {
+            Some(m) => {
+                let volume: Vec<f64> = self
+                    .mass
+                    .iter()
+                    .zip(&m.density)
+                    .map(|(m, rho)| m / rho)
+                    .collect();
+                fields.push(f64_field("volume", &volume));
+            }
+            None => fields.push(copy(&self.volume)),
+        }
+        fields.extend(self.fixed[3..].iter().map(copy));
+        if let Some(m) = &snap.motion {
+            fields.push(vector_field("velocity", &m.velocity));
+            fields.push(vector_field("displacement", &m.displacement));
+            fields.push(f64_field("density", &m.density));
+            fields.push(f64_field("pressure", &m.pressure));
+            fields.push(f64_field("von_mises", &m.von_mises));
+        }
+        write_frame(
+            &self.dir.join(&name),
+            &snap.position,
+            temperature,
+            t,
+            &fields,
+        )?;
         self.frames.push((t, format!("frames/{name}")));
         write_collection(&self.pvd, &self.frames)?;
         self.previous = Some((t, temperature.to_vec()));
@@ -163,14 +218,13 @@ impl Series {
 /// One frame: points, `temperature`, then `extra` point-data arrays.
 pub fn write_frame(
     path: &Path,
-    state: &State,
+    position: &[[f64; 3]],
     temperature: &[f64],
     time: f64,
     extra: &[Field],
 ) -> Result<()> {
-    let n = state.len();
-    let points: Vec<u8> = state
-        .position
+    let n = position.len();
+    let points: Vec<u8> = position
         .iter()
         .flat_map(|p| p.iter().flat_map(|c| c.to_le_bytes()))
         .collect();
@@ -197,9 +251,13 @@ pub fn write_frame(
             b64_block(&temps)
         )?;
         for f in extra {
+            let components = match f.components {
+                1 => String::new(),
+                c => format!(r#" NumberOfComponents="{c}""#),
+            };
             writeln!(
                 w,
-                r#"<DataArray type="{}" Name="{}" format="binary">{}</DataArray>"#,
+                r#"<DataArray type="{}" Name="{}"{components} format="binary">{}</DataArray>"#,
                 f.vtk_type,
                 f.name,
                 b64_block(&f.bytes)
@@ -268,7 +326,8 @@ pub fn read_frame(path: &Path) -> Result<super::csv::ParticleTable> {
         let at = text
             .find(marker)
             .ok_or_else(|| bad("not a calor .vtu frame (missing data array)"))?;
-        let rest = &text[at..];
+        // From the end of the marker: the tag it opens ends at the next '>'.
+        let rest = &text[at + marker.len()..];
         let start = rest.find('>').ok_or_else(|| bad("malformed DataArray"))? + 1;
         let end = rest
             .find("</DataArray>")
@@ -287,7 +346,7 @@ pub fn read_frame(path: &Path) -> Result<super::csv::ParticleTable> {
             .collect()
     };
     let temperature = f64s(array(r#"Name="temperature""#)?);
-    let pts = f64s(array(r#"NumberOfComponents="3""#)?);
+    let pts = f64s(array(r#"<Points><DataArray"#)?);
     if pts.len() != 3 * temperature.len() || temperature.is_empty() {
         return Err(bad("point and temperature counts disagree"));
     }

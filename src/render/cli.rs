@@ -139,6 +139,7 @@ impl RenderArgs {
             range,
             slice,
             contours,
+            field: super::FieldName::Temperature,
             unit: self.unit.clone(),
         })
     }
@@ -230,7 +231,7 @@ pub fn render_file(
     for (table, time, _) in &jobs {
         let particles = super::Particles {
             position: &table.position,
-            temperature: &table.temperature,
+            value: &table.temperature,
             spacing: &table.spacing,
         };
         images.push(super::render(

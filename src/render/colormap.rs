@@ -5,34 +5,9 @@
 /// Entries in every lookup table.
 pub const LUT_SIZE: usize = 256;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Colormap {
-    #[default]
-    Inferno,
-    Turbo,
-    Viridis,
-}
+pub use crate::scene::images::Colormap;
 
 impl Colormap {
-    pub const NAMES: &'static str = "inferno, turbo, viridis";
-
-    pub fn from_name(name: &str) -> Option<Colormap> {
-        match name {
-            "inferno" => Some(Colormap::Inferno),
-            "turbo" => Some(Colormap::Turbo),
-            "viridis" => Some(Colormap::Viridis),
-            _ => None,
-        }
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Colormap::Inferno => "inferno",
-            Colormap::Turbo => "turbo",
-            Colormap::Viridis => "viridis",
-        }
-    }
-
     fn gradient(self) -> colorous::Gradient {
         match self {
             Colormap::Inferno => colorous::INFERNO,

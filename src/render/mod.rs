@@ -1,13 +1,16 @@
-//! Headless temperature images: particles as shaded spheres coloured through a colormap,
-//! with optional slice and isotherms, a colour bar, the field's name and unit, and the
-//! simulated time; rendered offscreen with wgpu and written as PNG (`docs/images.md`).
+//! Headless images of a field (temperature, or a motion field: velocity, displacement,
+//! density, pressure, von Mises stress): particles as shaded spheres where the snapshot has
+//! them, coloured through a colormap, with optional slice and contours, a colour bar, the
+//! field's name and unit, and the simulated time; rendered offscreen with wgpu and written as
+//! PNG (`docs/images.md`). What a scene asks for lives in `scene::images`.
 //!
-//! Colour range: a fixed `range`, or automatic. During a run the automatic range spans the
-//! lowest and highest temperature of every output time of the run (t = 0 included), the same
-//! for every image: images with an automatic range are drawn when the run ends, from the
-//! temperatures kept at their times (in a temporary file, not in memory). `calor render`
-//! takes the frame's own range. Temperatures outside the range get the end colours; isotherm
-//! levels are drawn where the field crosses them whatever the colour range.
+//! Colour range: a fixed `range`, or automatic. During a run the automatic range of a field
+//! spans its lowest and highest value over every output time of the run (t = 0 included), the
+//! same for every image of that field: images with an automatic range are drawn when the run
+//! ends, from the values (and, for a moving body, positions) kept at their times (in a
+//! temporary file, not in memory). `calor render` takes the frame's own range. Values outside
+//! the range get the end colours; contour levels are drawn where the field crosses them
+//! whatever the colour range.
 
 pub mod camera;
 pub mod cli;
@@ -19,6 +22,9 @@ use std::path::{Path, PathBuf};
 
 use image::RgbaImage;
 
+pub use crate::scene::images::{
+    FieldName, ImageRequest, ImageTimes, RenderOptions, Slice, DEFAULT_SIZE, DEFAULT_UNIT,
+};
 pub use camera::{Camera, Rect, View};
 pub use colormap::Colormap;
 pub use overlay::Layout;
@@ -28,80 +34,14 @@ use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
 use crate::scene::ValidScene;
 use crate::setup::State;
-
-/// Only particles within half a spacing of the plane `x[axis] = at` are drawn.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Slice {
-    pub axis: usize,
-    pub at: f64,
-}
-
-impl Slice {
-    pub fn axis_from_name(name: &str) -> Option<usize> {
-        match name {
-            "x" => Some(0),
-            "y" => Some(1),
-            "z" => Some(2),
-            _ => None,
-        }
-    }
-}
-
-/// How one image looks.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RenderOptions {
-    /// Width and height in pixels, within `overlay::MIN_SIZE..=overlay::MAX_SIZE`.
-    pub size: [u32; 2],
-    pub view: View,
-    pub colormap: Colormap,
-    /// Fixed colour range; `None`: automatic (see the module comment).
-    pub range: Option<(f64, f64)>,
-    pub slice: Option<Slice>,
-    /// Isotherm levels, in temperature units.
-    pub contours: Vec<f64>,
-    /// The unit shown in the caption "temperature [unit]".
-    pub unit: String,
-}
-
-pub const DEFAULT_SIZE: [u32; 2] = [640, 360];
-pub const DEFAULT_UNIT: &str = "T";
-
-impl Default for RenderOptions {
-    fn default() -> Self {
-        RenderOptions {
-            size: DEFAULT_SIZE,
-            view: View::Iso,
-            colormap: Colormap::Inferno,
-            range: None,
-            slice: None,
-            contours: Vec::new(),
-            unit: DEFAULT_UNIT.into(),
-        }
-    }
-}
-
-/// Which output times an image entry is drawn at.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ImageTimes {
-    End,
-    All,
-    At(Vec<f64>),
-}
-
-/// One `[[output.images]]` entry, checked.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ImageRequest {
-    /// File stem: images are `images/<name>_<NNNNN>.png`.
-    pub name: String,
-    pub times: ImageTimes,
-    pub options: RenderOptions,
-}
+use crate::snapshot::Snapshot;
 
 /// Host-side particle data to draw; `spacing` 0 means unknown (estimated from neighbours).
 #[derive(Clone, Copy, Debug)]
 pub struct Particles<'a> {
     pub position: &'a [[f64; 3]],
-    pub temperature: &'a [f64],
+    /// The field drawn (`RenderOptions::field`), one value per particle.
+    pub value: &'a [f64],
     pub spacing: &'a [f64],
 }
 
@@ -181,10 +121,10 @@ pub fn render(
     range: (f64, f64),
 ) -> Result<Image> {
     let n = particles.position.len();
-    if particles.temperature.len() != n || particles.spacing.len() != n {
+    if particles.value.len() != n || particles.spacing.len() != n {
         return Err(Error::Gpu(format!(
-            "render: {n} positions but {} temperatures and {} spacings",
-            particles.temperature.len(),
+            "render: {n} positions but {} values and {} spacings",
+            particles.value.len(),
             particles.spacing.len()
         )));
     }
@@ -260,7 +200,7 @@ pub fn render(
             pipeline::Instance {
                 position: [p.x as f32, p.y as f32, p.z as f32],
                 radius: (0.5 * spacing(i)) as f32,
-                value: norm(particles.temperature[i]),
+                value: norm(particles.value[i]),
             }
         })
         .collect();
@@ -294,7 +234,7 @@ pub fn render(
     let raw = renderer.draw(ctx, &input)?;
     let mut pixels = RgbaImage::from_raw(width, height, raw)
         .ok_or_else(|| Error::Gpu("render: read-back has the wrong size".into()))?;
-    let caption = format!("temperature [{}]", opts.unit);
+    let caption = format!("{} [{}]", opts.field.caption(), opts.unit);
     let time = match time {
         Some(t) => format!("t = {}", overlay::format_time(t)),
         None => "t = ?".into(),
@@ -420,16 +360,18 @@ impl Extremes {
     }
 }
 
-/// Temperature fields kept for the images drawn at the end of the run, in an anonymous
-/// temporary file (a long run with `times = "all"` would not fit in memory).
+/// Fields kept for the images drawn at the end of the run, in an anonymous temporary file (a
+/// long run with `times = "all"` would not fit in memory). Each kept frame is one record of
+/// `record` f64: the positions (3 per particle) when the body moves, then each automatic
+/// field's values.
 struct Spool {
     file: std::fs::File,
     frames: Vec<(f64, Vec<usize>)>,
-    n: usize,
+    record: usize,
 }
 
 impl Spool {
-    fn new(n: usize) -> Result<Spool> {
+    fn new(record: usize) -> Result<Spool> {
         let file = tempfile::tempfile().map_err(|source| Error::Io {
             path: std::env::temp_dir(),
             source,
@@ -437,7 +379,7 @@ impl Spool {
         Ok(Spool {
             file,
             frames: Vec::new(),
-            n,
+            record,
         })
     }
 
@@ -448,9 +390,9 @@ impl Spool {
         }
     }
 
-    fn push(&mut self, t: f64, requests: Vec<usize>, temperature: &[f64]) -> Result<()> {
+    fn push(&mut self, t: f64, requests: Vec<usize>, values: &[f64]) -> Result<()> {
         use std::io::{Seek, SeekFrom, Write};
-        let bytes: Vec<u8> = temperature.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
         self.file.seek(SeekFrom::End(0)).map_err(Self::io)?;
         self.file.write_all(&bytes).map_err(Self::io)?;
         self.frames.push((t, requests));
@@ -459,9 +401,9 @@ impl Spool {
 
     fn read(&mut self, k: usize) -> Result<Vec<f64>> {
         use std::io::{Read, Seek, SeekFrom};
-        let mut bytes = vec![0u8; 8 * self.n];
+        let mut bytes = vec![0u8; 8 * self.record];
         self.file
-            .seek(SeekFrom::Start((k * 8 * self.n) as u64))
+            .seek(SeekFrom::Start((k * 8 * self.record) as u64))
             .map_err(Self::io)?;
         self.file.read_exact(&mut bytes).map_err(Self::io)?;
         Ok(bytes
@@ -471,8 +413,9 @@ impl Spool {
     }
 }
 
-/// The images a run writes: the driver hands it the temperatures at t = 0 and at every
-/// output time, then calls `finish`. Without a usable adapter the images are skipped with a
+/// The images a run writes: the driver hands it the snapshot at t = 0 and at every output
+/// time, then calls `finish`. Each image draws the particles where the snapshot has them,
+/// coloured by its request's field. Without a usable adapter the images are skipped with a
 /// warning and the run goes on.
 pub struct RunImages<'a> {
     state: &'a State,
@@ -482,17 +425,21 @@ pub struct RunImages<'a> {
     dir: PathBuf,
     end_time: f64,
     warnings: Vec<String>,
-    /// Extremes over every output time so far: the automatic range.
-    extremes: Extremes,
+    /// The fields drawn with an automatic range, each with its extremes over every output
+    /// time so far (the automatic range is per field).
+    auto: Vec<(FieldName, Extremes)>,
+    /// The particles move: kept frames hold their positions too.
+    moves: bool,
     /// Frames of the images with an automatic range, drawn by `finish`.
     spool: Option<Spool>,
 }
 
 impl<'a> RunImages<'a> {
+    /// `moves`: the scene's particles move (its snapshots carry motion fields).
     pub fn new(
         scene: &'a ValidScene,
         state: &'a State,
-        _initial: &[f64],
+        moves: bool,
         out_dir: &Path,
     ) -> Result<RunImages<'a>> {
         let requests = &scene.images[..];
@@ -510,6 +457,12 @@ impl<'a> RunImages<'a> {
                 }
             }
         };
+        let mut auto: Vec<(FieldName, Extremes)> = Vec::new();
+        for r in requests.iter().filter(|r| r.options.range.is_none()) {
+            if !auto.iter().any(|(f, _)| *f == r.options.field) {
+                auto.push((r.options.field, Extremes::default()));
+            }
+        }
         Ok(RunImages {
             state,
             requests,
@@ -518,7 +471,8 @@ impl<'a> RunImages<'a> {
             dir,
             end_time: scene.end_time,
             warnings,
-            extremes: Extremes::default(),
+            auto,
+            moves,
             spool: None,
         })
     }
@@ -532,14 +486,21 @@ impl<'a> RunImages<'a> {
         }
     }
 
-    fn draw(&mut self, k: usize, t: f64, temperature: &[f64], range: (f64, f64)) -> Result<()> {
+    fn draw(
+        &mut self,
+        k: usize,
+        t: f64,
+        position: &[[f64; 3]],
+        value: &[f64],
+        range: (f64, f64),
+    ) -> Result<()> {
         let Some((ctx, renderer)) = &self.gpu else {
             return Ok(());
         };
         let req = &self.requests[k];
         let particles = Particles {
-            position: &self.state.position,
-            temperature,
+            position,
+            value,
             spacing: &self.state.spacing,
         };
         match render(ctx, renderer, particles, Some(t), &req.options, range) {
@@ -558,44 +519,101 @@ impl<'a> RunImages<'a> {
         Ok(())
     }
 
-    /// The temperatures at an output time (or t = 0): images with a fixed range are drawn
-    /// now, those with an automatic one are kept for `finish`.
-    pub fn frame(&mut self, t: f64, temperature: &[f64]) -> Result<()> {
-        self.extremes.add(temperature);
+    /// The values request `k` draws from a snapshot (its field; a motion field of a body at
+    /// rest, which validation refuses, draws zeros).
+    fn values<'s>(&self, k: usize, snap: &'s Snapshot) -> std::borrow::Cow<'s, [f64]> {
+        snap.scalar(self.requests[k].options.field)
+            .unwrap_or_else(|| std::borrow::Cow::Owned(vec![0.0; snap.len()]))
+    }
+
+    /// The snapshot at an output time (or t = 0): images with a fixed range are drawn now,
+    /// those with an automatic one are kept for `finish`.
+    pub fn frame(&mut self, t: f64, snap: &Snapshot) -> Result<()> {
+        let due: Vec<bool> = self
+            .requests
+            .iter()
+            .map(|r| self.due(&r.times, t))
+            .collect();
+        self.images_of(t, snap, |k| due[k])
+    }
+
+    /// Draw (fixed range) or keep (automatic range) the requests `wanted` picks among those
+    /// due at `t`, after adding the snapshot to every automatic field's extremes.
+    fn images_of(&mut self, t: f64, snap: &Snapshot, wanted: impl Fn(usize) -> bool) -> Result<()> {
+        for (f, ex) in &mut self.auto {
+            if let Some(v) = snap.scalar(*f) {
+                ex.add(&v);
+            }
+        }
         if self.gpu.is_none() {
             return Ok(());
         }
         let mut later = Vec::new();
         for k in 0..self.requests.len() {
-            if !self.due(&self.requests[k].times, t) {
+            if !wanted(k) {
                 continue;
             }
             match self.requests[k].options.range {
-                Some(range) => self.draw(k, t, temperature, range)?,
+                Some(range) => {
+                    let v = self.values(k, snap);
+                    self.draw(k, t, &snap.position, &v, range)?
+                }
                 None => later.push(k),
             }
         }
         if !later.is_empty() {
+            let mut record = Vec::with_capacity(self.record_len());
+            if self.moves {
+                record.extend(snap.position.iter().flatten());
+            }
+            for (f, _) in &self.auto {
+                match snap.scalar(*f) {
+                    Some(v) => record.extend_from_slice(&v),
+                    None => record.extend(std::iter::repeat_n(0.0, snap.len())),
+                }
+            }
             if self.spool.is_none() {
-                self.spool = Some(Spool::new(temperature.len())?);
+                self.spool = Some(Spool::new(self.record_len())?);
             }
             if let Some(sp) = &mut self.spool {
-                sp.push(t, later, temperature)?;
+                sp.push(t, later, &record)?;
             }
         }
         Ok(())
     }
 
-    /// Draw the kept frames with the run's automatic range; the warnings for
+    /// f64 per kept frame: positions when moving, then one value per particle per
+    /// automatic field.
+    fn record_len(&self) -> usize {
+        let n = self.state.len();
+        (if self.moves { 3 * n } else { 0 }) + self.auto.len() * n
+    }
+
+    /// Draw the kept frames with the run's automatic ranges; the warnings for
     /// `summary.json` (images skipped, and why).
     pub fn finish(mut self) -> Result<Vec<String>> {
-        let range = self.extremes.range();
+        let n = self.state.len();
         if let Some(mut sp) = self.spool.take() {
             for f in 0..sp.frames.len() {
-                let temperature = sp.read(f)?;
+                let record = sp.read(f)?;
                 let (t, ks) = sp.frames[f].clone();
+                let (position, fields) = if self.moves {
+                    let (p, rest) = record.split_at(3 * n);
+                    let p: Vec<[f64; 3]> = p.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+                    (std::borrow::Cow::Owned(p), rest)
+                } else {
+                    (
+                        std::borrow::Cow::Borrowed(&self.state.position[..]),
+                        &record[..],
+                    )
+                };
                 for k in ks {
-                    self.draw(k, t, &temperature, range)?;
+                    let field = self.requests[k].options.field;
+                    let Some(a) = self.auto.iter().position(|(f, _)| *f == field) else {
+                        continue;
+                    };
+                    let range = self.auto[a].1.range();
+                    self.draw(k, t, &position, &fields[a * n..(a + 1) * n], range)?;
                 }
             }
         }
@@ -604,67 +622,50 @@ impl<'a> RunImages<'a> {
 
     /// The images of a run stopped at time `t` (a signal): every request not drawn at `t`
     /// already gets a frame of the time reached (`framed`: `frame(t, ..)` was called).
-    pub fn stopped(&mut self, t: f64, temperature: &[f64], framed: bool) -> Result<()> {
-        self.extremes.add(temperature);
-        if self.gpu.is_none() {
-            return Ok(());
-        }
-        let mut later = Vec::new();
-        for k in 0..self.requests.len() {
-            if framed && self.due(&self.requests[k].times, t) {
-                continue;
-            }
-            match self.requests[k].options.range {
-                Some(range) => self.draw(k, t, temperature, range)?,
-                None => later.push(k),
-            }
-        }
-        if !later.is_empty() {
-            if self.spool.is_none() {
-                self.spool = Some(Spool::new(temperature.len())?);
-            }
-            if let Some(sp) = &mut self.spool {
-                sp.push(t, later, temperature)?;
-            }
-        }
-        Ok(())
+    pub fn stopped(&mut self, t: f64, snap: &Snapshot, framed: bool) -> Result<()> {
+        let due: Vec<bool> = self
+            .requests
+            .iter()
+            .map(|r| self.due(&r.times, t))
+            .collect();
+        self.images_of(t, snap, |k| !(framed && due[k]))
     }
 
     /// How far the images have got, for a checkpoint: images drawn per request, the run's
-    /// extremes so far and the kept frames with their temperatures.
+    /// extremes so far and the kept frames with their records.
     pub fn progress(&mut self) -> Result<ImagesProgress> {
         let mut kept = Vec::new();
-        let mut temperatures = Vec::new();
+        let mut values = Vec::new();
         if let Some(sp) = &mut self.spool {
             for f in 0..sp.frames.len() {
-                temperatures.extend(sp.read(f)?);
+                values.extend(sp.read(f)?);
                 kept.push(sp.frames[f].clone());
             }
         }
         Ok(ImagesProgress {
             written: self.written.clone(),
-            extremes: (self.extremes.lo, self.extremes.hi),
+            extremes: self.auto.iter().map(|(_, e)| (e.lo, e.hi)).collect(),
             kept,
-            temperatures,
+            values,
         })
     }
 
-    /// Continue where a checkpoint's [`RunImages::progress`] was: numbering, automatic range
+    /// Continue where a checkpoint's [`RunImages::progress`] was: numbering, automatic ranges
     /// and the frames still to draw. A checkpoint of other requests or particles is refused.
     pub fn restore(&mut self, p: &ImagesProgress) -> Result<()> {
-        let n = self.state.len();
+        let record = self.record_len();
         let bad = |message: String| Error::Input {
             file: crate::checkpoint::FILE.into(),
             message,
         };
-        if p.written.len() != self.written.len() {
+        if p.written.len() != self.written.len() || p.extremes.len() != self.auto.len() {
             return Err(bad(format!(
                 "the checkpoint has {} image request(s), the scene {}",
                 p.written.len(),
                 self.written.len()
             )));
         }
-        if p.temperatures.len() != p.kept.len() * n
+        if p.values.len() != p.kept.len() * record
             || p.kept
                 .iter()
                 .flat_map(|f| &f.1)
@@ -675,15 +676,14 @@ impl<'a> RunImages<'a> {
             ));
         }
         self.written = p.written.clone();
-        self.extremes = Extremes {
-            lo: p.extremes.0,
-            hi: p.extremes.1,
-        };
+        for ((_, e), &(lo, hi)) in self.auto.iter_mut().zip(&p.extremes) {
+            *e = Extremes { lo, hi };
+        }
         self.spool = None;
         if !p.kept.is_empty() {
-            let mut sp = Spool::new(n)?;
+            let mut sp = Spool::new(record)?;
             for (f, (t, ks)) in p.kept.iter().enumerate() {
-                sp.push(*t, ks.clone(), &p.temperatures[f * n..(f + 1) * n])?;
+                sp.push(*t, ks.clone(), &p.values[f * record..(f + 1) * record])?;
             }
             self.spool = Some(sp);
         }
@@ -695,10 +695,11 @@ impl<'a> RunImages<'a> {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ImagesProgress {
     pub written: Vec<usize>,
-    /// The run's extremes so far (`Extremes`), `(lo, hi)`.
-    pub extremes: (f64, f64),
+    /// Per automatically ranged field (in the order of the requests that first use it), its
+    /// extremes so far (`Extremes`), `(lo, hi)`.
+    pub extremes: Vec<(f64, f64)>,
     /// Frames kept for the automatic range: time and the requests due.
     pub kept: Vec<(f64, Vec<usize>)>,
-    /// Their temperatures, one field of every particle per kept frame.
-    pub temperatures: Vec<f64>,
+    /// Their records (`Spool`), one after the other.
+    pub values: Vec<f64>,
 }

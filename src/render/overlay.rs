@@ -25,9 +25,8 @@ pub struct Layout {
     pub bar: Rect,
 }
 
-/// Smallest image the layout fits in.
-pub const MIN_SIZE: [u32; 2] = [160, 96];
-pub const MAX_SIZE: u32 = 8192;
+/// Image limits, set with the scene's image requests.
+pub use crate::scene::images::{MAX_SIZE, MIN_SIZE};
 
 impl Layout {
     pub fn new(width: u32, height: u32) -> Layout {

@@ -24,8 +24,8 @@ const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// lattice neighbours (the diagonal gap needs more than sqrt 2).
 pub const FIELD_RADIUS_SCALE: f32 = 1.5;
 
-/// Most isotherm levels one image takes.
-pub const MAX_CONTOURS: usize = 16;
+/// Image limits, set with the scene's image requests.
+pub use crate::scene::images::MAX_CONTOURS;
 
 /// Mirrors `Camera` in `render_particles.wgsl`.
 #[repr(C)]

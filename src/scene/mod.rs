@@ -5,6 +5,7 @@
 pub mod builtin;
 pub mod cloud;
 pub mod faces;
+pub mod images;
 pub mod keyword;
 pub mod schema;
 pub mod valid;

@@ -299,6 +299,7 @@ pub struct ImageSpec {
     pub slice: Option<SliceSpec>,
     pub contours: Option<Vec<f64>>,
     pub unit: Option<String>,
+    pub field: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]

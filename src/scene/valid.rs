@@ -4,12 +4,12 @@
 
 use std::collections::BTreeMap;
 
+use super::images::{self, Colormap, FieldName, ImageRequest, ImageTimes, RenderOptions, View};
 use super::schema::*;
 use crate::error::{Error, Result};
 use crate::physics::heat::{ConductivityMean, Laplacian};
 use crate::physics::timestep::C_TH_MAX;
 use crate::physics::{Curve, Kernel};
-use crate::render::{self, Colormap, ImageRequest, ImageTimes, RenderOptions, View};
 
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Material {
@@ -890,7 +890,9 @@ pub fn validate(
         }
         None => None,
     };
-    let images = images(&ck, &scene.output.images, end_time)?;
+    // Particles move only with `[mechanics]` or `[motion]` (schema: mechanics keys).
+    let moves = false;
+    let images = images(&ck, &scene.output.images, end_time, moves)?;
     for img in &images {
         if let ImageTimes::At(times) = &img.times {
             output_times.extend(times.iter().copied().filter(|&t| t > 0.0));
@@ -1045,8 +1047,14 @@ fn absolute_zero(
 }
 
 /// Check `[[output.images]]` entries.
-fn images(ck: &Checker, specs: &[ImageSpec], end_time: f64) -> Result<Vec<ImageRequest>> {
-    use render::overlay::{MAX_SIZE, MIN_SIZE};
+/// `moves`: the scene's particles move, so motion fields may be drawn.
+fn images(
+    ck: &Checker,
+    specs: &[ImageSpec],
+    end_time: f64,
+    moves: bool,
+) -> Result<Vec<ImageRequest>> {
+    use images::{MAX_SIZE, MIN_SIZE};
     let mut out: Vec<ImageRequest> = Vec::new();
     for (i, s) in specs.iter().enumerate() {
         let base = format!("output.images.{i}");
@@ -1117,7 +1125,7 @@ fn images(ck: &Checker, specs: &[ImageSpec], end_time: f64) -> Result<Vec<ImageR
             }
         };
         let size = match s.size {
-            None => render::DEFAULT_SIZE,
+            None => images::DEFAULT_SIZE,
             Some([w, h]) => {
                 let w = ck.within(
                     &format!("{base}.size.0"),
@@ -1161,8 +1169,8 @@ fn images(ck: &Checker, specs: &[ImageSpec], end_time: f64) -> Result<Vec<ImageR
         };
         let slice = match &s.slice {
             None => None,
-            Some(sl) => Some(render::Slice {
-                axis: render::Slice::axis_from_name(&sl.axis).ok_or_else(|| {
+            Some(sl) => Some(images::Slice {
+                axis: images::Slice::axis_from_name(&sl.axis).ok_or_else(|| {
                     ck.err(
                         &format!("{base}.slice.axis"),
                         format!("must be \"x\", \"y\" or \"z\", got \"{}\"", sl.axis),
@@ -1172,12 +1180,12 @@ fn images(ck: &Checker, specs: &[ImageSpec], end_time: f64) -> Result<Vec<ImageR
             }),
         };
         let contours = s.contours.clone().unwrap_or_default();
-        if contours.len() > render::pipeline::MAX_CONTOURS {
+        if contours.len() > images::MAX_CONTOURS {
             return Err(ck.err(
                 &key("contours"),
                 format!(
                     "at most {} levels, got {}",
-                    render::pipeline::MAX_CONTOURS,
+                    images::MAX_CONTOURS,
                     contours.len()
                 ),
             ));
@@ -1185,10 +1193,30 @@ fn images(ck: &Checker, specs: &[ImageSpec], end_time: f64) -> Result<Vec<ImageR
         for (j, &l) in contours.iter().enumerate() {
             ck.finite(&format!("{base}.contours.{j}"), l)?;
         }
+        let field = match &s.field {
+            None => FieldName::Temperature,
+            Some(f) => {
+                let field = FieldName::from_name(f).ok_or_else(|| {
+                    ck.err(
+                        &key("field"),
+                        format!("unknown field \"{f}\" (allowed: {})", FieldName::NAMES),
+                    )
+                })?;
+                if field.needs_motion() && !moves {
+                    return Err(ck.err(
+                        &key("field"),
+                        format!(
+                            "\"{f}\" needs particles that move (a [mechanics] or [motion] table); this scene's particles stay put, so only \"temperature\" is allowed"
+                        ),
+                    ));
+                }
+                field
+            }
+        };
         let unit = s
             .unit
             .clone()
-            .unwrap_or_else(|| render::DEFAULT_UNIT.into());
+            .unwrap_or_else(|| field.default_unit().into());
         if unit.len() > 24 || !unit.chars().all(|c| c.is_ascii_graphic() || c == ' ') {
             return Err(ck.err(
                 &key("unit"),
@@ -1223,6 +1251,7 @@ fn images(ck: &Checker, specs: &[ImageSpec], end_time: f64) -> Result<Vec<ImageR
                 range,
                 slice,
                 contours,
+                field,
                 unit,
             },
         });

@@ -1,0 +1,246 @@
+//! A moving elastic step (issue 8 §4): particle-steps/s of the whole step and of each pass
+//! (the neighbour re-sort and every motion pass), and bytes per particle, on the CPU and the
+//! GPU, at N = 1e4, 1e5, 1e6 (cubic lattices, cubic spline, h = 1.3 dx). The scene is an
+//! isothermal elastic cube (`[heat] conduction = false`) spinning about its centre, so every
+//! step re-sorts the particles and runs `velocity_gradient`, `stress_rate`, `force` and
+//! `integrate_motion`.
+//!
+//! Prints a table and writes `target/bench-motion.csv`. `CALOR_BENCH_SIZES=10000,100000`
+//! picks the particle counts (default 1e4, 1e5, 1e6), `CALOR_BENCH_BACKENDS=cpu,gpu` the
+//! backends (default both, GPU when an adapter exists); `--quick` (or `CALOR_BENCH_QUICK=1`)
+//! runs 1e4 only, for CI to check the bench builds and runs. Per-pass GPU times come from
+//! timestamp queries (`--profile`'s); the CPU's per-pass figures from its pass profile where
+//! the backend keeps one.
+
+use std::io::Write;
+use std::time::Instant;
+
+use calor::backend::{Backend, Guard};
+use calor::cpu::CpuBackend;
+use calor::gpu::{GpuBackend, GpuContext, GpuOptions};
+use calor::schedule::Schedule;
+
+/// The spinning elastic cube of `side^3` particles (steel-like stiffness scaled down, so the
+/// sound speed and the step are moderate; the rates do not depend on the values).
+fn spinning_cube(side: usize) -> calor::Result<calor::scene::ValidScene> {
+    let dx = 1.0 / side as f64;
+    let text = format!(
+        "[time]\nend = 1.0\n\
+         [heat]\nconduction = false\n\
+         [materials.m]\ndensity = 1000.0\nspecific_heat = 1.0\nconductivity = 1.0\n\
+         youngs_modulus = 1.0e7\npoisson_ratio = 0.3\n\
+         [[blocks]]\nname = \"cube\"\nmaterial = \"m\"\norigin = [0.0, 0.0, 0.0]\nsize = [1.0, 1.0, 1.0]\ndx = {dx}\n\
+         [[initial]]\nkind = \"velocity\"\nvelocity = [0.0, 0.0, 0.0]\n\
+         angular_velocity = [0.0, 0.0, 1.0]\ncenter = [0.5, 0.5, 0.5]\n\
+         [mechanics]\nartificial_stress = 0.3\n"
+    );
+    calor::scene::load(
+        &calor::scene::SceneSource {
+            label: "bench-motion".into(),
+            stem: "bench-motion".into(),
+            text,
+        },
+        &[],
+    )
+}
+
+/// Best of `reps` timings of `f`, in seconds.
+fn time(reps: usize, mut f: impl FnMut()) -> f64 {
+    (0..reps)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn steps_for(n: usize) -> u64 {
+    if n > 500_000 {
+        3
+    } else if n > 50_000 {
+        10
+    } else {
+        40
+    }
+}
+
+struct Row {
+    backend: &'static str,
+    pass: String,
+    n: usize,
+    seconds_per_step: f64,
+    bytes_per_particle: Option<f64>,
+}
+
+impl Row {
+    fn print(&self) {
+        let bytes = self
+            .bytes_per_particle
+            .map_or(String::new(), |b| format!("{b:.0}"));
+        println!(
+            "{:<8} {:<22} {:>10} {:>14.3e} {:>14.3e} {:>12}",
+            self.backend,
+            self.pass,
+            self.n,
+            self.seconds_per_step,
+            self.n as f64 / self.seconds_per_step,
+            bytes
+        );
+    }
+
+    fn csv(&self) -> String {
+        format!(
+            "{},{},{},{:e},{:e},{}",
+            self.backend,
+            self.pass,
+            self.n,
+            self.seconds_per_step,
+            self.n as f64 / self.seconds_per_step,
+            self.bytes_per_particle
+                .map_or(String::new(), |b| format!("{b}"))
+        )
+    }
+}
+
+/// One whole moving step timed through the `Backend` (what the driver runs), after a warm-up
+/// step; `dt` is the scene's own motion step.
+fn whole_step(be: &mut dyn Backend, n: usize) -> calor::Result<f64> {
+    let guard = Guard { bounds: None };
+    let dt = be.stable_dt(0.3)?;
+    be.advance(0.0, dt, 1, &guard)?;
+    let _ = be.energy()?;
+    let steps = steps_for(n);
+    let mut failed = None;
+    let t = time(2, || {
+        if let Err(e) = be.advance(dt, dt, steps, &guard).and_then(|_| be.energy()) {
+            failed = Some(e);
+        }
+    }) / steps as f64;
+    match failed {
+        Some(e) => Err(e),
+        None => Ok(t),
+    }
+}
+
+fn cpu_rows(scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
+    let setup = calor::setup::build(scene)?;
+    let n = setup.state.len();
+    let mut be = CpuBackend::new(scene, setup, &Schedule::build(scene));
+    let t = whole_step(&mut be, n)?;
+    let est = calor::resources::MemoryEstimate::new(scene, false);
+    Ok(vec![Row {
+        backend: "cpu",
+        pass: "whole step".into(),
+        n,
+        seconds_per_step: t,
+        bytes_per_particle: Some(est.host() as f64 / n as f64),
+    }])
+}
+
+fn gpu_rows(ctx: &GpuContext, scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
+    let setup = calor::setup::build(scene)?;
+    let n = setup.state.len();
+    let schedule = Schedule::build(scene);
+    let opts = GpuOptions {
+        profile: true,
+        ..Default::default()
+    };
+    let mut be = GpuBackend::new(ctx, scene, &setup, &schedule, &opts)?;
+    let before = be.profile_rows().unwrap_or_default();
+    let guard = Guard { bounds: None };
+    let dt = be.stable_dt(0.3)?;
+    let steps = steps_for(n);
+    let start = Instant::now();
+    be.advance(0.0, dt, steps, &guard)?;
+    let _ = be.energy()?;
+    let wall = start.elapsed().as_secs_f64() / steps as f64;
+    let bytes = Some(be.gpu_bytes() as f64 / n as f64);
+    let mut rows = vec![Row {
+        backend: "gpu",
+        pass: "whole step (wall)".into(),
+        n,
+        seconds_per_step: wall,
+        bytes_per_particle: bytes,
+    }];
+    // Per pass: the device time the timed steps added to each pass's total.
+    for (pass, _, ms) in be.profile_rows().unwrap_or_default() {
+        let earlier = before.iter().find(|r| r.0 == pass).map_or(0.0, |r| r.2);
+        let added = (ms - earlier) * 1e-3;
+        if added > 0.0 {
+            rows.push(Row {
+                backend: "gpu",
+                pass: pass.to_string(),
+                n,
+                seconds_per_step: added / steps as f64,
+                bytes_per_particle: None,
+            });
+        }
+    }
+    Ok(rows)
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick")
+        || std::env::var("CALOR_BENCH_QUICK").is_ok_and(|v| v == "1");
+    let sizes: Vec<usize> = if quick {
+        vec![10_000]
+    } else {
+        std::env::var("CALOR_BENCH_SIZES")
+            .ok()
+            .map(|s| s.split(',').filter_map(|v| v.trim().parse().ok()).collect())
+            .unwrap_or_else(|| vec![10_000, 100_000, 1_000_000])
+    };
+    let backends = std::env::var("CALOR_BENCH_BACKENDS").unwrap_or_else(|_| "cpu,gpu".into());
+    let ctx = if backends.contains("gpu") {
+        GpuContext::new(None)
+            .map_err(|e| eprintln!("no GPU benchmarks: {e}"))
+            .ok()
+    } else {
+        None
+    };
+    println!(
+        "{:<8} {:<22} {:>10} {:>14} {:>14} {:>12}",
+        "backend", "pass", "N", "s/step", "part.-steps/s", "bytes/part."
+    );
+    let mut rows: Vec<Row> = Vec::new();
+    for &n in &sizes {
+        let side = (n as f64).cbrt().round() as usize;
+        let scene = match spinning_cube(side) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("motion benchmarks need the [mechanics] scene keys (issue 8): {e}");
+                return;
+            }
+        };
+        let mut add = |backend: &str, r: calor::Result<Vec<Row>>| match r {
+            Ok(v) => {
+                for row in &v {
+                    row.print();
+                }
+                rows.extend(v);
+            }
+            Err(e) => println!("{backend:<8} {:<22} {:>10} {e}", "whole step", side.pow(3)),
+        };
+        if backends.contains("cpu") {
+            add("cpu", cpu_rows(&scene));
+        }
+        if let Some(ctx) = &ctx {
+            add("gpu", gpu_rows(ctx, &scene));
+        }
+    }
+    if let Some(ctx) = &ctx {
+        println!("gpu adapter: {} ({})", ctx.report.name, ctx.report.backend);
+    }
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target");
+    let _ = std::fs::create_dir_all(&dir);
+    if let Ok(mut f) = std::fs::File::create(dir.join("bench-motion.csv")) {
+        let _ = writeln!(
+            f,
+            "backend,pass,particles,seconds_per_step,particle_steps_per_second,bytes_per_particle"
+        );
+        for r in &rows {
+            let _ = writeln!(f, "{}", r.csv());
+        }
+    }
+}
