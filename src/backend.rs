@@ -18,6 +18,54 @@ pub struct Breach {
     pub message: String,
 }
 
+/// The mechanical energy books of a moving scene (contract "Energy books"): kinetic
+/// `sum 1/2 m |v|^2`, strain `sum V (S:S/(4G) + p^2/(2K))`, and accumulated over the
+/// steps the artificial viscosity's dissipation, the work of gravity and of the velocity
+/// conditions.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MechanicalBooks {
+    pub kinetic_energy: f64,
+    pub strain_energy: f64,
+    pub viscous_dissipation: f64,
+    pub work_gravity: f64,
+    pub work_velocity_conditions: f64,
+    /// `KE0 + SE0`.
+    pub initial_mechanical_energy: f64,
+    /// `|KE + SE + dissipation - work - (KE0 + SE0)|` over the largest of `|work|`,
+    /// `KE + SE`, `KE0 + SE0` and the dissipation (0 when all are 0).
+    pub mechanical_energy_error: f64,
+}
+
+impl MechanicalBooks {
+    pub fn new(
+        kinetic_energy: f64,
+        strain_energy: f64,
+        viscous_dissipation: f64,
+        work_gravity: f64,
+        work_velocity_conditions: f64,
+        initial_mechanical_energy: f64,
+    ) -> MechanicalBooks {
+        let work = work_gravity + work_velocity_conditions;
+        let imbalance = (kinetic_energy + strain_energy + viscous_dissipation
+            - work
+            - initial_mechanical_energy)
+            .abs();
+        let scale = (work_gravity.abs() + work_velocity_conditions.abs())
+            .max(kinetic_energy + strain_energy)
+            .max(initial_mechanical_energy)
+            .max(viscous_dissipation);
+        MechanicalBooks {
+            kinetic_energy,
+            strain_energy,
+            viscous_dissipation,
+            work_gravity,
+            work_velocity_conditions,
+            initial_mechanical_energy,
+            mechanical_energy_error: if scale > 0.0 { imbalance / scale } else { 0.0 },
+        }
+    }
+}
+
 pub trait Backend {
     /// `"cpu"` or `"gpu"`.
     fn name(&self) -> &'static str;
@@ -61,6 +109,11 @@ pub trait Backend {
     fn save_state(&mut self) -> Result<Vec<u8>>;
     /// Replaces the evolving state with one [`Backend::save_state`] wrote.
     fn restore_state(&mut self, bytes: &[u8]) -> Result<()>;
+    /// The mechanical energy books of a scene whose particles move (`None` for a static
+    /// scene).
+    fn mechanical_books(&mut self) -> Result<Option<MechanicalBooks>> {
+        Ok(None)
+    }
     /// The GPU adapter's name (`None` on the CPU).
     fn adapter(&self) -> Option<String> {
         None

@@ -24,6 +24,7 @@ use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 
+use crate::backend::MechanicalBooks;
 use crate::error::{Error, Result};
 use crate::output::summary::EnergyRow;
 use crate::render::ImagesProgress;
@@ -156,6 +157,9 @@ struct Header {
     energy_initial: u64,
     wall_seconds: u64,
     energy_rows: Vec<(u64, u64, Vec<u64>, Vec<u64>)>,
+    /// Per energy row, the mechanical books of a scene whose particles move
+    /// (`MechanicalBooks` fields in declaration order, as bits).
+    energy_mechanical: Vec<Option<[u64; 7]>>,
     probe_rows: Vec<(u64, Vec<u64>)>,
     probe_next: u64,
     frames: Vec<(u64, String)>,
@@ -171,6 +175,32 @@ fn bits(v: &[f64]) -> Vec<u64> {
 
 fn floats(v: &[u64]) -> Vec<f64> {
     v.iter().map(|&x| f64::from_bits(x)).collect()
+}
+
+fn mechanical_bits(m: &MechanicalBooks) -> [u64; 7] {
+    [
+        m.kinetic_energy,
+        m.strain_energy,
+        m.viscous_dissipation,
+        m.work_gravity,
+        m.work_velocity_conditions,
+        m.initial_mechanical_energy,
+        m.mechanical_energy_error,
+    ]
+    .map(f64::to_bits)
+}
+
+fn mechanical_from_bits(b: [u64; 7]) -> MechanicalBooks {
+    let v = b.map(f64::from_bits);
+    MechanicalBooks {
+        kinetic_energy: v[0],
+        strain_energy: v[1],
+        viscous_dissipation: v[2],
+        work_gravity: v[3],
+        work_velocity_conditions: v[4],
+        initial_mechanical_energy: v[5],
+        mechanical_energy_error: v[6],
+    }
 }
 
 impl Checkpoint {
@@ -200,6 +230,11 @@ impl Checkpoint {
                         bits(&r.heat_rate),
                     )
                 })
+                .collect(),
+            energy_mechanical: self
+                .energy_rows
+                .iter()
+                .map(|r| r.mechanical.map(|m| mechanical_bits(&m)))
                 .collect(),
             probe_rows: self
                 .probe_rows
@@ -260,11 +295,18 @@ impl Checkpoint {
             energy_rows: h
                 .energy_rows
                 .into_iter()
-                .map(|(t, e, i, q)| EnergyRow {
+                .enumerate()
+                .map(|(k, (t, e, i, q))| EnergyRow {
                     time: f(t),
                     thermal_energy: f(e),
                     heat_in: floats(&i),
                     heat_rate: floats(&q),
+                    mechanical: h
+                        .energy_mechanical
+                        .get(k)
+                        .copied()
+                        .flatten()
+                        .map(mechanical_from_bits),
                 })
                 .collect(),
             probe_rows: h
@@ -551,12 +593,22 @@ mod tests {
             dt_stable: 1.0 / 3.0,
             energy_initial: -1e-300,
             wall_seconds: 12.5,
-            energy_rows: vec![EnergyRow {
-                time: 0.1,
-                thermal_energy: 1.0 / 3.0,
-                heat_in: vec![-0.0, 1e-310],
-                heat_rate: vec![2.0 / 3.0, f64::MAX],
-            }],
+            energy_rows: vec![
+                EnergyRow {
+                    time: 0.1,
+                    thermal_energy: 1.0 / 3.0,
+                    heat_in: vec![-0.0, 1e-310],
+                    heat_rate: vec![2.0 / 3.0, f64::MAX],
+                    mechanical: Some(MechanicalBooks::new(1.0 / 3.0, 1e-300, 0.1, -0.0, 7.0, 0.7)),
+                },
+                EnergyRow {
+                    time: 0.2,
+                    thermal_energy: 0.5,
+                    heat_in: vec![1.0, 2.0],
+                    heat_rate: vec![3.0, 4.0],
+                    mechanical: None,
+                },
+            ],
             probe_rows: vec![
                 (0.0, vec![f64::MIN_POSITIVE, 0.1 + 0.2]),
                 (0.1, vec![1.0, -0.0]),

@@ -127,6 +127,17 @@ fn energy_csv_row(r: &EnergyRow) -> (f64, Vec<f64>) {
         v.push(*i);
         v.push(*q);
     }
+    if let Some(m) = &r.mechanical {
+        // The order of `csv::MECHANICAL_COLUMNS`.
+        v.extend([
+            m.kinetic_energy,
+            m.strain_energy,
+            m.viscous_dissipation,
+            m.work_gravity,
+            m.work_velocity_conditions,
+            m.mechanical_energy_error,
+        ]);
+    }
     (r.time, v)
 }
 
@@ -253,10 +264,12 @@ pub fn run_long(
             thermal_energy: backend.energy()?,
             heat_in: backend.boundary_energy()?,
             heat_rate: backend.boundary_rates(t)?,
+            mechanical: backend.mechanical_books()?,
         });
         csv::write_energy(
             &opts.out_dir.join("energy.csv"),
             &columns,
+            rows.iter().any(|r| r.mechanical.is_some()),
             &rows.iter().map(energy_csv_row).collect::<Vec<_>>(),
         )
     };
@@ -494,6 +507,7 @@ pub fn run_long(
         energy_boundary_in: energy_in,
         energy_gross,
         energy_error_relative,
+        mechanical: backend.mechanical_books()?,
         boundaries: scene
             .boundaries
             .iter()

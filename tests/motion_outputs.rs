@@ -7,7 +7,7 @@
 mod common;
 
 use base64::Engine;
-use calor::backend::{Backend, Breach, Guard};
+use calor::backend::{Backend, Breach, Guard, MechanicalBooks};
 use calor::cpu::CpuBackend;
 use calor::physics::material::Elastic;
 use calor::scene::{self, SceneSource, ValidScene};
@@ -78,6 +78,7 @@ fn expected(x0: [f64; 3], t: f64) -> ([f64; 3], [f64; 3], [f64; 3], f64, f64, f6
 struct Sheared {
     cpu: CpuBackend,
     x0: Vec<[f64; 3]>,
+    mass: Vec<f64>,
     t: f64,
 }
 
@@ -161,6 +162,22 @@ impl Backend for Sheared {
     fn restore_state(&mut self, bytes: &[u8]) -> calor::Result<()> {
         self.cpu.restore_state(bytes)
     }
+    fn mechanical_books(&mut self) -> calor::Result<Option<MechanicalBooks>> {
+        // The kinetic energy of the known velocity field, with its (constant) value as the
+        // initial energy: the books balance.
+        let ke = kinetic_energy(&self.x0, &self.mass);
+        Ok(Some(MechanicalBooks::new(ke, 0.0, 0.0, 0.0, 0.0, ke)))
+    }
+}
+
+fn kinetic_energy(x0: &[[f64; 3]], mass: &[f64]) -> f64 {
+    x0.iter()
+        .zip(mass)
+        .map(|(&p, m)| {
+            let v = expected(p, 0.0).1;
+            0.5 * m * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        })
+        .sum()
 }
 
 fn run_sheared(scene: &ValidScene) -> (tempfile::TempDir, calor::setup::Setup) {
@@ -169,6 +186,7 @@ fn run_sheared(scene: &ValidScene) -> (tempfile::TempDir, calor::setup::Setup) {
     let mut be = Sheared {
         cpu: CpuBackend::new(scene, setup.clone(), &schedule),
         x0: setup.state.position.clone(),
+        mass: setup.state.mass.clone(),
         t: 0.0,
     };
     let dir = tempfile::tempdir().unwrap();
@@ -368,6 +386,66 @@ fn an_image_coloured_by_displacement_draws_the_sheared_body_in_its_colours() {
     )
     .unwrap();
     assert!(by_t.pixels.as_raw() != img.as_raw());
+}
+
+#[test]
+fn energy_csv_and_summary_carry_the_mechanical_books() {
+    let scene = scene_from(BAR);
+    let (dir, setup) = run_sheared(&scene);
+    let ke = kinetic_energy(&setup.state.position, &setup.state.mass);
+    assert!(ke > 0.0);
+    let text = std::fs::read_to_string(dir.path().join("energy.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[..2], ["time", "thermal_energy"]);
+    assert_eq!(header[2..], calor::output::csv::MECHANICAL_COLUMNS);
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(
+        rows.len(),
+        scene.output_times.len() + 1,
+        "t = 0 and every output time"
+    );
+    for r in &rows {
+        assert_eq!(r[2], ke, "kinetic_energy at t = {}", r[0]);
+        assert_eq!(r[3..], [0.0; 5]);
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    for key in calor::output::csv::MECHANICAL_COLUMNS {
+        assert!(
+            json.get(key).is_some_and(|v| v.is_f64()),
+            "summary.json lacks {key}"
+        );
+    }
+    assert_eq!(json["kinetic_energy"].as_f64(), Some(ke));
+    assert_eq!(json["mechanical_energy_error"].as_f64(), Some(0.0));
+    assert_eq!(
+        json["energy_history"][0]["kinetic_energy"].as_f64(),
+        Some(ke)
+    );
+}
+
+#[test]
+fn a_body_at_rest_has_no_motion_columns_or_books() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = scene_from(BAR);
+    let opts = calor::driver::RunOptions {
+        out_dir: dir.path().to_path_buf(),
+        progress: false,
+        backend_choice: None,
+    };
+    calor::run_cpu(&scene, &opts).unwrap();
+    let csv = std::fs::read_to_string(dir.path().join("final.csv")).unwrap();
+    assert_eq!(csv.lines().next(), Some("id,x,y,z,temperature,material,dx"));
+    let energy = std::fs::read_to_string(dir.path().join("energy.csv")).unwrap();
+    assert_eq!(energy.lines().next(), Some("time,thermal_energy"));
+    let json = std::fs::read_to_string(dir.path().join("summary.json")).unwrap();
+    assert!(!json.contains("kinetic_energy"), "{json}");
+    let frame = std::fs::read_to_string(dir.path().join("frames/00000.vtu")).unwrap();
+    assert!(!frame.contains(r#"Name="velocity""#));
 }
 
 #[test]

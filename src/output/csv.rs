@@ -57,16 +57,34 @@ pub fn write_probes(path: &Path, names: &[String], rows: &[(f64, Vec<f64>)]) -> 
 }
 
 /// `energy.csv`: header `time,thermal_energy,<cond>_heat_in,<cond>_heat_rate,...`, `<cond>`
-/// each condition's `energy_column` (`bc0_temperature`); one row at t = 0 and one per output
-/// time.
-pub fn write_energy(path: &Path, conditions: &[String], rows: &[(f64, Vec<f64>)]) -> Result<()> {
+/// each condition's `energy_column` (`bc0_temperature`); with `mechanical` (a scene whose
+/// particles move) then [`MECHANICAL_COLUMNS`]. One row at t = 0 and one per output time.
+pub fn write_energy(
+    path: &Path,
+    conditions: &[String],
+    mechanical: bool,
+    rows: &[(f64, Vec<f64>)],
+) -> Result<()> {
     let mut names = vec!["thermal_energy".to_string()];
     for c in conditions {
         names.push(format!("{c}_heat_in"));
         names.push(format!("{c}_heat_rate"));
     }
+    if mechanical {
+        names.extend(MECHANICAL_COLUMNS.iter().map(|c| c.to_string()));
+    }
     write_table(path, &names, rows)
 }
+
+/// The mechanical books' `energy.csv` columns, after the thermal ones.
+pub const MECHANICAL_COLUMNS: [&str; 6] = [
+    "kinetic_energy",
+    "strain_energy",
+    "viscous_dissipation",
+    "work_gravity",
+    "work_velocity_conditions",
+    "mechanical_energy_error",
+];
 
 /// Header `time,<names>`, one row per entry.
 fn write_table(path: &Path, names: &[String], rows: &[(f64, Vec<f64>)]) -> Result<()> {

@@ -5,6 +5,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::write_atomic;
+use crate::backend::MechanicalBooks;
 use crate::error::Result;
 
 #[derive(Clone, Debug, Serialize)]
@@ -30,6 +31,11 @@ pub struct EnergyRow {
     /// Per condition, scene order.
     pub heat_in: Vec<f64>,
     pub heat_rate: Vec<f64>,
+    /// A scene whose particles move: its mechanical books at that time (`kinetic_energy`,
+    /// `strain_energy`, `viscous_dissipation`, `work_gravity`, `work_velocity_conditions`,
+    /// `initial_mechanical_energy`, `mechanical_energy_error`); absent otherwise.
+    #[serde(flatten)]
+    pub mechanical: Option<MechanicalBooks>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -81,6 +87,11 @@ pub struct Summary {
     /// `|E_final - E_initial - E_in|` over `energy_gross` (over the larger of `|E_initial|`
     /// and `|E_final|` when no condition moved heat).
     pub energy_error_relative: f64,
+    /// A scene whose particles move: the mechanical books at `time` (kinetic and strain
+    /// energy, viscous dissipation, work of gravity and of the velocity conditions, and the
+    /// balance error `mechanical_energy_error`); absent otherwise.
+    #[serde(flatten)]
+    pub mechanical: Option<MechanicalBooks>,
     pub boundaries: Vec<BoundaryEnergy>,
     /// The energy books at t = 0 and every output time (what `energy.csv` holds).
     pub energy_history: Vec<EnergyRow>,
