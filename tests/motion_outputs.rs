@@ -469,6 +469,13 @@ fn an_unknown_field_or_a_motion_field_on_a_body_at_rest_is_refused() {
         e.contains("output.images.0.field") && e.contains("move"),
         "{e}"
     );
+    // A scene whose particles move (here rigidly, `[motion]`) may draw any field; its unit
+    // defaults to the field's dimension.
+    let moving = scene_from(&format!(
+        "{BAR}field = \"von_mises\"\n[motion]\nkind = \"rigid\"\nvelocity = [1.0, 0.0, 0.0]\n"
+    ));
+    assert_eq!(moving.images[0].options.field, FieldName::VonMises);
+    assert_eq!(moving.images[0].options.unit, "F/L^2");
     // Temperature is the default, and named explicitly it is the same request.
     let a = scene_from(BAR);
     let b = scene_from(&format!("{BAR}field = \"temperature\"\n"));

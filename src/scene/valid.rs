@@ -1016,8 +1016,8 @@ pub fn validate(
         }
         None => None,
     };
-    // Particles move only with `[mechanics]` or `[motion]` (schema: mechanics keys).
-    let moves = false;
+    // Particles move only with `[mechanics]` or `[motion]`: only then are motion fields drawn.
+    let moves = mechanics.is_some() || rigid_motion.is_some();
     let images = images(&ck, &scene.output.images, end_time, moves)?;
     for img in &images {
         if let ImageTimes::At(times) = &img.times {
