@@ -135,6 +135,18 @@ impl Backend for Sheared {
             motion: Some(motion),
         })
     }
+    fn densities(&mut self) -> calor::Result<Vec<f64>> {
+        self.cpu.densities()
+    }
+    fn heat_power(&mut self) -> calor::Result<Vec<f64>> {
+        Backend::heat_power(&mut self.cpu)
+    }
+    fn condition_power(&mut self, b: usize, t: f64) -> calor::Result<Vec<f64>> {
+        self.cpu.condition_power(b, t)
+    }
+    fn set_temperatures(&mut self, t: &[f64]) -> calor::Result<()> {
+        self.cpu.set_temperatures(t)
+    }
     fn energy(&mut self) -> calor::Result<f64> {
         self.cpu.energy()
     }
