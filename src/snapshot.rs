@@ -7,7 +7,9 @@
 
 use glam::DMat3;
 
+use crate::effects::motion_fields::{MotionFields, MotionMaterial};
 use crate::physics::material::{von_mises, Elastic};
+use crate::setup::State;
 
 /// A per-particle field an output can show. Vectors (velocity, displacement) are drawn by
 /// their magnitude; `final.csv` and VTU frames carry their components.
@@ -95,14 +97,16 @@ pub struct Motion {
 }
 
 /// What a mechanics backend keeps per particle (scene order), from which [`Motion`] derives
-/// the derived fields. `rest_density` is `rho_T = rho0 exp(-3 theta)` (the rest density at
-/// the current temperature); `deviatoric` is `S` as `(xx, yy, zz, xy, yz, zx)`.
+/// the derived fields (contract "Fields"). `rest_density` is `rho0`, `theta` the thermal log
+/// strain (the EOS is about `rho_T = rho0 exp(-3 theta)`); `deviatoric` is `S` as
+/// `(xx, yy, zz, xy, yz, zx)`.
 pub struct MotionState<'a> {
     pub position: &'a [[f64; 3]],
     pub reference: &'a [[f64; 3]],
     pub velocity: &'a [[f64; 3]],
     pub density: &'a [f64],
     pub rest_density: &'a [f64],
+    pub theta: &'a [f64],
     pub deviatoric: &'a [[f64; 6]],
     /// Each particle's material index into `elastic`.
     pub material: &'a [u32],
@@ -116,8 +120,8 @@ pub fn tensor(s: &[f64; 6]) -> DMat3 {
 }
 
 impl Motion {
-    /// The output fields of a mechanics state (`p` by the elastic EOS at `rho_T`, contract
-    /// "Fields"; von Mises by `physics::material::von_mises`).
+    /// The output fields of a mechanics state (`p` by `Elastic::pressure_thermal`, the EOS
+    /// at `rho_T`; von Mises by `physics::material::von_mises`).
     pub fn of(s: &MotionState) -> Motion {
         let n = s.position.len();
         let mut m = Motion {
@@ -132,11 +136,28 @@ impl Motion {
             m.displacement
                 .push([x[0] - x0[0], x[1] - x0[1], x[2] - x0[2]]);
             let elastic = s.elastic[s.material[i] as usize];
-            m.pressure
-                .push(elastic.map_or(0.0, |e| e.pressure(s.density[i], s.rest_density[i])));
+            m.pressure.push(elastic.map_or(0.0, |e| {
+                e.pressure_thermal(s.density[i], s.rest_density[i], s.theta[i])
+            }));
             m.von_mises.push(von_mises(tensor(&s.deviatoric[i])));
         }
         m
+    }
+
+    /// The output fields of the CPU backend's motion state (`cpu::motion`).
+    pub fn of_fields(state: &State, fields: &MotionFields, materials: &[MotionMaterial]) -> Motion {
+        let elastic: Vec<Option<Elastic>> = materials.iter().map(|m| Some(m.elastic)).collect();
+        Motion::of(&MotionState {
+            position: &state.position,
+            reference: &fields.reference,
+            velocity: &fields.velocity,
+            density: &state.density,
+            rest_density: &fields.rest_density,
+            theta: &fields.theta,
+            deviatoric: &fields.stress,
+            material: &state.material,
+            elastic: &elastic,
+        })
     }
 }
 
@@ -216,7 +237,9 @@ mod tests {
             reference: &[[1.0, 2.0, 3.0], [0.0; 3]],
             velocity: &[[3.0, 4.0, 0.0], [0.0; 3]],
             density: &[7850.0 * 1.001, 1000.0],
-            rest_density: &[7850.0, 1000.0],
+            // theta = 0.01: rho_T = rho0 exp(-0.03) = rho, so no pressure.
+            rest_density: &[7850.0 * 1.001 * (0.03f64).exp(), 1000.0],
+            theta: &[0.01, 0.0],
             deviatoric: &[
                 [2.0 * s / 3.0, -s / 3.0, -s / 3.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, 0.0, 0.0, 0.0, 5.0],
@@ -226,7 +249,14 @@ mod tests {
         };
         let m = Motion::of(&st);
         assert_eq!(m.displacement[0], [0.0, 0.0, 0.5]);
-        assert!((m.pressure[0] - e.bulk * 0.001).abs() <= 1e-9 * e.bulk * 0.001);
+        assert!(m.pressure[0].abs() <= 1e-9 * e.bulk, "{}", m.pressure[0]);
+        let mut compressed = st.density.to_vec();
+        compressed[0] *= 1.001;
+        let m2 = Motion::of(&MotionState {
+            density: &compressed,
+            ..st
+        });
+        assert!((m2.pressure[0] - e.bulk * 0.001).abs() <= 1e-9 * e.bulk * 0.001);
         assert!((m.von_mises[0] - s).abs() <= 1e-9 * s);
         // Pure shear tau: J = sqrt(3) tau; no elastic constants, no pressure.
         assert!((m.von_mises[1] - 5.0 * 3f64.sqrt()).abs() < 1e-12);

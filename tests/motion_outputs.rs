@@ -125,6 +125,7 @@ impl Backend for Sheared {
             velocity: &velocity,
             density: &density,
             rest_density: &vec![RHO0; n],
+            theta: &vec![0.0; n],
             deviatoric: &deviatoric,
             material: &vec![0; n],
             elastic: &[Some(elastic())],
