@@ -213,6 +213,13 @@ fn main() {
                 return;
             }
         };
+        let every_step = Schedule::build(&scene).every_step_names();
+        if !every_step.contains(&"force") {
+            eprintln!(
+                "the schedule runs no motion pass for the spinning cube (every step: {every_step:?}); nothing to time"
+            );
+            return;
+        }
         let mut add = |backend: &str, r: calor::Result<Vec<Row>>| match r {
             Ok(v) => {
                 for row in &v {

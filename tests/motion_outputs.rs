@@ -319,6 +319,12 @@ fn an_image_coloured_by_displacement_draws_the_sheared_body_in_its_colours() {
     // test backend, so the request is set on the checked scene.
     scene.images[0].options.field = FieldName::Displacement;
     scene.images[0].options.unit = FieldName::Displacement.default_unit().into();
+    // The same with the automatic range: the displacement's own extremes over the run
+    // (0 at t = 0 to 0.4875 at the end), not the temperature's (0.25 to 9.75).
+    let mut auto = scene.images[0].clone();
+    auto.name = "auto".into();
+    auto.options.range = None;
+    scene.images.push(auto);
     let (dir, setup) = run_sheared(&scene);
     let png = dir.path().join("images/shear_00000.png");
     let img = image::open(&png).unwrap().to_rgba8();
@@ -368,6 +374,22 @@ fn an_image_coloured_by_displacement_draws_the_sheared_body_in_its_colours() {
         checked += 1;
     }
     assert_eq!(checked, 40);
+    let auto = image::open(dir.path().join("images/auto_00000.png"))
+        .unwrap()
+        .to_rgba8();
+    let u_max = K_SHEAR * 0.975;
+    for (i, p) in position.iter().enumerate() {
+        if (x0[i][1] - 0.025).abs() > 1e-9 {
+            continue;
+        }
+        let [px, py] = drawn.camera.project(*p);
+        let want = cmap.eval(u[i] / u_max);
+        let got = rgb(&auto, px, py);
+        assert!(
+            close(got, want, 4),
+            "auto range, particle {i}: {got:?} vs {want:?}"
+        );
+    }
     // Where the right end's bottom layer started (x = 0.975, z = 0.025) there is nothing now:
     // it has risen by 0.4875.
     let [px, py] = drawn.camera.project([0.975, 0.025, 0.025]);
