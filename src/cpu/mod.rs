@@ -165,6 +165,13 @@ impl Backend for CpuBackend {
         Ok(self.world.state.temperature.clone())
     }
 
+    fn snapshot(&mut self) -> Result<crate::snapshot::Snapshot> {
+        Ok(crate::snapshot::Snapshot::at_rest(
+            self.world.state.position.clone(),
+            self.world.state.temperature.clone(),
+        ))
+    }
+
     fn energy(&mut self) -> Result<f64> {
         Ok(self.world.state.energy(&self.world.materials))
     }

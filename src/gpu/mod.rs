@@ -454,6 +454,11 @@ impl<'a> GpuBackend<'a> {
         self.profiler.as_ref().map(Profiler::table)
     }
 
+    /// The profile so far as `(pass, calls, total ms)` (`None` without timestamps).
+    pub fn profile_rows(&self) -> Option<Vec<(&'static str, u64, f64)>> {
+        self.profiler.as_ref().map(Profiler::rows)
+    }
+
     fn offset(&self, k: u64, slot: usize) -> u32 {
         ((k * self.slots_per_step as u64 + slot as u64) * self.stride) as u32
     }
@@ -752,6 +757,14 @@ impl Backend for GpuBackend<'_> {
     fn temperatures(&mut self) -> Result<Vec<f64>> {
         let t: Vec<[f32; 2]> = read(self.ctx, &self.p.temp, self.p.n as usize)?;
         Ok(self.to_scene(&t.into_iter().map(join).collect::<Vec<_>>()))
+    }
+
+    fn snapshot(&mut self) -> Result<crate::snapshot::Snapshot> {
+        // Conduction particles never move: the scene-order positions kept at upload.
+        Ok(crate::snapshot::Snapshot::at_rest(
+            self.position.clone(),
+            self.temperatures()?,
+        ))
     }
 
     fn energy(&mut self) -> Result<f64> {
