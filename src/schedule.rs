@@ -46,6 +46,12 @@ pub fn choose_precomputed(scene: &ValidScene) -> (bool, String) {
     let bytes = scene.particles() as f64 * lattice_neighbours(scene.h_over_dx) * BYTES_PER_WEIGHT;
     let mib = bytes / (1024.0 * 1024.0);
     let budget = scene.memory_budget_bytes / (1024.0 * 1024.0);
+    if scene.moves() {
+        return (
+            false,
+            "particles move: the kernel is recomputed per pair each step".into(),
+        );
+    }
     match scene.heat_form {
         HeatForm::Precomputed => (true, format!("heat.form = \"precomputed\": pair weights stored once (about {mib:.0} MiB)")),
         HeatForm::OnTheFly => (false, "heat.form = \"on_the_fly\": kernel recomputed per pair each step".into()),

@@ -5,16 +5,17 @@
 use calor::cpu::Neighbours;
 use calor::effects::force::cpu::force;
 use calor::effects::integrate_motion::cpu::{
-    integrate_motion, integrate_velocity, VelocityConditions, VelocityKind,
+    integrate_motion, integrate_velocity, VelocityConditions,
 };
-use calor::effects::motion_fields::{GradientRule, MotionFields, MotionMaterial, MotionParams};
-use calor::effects::rigid_motion::cpu::{rigid_motion, Rigid};
+use calor::effects::motion_fields::{MotionFields, MotionMaterial, MotionParams, VelocityGradient};
+use calor::effects::rigid_motion::cpu::rigid_motion;
 use calor::effects::stress_rate::cpu::stress_rate;
 use calor::effects::thermal_expansion::cpu::thermal_expansion;
 use calor::effects::velocity_gradient::cpu::{velocity_gradient, CorrectionThresholds};
 use calor::physics::material::{double_dot, Elastic, ThermalExpansion};
 use calor::physics::mechanics::{mat_from_rows, strain_rate_and_spin, sym_from6, sym_to6};
 use calor::physics::{Curve, Kernel};
+use calor::scene::{RigidMotion, VelocityKind};
 use calor::setup::State;
 use glam::{DMat3, DVec3};
 use rand::{Rng, SeedableRng};
@@ -96,7 +97,7 @@ fn interior(state: &State, n: usize, dx: f64) -> Vec<usize> {
         .collect()
 }
 
-fn gradients(state: &State, v: Vec<[f64; 3]>, rule: GradientRule) -> MotionFields {
+fn gradients(state: &State, v: Vec<[f64; 3]>, rule: VelocityGradient) -> MotionFields {
     let mut params = MotionParams::elastic(Kernel::Cubic);
     params.gradient = rule;
     let nb = Neighbours::build(state);
@@ -119,7 +120,7 @@ fn corrected_gradient_of_a_linear_field_is_exact_at_every_particle() {
     let f = gradients(
         &state,
         field(&state, |x| a * x + b),
-        GradientRule::Corrected,
+        VelocityGradient::Corrected,
     );
     let worst = (0..state.len())
         .map(|i| max_abs(mat_from_rows(f.velocity_gradient[i]) - a))
@@ -142,7 +143,7 @@ fn standard_gradient_is_within_the_lattice_second_moment_in_the_interior() {
     let n = 10;
     let state = block([n; 3], 0.01, 0.0, 2700.0, 0, 0);
     let a = DMat3::from_cols_array(&[0.3, 0.1, -0.2, 0.05, -0.1, 0.4, 0.2, 0.0, 0.15]);
-    let f = gradients(&state, field(&state, |x| a * x), GradientRule::Standard);
+    let f = gradients(&state, field(&state, |x| a * x), VelocityGradient::Standard);
     let inside = interior(&state, n, 0.01);
     assert!(!inside.is_empty());
     for &i in &inside {
@@ -167,7 +168,7 @@ fn rigid_rotation_has_no_strain_rate_and_its_spin_is_the_rotation() {
     let f = gradients(
         &state,
         field(&state, |x| w.cross(x - c)),
-        GradientRule::Corrected,
+        VelocityGradient::Corrected,
     );
     let cross = DMat3::from_cols(
         DVec3::new(0.0, w.z, -w.y),
@@ -186,7 +187,11 @@ fn rigid_rotation_has_no_strain_rate_and_its_spin_is_the_rotation() {
 fn uniform_expansion_gives_minus_three_e_rho_everywhere() {
     let state = two_materials(0.2);
     let e = 0.7;
-    let f = gradients(&state, field(&state, |x| x * e), GradientRule::Corrected);
+    let f = gradients(
+        &state,
+        field(&state, |x| x * e),
+        VelocityGradient::Corrected,
+    );
     for i in 0..state.len() {
         let want = -3.0 * e * state.density[i];
         assert!(
@@ -298,7 +303,7 @@ fn rigid_rotation_rotates_the_stress_without_growing_it() {
     let mut f = gradients(
         &state,
         field(&state, |x| w.cross(x)),
-        GradientRule::Corrected,
+        VelocityGradient::Corrected,
     );
     let s0 = calor::physics::material::deviator(DMat3::from_cols_array(&[
         3e8, 1e8, -5e7, 1e8, -1e8, 2e7, -5e7, 2e7, 4e7,
@@ -419,7 +424,7 @@ fn free_cube() -> (State, Vec<[f64; 3]>) {
 }
 
 /// The total mechanical energy error after `steps` whole steps of size `c_cfl`-limited dt.
-fn energy_drift(gradient: GradientRule, c_cfl: f64, steps: usize) -> (f64, f64, f64) {
+fn energy_drift(gradient: VelocityGradient, c_cfl: f64, steps: usize) -> (f64, f64, f64) {
     use calor::cpu::motion::{CpuMotion, Kinematics};
     let (mut state, v) = free_cube();
     let mut params = MotionParams::elastic(Kernel::Cubic);
@@ -449,10 +454,10 @@ fn energy_drift(gradient: GradientRule, c_cfl: f64, steps: usize) -> (f64, f64, 
 
 #[test]
 fn a_free_elastic_cube_keeps_its_energy_to_the_time_step_order() {
-    let (coarse, se, diss) = energy_drift(GradientRule::Standard, 0.3, 200);
-    let (fine, ..) = energy_drift(GradientRule::Standard, 0.15, 400);
-    let (corrected, ..) = energy_drift(GradientRule::Corrected, 0.3, 200);
-    let (corrected_fine, ..) = energy_drift(GradientRule::Corrected, 0.15, 400);
+    let (coarse, se, diss) = energy_drift(VelocityGradient::Standard, 0.3, 200);
+    let (fine, ..) = energy_drift(VelocityGradient::Standard, 0.15, 400);
+    let (corrected, ..) = energy_drift(VelocityGradient::Corrected, 0.3, 200);
+    let (corrected_fine, ..) = energy_drift(VelocityGradient::Corrected, 0.15, 400);
     eprintln!("energy error: standard {coarse:e} (dt) {fine:e} (dt/2), corrected {corrected:e} (dt) {corrected_fine:e} (dt/2); strain {se}, dissipation {diss}");
     // Energy moves between kinetic, strain and dissipation: all three books take part.
     assert!(se > 0.01 && diss > 0.001, "strain {se}, dissipation {diss}");
@@ -579,7 +584,7 @@ fn thermal_expansion_accumulates_the_exact_integral_along_any_path() {
 fn rigid_motion_is_the_exact_map_and_keeps_every_distance() {
     let mut state = block([5, 4, 3], 0.01, 0.2, 1000.0, 0, 21);
     let mut f = MotionFields::new(&state, vec![[0.0; 3]; state.len()]);
-    let r = Rigid {
+    let r = RigidMotion {
         velocity: [0.3, -0.1, 0.2],
         angular_velocity: [0.0, 0.0, 2.0],
         center: [0.02, 0.02, 0.0],

@@ -24,12 +24,52 @@ pub struct CpuBackend {
     pub world: CpuWorld,
     /// The CPU twins of the schedule's every-step passes, in order.
     every_step: Vec<Box<dyn CpuPass>>,
+    /// Whether the conduction pass runs (its time-step limit applies).
+    conduction: bool,
+}
+
+/// Most sub-steps one driver step may be split into when the mechanical limit has fallen
+/// below the driver's step; beyond it the run stops naming the limit (exit 3).
+pub const MAX_SUBSTEPS: u64 = 1000;
+
+/// The motion of a scene whose particles move, from its initial state (`None` for a static
+/// scene).
+fn scene_motion(scene: &ValidScene, setup: &mut Setup) -> Option<motion::CpuMotion> {
+    use crate::effects::integrate_motion::cpu::VelocityConditions;
+    use crate::effects::motion_fields::{MotionMaterial, MotionParams};
+    let kinematics = match (&scene.mechanics, &scene.rigid_motion) {
+        (Some(m), _) => motion::Kinematics::Mechanics(MotionParams::new(scene.kernel, m)),
+        (None, Some(r)) => motion::Kinematics::Rigid(*r),
+        (None, None) => return None,
+    };
+    let materials = scene
+        .materials
+        .iter()
+        .map(|m| MotionMaterial::new(m.elastic, m.expansion.clone()))
+        .collect();
+    let n = setup.state.len();
+    let rules = scene
+        .velocity_conditions
+        .iter()
+        .zip(&setup.velocity_sets)
+        .map(|(c, set)| (set.indices.clone(), c.kind.clone()))
+        .collect();
+    let velocity = setup.state.velocity.clone();
+    Some(motion::CpuMotion::new(
+        &mut setup.state,
+        velocity,
+        kinematics,
+        materials,
+        VelocityConditions::new(n, rules),
+        scene.mechanics.as_ref().and_then(|m| m.domain),
+    ))
 }
 
 impl CpuBackend {
     /// Runs the setup passes of the schedule.
-    pub fn new(scene: &ValidScene, setup: Setup, schedule: &Schedule) -> CpuBackend {
+    pub fn new(scene: &ValidScene, mut setup: Setup, schedule: &Schedule) -> CpuBackend {
         let n = setup.state.len();
+        let motion = scene_motion(scene, &mut setup);
         let mut holder = vec![None; n];
         for (b, (bc, set)) in scene.boundaries.iter().zip(&setup.sets).enumerate() {
             if bc.kind.is_prescribed() {
@@ -65,6 +105,8 @@ impl CpuBackend {
                 gained: vec![0.0; conditions],
                 gained_gross: vec![0.0; conditions],
             },
+            motion,
+            breach: None,
         };
         for pass in schedule.passes.iter().filter(|p| p.when == When::Setup) {
             (pass.effect.cpu)(scene, When::Setup).setup(&mut world);
@@ -73,7 +115,11 @@ impl CpuBackend {
             .every_step()
             .map(|p| (p.effect.cpu)(scene, When::EveryStep))
             .collect();
-        CpuBackend { world, every_step }
+        CpuBackend {
+            world,
+            every_step,
+            conduction: scene.conduction,
+        }
     }
 
     pub fn state(&self) -> &State {
@@ -104,6 +150,11 @@ impl CpuBackend {
             dt,
             bounds: guard.bounds,
         };
+        self.world.breach = None;
+        if !self.conduction {
+            // No heat_exchange pass overwrites the power: the power conditions add to zero.
+            self.world.thermal.power.iter_mut().for_each(|p| *p = 0.0);
+        }
         let c = &mut self.world.conditions;
         c.gained.iter_mut().for_each(|g| *g = 0.0);
         c.gained_gross.iter_mut().for_each(|g| *g = 0.0);
@@ -132,30 +183,81 @@ impl Backend for CpuBackend {
         format!("cpu (f64, {} threads)", rayon::current_num_threads())
     }
 
+    /// The smallest active limit: the thermal one when conduction runs, the mechanical
+    /// ones (`MechanicalLimits`) when particles move under stress.
     fn stable_dt(&mut self, c_th: f64) -> Result<f64> {
         let s = &self.world.state;
         let m = &self.world.materials;
-        Ok(timestep::thermal_dt(
-            c_th,
-            (0..s.len()).map(|i| {
-                let mat = &m[s.material[i] as usize];
-                timestep::thermal_time(s.density[i], mat.specific_heat, s.h[i], mat.conductivity)
-            }),
-        ))
+        let thermal = if self.conduction {
+            timestep::thermal_dt(
+                c_th,
+                (0..s.len()).map(|i| {
+                    let mat = &m[s.material[i] as usize];
+                    timestep::thermal_time(
+                        s.density[i],
+                        mat.specific_heat,
+                        s.h[i],
+                        mat.conductivity,
+                    )
+                }),
+            )
+        } else {
+            f64::INFINITY
+        };
+        let mechanical = self
+            .world
+            .motion
+            .as_ref()
+            .and_then(|mo| mo.limits(s))
+            .map_or(f64::INFINITY, |l| l.dt());
+        Ok(thermal.min(mechanical))
     }
 
+    /// One driver step at a time. A moving scene's mechanical limit is recomputed before
+    /// every step; when it has fallen below `dt`, the step is split into equal sub-steps
+    /// under it (at most [`MAX_SUBSTEPS`]).
     fn advance(&mut self, t0: f64, dt: f64, steps: u64, guard: &Guard) -> Result<Option<Breach>> {
         for k in 0..steps {
-            if let Some(i) = self.step(t0 + k as f64 * dt, dt, guard) {
-                let t = self.world.thermal.next[i];
-                let p = self.world.state.position[i];
-                return Ok(Some(Breach {
-                    step: k,
-                    message: format!(
-                        "particle {i} at ({:.4e}, {:.4e}, {:.4e}) would reach T = {t:e}",
-                        p[0], p[1], p[2]
-                    ),
-                }));
+            let t = t0 + k as f64 * dt;
+            let limits = self
+                .world
+                .motion
+                .as_ref()
+                .and_then(|m| m.limits(&self.world.state));
+            let sub = match limits {
+                Some(l) if l.dt() < dt => {
+                    let n = (dt / l.dt()).ceil();
+                    if n.is_nan() || n > MAX_SUBSTEPS as f64 {
+                        let (name, (value, at)) = if l.cfl.0 <= l.force.0 {
+                            ("CFL limit c_cfl h / (c + |v|)", l.cfl)
+                        } else {
+                            ("force limit c_force sqrt(h / |a|)", l.force)
+                        };
+                        return Ok(Some(Breach {
+                            step: k,
+                            message: format!(
+                                "the mechanical {name} fell to {value:e} at particle {}, below dt / {MAX_SUBSTEPS} = {:e}",
+                                at.unwrap_or(0),
+                                dt / MAX_SUBSTEPS as f64
+                            ),
+                        }));
+                    }
+                    n as u64
+                }
+                _ => 1,
+            };
+            let h = dt / sub as f64;
+            for j in 0..sub {
+                if let Some(i) = self.step(t + j as f64 * h, h, guard) {
+                    let p = self.world.state.position[i];
+                    let message = self.world.breach.take().unwrap_or_else(|| {
+                        format!(
+                            "particle {i} at ({:.4e}, {:.4e}, {:.4e}) would reach T = {:e}",
+                            p[0], p[1], p[2], self.world.thermal.next[i]
+                        )
+                    });
+                    return Ok(Some(Breach { step: k, message }));
+                }
             }
         }
         Ok(None)
@@ -251,29 +353,88 @@ impl Backend for CpuBackend {
     }
 
     fn save_state(&mut self) -> Result<Vec<u8>> {
-        Ok(crate::checkpoint::pack::<f64>(&[
-            &self.world.state.temperature,
-            &self.world.conditions.energy_in,
-            &self.world.conditions.gross,
-        ]))
+        let w = &self.world;
+        let mut parts: Vec<&[f64]> = vec![
+            &w.state.temperature,
+            &w.conditions.energy_in,
+            &w.conditions.gross,
+        ];
+        let books;
+        if let Some(m) = &w.motion {
+            let f = &m.fields;
+            books = [
+                m.books.viscous_dissipation,
+                m.books.work_gravity,
+                m.books.work_velocity_conditions,
+            ];
+            parts.extend([
+                bytemuck::cast_slice::<[f64; 3], f64>(&w.state.position),
+                &w.state.density,
+                bytemuck::cast_slice(&f.velocity),
+                bytemuck::cast_slice(&f.stress),
+                &f.theta,
+                &f.expansion_temperature,
+                bytemuck::cast_slice(&f.acceleration),
+                bytemuck::cast_slice(&f.dissipation),
+                &books,
+            ]);
+        }
+        Ok(crate::checkpoint::pack::<f64>(&parts))
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
-        let mut parts = crate::checkpoint::unpack::<f64>(
-            bytes,
-            &[
-                (self.world.state.len(), "temperatures"),
-                (
-                    self.world.conditions.energy_in.len(),
-                    "condition energy books",
-                ),
-                (self.world.conditions.gross.len(), "condition gross books"),
-            ],
-        )?;
-        self.world.conditions.gross = parts.pop().unwrap_or_default();
-        self.world.conditions.energy_in = parts.pop().unwrap_or_default();
-        self.world.state.temperature = parts.pop().unwrap_or_default();
+        let n = self.world.state.len();
+        let mut sizes = vec![
+            (n, "temperatures"),
+            (
+                self.world.conditions.energy_in.len(),
+                "condition energy books",
+            ),
+            (self.world.conditions.gross.len(), "condition gross books"),
+        ];
+        if self.world.motion.is_some() {
+            sizes.extend([
+                (3 * n, "positions"),
+                (n, "densities"),
+                (3 * n, "velocities"),
+                (6 * n, "deviatoric stresses"),
+                (n, "thermal strains"),
+                (n, "expansion temperatures"),
+                (3 * n, "accelerations"),
+                (n, "dissipation rates"),
+                (3, "mechanical energy books"),
+            ]);
+        }
+        let mut parts = crate::checkpoint::unpack::<f64>(bytes, &sizes)?.into_iter();
+        let mut next = || parts.next().unwrap_or_default();
+        let w = &mut self.world;
+        w.state.temperature = next();
+        w.conditions.energy_in = next();
+        w.conditions.gross = next();
+        if let Some(m) = &mut w.motion {
+            let f = &mut m.fields;
+            w.state.position = bytemuck::cast_slice(&next()).to_vec();
+            w.state.density = next();
+            f.velocity = bytemuck::cast_slice(&next()).to_vec();
+            f.stress = bytemuck::cast_slice(&next()).to_vec();
+            f.theta = next();
+            f.expansion_temperature = next();
+            f.acceleration = bytemuck::cast_slice(&next()).to_vec();
+            f.dissipation = next();
+            let books = next();
+            m.books.viscous_dissipation = books[0];
+            m.books.work_gravity = books[1];
+            m.books.work_velocity_conditions = books[2];
+        }
         Ok(())
+    }
+
+    fn mechanical_books(&mut self) -> Result<Option<crate::backend::MechanicalBooks>> {
+        Ok(self
+            .world
+            .motion
+            .as_ref()
+            .map(|m| m.books(&self.world.state)))
     }
 
     fn epsilon(&self) -> f64 {

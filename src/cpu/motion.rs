@@ -5,19 +5,28 @@
 use glam::DVec3;
 
 use crate::backend::MechanicalBooks;
+use crate::cpu::world::CpuWorld;
 use crate::cpu::Neighbours;
 use crate::effects::force::cpu::force;
 use crate::effects::integrate_motion::cpu::{
     integrate_motion, integrate_velocity, VelocityConditions,
 };
 use crate::effects::motion_fields::{
-    DensityRule, MechanicalLimits, MotionFields, MotionMaterial, MotionParams,
+    MechanicalLimits, MotionDensity, MotionFields, MotionMaterial, MotionParams,
 };
-use crate::effects::rigid_motion::cpu::{rigid_motion, Rigid};
+use crate::effects::rigid_motion::cpu::rigid_motion;
 use crate::effects::stress_rate::cpu::stress_rate;
 use crate::effects::thermal_expansion::cpu::thermal_expansion;
 use crate::effects::velocity_gradient::cpu::{velocity_gradient, CorrectionThresholds};
+use crate::scene::RigidMotion;
 use crate::setup::State;
+
+/// A particle that left the domain or whose motion is no longer finite.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotionBreach {
+    pub particle: usize,
+    pub message: String,
+}
 
 /// What moves the particles.
 #[derive(Clone, Debug, PartialEq)]
@@ -25,7 +34,7 @@ pub enum Kinematics {
     /// `[mechanics]`: stress, force and integration.
     Mechanics(MotionParams),
     /// `[motion] kind = "rigid"`: the rigid map, nothing deforms.
-    Rigid(Rigid),
+    Rigid(RigidMotion),
 }
 
 /// The energy books accumulated over the steps (contract "Energy books").
@@ -111,58 +120,100 @@ impl CpuMotion {
         let Kinematics::Mechanics(p) = &self.kinematics else {
             return;
         };
-        if p.density == DensityRule::Summation {
+        if p.density == MotionDensity::Summation {
             state.density = super::density::density_summation(state, nb, p.kernel);
         }
         force(state, &mut self.fields, &self.materials, nb, p);
     }
 
-    /// The rest of a `[mechanics]` step after `force` (symplectic Euler, kick then drift):
-    /// `integrate_velocity` (`v += dt a`, velocity conditions), `velocity_gradient` and
-    /// `stress_rate` of the new velocities at the current positions, `integrate_motion`
-    /// (`x`, `rho`, `S`). A `[motion]` scene runs `rigid_motion` to `t + dt` instead. Books
-    /// the work and the dissipation; `Err` names the first particle that left the domain or
-    /// whose position, velocity or density is no longer finite.
+    /// `integrate_velocity`: `v += dt a`, then the velocity conditions at `t + dt`; books
+    /// the work of gravity and of the conditions and the step's viscous dissipation.
+    pub fn integrate_velocity(&mut self, state: &State, t: f64, dt: f64) {
+        let Kinematics::Mechanics(p) = &self.kinematics else {
+            return;
+        };
+        let dissipation: f64 = self.fields.dissipation.iter().sum();
+        let work = integrate_velocity(state, &mut self.fields, &self.conditions, p, t + dt, dt);
+        self.books.viscous_dissipation += dt * dissipation;
+        self.books.work_gravity += work.gravity;
+        self.books.work_velocity_conditions += work.conditions;
+    }
+
+    /// `velocity_gradient` of the current velocities at the current positions.
+    pub fn velocity_gradient(&mut self, state: &State, nb: &Neighbours) {
+        if let Kinematics::Mechanics(p) = &self.kinematics {
+            velocity_gradient(state, &mut self.fields, nb, p, &self.thresholds);
+        }
+    }
+
+    /// `stress_rate` of the current velocity gradient.
+    pub fn stress_rate(&mut self, state: &State) {
+        stress_rate(state, &mut self.fields, &self.materials);
+    }
+
+    /// `integrate_motion`: `x`, `rho` and `S` to the end of the step. `Err` names the first
+    /// particle that left the domain or whose position, velocity or density is no longer
+    /// finite.
+    pub fn integrate_motion(
+        &mut self,
+        state: &mut State,
+        nb: &Neighbours,
+        dt: f64,
+    ) -> Result<(), MotionBreach> {
+        if let Kinematics::Mechanics(p) = &self.kinematics {
+            integrate_motion(state, &mut self.fields, &self.conditions, nb, p, dt);
+        }
+        self.check(state)
+    }
+
+    /// `rigid_motion`: positions and velocities of the rigid map at `t`.
+    pub fn rigid_motion(&mut self, state: &mut State, t: f64) -> Result<(), MotionBreach> {
+        if let Kinematics::Rigid(r) = &self.kinematics {
+            rigid_motion(state, &mut self.fields, r, t);
+        }
+        self.check(state)
+    }
+
+    /// The rest of a step after `force` (symplectic Euler, kick then drift):
+    /// `integrate_velocity`, `velocity_gradient` and `stress_rate` of the new velocities at
+    /// the current positions, `integrate_motion`; or `rigid_motion` to `t + dt`.
     pub fn integrate(
         &mut self,
         state: &mut State,
         nb: &Neighbours,
         t: f64,
         dt: f64,
-    ) -> std::result::Result<(), String> {
-        match &self.kinematics {
-            Kinematics::Mechanics(p) => {
-                let dissipation: f64 = self.fields.dissipation.iter().sum();
-                let work =
-                    integrate_velocity(state, &mut self.fields, &self.conditions, p, t + dt, dt);
-                self.books.viscous_dissipation += dt * dissipation;
-                self.books.work_gravity += work.gravity;
-                self.books.work_velocity_conditions += work.conditions;
-                velocity_gradient(state, &mut self.fields, nb, p, &self.thresholds);
-                stress_rate(state, &mut self.fields, &self.materials);
-                integrate_motion(state, &mut self.fields, &self.conditions, nb, p, dt);
-            }
-            Kinematics::Rigid(r) => rigid_motion(state, &mut self.fields, r, t + dt),
+    ) -> Result<(), MotionBreach> {
+        if let Kinematics::Rigid(_) = self.kinematics {
+            return self.rigid_motion(state, t + dt);
         }
-        self.check(state)
+        self.integrate_velocity(state, t, dt);
+        self.velocity_gradient(state, nb);
+        self.stress_rate(state);
+        self.integrate_motion(state, nb, dt)
     }
 
     /// The first particle outside the domain, or not finite.
-    fn check(&self, state: &State) -> std::result::Result<(), String> {
+    fn check(&self, state: &State) -> Result<(), MotionBreach> {
         for i in 0..state.len() {
             let (x, v) = (state.position[i], self.fields.velocity[i]);
             let at = format!("({:.4e}, {:.4e}, {:.4e})", x[0], x[1], x[2]);
             if !x.iter().chain(&v).all(|c| c.is_finite()) || !state.density[i].is_finite() {
-                return Err(format!(
-                    "particle {i} at {at} has a non-finite position, velocity or density"
-                ));
+                return Err(MotionBreach {
+                    particle: i,
+                    message: format!(
+                        "particle {i} at {at} has a non-finite position, velocity or density"
+                    ),
+                });
             }
             if let Some((lo, hi)) = self.domain {
                 if (0..3).any(|a| x[a] < lo[a] || x[a] > hi[a]) {
-                    return Err(format!(
-                        "particle {i} at {at} left the domain [{:?}, {:?}] (mechanics.domain)",
-                        lo, hi
-                    ));
+                    return Err(MotionBreach {
+                        particle: i,
+                        message: format!(
+                            "particle {i} at {at} left the domain [{lo:?}, {hi:?}] (mechanics.domain)"
+                        ),
+                    });
                 }
             }
         }
@@ -192,7 +243,7 @@ impl CpuMotion {
 
     /// One whole step of a scene without heat passes (tests and isothermal scenes): the
     /// neighbour search, `thermal_expansion`, `force` and the integration.
-    pub fn step(&mut self, state: &mut State, t: f64, dt: f64) -> std::result::Result<(), String> {
+    pub fn step(&mut self, state: &mut State, t: f64, dt: f64) -> Result<(), MotionBreach> {
         let nb = Neighbours::build(state);
         if self.expands() {
             self.thermal_expansion(state);
@@ -209,4 +260,12 @@ impl CpuMotion {
             .map(|v| DVec3::from_array(*v).length())
             .fold(0.0, f64::max)
     }
+}
+
+/// A motion pass's result as a `CpuPass` answer: on `Err` the message goes to `w.breach`
+/// and the particle is returned.
+pub fn failed(w: &mut CpuWorld, r: Result<(), MotionBreach>) -> Option<usize> {
+    let b = r.err()?;
+    w.breach = Some(b.message);
+    Some(b.particle)
 }

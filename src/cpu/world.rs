@@ -66,4 +66,9 @@ pub struct CpuWorld {
     pub neighbours: Neighbours,
     pub thermal: Thermal,
     pub conditions: Conditions,
+    /// The motion of a scene whose particles move (`[mechanics]` or `[motion]`).
+    pub motion: Option<super::motion::CpuMotion>,
+    /// Why the last failed step failed, when a pass can say it better than "would reach T"
+    /// (a particle leaving the domain).
+    pub breach: Option<String>,
 }

@@ -88,22 +88,18 @@ pub static REGISTRY: &[&Effect] = &[
     &conditions::SOURCE,
     &integrate::INTEGRATE,
     &conditions::PRESCRIBED_TEMPERATURE,
+    &thermal_expansion::THERMAL_EXPANSION,
+    &force::FORCE,
+    &integrate_motion::INTEGRATE_VELOCITY,
+    &velocity_gradient::VELOCITY_GRADIENT,
+    &stress_rate::STRESS_RATE,
+    &integrate_motion::INTEGRATE_MOTION,
+    &rigid_motion::RIGID_MOTION,
 ];
 
 /// The effect of a pass name.
 pub fn find(name: &str) -> Option<&'static Effect> {
     REGISTRY.iter().copied().find(|e| e.name == name)
-}
-
-/// A motion pass's spec until it joins [`REGISTRY`]: name, fields, f32 tolerance.
-#[derive(Clone, Copy, Debug)]
-pub struct Spec {
-    pub name: &'static str,
-    pub reads: &'static [&'static str],
-    pub writes: &'static [&'static str],
-    /// Largest `max_i |gpu_i - cpu_i|` of each written field, relative to the field's scale
-    /// `max_i |cpu_i|` (componentwise maxima), that the conformance test accepts.
-    pub f32_tolerance: f64,
 }
 
 /// `max_i |a_i - b_i| / max_i |b_i|` over every component: the measure the motion passes'

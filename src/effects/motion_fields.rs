@@ -8,6 +8,7 @@ use glam::{DMat3, DVec3};
 use crate::physics::kernel::Kernel;
 use crate::physics::material::{Elastic, ThermalExpansion};
 use crate::physics::mechanics::{self, sym_from6};
+pub use crate::scene::{MotionDensity, VelocityGradient};
 use crate::setup::State;
 
 /// A material's mechanical constants. Without elastic keys a material carries no stress
@@ -30,30 +31,12 @@ impl MotionMaterial {
     }
 }
 
-/// How the density evolves.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum DensityRule {
-    /// `rho += dt drho_dt` (seed eq 6, or `-rho tr(L)` with the corrected gradient).
-    Continuity,
-    /// `rho = sum_j m_j W_ij`, self included, from the current positions.
-    Summation,
-}
-
-/// Which velocity gradient the stress and (with continuity) the density use.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum GradientRule {
-    /// Bonet–Lok: `L M^-1`, exact for a linear velocity field.
-    Corrected,
-    /// Plain SPH `L`; continuity then uses eq 6 itself.
-    Standard,
-}
-
 /// The `[mechanics]` settings the passes read (contract "Scene keys").
 #[derive(Clone, Debug, PartialEq)]
 pub struct MotionParams {
     pub kernel: Kernel,
-    pub density: DensityRule,
-    pub gradient: GradientRule,
+    pub density: MotionDensity,
+    pub gradient: VelocityGradient,
     pub viscosity_alpha: f64,
     pub viscosity_beta: f64,
     pub artificial_stress: f64,
@@ -65,13 +48,30 @@ pub struct MotionParams {
 }
 
 impl MotionParams {
+    /// A scene's `[mechanics]` with its kernel.
+    pub fn new(kernel: Kernel, m: &crate::scene::MechanicsSettings) -> MotionParams {
+        MotionParams {
+            kernel,
+            density: m.density,
+            gradient: m.gradient,
+            viscosity_alpha: m.viscosity_alpha,
+            viscosity_beta: m.viscosity_beta,
+            artificial_stress: m.artificial_stress,
+            artificial_stress_n: m.artificial_stress_n,
+            xsph: m.xsph,
+            gravity: m.gravity,
+            c_cfl: m.c_cfl,
+            c_force: m.c_force,
+        }
+    }
+
     /// Peers' elastic-solid choices: continuity with the corrected gradient, Monaghan's
     /// viscosity with alpha = beta = 1, no artificial stress, no XSPH, no gravity.
     pub fn elastic(kernel: Kernel) -> MotionParams {
         MotionParams {
             kernel,
-            density: DensityRule::Continuity,
-            gradient: GradientRule::Corrected,
+            density: MotionDensity::Continuity,
+            gradient: VelocityGradient::Corrected,
             viscosity_alpha: 1.0,
             viscosity_beta: 1.0,
             artificial_stress: 0.0,

@@ -287,25 +287,6 @@ pub fn strain_energy_density(s: DMat3, pressure: f64, bulk: f64, shear: f64) -> 
     dev + vol
 }
 
-/// Rigid motion (a `[motion]` scene): the position at time `t` of the point that started at
-/// `x0`, `x(t) = c + R(w t) (x0 - c) + v t`, and its velocity `v + w x (x(t) - c - v t)`.
-/// `R(w t)` turns by `|w| t` about `w`.
-pub fn rigid_map(
-    x0: DVec3,
-    center: DVec3,
-    velocity: DVec3,
-    angular: DVec3,
-    t: f64,
-) -> (DVec3, DVec3) {
-    let angle = angular.length() * t;
-    let arm = if angle != 0.0 {
-        DMat3::from_axis_angle(angular.normalize(), angle) * (x0 - center)
-    } else {
-        x0 - center
-    };
-    (center + arm + velocity * t, velocity + angular.cross(arm))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -563,7 +544,7 @@ mod tests {
     }
 
     #[test]
-    fn lattice_moment_storage_and_rigid_map() {
+    fn lattice_moment_and_storage() {
         // The same moments the lattice sums above measure.
         for (kernel, moment) in [(Kernel::Cubic, 0.99348), (Kernel::Wendland, 0.97890)] {
             let m = lattice_moment(kernel, 1.3);
@@ -583,16 +564,6 @@ mod tests {
         assert_eq!(mat_to_rows(mat_from_rows(r)), r);
         // L[0][1] = r[1]: d v_x / d y is column y's x component.
         assert_eq!(mat_from_rows(r).y_axis.x, 2.0);
-        // A quarter turn about z around (1, 0, 0), plus a drift.
-        let (x, v) = rigid_map(
-            DVec3::new(2.0, 0.0, 0.0),
-            DVec3::X,
-            DVec3::new(0.0, 0.0, 1.0),
-            DVec3::new(0.0, 0.0, 0.5 * std::f64::consts::PI),
-            1.0,
-        );
-        assert!(x.abs_diff_eq(DVec3::new(1.0, 1.0, 1.0), 1e-15));
-        assert!(v.abs_diff_eq(DVec3::new(-0.5 * std::f64::consts::PI, 0.0, 1.0), 1e-15));
         // Strain energy: S:S/(4G) + p^2/(2K); none without the modulus.
         let dev = sym_from6([1.0, -1.0, 0.0, 0.5, 0.0, 0.0]);
         assert_eq!(strain_energy_density(dev, 2.0, 4.0, 0.25), 2.5 + 0.5);

@@ -121,3 +121,22 @@ pub fn force(
             (*a, *d) = particle(state, velocity, &sides, nb, params, i);
         });
 }
+
+use crate::cpu::world::{CpuPass, CpuWorld, StepInfo};
+use crate::effects::When;
+use crate::scene::ValidScene;
+
+struct Pass;
+
+impl CpuPass for Pass {
+    fn step(&mut self, w: &mut CpuWorld, _s: &StepInfo) -> Option<usize> {
+        if let Some(m) = w.motion.as_mut() {
+            m.force(&mut w.state, &w.neighbours);
+        }
+        None
+    }
+}
+
+pub fn build(_scene: &ValidScene, _when: When) -> Box<dyn CpuPass> {
+    Box::new(Pass)
+}

@@ -17,20 +17,46 @@
 
 pub mod cpu;
 
-pub const SPEC: super::Spec = super::Spec {
+use super::{Decisions, Effect, When};
+use crate::scene::ValidScene;
+
+pub static FORCE: Effect = Effect {
     name: "force",
-    reads: &[
-        "position",
-        "velocity",
-        "mass",
-        "density",
-        "rest_density",
-        "theta",
-        "stress",
-        "h",
-        "spacing",
-        "material",
-    ],
+    computes: "a_i = sum_j m_j (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I + R_ij f^n) . grad W_ij + g (eq 7)",
+    reads: &["position", "velocity", "mass", "density", "rest_density", "theta", "stress", "h", "spacing", "material"],
     writes: &["acceleration", "dissipation"],
-    f32_tolerance: 1e-3,
+    tolerance: Some(|_| 1e-3),
+    rule: force_rule,
+    cpu: cpu::build,
+    gpu: None,
 };
+
+fn force_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
+    match &scene.mechanics {
+        Some(_) => vec![(
+            When::EveryStep,
+            format!(
+                "[mechanics]: eq 7 from the state at the start of the step{}{}",
+                if scene
+                    .mechanics
+                    .as_ref()
+                    .is_some_and(|m| m.density == crate::scene::MotionDensity::Summation)
+                {
+                    ", after rho = sum m W (mechanics.density = \"summation\")"
+                } else {
+                    ""
+                },
+                if scene
+                    .mechanics
+                    .as_ref()
+                    .is_some_and(|m| m.artificial_stress > 0.0)
+                {
+                    ", with artificial stress"
+                } else {
+                    ""
+                }
+            ),
+        )],
+        None => vec![],
+    }
+}

@@ -38,8 +38,8 @@ pub static HEAT_EXCHANGE: Effect = Effect {
     gpu: Some(gpu::exchange),
 };
 
-fn conductances_rule(_scene: &ValidScene, d: &Decisions) -> Vec<(When, String)> {
-    if d.precomputed {
+fn conductances_rule(scene: &ValidScene, d: &Decisions) -> Vec<(When, String)> {
+    if d.precomputed && scene.conduction {
         vec![(When::Setup, d.precomputed_why.clone())]
     } else {
         vec![]
@@ -47,6 +47,9 @@ fn conductances_rule(_scene: &ValidScene, d: &Decisions) -> Vec<(When, String)> 
 }
 
 fn exchange_rule(scene: &ValidScene, d: &Decisions) -> Vec<(When, String)> {
+    if !scene.conduction {
+        return vec![];
+    }
     vec![(
         When::EveryStep,
         format!(

@@ -22,7 +22,11 @@ pub static INTEGRATE: Effect = Effect {
     gpu: Some(gpu::build),
 };
 
-fn rule(_scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
+fn rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
+    // Without conduction only power conditions change a free particle's temperature.
+    if !scene.conduction && scene.boundaries.iter().all(|b| b.kind.is_prescribed()) {
+        return vec![];
+    }
     vec![(
         When::EveryStep,
         "forward Euler on the particles no condition holds".into(),

@@ -4,20 +4,11 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::cpu::Neighbours;
-use crate::effects::motion_fields::{DensityRule, MotionFields, MotionParams};
+use crate::effects::motion_fields::{MotionDensity, MotionFields, MotionParams};
 use crate::physics::kernel::pair_h;
 use crate::physics::mechanics::xsph_pair;
-use crate::physics::Curve;
+use crate::scene::VelocityKind;
 use crate::setup::{dist2, State};
-
-/// What a velocity condition does to its set (contract `[[velocity]]`).
-#[derive(Clone, Debug, PartialEq)]
-pub enum VelocityKind {
-    /// `v = 0` along the marked axes: the set never moves there.
-    Fixed { axes: [bool; 3] },
-    /// `v` along `axis` follows `velocity(t)`.
-    Prescribed { axis: usize, velocity: Curve },
-}
 
 /// The velocity conditions of a scene, each with its particles (stable ids, scene order).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -160,7 +151,7 @@ pub fn integrate_motion(
         })
         .collect();
     state.position = moved;
-    if params.density == DensityRule::Continuity {
+    if params.density == MotionDensity::Continuity {
         state
             .density
             .par_iter_mut()
@@ -172,4 +163,37 @@ pub fn integrate_motion(
         .par_iter_mut()
         .zip(&fields.ds_dt)
         .for_each(|(s, d)| (0..6).for_each(|k| s[k] += dt * d[k]));
+}
+
+use crate::cpu::world::{CpuPass, CpuWorld, StepInfo};
+use crate::effects::When;
+use crate::scene::ValidScene;
+
+struct Pass;
+
+impl CpuPass for Pass {
+    fn step(&mut self, w: &mut CpuWorld, s: &StepInfo) -> Option<usize> {
+        let m = w.motion.as_mut()?;
+        let r = m.integrate_motion(&mut w.state, &w.neighbours, s.dt);
+        crate::cpu::motion::failed(w, r)
+    }
+}
+
+pub fn build(_scene: &ValidScene, _when: When) -> Box<dyn CpuPass> {
+    Box::new(Pass)
+}
+
+struct Kick;
+
+impl CpuPass for Kick {
+    fn step(&mut self, w: &mut CpuWorld, s: &StepInfo) -> Option<usize> {
+        if let Some(m) = w.motion.as_mut() {
+            m.integrate_velocity(&w.state, s.t, s.dt);
+        }
+        None
+    }
+}
+
+pub fn build_velocity(_scene: &ValidScene, _when: When) -> Box<dyn CpuPass> {
+    Box::new(Kick)
 }

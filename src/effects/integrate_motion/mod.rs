@@ -20,18 +20,50 @@
 
 pub mod cpu;
 
-pub const VELOCITY_SPEC: super::Spec = super::Spec {
+use super::{Decisions, Effect, When};
+use crate::scene::ValidScene;
+
+pub static INTEGRATE_VELOCITY: Effect = Effect {
     name: "integrate_velocity",
+    computes: "v += dt a, then the velocity conditions at t + dt",
     reads: &["acceleration", "velocity", "mass"],
     writes: &["velocity"],
-    f32_tolerance: 1e-6,
+    tolerance: Some(|_| 1e-6),
+    rule: integrate_velocity_rule,
+    cpu: cpu::build_velocity,
+    gpu: None,
 };
 
-pub const SPEC: super::Spec = super::Spec {
+fn integrate_velocity_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
+    match &scene.mechanics {
+        Some(_) => vec![(
+            When::EveryStep,
+            "[mechanics]: symplectic Euler's kick, v_{n+1} = v_n + dt a_n; [[velocity]] conditions"
+                .into(),
+        )],
+        None => vec![],
+    }
+}
+
+pub static INTEGRATE_MOTION: Effect = Effect {
     name: "integrate_motion",
+    computes: "x += dt (v + XSPH), rho += dt drho/dt, S += dt dS/dt; the domain check",
     reads: &[
         "velocity", "drho_dt", "ds_dt", "position", "mass", "density", "h",
     ],
     writes: &["position", "density", "stress"],
-    f32_tolerance: 1e-6,
+    tolerance: Some(|_| 1e-6),
+    rule: integrate_motion_rule,
+    cpu: cpu::build,
+    gpu: None,
 };
+
+fn integrate_motion_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
+    match &scene.mechanics {
+        Some(_) => vec![(
+            When::EveryStep,
+            "[mechanics]: symplectic Euler's drift with the new velocities".into(),
+        )],
+        None => vec![],
+    }
+}

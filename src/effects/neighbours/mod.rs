@@ -22,7 +22,16 @@ pub static NEIGHBOURS: Effect = Effect {
     gpu: None,
 };
 
-fn rule(_scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
+fn rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
+    if scene.moves() {
+        return vec![
+            (When::Setup, "cells and neighbour lists of the initial positions".into()),
+            (
+                When::EveryStep,
+                "particles move: cells (over where the particles are) and lists rebuilt from the current positions".into(),
+            ),
+        ];
+    }
     vec![(
         When::Setup,
         "particles never move (conduction only): cells and neighbour lists are built once".into(),

@@ -1,6 +1,6 @@
 //! `rigid_motion` (a `[motion] kind = "rigid"` scene): every particle follows the rigid map
 //! of its reference position, `x(t + dt) = c + R(w (t + dt)) (x0 - c) + v (t + dt)`, with the
-//! velocity `v + w x (x - c - v t)` (`physics::mechanics::rigid_map`). Nothing deforms:
+//! velocity `v + w x (x - c - v t)` (`scene::RigidMotion::position`, `velocity_at`). Nothing deforms:
 //! the density, masses and conductances of a pair stay what they were, only the pair's
 //! orientation turns, so conduction in the moving body is the static body's (to round-off).
 //!
@@ -9,9 +9,26 @@
 
 pub mod cpu;
 
-pub const SPEC: super::Spec = super::Spec {
+use super::{Decisions, Effect, When};
+use crate::scene::ValidScene;
+
+pub static RIGID_MOTION: Effect = Effect {
     name: "rigid_motion",
+    computes: "positions and velocities of the rigid map x(t) = c + R(w t)(x0 - c) + v t",
     reads: &["reference"],
     writes: &["position", "velocity"],
-    f32_tolerance: 1e-6,
+    tolerance: Some(|_| 1e-6),
+    rule: rigid_motion_rule,
+    cpu: cpu::build,
+    gpu: None,
 };
+
+fn rigid_motion_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
+    match &scene.rigid_motion {
+        Some(_) => vec![(
+            When::EveryStep,
+            "[motion] kind = \"rigid\": every particle to its rigid map at t + dt".into(),
+        )],
+        None => vec![],
+    }
+}

@@ -21,3 +21,22 @@ pub fn stress_rate(state: &State, fields: &mut MotionFields, materials: &[Motion
             *out = sym_to6(jaumann_stress_rate(sym_from6(s[i]), eps_dot, omega, shear));
         });
 }
+
+use crate::cpu::world::{CpuPass, CpuWorld, StepInfo};
+use crate::effects::When;
+use crate::scene::ValidScene;
+
+struct Pass;
+
+impl CpuPass for Pass {
+    fn step(&mut self, w: &mut CpuWorld, _s: &StepInfo) -> Option<usize> {
+        if let Some(m) = w.motion.as_mut() {
+            m.stress_rate(&w.state);
+        }
+        None
+    }
+}
+
+pub fn build(_scene: &ValidScene, _when: When) -> Box<dyn CpuPass> {
+    Box::new(Pass)
+}

@@ -10,9 +10,26 @@
 
 pub mod cpu;
 
-pub const SPEC: super::Spec = super::Spec {
+use super::{Decisions, Effect, When};
+use crate::scene::ValidScene;
+
+pub static STRESS_RATE: Effect = Effect {
     name: "stress_rate",
+    computes: "dS/dt = 2G dev(eps_dot) + Omega S - S Omega (Hooke, Jaumann)",
     reads: &["velocity_gradient", "stress", "material"],
     writes: &["ds_dt"],
-    f32_tolerance: 1e-5,
+    tolerance: Some(|_| 1e-5),
+    rule: stress_rate_rule,
+    cpu: cpu::build,
+    gpu: None,
 };
+
+fn stress_rate_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
+    match &scene.mechanics {
+        Some(_) => vec![(
+            When::EveryStep,
+            "[mechanics]: Hooke's law with the Jaumann rate".into(),
+        )],
+        None => vec![],
+    }
+}

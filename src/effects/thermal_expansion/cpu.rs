@@ -20,3 +20,22 @@ pub fn thermal_expansion(state: &State, fields: &mut MotionFields, materials: &[
             }
         });
 }
+
+use crate::cpu::world::{CpuPass, CpuWorld, StepInfo};
+use crate::effects::When;
+use crate::scene::ValidScene;
+
+struct Pass;
+
+impl CpuPass for Pass {
+    fn step(&mut self, w: &mut CpuWorld, _s: &StepInfo) -> Option<usize> {
+        if let Some(m) = w.motion.as_mut() {
+            m.thermal_expansion(&w.state);
+        }
+        None
+    }
+}
+
+pub fn build(_scene: &ValidScene, _when: When) -> Box<dyn CpuPass> {
+    Box::new(Pass)
+}

@@ -11,9 +11,35 @@
 
 pub mod cpu;
 
-pub const SPEC: super::Spec = super::Spec {
+use super::{Decisions, Effect, When};
+use crate::scene::ValidScene;
+
+pub static THERMAL_EXPANSION: Effect = Effect {
     name: "thermal_expansion",
+    computes: "theta += MULT integral alpha dT from the last temperature to the new one",
     reads: &["temperature", "expansion_temperature", "material"],
     writes: &["theta", "expansion_temperature"],
-    f32_tolerance: 1e-6,
+    tolerance: Some(|_| 1e-6),
+    rule: thermal_expansion_rule,
+    cpu: cpu::build,
+    gpu: None,
 };
+
+fn thermal_expansion_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
+    let expands: Vec<&str> = scene
+        .materials
+        .iter()
+        .filter(|m| m.expansion.is_some())
+        .map(|m| m.name.as_str())
+        .collect();
+    if scene.mechanics.is_none() || expands.is_empty() {
+        return vec![];
+    }
+    vec![(
+        When::EveryStep,
+        format!(
+            "materials with expansion ({}): thermal log strain up to the new temperatures",
+            expands.join(", ")
+        ),
+    )]
+}

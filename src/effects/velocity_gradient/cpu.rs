@@ -5,7 +5,7 @@ use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
 use crate::cpu::Neighbours;
-use crate::effects::motion_fields::{DensityRule, GradientRule, MotionFields, MotionParams};
+use crate::effects::motion_fields::{MotionDensity, MotionFields, MotionParams, VelocityGradient};
 use crate::physics::kernel::{pair_h, Kernel};
 use crate::physics::mechanics::{
     continuity_pair, corrected_gradient, correction_moment_pair, grad_w, lattice_moment,
@@ -63,17 +63,17 @@ pub fn particle(
         let g = grad_w(params.kernel, -x_ji, pair_h(state.h[i], state.h[j]));
         l += velocity_gradient_pair(state.mass[j], state.density[j], v_ji, g);
         match params.gradient {
-            GradientRule::Corrected => {
+            VelocityGradient::Corrected => {
                 moment += correction_moment_pair(state.mass[j], state.density[j], x_ji, g)
             }
-            GradientRule::Standard => drho += continuity_pair(state.mass[j], -v_ji, g),
+            VelocityGradient::Standard => drho += continuity_pair(state.mass[j], -v_ji, g),
         }
     }
-    if params.gradient == GradientRule::Corrected {
+    if params.gradient == VelocityGradient::Corrected {
         l = corrected_gradient(l, moment, threshold);
         drho = -state.density[i] * (l.x_axis.x + l.y_axis.y + l.z_axis.z);
     }
-    if params.density == DensityRule::Summation {
+    if params.density == MotionDensity::Summation {
         drho = 0.0;
     }
     (mat_to_rows(l), drho)
@@ -97,4 +97,23 @@ pub fn velocity_gradient(
         .for_each(|(i, (l, drho))| {
             (*l, *drho) = particle(state, velocity, nb, params, thresholds.per_particle[i], i);
         });
+}
+
+use crate::cpu::world::{CpuPass, CpuWorld, StepInfo};
+use crate::effects::When;
+use crate::scene::ValidScene;
+
+struct Pass;
+
+impl CpuPass for Pass {
+    fn step(&mut self, w: &mut CpuWorld, _s: &StepInfo) -> Option<usize> {
+        if let Some(m) = w.motion.as_mut() {
+            m.velocity_gradient(&w.state, &w.neighbours);
+        }
+        None
+    }
+}
+
+pub fn build(_scene: &ValidScene, _when: When) -> Box<dyn CpuPass> {
+    Box::new(Pass)
 }

@@ -21,9 +21,32 @@
 
 pub mod cpu;
 
-pub const SPEC: super::Spec = super::Spec {
+use super::{Decisions, Effect, When};
+use crate::scene::ValidScene;
+
+pub static VELOCITY_GRADIENT: Effect = Effect {
     name: "velocity_gradient",
+    computes: "L_i = sum_j V_j (v_j - v_i) (x) grad W_ij (times M_i^-1 when corrected) and drho/dt",
     reads: &["position", "velocity", "mass", "density", "h"],
     writes: &["velocity_gradient", "drho_dt"],
-    f32_tolerance: 1e-3,
+    tolerance: Some(|_| 1e-3),
+    rule: velocity_gradient_rule,
+    cpu: cpu::build,
+    gpu: None,
 };
+
+fn velocity_gradient_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
+    match &scene.mechanics {
+        Some(_) => vec![(
+            When::EveryStep,
+            format!(
+                "[mechanics]: gradient = \"{}\" of the new velocities at the step's positions",
+                match scene.mechanics.as_ref().map(|m| m.gradient) {
+                    Some(crate::scene::VelocityGradient::Standard) => "standard",
+                    _ => "corrected",
+                }
+            ),
+        )],
+        None => vec![],
+    }
+}
