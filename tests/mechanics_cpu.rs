@@ -608,3 +608,119 @@ fn rigid_motion_is_the_exact_map_and_keeps_every_distance() {
         }
     }
 }
+
+mod backend {
+    //! The motion passes wired into the CPU backend (registry entries, schedule, dt, books,
+    //! checkpoints), through the `Backend` trait.
+    use calor::backend::{Backend, Guard};
+    use calor::cpu::CpuBackend;
+    use calor::schedule::Schedule;
+
+    fn backend(name: &str, sets: &[&str]) -> (calor::scene::ValidScene, CpuBackend) {
+        let o: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let scene = calor::load_scene(name, &o).unwrap();
+        let setup = calor::setup::build(&scene).unwrap();
+        let schedule = Schedule::build(&scene);
+        let be = CpuBackend::new(&scene, setup, &schedule);
+        (scene, be)
+    }
+
+    const NO_GUARD: Guard = Guard { bounds: None };
+
+    #[test]
+    fn a_rigidly_moving_bar_conducts_as_the_static_bar() {
+        for spin in [
+            "motion.angular_velocity=[0.0, 0.0, 0.0]",
+            "motion.angular_velocity=[0.0, 0.0, 10.0]",
+        ] {
+            let sets = ["blocks.0.dx=0.02", spin];
+            let (scene, mut moving) = backend("moving-bar", &sets);
+            let (_, mut fixed) = backend("bar-dirichlet", &["blocks.0.dx=0.02"]);
+            let dt = fixed.stable_dt(scene.c_th).unwrap();
+            assert_eq!(
+                moving.stable_dt(scene.c_th).unwrap(),
+                dt,
+                "rigid motion sets no limit"
+            );
+            let steps = 200;
+            assert!(fixed.advance(0.0, dt, steps, &NO_GUARD).unwrap().is_none());
+            assert!(moving.advance(0.0, dt, steps, &NO_GUARD).unwrap().is_none());
+            let (a, b) = (
+                fixed.temperatures().unwrap(),
+                moving.temperatures().unwrap(),
+            );
+            let worst = a
+                .iter()
+                .zip(&b)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max);
+            // Round-off only: the moved pair distances differ from the static ones in the last bits.
+            assert!(worst <= 1e-12, "{spin}: {worst:e}");
+            assert!(a.iter().cloned().fold(0.0, f64::max) > 0.5);
+            let rigid = scene.rigid_motion.unwrap();
+            let start = calor::setup::build(&scene).unwrap().state.position;
+            let t = steps as f64 * dt;
+            for (i, x0) in start.iter().enumerate() {
+                let want = rigid.position(*x0, t);
+                let got = moving.state().position[i];
+                assert!((0..3).all(|k| (got[k] - want[k]).abs() < 1e-12), "{i}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_particle_leaving_the_domain_stops_the_run_naming_it() {
+        // The rod flies at 1 m/s towards x < 0; a domain ending just short of its start.
+        let (_, mut be) = backend(
+            "rod-impact",
+            &[
+                "blocks.0.size=[0.1, 0.03, 0.03]",
+                "velocity=[]",
+                "mechanics.domain={ min = [-0.0001, -1.0, -1.0], max = [1.0, 1.0, 1.0] }",
+            ],
+        );
+        let dt = be.stable_dt(0.1).unwrap();
+        let breach = be
+            .advance(0.0, dt, 10_000, &NO_GUARD)
+            .unwrap()
+            .expect("it leaves");
+        assert!(
+            breach.message.contains("left the domain"),
+            "{}",
+            breach.message
+        );
+        assert!(
+            breach.message.starts_with("particle "),
+            "{}",
+            breach.message
+        );
+        // 1e-4 at 1 m/s (plus the 0.005 of the first layer's centre): about 1.05e-4 / dt steps.
+        let expected = (0.0051 / dt) as u64;
+        assert!(
+            breach.step < expected + 2,
+            "step {} of {expected}",
+            breach.step
+        );
+    }
+
+    #[test]
+    fn a_checkpoint_restores_every_evolving_field() {
+        let (scene, mut a) = backend("rod-impact", &["blocks.0.size=[0.1, 0.03, 0.03]"]);
+        let dt = a.stable_dt(scene.c_th).unwrap();
+        assert!(a.advance(0.0, dt, 30, &NO_GUARD).unwrap().is_none());
+        let saved = a.save_state().unwrap();
+        let (_, mut b) = backend("rod-impact", &["blocks.0.size=[0.1, 0.03, 0.03]"]);
+        b.restore_state(&saved).unwrap();
+        for be in [&mut a, &mut b] {
+            assert!(be.advance(30.0 * dt, dt, 30, &NO_GUARD).unwrap().is_none());
+        }
+        assert_eq!(a.state().position, b.state().position);
+        assert_eq!(a.state().density, b.state().density);
+        let (ba, bb) = (
+            a.mechanical_books().unwrap().unwrap(),
+            b.mechanical_books().unwrap().unwrap(),
+        );
+        assert_eq!(ba, bb);
+        assert!(ba.kinetic_energy > 0.0 && ba.strain_energy > 0.0);
+    }
+}
