@@ -268,10 +268,18 @@ impl Backend for CpuBackend {
     }
 
     fn snapshot(&mut self) -> Result<crate::snapshot::Snapshot> {
-        Ok(crate::snapshot::Snapshot::at_rest(
-            self.world.state.position.clone(),
-            self.world.state.temperature.clone(),
-        ))
+        let w = &self.world;
+        let mut snap = crate::snapshot::Snapshot::at_rest(
+            w.state.position.clone(),
+            w.state.temperature.clone(),
+        );
+        // A moving scene's fields (scene order on the CPU): velocity, displacement, density,
+        // pressure and von Mises for final.csv, frames and images.
+        snap.motion = w
+            .motion
+            .as_ref()
+            .map(|m| crate::snapshot::Motion::of_fields(&w.state, &m.fields, &m.materials));
+        Ok(snap)
     }
 
     fn energy(&mut self) -> Result<f64> {
