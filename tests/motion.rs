@@ -331,7 +331,7 @@ fn rod_impact_stress_is_rho_c_v0_behind_the_front() {
 }
 
 #[test]
-#[ignore = "two half-period runs of 4200 steps: about a minute on a loaded 2-core machine; run with --ignored"]
+#[ignore = "fails today (measured 2026-12-14, CPU): at 0.475 of the plate-theory period the tip is still at uz = +0.035 moving back at 0.24 m/s, and KE + SE is 26% above the initial KE (mechanical_energy_error 0.21); two half-period runs, about 40 s each here"]
 fn oscillating_plate_period_and_bounded_energy() {
     let scene = common::load("oscillating-plate", &[]);
     let m = &scene.materials[0];
