@@ -8,21 +8,23 @@
 //! per-entry accumulators in cell order, and the host's folded f64 books), and what the outputs
 //! have accumulated: the `energy.csv` rows, the probe rows and the next `probes_every` sample,
 //! the VTU frame list and the last frame's temperatures (the next heat rate needs them), the
-//! images drawn, the run's temperature extremes and the frames kept for the automatic range. Everything else (particles, neighbours, weights) is rebuilt from the
+//! images drawn, each automatically ranged field's extremes and the frames kept for the
+//! automatic range. Everything else (particles, neighbours, weights) is rebuilt from the
 //! scene, which is why the checkpoint records where the scene came from and a hash of the
 //! resolved scene: a scene that resolves differently now is refused, as is a checkpoint of
 //! another calor version.
 //!
 //! Layout: `CALORCKP`, format (u32 LE), header length (u64 LE), header (JSON; every float as
 //! its IEEE-754 bits, so nothing is lost in decimal), state length (u64 LE), state bytes,
-//! fields length (u64 LE), fields (the last VTU frame's and the kept image frames'
-//! temperatures, f64 LE, as [`pack`] writes them), FNV-1a 64 of everything before (u64 LE).
+//! fields length (u64 LE), fields (the last VTU frame's temperatures and the kept image
+//! frames' records, f64 LE, as [`pack`] writes them), FNV-1a 64 of everything before (u64 LE).
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 
+use crate::backend::MechanicalBooks;
 use crate::error::{Error, Result};
 use crate::output::summary::EnergyRow;
 use crate::render::ImagesProgress;
@@ -31,7 +33,7 @@ use crate::scene::{builtin, SceneSource, ValidScene};
 /// The checkpoint's file name inside the output folder.
 pub const FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 8] = b"CALORCKP";
-const FORMAT: u32 = 2;
+const FORMAT: u32 = 3;
 
 /// FNV-1a, 64 bits: stable across platforms and Rust versions (unlike `DefaultHasher`).
 pub fn fnv1a64(bytes: &[u8]) -> u64 {
@@ -158,12 +160,15 @@ struct Header {
     energy_initial: u64,
     wall_seconds: u64,
     energy_rows: Vec<(u64, u64, Vec<u64>, Vec<u64>)>,
+    /// Per energy row, the mechanical books of a scene whose particles move
+    /// (`MechanicalBooks` fields in declaration order, as bits).
+    energy_mechanical: Vec<Option<[u64; 7]>>,
     probe_rows: Vec<(u64, Vec<u64>)>,
     probe_next: u64,
     frames: Vec<(u64, String)>,
     frame_previous_time: Option<u64>,
     images_written: Vec<usize>,
-    image_extremes: (u64, u64),
+    image_extremes: Vec<(u64, u64)>,
     image_kept: Vec<(u64, Vec<usize>)>,
 }
 
@@ -173,6 +178,32 @@ fn bits(v: &[f64]) -> Vec<u64> {
 
 fn floats(v: &[u64]) -> Vec<f64> {
     v.iter().map(|&x| f64::from_bits(x)).collect()
+}
+
+fn mechanical_bits(m: &MechanicalBooks) -> [u64; 7] {
+    [
+        m.kinetic_energy,
+        m.strain_energy,
+        m.viscous_dissipation,
+        m.work_gravity,
+        m.work_velocity_conditions,
+        m.initial_mechanical_energy,
+        m.mechanical_energy_error,
+    ]
+    .map(f64::to_bits)
+}
+
+fn mechanical_from_bits(b: [u64; 7]) -> MechanicalBooks {
+    let v = b.map(f64::from_bits);
+    MechanicalBooks {
+        kinetic_energy: v[0],
+        strain_energy: v[1],
+        viscous_dissipation: v[2],
+        work_gravity: v[3],
+        work_velocity_conditions: v[4],
+        initial_mechanical_energy: v[5],
+        mechanical_energy_error: v[6],
+    }
 }
 
 impl Checkpoint {
@@ -204,6 +235,11 @@ impl Checkpoint {
                     )
                 })
                 .collect(),
+            energy_mechanical: self
+                .energy_rows
+                .iter()
+                .map(|r| r.mechanical.map(|m| mechanical_bits(&m)))
+                .collect(),
             probe_rows: self
                 .probe_rows
                 .iter()
@@ -217,10 +253,12 @@ impl Checkpoint {
                 .collect(),
             frame_previous_time: self.frame_previous.as_ref().map(|p| p.0.to_bits()),
             images_written: self.images.written.clone(),
-            image_extremes: (
-                self.images.extremes.0.to_bits(),
-                self.images.extremes.1.to_bits(),
-            ),
+            image_extremes: self
+                .images
+                .extremes
+                .iter()
+                .map(|(lo, hi)| (lo.to_bits(), hi.to_bits()))
+                .collect(),
             image_kept: self
                 .images
                 .kept
@@ -233,7 +271,7 @@ impl Checkpoint {
     /// The large per-particle arrays, kept out of the JSON header.
     fn fields(&self) -> Vec<u8> {
         let previous: &[f64] = self.frame_previous.as_ref().map_or(&[], |p| &p.1[..]);
-        pack::<f64>(&[previous, &self.images.temperatures])
+        pack::<f64>(&[previous, &self.images.values])
     }
 
     fn from_header(h: Header, state: Vec<u8>, fields: &[u8], file: &str) -> Result<Checkpoint> {
@@ -242,7 +280,7 @@ impl Checkpoint {
             file: file.to_string(),
             message: "the checkpoint's temperature fields are damaged".into(),
         })?;
-        let image_temperatures = arrays.pop().unwrap_or_default();
+        let image_values = arrays.pop().unwrap_or_default();
         let previous = arrays.pop().unwrap_or_default();
         Ok(Checkpoint {
             calor_version: h.calor_version,
@@ -262,11 +300,18 @@ impl Checkpoint {
             energy_rows: h
                 .energy_rows
                 .into_iter()
-                .map(|(t, e, i, q)| EnergyRow {
+                .enumerate()
+                .map(|(k, (t, e, i, q))| EnergyRow {
                     time: f(t),
                     thermal_energy: f(e),
                     heat_in: floats(&i),
                     heat_rate: floats(&q),
+                    mechanical: h
+                        .energy_mechanical
+                        .get(k)
+                        .copied()
+                        .flatten()
+                        .map(mechanical_from_bits),
                 })
                 .collect(),
             probe_rows: h
@@ -279,9 +324,13 @@ impl Checkpoint {
             frame_previous: h.frame_previous_time.map(|t| (f(t), previous)),
             images: ImagesProgress {
                 written: h.images_written,
-                extremes: (f(h.image_extremes.0), f(h.image_extremes.1)),
+                extremes: h
+                    .image_extremes
+                    .iter()
+                    .map(|&(lo, hi)| (f(lo), f(hi)))
+                    .collect(),
                 kept: h.image_kept.into_iter().map(|(t, ks)| (f(t), ks)).collect(),
-                temperatures: image_temperatures,
+                values: image_values,
             },
             state,
         })
@@ -550,12 +599,22 @@ mod tests {
             dt_stable: 1.0 / 3.0,
             energy_initial: -1e-300,
             wall_seconds: 12.5,
-            energy_rows: vec![EnergyRow {
-                time: 0.1,
-                thermal_energy: 1.0 / 3.0,
-                heat_in: vec![-0.0, 1e-310],
-                heat_rate: vec![2.0 / 3.0, f64::MAX],
-            }],
+            energy_rows: vec![
+                EnergyRow {
+                    time: 0.1,
+                    thermal_energy: 1.0 / 3.0,
+                    heat_in: vec![-0.0, 1e-310],
+                    heat_rate: vec![2.0 / 3.0, f64::MAX],
+                    mechanical: Some(MechanicalBooks::new(1.0 / 3.0, 1e-300, 0.1, -0.0, 7.0, 0.7)),
+                },
+                EnergyRow {
+                    time: 0.2,
+                    thermal_energy: 0.5,
+                    heat_in: vec![1.0, 2.0],
+                    heat_rate: vec![3.0, 4.0],
+                    mechanical: None,
+                },
+            ],
             probe_rows: vec![
                 (0.0, vec![f64::MIN_POSITIVE, 0.1 + 0.2]),
                 (0.1, vec![1.0, -0.0]),
@@ -565,9 +624,9 @@ mod tests {
             frame_previous: Some((0.1, vec![1.0 / 7.0, -2.5])),
             images: ImagesProgress {
                 written: vec![1, 0],
-                extremes: (f64::INFINITY, f64::NEG_INFINITY),
+                extremes: vec![(f64::INFINITY, f64::NEG_INFINITY), (-0.0, 1e300)],
                 kept: vec![(0.1, vec![0, 1])],
-                temperatures: vec![0.1 + 0.7, 3.0],
+                values: vec![0.1 + 0.7, 3.0],
             },
             state: pack::<f64>(&[&[1.0 / 3.0, 2.0], &[5e-324]]),
         };

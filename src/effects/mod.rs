@@ -6,9 +6,16 @@
 
 pub mod conditions;
 pub mod density;
+pub mod force;
 pub mod heat;
 pub mod integrate;
+pub mod integrate_motion;
+pub mod motion_fields;
 pub mod neighbours;
+pub mod rigid_motion;
+pub mod stress_rate;
+pub mod thermal_expansion;
+pub mod velocity_gradient;
 
 use crate::cpu::world::CpuPass;
 use crate::error::Result;
@@ -81,9 +88,32 @@ pub static REGISTRY: &[&Effect] = &[
     &conditions::SOURCE,
     &integrate::INTEGRATE,
     &conditions::PRESCRIBED_TEMPERATURE,
+    &thermal_expansion::THERMAL_EXPANSION,
+    &force::FORCE,
+    &integrate_motion::INTEGRATE_VELOCITY,
+    &velocity_gradient::VELOCITY_GRADIENT,
+    &stress_rate::STRESS_RATE,
+    &integrate_motion::INTEGRATE_MOTION,
+    &rigid_motion::RIGID_MOTION,
 ];
 
 /// The effect of a pass name.
 pub fn find(name: &str) -> Option<&'static Effect> {
     REGISTRY.iter().copied().find(|e| e.name == name)
+}
+
+/// `max_i |a_i - b_i| / max_i |b_i|` over every component: the measure the motion passes'
+/// tolerances bound (0 when both are zero everywhere).
+pub fn relative_max_difference<const N: usize>(a: &[[f64; N]], b: &[[f64; N]]) -> f64 {
+    let scale = b.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    let diff = a
+        .iter()
+        .flatten()
+        .zip(b.iter().flatten())
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    if diff == 0.0 {
+        0.0
+    } else {
+        diff / scale
+    }
 }

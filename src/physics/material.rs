@@ -9,7 +9,7 @@ use glam::DMat3;
 use super::curve::Curve;
 
 /// Isotropic elastic constants, bulk modulus `K` and shear modulus `G`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Elastic {
     pub bulk: f64,
     pub shear: f64,
@@ -38,6 +38,14 @@ impl Elastic {
     /// Elastic EOS `p = K (rho / rho0 - 1)`, positive in compression.
     pub fn pressure(&self, rho: f64, rho0: f64) -> f64 {
         self.bulk * (rho / rho0 - 1.0)
+    }
+
+    /// The EOS with thermal strain (contract "Fields"): `p = K (rho / rho_T - 1)` about the
+    /// rest density at the current temperature, `rho_T = rho0 exp(-3 theta)`
+    /// ([`thermal_rest_density`]). This is the rate form
+    /// `dp/dt = -K (rho / rho_T) (tr eps_dot - 3 MULT alpha dT/dt)` integrated exactly.
+    pub fn pressure_thermal(&self, rho: f64, rho0: f64, theta: f64) -> f64 {
+        self.pressure(rho, thermal_rest_density(rho0, theta))
     }
 
     /// Longitudinal (P-wave) sound speed of a laterally confined bar,
@@ -199,7 +207,7 @@ pub fn radial_return(law: &Hardening, s_trial: DMat3, g: f64, ep: f64, dt: f64, 
 
 /// LS-DYNA's instantaneous thermal expansion (`*MAT_ADD_THERMAL_EXPANSION`): coefficient
 /// `alpha(T)` (a constant or a curve of temperature) times the scale factor `MULT`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct ThermalExpansion {
     pub alpha: Curve,
     pub mult: f64,
@@ -232,6 +240,12 @@ impl ThermalExpansion {
     pub fn density(&self, rho0: f64, t0: f64, t1: f64) -> f64 {
         rho0 * (-3.0 * self.log_stretch(t0, t1)).exp()
     }
+}
+
+/// The rest density after the isotropic thermal log strain `theta = integral MULT alpha dT`:
+/// `rho0 exp(-3 theta)`.
+pub fn thermal_rest_density(rho0: f64, theta: f64) -> f64 {
+    rho0 * (-3.0 * theta).exp()
 }
 
 /// The mechanical strain rate: the total one less the isotropic thermal rate.
