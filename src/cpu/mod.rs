@@ -213,9 +213,18 @@ impl Backend for CpuBackend {
         Ok(thermal.min(mechanical))
     }
 
+    /// A `[mechanics]` scene's limits follow its sound speeds, velocities and accelerations.
+    fn dt_varies(&self) -> bool {
+        self.world
+            .motion
+            .as_ref()
+            .is_some_and(|m| m.params().is_some())
+    }
+
     /// One driver step at a time. A moving scene's mechanical limit is recomputed before
-    /// every step; when it has fallen below `dt`, the step is split into equal sub-steps
-    /// under it (at most [`MAX_SUBSTEPS`]).
+    /// every step (the driver re-plans with `stable_dt` before every advance, and the CPU
+    /// advances one step at a time, so this is a safety net); when it has fallen below `dt`,
+    /// the step is split into equal sub-steps under it (at most [`MAX_SUBSTEPS`]).
     fn advance(&mut self, t0: f64, dt: f64, steps: u64, guard: &Guard) -> Result<Option<Breach>> {
         for k in 0..steps {
             let t = t0 + k as f64 * dt;
