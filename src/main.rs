@@ -111,9 +111,14 @@ enum Command {
         /// Isotherm levels L1,L2,...
         #[arg(long, allow_hyphen_values = true)]
         contours: Option<String>,
-        /// Unit shown in the caption "temperature [UNIT]".
-        #[arg(long, default_value = calor::render::DEFAULT_UNIT)]
-        unit: String,
+        /// The field drawn: temperature, or for a moving scene's file velocity (speed),
+        /// displacement (its length), density, pressure or von_mises.
+        #[arg(long, default_value = "temperature")]
+        field: String,
+        /// Unit shown in the caption "<field> [UNIT]" [default: the field's dimension: T, L/t,
+        /// L, M/L^3, F/L^2].
+        #[arg(long)]
+        unit: Option<String>,
         /// Simulated time shown [default: the .vtu's time, or summary.json's next to the file];
         /// with a .pvd, draw only the frame nearest this time.
         #[arg(long)]
@@ -202,6 +207,7 @@ fn run(cli: Cli) -> calor::Result<bool> {
             range,
             slice,
             contours,
+            field,
             unit,
             time,
             out,
@@ -213,6 +219,7 @@ fn run(cli: Cli) -> calor::Result<bool> {
                 range,
                 slice,
                 contours,
+                field,
                 unit,
                 time,
             };

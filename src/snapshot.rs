@@ -144,6 +144,19 @@ impl Motion {
         m
     }
 
+    /// The scalar of a motion field (vectors by magnitude); `None` for temperature.
+    pub fn scalar(&self, field: FieldName) -> Option<std::borrow::Cow<'_, [f64]>> {
+        use std::borrow::Cow;
+        Some(match field {
+            FieldName::Temperature => return None,
+            FieldName::Velocity => Cow::Owned(magnitude(&self.velocity)),
+            FieldName::Displacement => Cow::Owned(magnitude(&self.displacement)),
+            FieldName::Density => Cow::Borrowed(&self.density),
+            FieldName::Pressure => Cow::Borrowed(&self.pressure),
+            FieldName::VonMises => Cow::Borrowed(&self.von_mises),
+        })
+    }
+
     /// The output fields of the CPU backend's motion state (`cpu::motion`).
     pub fn of_fields(state: &State, fields: &MotionFields, materials: &[MotionMaterial]) -> Motion {
         let elastic: Vec<Option<Elastic>> = materials.iter().map(|m| Some(m.elastic)).collect();
@@ -197,19 +210,10 @@ impl Snapshot {
     /// The scalar an image draws for `field` (vectors by magnitude); `None` for a motion field
     /// of a body at rest.
     pub fn scalar(&self, field: FieldName) -> Option<std::borrow::Cow<'_, [f64]>> {
-        use std::borrow::Cow;
-        if field == FieldName::Temperature {
-            return Some(Cow::Borrowed(&self.temperature));
+        match field {
+            FieldName::Temperature => Some(std::borrow::Cow::Borrowed(&self.temperature)),
+            _ => self.motion.as_ref()?.scalar(field),
         }
-        let m = self.motion.as_ref()?;
-        Some(match field {
-            FieldName::Temperature => unreachable!("handled above"),
-            FieldName::Velocity => Cow::Owned(magnitude(&m.velocity)),
-            FieldName::Displacement => Cow::Owned(magnitude(&m.displacement)),
-            FieldName::Density => Cow::Borrowed(&m.density),
-            FieldName::Pressure => Cow::Borrowed(&m.pressure),
-            FieldName::VonMises => Cow::Borrowed(&m.von_mises),
-        })
     }
 }
 

@@ -298,6 +298,56 @@ fn final_csv_and_vtu_frames_carry_the_motion_fields_at_the_deformed_positions() 
         // The current volume m / rho, not the setup's.
         assert!(near(volume[i], setup.state.mass[i] / rho), "volume {i}");
     }
+    // `calor render` reads the motion fields back from both files.
+    let from_csv = calor::output::csv::read_particles(&dir.path().join("final.csv")).unwrap();
+    let m = from_csv
+        .motion
+        .as_ref()
+        .expect("final.csv's motion columns");
+    assert_eq!(from_csv.field(FieldName::VonMises).unwrap(), von_mises);
+    assert_eq!(m.displacement.len(), x0.len());
+    let m_vtu = last.motion.as_ref().expect("the frame's motion arrays");
+    assert_eq!(m_vtu.density, density);
+    for i in 0..x0.len() {
+        assert!(near(m.displacement[i][2], displacement[3 * i + 2]));
+        assert!(near(m_vtu.velocity[i][2], velocity[3 * i + 2]));
+    }
+    assert!(first.motion.is_some());
+}
+
+#[test]
+fn render_refuses_a_motion_field_a_file_lacks_and_an_unknown_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = calor::driver::RunOptions {
+        out_dir: dir.path().to_path_buf(),
+        progress: false,
+        backend_choice: None,
+    };
+    calor::run_cpu(&scene_from(BAR), &opts).unwrap();
+    let csv = dir.path().join("final.csv");
+    let args = |field: &str| calor::render::cli::RenderArgs {
+        view: "iso".into(),
+        size: "640x360".into(),
+        colormap: "inferno".into(),
+        range: None,
+        slice: None,
+        contours: None,
+        field: field.into(),
+        unit: None,
+        time: None,
+    };
+    let e = calor::render::cli::render_file(&csv, &args("velocity"), None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("--field") && e.contains("has no velocity"),
+        "{e}"
+    );
+    let e = calor::render::cli::render_file(&csv, &args("speed"), None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--field") && e.contains(FieldName::NAMES), "{e}");
+    assert!(!dir.path().join("final.png").exists(), "nothing written");
 }
 
 fn rgb(img: &image::RgbaImage, x: f64, y: f64) -> [u8; 3] {

@@ -111,6 +111,19 @@ pub struct ParticleTable {
     pub position: Vec<[f64; 3]>,
     pub temperature: Vec<f64>,
     pub spacing: Vec<f64>,
+    /// The motion fields, when the file has them (a scene whose particles move).
+    pub motion: Option<crate::snapshot::Motion>,
+}
+
+impl ParticleTable {
+    /// The values an image of `field` draws (vectors by magnitude); `None` when the file
+    /// lacks the field.
+    pub fn field(&self, field: crate::snapshot::FieldName) -> Option<Vec<f64>> {
+        match field {
+            crate::snapshot::FieldName::Temperature => Some(self.temperature.clone()),
+            _ => self.motion.as_ref()?.scalar(field).map(|v| v.into_owned()),
+        }
+    }
 }
 
 /// Read a `final.csv`: needs the columns `x,y,z,temperature`; `dx` is optional.
@@ -137,7 +150,9 @@ pub fn read_particles(path: &Path) -> crate::error::Result<ParticleTable> {
         _ => return Err(bad("needs the columns x, y, z and temperature".into())),
     };
     let dx = col("dx");
+    let motion: Option<Vec<usize>> = MOTION_COLUMNS.iter().map(|c| col(c)).collect();
     let mut table = ParticleTable::default();
+    let mut m = crate::snapshot::Motion::default();
     for (n, line) in lines.enumerate() {
         if line.trim().is_empty() {
             continue;
@@ -170,6 +185,20 @@ pub fn read_particles(path: &Path) -> crate::error::Result<ParticleTable> {
             Some(c) => num(c)?,
             None => 0.0,
         });
+        if let Some(c) = &motion {
+            let v: Vec<f64> = c
+                .iter()
+                .map(|&k| num(k))
+                .collect::<crate::error::Result<_>>()?;
+            m.velocity.push([v[0], v[1], v[2]]);
+            m.displacement.push([v[3], v[4], v[5]]);
+            m.density.push(v[6]);
+            m.pressure.push(v[7]);
+            m.von_mises.push(v[8]);
+        }
+    }
+    if motion.is_some() {
+        table.motion = Some(m);
     }
     if table.position.is_empty() {
         return Err(bad("holds no particle".into()));

@@ -360,10 +360,40 @@ pub fn read_frame(path: &Path) -> Result<super::csv::ParticleTable> {
     if spacing.len() != temperature.len() {
         return Err(bad("spacing and temperature counts disagree"));
     }
+    let n = temperature.len();
+    // A moving scene's frame: its motion arrays (all of them, each one value per point).
+    let motion = if text.contains(r#"Name="velocity""#) {
+        let vec3 = |v: Vec<f64>| -> Vec<[f64; 3]> {
+            v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+        };
+        let m = crate::snapshot::Motion {
+            velocity: vec3(f64s(array(r#"Name="velocity""#)?)),
+            displacement: vec3(f64s(array(r#"Name="displacement""#)?)),
+            density: f64s(array(r#"Name="density""#)?),
+            pressure: f64s(array(r#"Name="pressure""#)?),
+            von_mises: f64s(array(r#"Name="von_mises""#)?),
+        };
+        if [
+            m.velocity.len(),
+            m.displacement.len(),
+            m.density.len(),
+            m.pressure.len(),
+            m.von_mises.len(),
+        ]
+        .iter()
+        .any(|&k| k != n)
+        {
+            return Err(bad("motion arrays and temperature counts disagree"));
+        }
+        Some(m)
+    } else {
+        None
+    };
     Ok(super::csv::ParticleTable {
         position,
         spacing,
         temperature,
+        motion,
     })
 }
 

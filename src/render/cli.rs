@@ -17,7 +17,10 @@ pub struct RenderArgs {
     pub range: Option<String>,
     pub slice: Option<String>,
     pub contours: Option<String>,
-    pub unit: String,
+    /// A `FieldName` (`temperature` unless given).
+    pub field: String,
+    /// `None`: the field's default unit.
+    pub unit: Option<String>,
     pub time: Option<f64>,
 }
 
@@ -123,13 +126,24 @@ impl RenderArgs {
                 ),
             ));
         }
-        if self.unit.len() > 24 || !self.unit.chars().all(|c| c.is_ascii_graphic() || c == ' ') {
+        let field = super::FieldName::from_name(&self.field).ok_or_else(|| {
+            bad(
+                "--field",
+                format!(
+                    "unknown field `{}` (allowed: {})",
+                    self.field,
+                    super::FieldName::NAMES
+                ),
+            )
+        })?;
+        let unit = self
+            .unit
+            .clone()
+            .unwrap_or_else(|| field.default_unit().into());
+        if unit.len() > 24 || !unit.chars().all(|c| c.is_ascii_graphic() || c == ' ') {
             return Err(bad(
                 "--unit",
-                format!(
-                    "must be at most 24 printable ASCII characters, got {:?}",
-                    self.unit
-                ),
+                format!("must be at most 24 printable ASCII characters, got {unit:?}"),
             ));
         }
         Ok(RenderOptions {
@@ -139,8 +153,8 @@ impl RenderArgs {
             range,
             slice,
             contours,
-            field: super::FieldName::Temperature,
-            unit: self.unit.clone(),
+            field,
+            unit,
         })
     }
 }
@@ -217,10 +231,24 @@ pub fn render_file(
             .unwrap_or_else(|| file.with_extension("png"));
         jobs.push((table, time, path));
     }
+    // Each job's values of the field, checked before the adapter opens.
+    let mut values = Vec::with_capacity(jobs.len());
+    for (table, _, _) in &jobs {
+        values.push(table.field(opts.field).ok_or_else(|| {
+            bad(
+                "--field",
+                format!(
+                    "{} has no {} (the file of a scene whose particles move has it)",
+                    file.display(),
+                    opts.field.name()
+                ),
+            )
+        })?);
+    }
     let range = opts.range.unwrap_or_else(|| {
         let mut e = super::Extremes::default();
-        for (table, _, _) in &jobs {
-            e.add(&table.temperature);
+        for v in &values {
+            e.add(v);
         }
         e.range()
     });
@@ -228,10 +256,10 @@ pub fn render_file(
         .map_err(|e| Error::Gpu(format!("{e}; to draw images, {}", super::VULKAN_HELP)))?;
     let renderer = Renderer::new(&ctx)?;
     let mut images = Vec::with_capacity(jobs.len());
-    for (table, time, _) in &jobs {
+    for ((table, time, _), value) in jobs.iter().zip(&values) {
         let particles = super::Particles {
             position: &table.position,
-            value: &table.temperature,
+            value,
             spacing: &table.spacing,
         };
         images.push(super::render(
