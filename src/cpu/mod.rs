@@ -277,10 +277,15 @@ impl Backend for CpuBackend {
     }
 
     fn snapshot(&mut self) -> Result<crate::snapshot::Snapshot> {
-        Ok(crate::snapshot::Snapshot::at_rest(
-            self.world.state.position.clone(),
-            self.world.state.temperature.clone(),
-        ))
+        let w = &self.world;
+        Ok(crate::snapshot::Snapshot {
+            position: w.state.position.clone(),
+            temperature: w.state.temperature.clone(),
+            motion: w
+                .motion
+                .as_ref()
+                .map(|m| crate::snapshot::Motion::of_fields(&w.state, &m.fields, &m.materials)),
+        })
     }
 
     fn energy(&mut self) -> Result<f64> {
