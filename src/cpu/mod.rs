@@ -278,17 +278,14 @@ impl Backend for CpuBackend {
 
     fn snapshot(&mut self) -> Result<crate::snapshot::Snapshot> {
         let w = &self.world;
-        let mut snap = crate::snapshot::Snapshot::at_rest(
-            w.state.position.clone(),
-            w.state.temperature.clone(),
-        );
-        // A moving scene's fields (scene order on the CPU): velocity, displacement, density,
-        // pressure and von Mises for final.csv, frames and images.
-        snap.motion = w
-            .motion
-            .as_ref()
-            .map(|m| crate::snapshot::Motion::of_fields(&w.state, &m.fields, &m.materials));
-        Ok(snap)
+        Ok(crate::snapshot::Snapshot {
+            position: w.state.position.clone(),
+            temperature: w.state.temperature.clone(),
+            motion: w
+                .motion
+                .as_ref()
+                .map(|m| crate::snapshot::Motion::of_fields(&w.state, &m.fields, &m.materials)),
+        })
     }
 
     fn energy(&mut self) -> Result<f64> {
