@@ -13,7 +13,8 @@ struct Entry {
     holder: u32,
     // Surface share A_i.
     area: f32,
-    _pad: u32,
+    // Scene id: a moving scene's neighbours pass sets particle from it after each re-sort.
+    id: u32,
 }
 
 @group(0) @binding(1) var<storage, read_write> temp: array<vec2<f32>>;

@@ -45,7 +45,7 @@ struct SortGrid {
 // The result: (cell, input index) per sorted position.
 @group(0) @binding(7) var<storage, read_write> keys: array<vec2<u32>>;
 // (first, one past last) sorted position per cell.
-@group(0) @binding(8) var<storage, read_write> cells: array<vec2<u32>>;
+@group(0) @binding(8) var<storage, read_write> cell_table: array<vec2<u32>>;
 
 // Stable id of each input particle (tie_by_id = 1).
 @group(0) @binding(9) var<storage, read> ids: array<u32>;
@@ -89,7 +89,7 @@ fn cell_ranges(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) n
         return;
     }
     let first = atomicLoad(&counts[c]);
-    cells[c] = vec2<u32>(first, atomicLoad(&counts[c + 1u]));
+    cell_table[c] = vec2<u32>(first, atomicLoad(&counts[c + 1u]));
     atomicStore(&cursor[c], first);
 }
 
@@ -116,7 +116,7 @@ fn rank_in_cell(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) 
     }
     let i = slots[s];
     let c = cell_of[i];
-    let range = cells[c];
+    let range = cell_table[c];
     let own = tie_key(i);
     var rank = 0u;
     for (var t = range.x; t < range.y; t++) {

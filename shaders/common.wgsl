@@ -27,7 +27,16 @@ struct Globals {
     one: f32,
     // 1 / c_inf for the corrected Laplacian (physics::heat::lattice_constant), else 1.
     inv_c_inf: f32,
+    // Lower corner of the cell grid in the positions' frame: 0 for static scenes (positions
+    // are stored relative to the grid origin); a moving scene's neighbours pass rewrites it
+    // (and dims, cells, inv_cell) on the device every step (shaders/neighbours.wgsl).
+    lo_x: f32,
+    lo_y: f32,
+    lo_z: f32,
     _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+    _pad3: u32,
 }
 
 // What one dispatch of a step needs (Rust: gpu::params::Step); bound with a dynamic offset,
@@ -48,6 +57,8 @@ struct Step {
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;
+// (first, one past last) cell-order particle per cell, for the neighbour walk below.
+@group(0) @binding(16) var<storage, read> cells: array<vec2<u32>>;
 
 // Linear workgroup index of a 2-D dispatch (more than 65535 workgroups are laid out in rows).
 fn group_index(wid: vec3<u32>, nwg: vec3<u32>) -> u32 {
@@ -58,10 +69,11 @@ fn thread_index(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
     return group_index(wid, nwg) * WG + lid;
 }
 
-// Integer cell coordinates of a position relative to the grid origin, clamped into the grid
-// (mirrors cpu::neighbours::CellGrid::coord; Rust's f32 twin: gpu::cell_sort::cell_of).
+// Integer cell coordinates of a position, clamped into the grid (mirrors
+// cpu::neighbours::CellGrid::coord; Rust's f32 twin: gpu::params::SortGrid::cell_of).
 fn cell_coord(p: vec3<f32>) -> vec3<u32> {
-    let q = floor(max(p * globals.inv_cell, vec3<f32>(0.0)));
+    let lo = vec3<f32>(globals.lo_x, globals.lo_y, globals.lo_z);
+    let q = floor(max((p - lo) * globals.inv_cell, vec3<f32>(0.0)));
     let dims = vec3<u32>(globals.dims_x, globals.dims_y, globals.dims_z);
     return min(vec3<u32>(q), dims - vec3<u32>(1u));
 }
@@ -85,6 +97,43 @@ fn neighbour_row(c: vec3<u32>, q: u32) -> vec2<u32> {
     let x1 = min(i32(c.x) + 1, i32(globals.dims_x) - 1);
     let base = globals.dims_x * (u32(y) + globals.dims_y * u32(z));
     return vec2<u32>(base + u32(x0), base + u32(x1));
+}
+
+// The 27-cell neighbour walk, the one copy every particle pass uses:
+//     var walk = neighbours_of(pi.xyz);
+//     while (next_neighbour(&walk)) { let j = walk.j; ... }
+// visits every cell-order particle of the 3 x 3 x 3 cells around the position's cell (the
+// particle itself included: callers skip j == i), row by row in ascending index, so the
+// order of every sum is fixed by the sort (deterministic, and the same in every pass).
+struct NeighbourWalk {
+    c: vec3<u32>,
+    // Next row of neighbour_row to open.
+    q: u32,
+    // The current candidate, the next one of the open row, and the row's end.
+    j: u32,
+    next: u32,
+    end: u32,
+}
+
+fn neighbours_of(p: vec3<f32>) -> NeighbourWalk {
+    return NeighbourWalk(cell_coord(p), 0u, 0u, 0u, 0u);
+}
+
+fn next_neighbour(w: ptr<function, NeighbourWalk>) -> bool {
+    while ((*w).next >= (*w).end && (*w).q < 9u) {
+        let row = neighbour_row((*w).c, (*w).q);
+        (*w).q += 1u;
+        if (row.x != 0xffffffffu) {
+            (*w).next = cells[row.x].x;
+            (*w).end = cells[row.y].y;
+        }
+    }
+    if ((*w).next < (*w).end) {
+        (*w).j = (*w).next;
+        (*w).next += 1u;
+        return true;
+    }
+    return false;
 }
 
 // physics::kernel::pair_h: the pair's smoothing length, the mean.

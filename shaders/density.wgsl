@@ -4,7 +4,6 @@
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read_write> mat: array<vec4<f32>>;
-@group(0) @binding(3) var<storage, read> cells: array<vec2<u32>>;
 @group(0) @binding(4) var<storage, read_write> rho: array<f32>;
 
 @compute @workgroup_size(WG)
@@ -16,24 +15,18 @@ fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     }
     let pi = pos[i];
     var sum = mat[i].x * kernel_w(0.0, pi.w);
-    let c = cell_coord(pi.xyz);
-    for (var q = 0u; q < 9u; q++) {
-        let row = neighbour_row(c, q);
-        if (row.x == 0xffffffffu) {
+    var walk = neighbours_of(pi.xyz);
+    while (next_neighbour(&walk)) {
+        let j = walk.j;
+        if (j == i) {
             continue;
         }
-        let range = vec2<u32>(cells[row.x].x, cells[row.y].y);
-        for (var j = range.x; j < range.y; j++) {
-            if (j == i) {
-                continue;
-            }
-            let pj = pos[j];
-            let d = pi.xyz - pj.xyz;
-            let r2 = d.x * d.x + d.y * d.y + d.z * d.z;
-            let h = pair_h(pi.w, pj.w);
-            if (r2 < 4.0 * h * h) {
-                sum += mat[j].x * kernel_w(sqrt(r2), h);
-            }
+        let pj = pos[j];
+        let d = pi.xyz - pj.xyz;
+        let r2 = d.x * d.x + d.y * d.y + d.z * d.z;
+        let h = pair_h(pi.w, pj.w);
+        if (r2 < 4.0 * h * h) {
+            sum += mat[j].x * kernel_w(sqrt(r2), h);
         }
     }
     rho[i] = sum;

@@ -8,7 +8,6 @@
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read> mat: array<vec4<f32>>;
-@group(0) @binding(3) var<storage, read> cells: array<vec2<u32>>;
 @group(0) @binding(4) var<storage, read> orig: array<u32>;
 @group(0) @binding(5) var<storage, read> temp: array<vec2<f32>>;
 @group(0) @binding(6) var<storage, read_write> power: array<f32>;
@@ -188,20 +187,14 @@ fn exchange(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg:
     let pi = pos[i];
     let si = side(i);
     let ti = temp[i];
-    let c = cell_coord(pi.xyz);
     var sum = 0.0;
-    for (var q = 0u; q < 9u; q++) {
-        let row = neighbour_row(c, q);
-        if (row.x == 0xffffffffu) {
-            continue;
-        }
-        let range = vec2<u32>(cells[row.x].x, cells[row.y].y);
-        for (var j = range.x; j < range.y; j++) {
-            let r2 = pair_r2(pi, pos[j]);
-            if (j != i && r2 >= 0.0) {
-                let tj = temp[j];
-                sum += conductance(si, side(j), r2) * ((tj.x - ti.x) + (tj.y - ti.y));
-            }
+    var walk = neighbours_of(pi.xyz);
+    while (next_neighbour(&walk)) {
+        let j = walk.j;
+        let r2 = pair_r2(pi, pos[j]);
+        if (j != i && r2 >= 0.0) {
+            let tj = temp[j];
+            sum += conductance(si, side(j), r2) * ((tj.x - ti.x) + (tj.y - ti.y));
         }
     }
     power[i] = sum;
@@ -221,18 +214,12 @@ fn count(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
         return;
     }
     let pi = pos[i];
-    let c = cell_coord(pi.xyz);
     var k = 0u;
-    for (var q = 0u; q < 9u; q++) {
-        let row = neighbour_row(c, q);
-        if (row.x == 0xffffffffu) {
-            continue;
-        }
-        let range = vec2<u32>(cells[row.x].x, cells[row.y].y);
-        for (var j = range.x; j < range.y; j++) {
-            if (j != i && pair_r2(pi, pos[j]) >= 0.0) {
-                k++;
-            }
+    var walk = neighbours_of(pi.xyz);
+    while (next_neighbour(&walk)) {
+        let j = walk.j;
+        if (j != i && pair_r2(pi, pos[j]) >= 0.0) {
+            k++;
         }
     }
     nb_start[i] = k;
@@ -249,32 +236,26 @@ fn build(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
     }
     let pi = pos[i];
     let si = side(i);
-    let c = cell_coord(pi.xyz);
     var k = nb_start[i];
     // Never past the row count (defensive: count and build use the same test).
     let end = nb_start[i + 1u];
-    for (var q = 0u; q < 9u; q++) {
-        let row = neighbour_row(c, q);
-        if (row.x == 0xffffffffu) {
-            continue;
-        }
-        let range = vec2<u32>(cells[row.x].x, cells[row.y].y);
-        for (var j = range.x; j < range.y; j++) {
-            let r2 = pair_r2(pi, pos[j]);
-            if (j != i && r2 >= 0.0 && k < end) {
-                let sj = side(j);
-                var g = conductance(si, sj, r2);
-                let vi = view_of[i];
-                let mask = shared_mask(vi, view_of[j]);
-                if (mask != 0u) {
-                    g = conductance_mirrored(si, sj, pi.xyz, pos[j].xyz, vi, mask);
-                }
-                nb_index[k] = j;
-                // inv_c_inf is exactly 1 for the standard Laplacian: the same bits as the
-                // on-the-fly form.
-                nb_g[k] = g * globals.inv_c_inf;
-                k++;
+    var walk = neighbours_of(pi.xyz);
+    while (next_neighbour(&walk)) {
+        let j = walk.j;
+        let r2 = pair_r2(pi, pos[j]);
+        if (j != i && r2 >= 0.0 && k < end) {
+            let sj = side(j);
+            var g = conductance(si, sj, r2);
+            let vi = view_of[i];
+            let mask = shared_mask(vi, view_of[j]);
+            if (mask != 0u) {
+                g = conductance_mirrored(si, sj, pi.xyz, pos[j].xyz, vi, mask);
             }
+            nb_index[k] = j;
+            // inv_c_inf is exactly 1 for the standard Laplacian: the same bits as the
+            // on-the-fly form.
+            nb_g[k] = g * globals.inv_c_inf;
+            k++;
         }
     }
 }

@@ -9,6 +9,7 @@ pub mod check;
 pub mod checkpoint;
 pub mod cpu;
 pub mod driver;
+pub mod effects;
 pub mod error;
 pub mod gpu;
 pub mod interrupt;

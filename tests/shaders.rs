@@ -4,7 +4,10 @@
 
 use std::mem::{offset_of, size_of};
 
-use calor::gpu::params::{Entry, Globals, ScanLevel, SortGrid, Step};
+use calor::gpu::params::{
+    Entry, Globals, GridFit, MotionMaterial, MotionParams, MotionStep, RigidStep, ScanLevel,
+    SortGrid, Step,
+};
 
 fn parse(name: &str, src: &str) -> naga::Module {
     let module = naga::front::wgsl::parse_str(src)
@@ -37,7 +40,7 @@ fn rust_structs() -> Vec<(&'static str, Layout)> {
             "Globals",
             rust_layout!(
                 Globals, n, cells, kernel, dims_x, dims_y, dims_z, mean, inv_cell, eta_over_h, one,
-                inv_c_inf, _pad0
+                inv_c_inf, lo_x, lo_y, lo_z, _pad0, _pad1, _pad2, _pad3
             ),
         ),
         (
@@ -51,7 +54,63 @@ fn rust_structs() -> Vec<(&'static str, Layout)> {
                 _pad1, _pad2
             ),
         ),
-        ("Entry", rust_layout!(Entry, particle, holder, area, _pad)),
+        ("Entry", rust_layout!(Entry, particle, holder, area, id)),
+        (
+            "MotionParams",
+            rust_layout!(
+                MotionParams,
+                gravity_x,
+                gravity_y,
+                gravity_z,
+                viscosity_alpha,
+                viscosity_beta,
+                artificial_stress,
+                artificial_stress_n,
+                xsph,
+                dx_over_h,
+                corrected,
+                continuity,
+                det_min,
+                domain,
+                dom_lo_x,
+                dom_lo_y,
+                dom_lo_z,
+                dom_hi_x,
+                dom_hi_y,
+                dom_hi_z,
+                velocity_conditions,
+                _pad0,
+                _pad1,
+                _pad2,
+                _pad3
+            ),
+        ),
+        (
+            "MotionMaterial",
+            rust_layout!(
+                MotionMaterial,
+                bulk,
+                shear,
+                rest_density,
+                expansion_scale,
+                curve_first,
+                curve_count,
+                _pad0,
+                _pad1
+            ),
+        ),
+        (
+            "MotionStep",
+            rust_layout!(MotionStep, dt, step, slot, _pad0),
+        ),
+        (
+            "RigidStep",
+            rust_layout!(RigidStep, r0, r1, r2, velocity, omega, center),
+        ),
+        (
+            "GridFit",
+            rust_layout!(GridFit, groups, capacity, cell_min, _pad0),
+        ),
         ("ScanLevel", rust_layout!(ScanLevel, n, _pad0, _pad1, _pad2)),
     ]
 }
@@ -71,8 +130,10 @@ fn struct_of(
 #[test]
 fn every_shader_parses_and_validates() {
     let sources = calor::gpu::shader_sources();
-    // The six particle passes, common.wgsl alone, and the scan.
-    assert_eq!(sources.len(), 8);
+    // The six thermal passes, the eight motion ones (neighbours, velocity_gradient,
+    // stress_rate, force, integrate_motion, thermal_expansion, rigid_motion, motion_reduce),
+    // common.wgsl alone, motion_common.wgsl on it, and the scan.
+    assert_eq!(sources.len(), 17);
     for (name, src) in &sources {
         parse(name, src);
     }

@@ -233,6 +233,12 @@ impl CellSort {
         Ok(())
     }
 
+    /// The uniform the sort bins by, for a device pass that fits the grid (a copy into it
+    /// between dispatches of one plan).
+    pub fn grid_buffer(&self) -> &wgpu::Buffer {
+        &self.grid
+    }
+
     /// The whole sort: keys and the cell table from the current positions.
     pub fn record(&self, plan: &mut Plan) {
         plan.clear(&self.counts);
@@ -465,8 +471,15 @@ impl Permute {
     }
 
     pub fn record(&self, plan: &mut Plan) {
-        for (pipe, bg) in &self.ops {
-            plan.dispatch(NEIGHBOURS, &self.pipes[*pipe], &[(bg, &[])], self.n);
+        for k in 0..self.ops.len() {
+            self.record_one(plan, k);
         }
+    }
+
+    /// Only the `k`-th array's permute (in `Arrays` order: vec4, vec2, u32, then the order),
+    /// so that several arrays can share one destination, each copied out before the next.
+    pub fn record_one(&self, plan: &mut Plan, k: usize) {
+        let (pipe, bg) = &self.ops[k];
+        plan.dispatch(NEIGHBOURS, &self.pipes[*pipe], &[(bg, &[])], self.n);
     }
 }

@@ -25,7 +25,7 @@ impl Density {
                 (0, Uniform),
                 (1, Read),
                 (2, ReadWrite),
-                (3, Read),
+                (16, Read),
                 (4, ReadWrite),
             ]],
         );
@@ -44,7 +44,7 @@ impl Density {
                 (0, g, None),
                 (1, &p.pos, None),
                 (2, &p.mat, None),
-                (3, &p.cells, None),
+                (16, &p.cells, None),
                 (4, &rho, None),
             ],
         );

@@ -83,7 +83,8 @@ impl Heat {
     ) -> Result<Heat> {
         let m = super::buffers::module(ctx, "heat.wgsl", &super::source("heat"))?;
         use Bind::*;
-        let geometry: [(u32, Bind); 5] = [(0, Uniform), (1, Read), (2, Read), (3, Read), (4, Read)];
+        let geometry: [(u32, Bind); 5] =
+            [(0, Uniform), (1, Read), (2, Read), (16, Read), (4, Read)];
         let mut g0 = geometry.to_vec();
         g0.extend([(5, Read), (6, ReadWrite)]);
         let exchange = Pipe::new(ctx, &m, "exchange", &[&g0]);
@@ -94,7 +95,7 @@ impl Heat {
             (0, g, None),
             (1, &p.pos, None),
             (2, &p.mat, None),
-            (3, &p.cells, None),
+            (16, &p.cells, None),
             (4, &p.orig, None),
         ];
         let mut ex_bufs = geo_bufs.to_vec();

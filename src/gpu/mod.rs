@@ -27,6 +27,8 @@ pub mod context;
 pub mod density;
 pub mod heat;
 pub mod integrate;
+pub mod motion;
+pub mod neighbours;
 pub mod params;
 pub mod reduce;
 pub mod scan;
@@ -59,9 +61,43 @@ pub const PASSES: &[(&str, &str)] = &[
     ("integrate", include_str!("../../shaders/integrate.wgsl")),
     ("reduce", include_str!("../../shaders/reduce.wgsl")),
 ];
+/// Shared by the motion passes, prepended after `COMMON`.
+pub const MOTION_COMMON: &str = include_str!("../../shaders/motion_common.wgsl");
+/// The motion passes, each compiled as `COMMON` + `MOTION_COMMON` + its file.
+pub const MOTION_PASSES: &[(&str, &str)] = &[
+    ("neighbours", include_str!("../../shaders/neighbours.wgsl")),
+    (
+        "velocity_gradient",
+        include_str!("../../shaders/velocity_gradient.wgsl"),
+    ),
+    (
+        "stress_rate",
+        include_str!("../../shaders/stress_rate.wgsl"),
+    ),
+    ("force", include_str!("../../shaders/force.wgsl")),
+    (
+        "integrate_motion",
+        include_str!("../../shaders/integrate_motion.wgsl"),
+    ),
+    (
+        "thermal_expansion",
+        include_str!("../../shaders/thermal_expansion.wgsl"),
+    ),
+    (
+        "rigid_motion",
+        include_str!("../../shaders/rigid_motion.wgsl"),
+    ),
+    (
+        "motion_reduce",
+        include_str!("../../shaders/motion_reduce.wgsl"),
+    ),
+];
 
 /// The full source of a particle pass as compiled.
 pub fn source(pass: &str) -> String {
+    if let Some((_, body)) = MOTION_PASSES.iter().find(|(n, _)| *n == pass) {
+        return format!("{COMMON}\n{MOTION_COMMON}\n{body}");
+    }
     let body = PASSES
         .iter()
         .find(|(n, _)| *n == pass)
@@ -73,14 +109,20 @@ pub fn source(pass: &str) -> String {
 pub fn shader_sources() -> Vec<(String, String)> {
     let mut v: Vec<(String, String)> = PASSES
         .iter()
+        .chain(MOTION_PASSES)
         .map(|(n, _)| (format!("{n}.wgsl"), source(n)))
         .collect();
     v.push(("common.wgsl".into(), COMMON.into()));
+    v.push((
+        "motion_common.wgsl".into(),
+        format!("{COMMON}\n{MOTION_COMMON}"),
+    ));
     v.push(("scan.wgsl".into(), SCAN.into()));
     v
 }
 
 /// The cell-order particle arrays every pass binds.
+#[derive(Clone)]
 pub struct Particles {
     pub n: u32,
     pub globals: wgpu::Buffer,
@@ -214,7 +256,7 @@ impl<'a> GpuBackend<'a> {
                     (1.0 / crate::physics::heat::lattice_constant(&p, scene.h_over_dx)) as f32
                 }
             },
-            _pad0: 0,
+            ..Default::default()
         };
         // Fail early, with sizes, when the conductance table cannot fit.
         if schedule.precomputed {
@@ -342,7 +384,7 @@ impl<'a> GpuBackend<'a> {
                     particle: sorted_of[i as usize],
                     holder: (held == Some(b as u32)) as u32,
                     area: set.area[k] as f32,
-                    _pad: 0,
+                    id: i,
                 });
             }
             ranges.push((first, entries.len() as u32 - first));

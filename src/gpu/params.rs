@@ -21,7 +21,15 @@ pub struct Globals {
     pub one: f32,
     /// `1 / c_inf` for the corrected Laplacian (`physics::heat::lattice_constant`), else 1.
     pub inv_c_inf: f32,
+    /// Lower corner of the cell grid in the positions' frame: 0 for static scenes, rewritten
+    /// on the device every step of a moving one (`shaders/neighbours.wgsl`).
+    pub lo_x: f32,
+    pub lo_y: f32,
+    pub lo_z: f32,
     pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+    pub _pad3: u32,
 }
 
 /// One dispatch of a step (WGSL `Step`, `common.wgsl`), bound with a dynamic offset.
@@ -82,14 +90,103 @@ impl SortGrid {
     }
 }
 
-/// One particle of a boundary condition's set (WGSL `Entry`, `boundary.wgsl`).
+/// One particle of a boundary condition's set (WGSL `Entry`, `boundary.wgsl` and
+/// `neighbours.wgsl`): its cell-order index, and its scene id, through which a moving
+/// scene's neighbours pass remaps `particle` after every re-sort.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct Entry {
     pub particle: u32,
     pub holder: u32,
     pub area: f32,
-    pub _pad: u32,
+    pub id: u32,
+}
+
+/// Scene-wide mechanics constants (WGSL `MotionParams`, `motion_common.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct MotionParams {
+    pub gravity_x: f32,
+    pub gravity_y: f32,
+    pub gravity_z: f32,
+    pub viscosity_alpha: f32,
+    pub viscosity_beta: f32,
+    /// Gray, Monaghan & Swift's epsilon (0: off).
+    pub artificial_stress: f32,
+    pub artificial_stress_n: u32,
+    pub xsph: f32,
+    /// Initial spacing over h (`W(dp)` of the artificial stress factor).
+    pub dx_over_h: f32,
+    /// 1: corrected velocity gradient.
+    pub corrected: u32,
+    /// 1: continuity density, 0: summation.
+    pub continuity: u32,
+    /// `|det M_i|` below this uses the standard gradient.
+    pub det_min: f32,
+    /// 1: fixed domain box.
+    pub domain: u32,
+    pub dom_lo_x: f32,
+    pub dom_lo_y: f32,
+    pub dom_lo_z: f32,
+    pub dom_hi_x: f32,
+    pub dom_hi_y: f32,
+    pub dom_hi_z: f32,
+    /// Row length of the prescribed-velocity table.
+    pub velocity_conditions: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+    pub _pad3: u32,
+}
+
+/// One material's mechanical constants (WGSL `MotionMaterial`, `motion_common.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct MotionMaterial {
+    pub bulk: f32,
+    pub shear: f32,
+    pub rest_density: f32,
+    pub expansion_scale: f32,
+    /// The alpha(T) points in the curve table: `[first, first + count)`; 0: no expansion.
+    pub curve_first: u32,
+    pub curve_count: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+}
+
+/// One step of the motion passes (WGSL `MotionStep`), bound at a dynamic offset.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct MotionStep {
+    pub dt: f32,
+    /// The step's index in the run.
+    pub step: u32,
+    /// Row of the prescribed-velocity table.
+    pub slot: u32,
+    pub _pad0: u32,
+}
+
+/// The rigid map at `t + dt` (WGSL `RigidStep`): `x = R x0 + t` with R's rows in xyz and
+/// `t` in w, `v = velocity + omega x (x - center)`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct RigidStep {
+    pub r0: [f32; 4],
+    pub r1: [f32; 4],
+    pub r2: [f32; 4],
+    pub velocity: [f32; 4],
+    pub omega: [f32; 4],
+    pub center: [f32; 4],
+}
+
+/// What the device grid fit of a moving scene needs (WGSL `GridFit`, `neighbours.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GridFit {
+    pub groups: u32,
+    pub capacity: u32,
+    pub cell_min: f32,
+    pub _pad0: u32,
 }
 
 /// One level of the prefix sum (WGSL `ScanLevel`, `scan.wgsl`).

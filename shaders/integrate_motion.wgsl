@@ -1,0 +1,156 @@
+// integrate_motion (contract "Passes" 7): symplectic Euler from the rates of state n,
+//   kick:    v += dt a, then the velocity conditions (fixed axes 0, prescribed axes curve(t + dt)),
+//            S += dt dS/dt, and without XSPH x += dt v, rho += dt drho/dt (continuity)
+//   drift:   x += dt (v_i + xsph sum_j (m_j / rho_ij) (v_j - v_i) W_ij)  (XSPH, with the
+//            densities of step n; not on the axes a velocity condition sets), into `moved`
+//   settle:  (XSPH) x from `moved`, rho += dt drho/dt
+//   confine: a particle with a non-finite position or velocity, or outside the fixed domain,
+//            is recorded (step, lowest scene id, why) and every later kick stops, so the state
+//            left is the one of the step it escaped in (the host reports it, exit 3).
+// Books per particle (two-float, folded by the host): the artificial viscosity's dissipation
+// dt m_i acc.w and the work of the velocity conditions m (v_after - v_free) . (v_after + v_n) / 2.
+// CPU twin: effects::integrate_motion::cpu. Rust owner: src/effects/integrate_motion/gpu.rs.
+
+@group(0) @binding(1) var<storage, read_write> pos: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read_write> mat: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read_write> vel: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read_write> stress_diag: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read_write> stress_off: array<vec4<f32>>;
+@group(0) @binding(9) var<storage, read> grad0: array<vec4<f32>>;
+@group(0) @binding(10) var<storage, read_write> moved: array<vec4<f32>>;
+@group(0) @binding(12) var<storage, read> ds_diag: array<vec4<f32>>;
+@group(0) @binding(13) var<storage, read> ds_off: array<vec4<f32>>;
+@group(0) @binding(19) var<storage, read> acc: array<vec4<f32>>;
+@group(0) @binding(20) var<storage, read_write> books: array<vec4<f32>>;
+// Per particle and axis (10 bits each, x lowest): 0 free, 1 fixed, 2 + k prescribed by
+// velocity condition k (the last condition in scene order wins an axis).
+@group(0) @binding(21) var<storage, read> constraint: array<u32>;
+@group(0) @binding(22) var<uniform> motion: MotionParams;
+// (first step, lowest scene id, why: 1 outside the domain, 2 not finite).
+@group(0) @binding(26) var<storage, read_write> escape: array<atomic<u32>, 4>;
+// Prescribed velocity of condition k at step slot s's t + dt: [s * conditions + k].
+@group(0) @binding(27) var<storage, read> prescribed: array<f32>;
+@group(0) @binding(28) var<storage, read> orig: array<u32>;
+@group(1) @binding(0) var<uniform> step: MotionStep;
+
+fn axis_code(c: u32, axis: u32) -> u32 {
+    return (c >> (10u * axis)) & 0x3ffu;
+}
+
+@compute @workgroup_size(WG)
+fn kick(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i >= globals.n || atomicLoad(&escape[0]) != NO_STEP) {
+        return;
+    }
+    let dt = step.dt;
+    let m = mat[i];
+    let v_n = vel[i].xyz;
+    let a = acc[i];
+    let v_free = v_n + dt * a.xyz;
+    var v = v_free;
+    let code = constraint[i];
+    for (var axis = 0u; axis < 3u; axis++) {
+        let k = axis_code(code, axis);
+        if (k == 1u) {
+            v[axis] = 0.0;
+        } else if (k >= 2u) {
+            v[axis] = prescribed[step.slot * motion.velocity_conditions + k - 2u];
+        }
+    }
+    vel[i] = vec4<f32>(v, 0.0);
+    let b = books[i];
+    let work = 0.5 * m.x * dot(v - v_free, v + v_n);
+    books[i] = vec4<f32>(df_add(b.xy, dt * m.x * a.w), df_add(b.zw, work));
+    stress_diag[i] = vec4<f32>(stress_diag[i].xyz + dt * ds_diag[i].xyz, 0.0);
+    stress_off[i] = vec4<f32>(stress_off[i].xyz + dt * ds_off[i].xyz, 0.0);
+    if (motion.xsph == 0.0) {
+        let p = pos[i];
+        pos[i] = vec4<f32>(p.xyz + dt * v, p.w);
+        if (motion.continuity != 0u) {
+            mat[i].w = m.w + dt * grad0[i].w;
+        }
+    }
+}
+
+// XSPH's second half: the drifted positions and the density update the drift had to wait for.
+@compute @workgroup_size(WG)
+fn settle(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+          @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i >= globals.n || atomicLoad(&escape[0]) != NO_STEP) {
+        return;
+    }
+    pos[i] = moved[i];
+    if (motion.continuity != 0u) {
+        mat[i].w = mat[i].w + step.dt * grad0[i].w;
+    }
+}
+
+// XSPH: the new positions into `moved` (settled afterwards: neighbours read pos and rho).
+@compute @workgroup_size(WG)
+fn drift(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+         @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i >= globals.n) {
+        return;
+    }
+    let pi = pos[i];
+    if (atomicLoad(&escape[0]) != NO_STEP) {
+        moved[i] = pi;
+        return;
+    }
+    let vi = vel[i].xyz;
+    let rho_i = mat[i].w;
+    var corr = vec3<f32>(0.0);
+    var walk = neighbours_of(pi.xyz);
+    while (next_neighbour(&walk)) {
+        let j = walk.j;
+        let pj = pos[j];
+        let x_ij = pi.xyz - pj.xyz;
+        let r2 = dot(x_ij, x_ij);
+        let h = pair_h(pi.w, pj.w);
+        if (j == i || r2 >= 4.0 * h * h) {
+            continue;
+        }
+        let mj = mat[j];
+        corr += (vel[j].xyz - vi) * (mj.x / (0.5 * (rho_i + mj.w)) * kernel_w(sqrt(r2), h));
+    }
+    let code = constraint[i];
+    var v = vi + motion.xsph * corr;
+    for (var axis = 0u; axis < 3u; axis++) {
+        if (axis_code(code, axis) != 0u) {
+            v[axis] = vi[axis];
+        }
+    }
+    moved[i] = vec4<f32>(pi.xyz + step.dt * v, pi.w);
+}
+
+@compute @workgroup_size(WG)
+fn confine(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+           @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i >= globals.n) {
+        return;
+    }
+    let p = pos[i].xyz;
+    let v = vel[i].xyz;
+    var why = 0u;
+    if (not_finite(p.x) || not_finite(p.y) || not_finite(p.z) || not_finite(v.x) ||
+        not_finite(v.y) || not_finite(v.z)) {
+        why = 2u;
+    } else if (motion.domain != 0u) {
+        let lo = vec3<f32>(motion.dom_lo_x, motion.dom_lo_y, motion.dom_lo_z);
+        let hi = vec3<f32>(motion.dom_hi_x, motion.dom_hi_y, motion.dom_hi_z);
+        if (any(p < lo) || any(p > hi)) {
+            why = 1u;
+        }
+    }
+    if (why != 0u) {
+        // Later steps are frozen, so only this step's escapees ever get here again.
+        atomicMin(&escape[0], step.step);
+        atomicMin(&escape[1], orig[i]);
+        atomicOr(&escape[2], why);
+    }
+}

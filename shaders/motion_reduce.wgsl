@@ -1,0 +1,112 @@
+// Motion reductions, per-workgroup partials (a fixed tree: deterministic) that the host
+// combines in f64 when it needs them:
+//   mechanical_dt: max (c_i + |v_i|) / h_i and max |a_i| / h_i (physics::mechanics::cfl_dt,
+//                  force_dt: dt = c_cfl / max_1, c_force / sqrt(max_2)) and the number of
+//                  particles with a non-finite v or a
+//   motion_energy: two-float sums of the kinetic energy 1/2 m |v|^2, the strain energy
+//                  V (S:S / (4G) + p^2 / (2K)), the books (viscous dissipation, work of the
+//                  velocity conditions) and the work of gravity m g . (x - x0) (contract,
+//                  "Energy books").
+// Rust owner: src/gpu/motion.rs.
+
+@group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> mat: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> vel: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read> x0: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read> material: array<u32>;
+@group(0) @binding(6) var<storage, read> stress_diag: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read> stress_off: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read> expansion: array<vec4<f32>>;
+@group(0) @binding(19) var<storage, read> acc: array<vec4<f32>>;
+@group(0) @binding(20) var<storage, read> books: array<vec4<f32>>;
+@group(0) @binding(22) var<uniform> motion: MotionParams;
+@group(0) @binding(23) var<storage, read> materials: array<MotionMaterial>;
+// mechanical_dt: one vec4 per workgroup; motion_energy: three.
+@group(0) @binding(29) var<storage, read_write> partials: array<vec4<f32>>;
+
+var<workgroup> sh: array<array<vec4<f32>, 3>, WG>;
+
+// op 0: max x, max y, sum z (one vec4); op 1: two-float sums of xy and zw (three vec4).
+fn tree(lid: u32, op: u32) {
+    for (var s = WG / 2u; s > 0u; s >>= 1u) {
+        workgroupBarrier();
+        if (lid < s) {
+            let a = sh[lid];
+            let b = sh[lid + s];
+            if (op == 0u) {
+                sh[lid][0] = vec4<f32>(max(a[0].x, b[0].x), max(a[0].y, b[0].y), a[0].z + b[0].z, 0.0);
+            } else {
+                for (var k = 0u; k < 3u; k++) {
+                    sh[lid][k] = vec4<f32>(df_add2(a[k].xy, b[k].xy), df_add2(a[k].zw, b[k].zw));
+                }
+            }
+        }
+    }
+    workgroupBarrier();
+}
+
+// The exact product a b as a two-float (fma), for sums that must keep every bit.
+fn two_prod(a: f32, b: f32) -> vec2<f32> {
+    let p = (a * b) * globals.one;
+    return vec2<f32>(p, fma(a, b, -p));
+}
+
+@compute @workgroup_size(WG)
+fn mechanical_dt(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                 @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    var v = vec4<f32>(0.0);
+    if (i < globals.n) {
+        let h = pos[i].w;
+        let speed = length(vel[i].xyz);
+        let a = length(acc[i].xyz);
+        let c = sound_speed_of(materials[material[i]], mat[i].w);
+        if (not_finite(speed) || not_finite(a) || not_finite(c)) {
+            v.z = 1.0;
+        } else {
+            v.x = (c + speed) / h;
+            v.y = a / h;
+        }
+    }
+    sh[lid][0] = v;
+    tree(lid, 0u);
+    let g = group_index(wid, nwg);
+    if (lid == 0u) {
+        partials[g] = sh[0][0];
+    }
+}
+
+@compute @workgroup_size(WG)
+fn motion_energy(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                 @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    var e = array<vec4<f32>, 3>(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+    if (i < globals.n) {
+        let m = mat[i];
+        let v = vel[i].xyz;
+        let mm = materials[material[i]];
+        let d = stress_diag[i].xyz;
+        let o = stress_off[i].xyz;
+        let p = pressure_of(mm, m.w, expansion[i].x);
+        var strain = 0.0;
+        if (mm.shear > 0.0) {
+            strain += (dot(d, d) + 2.0 * dot(o, o)) / (4.0 * mm.shear);
+        }
+        if (mm.bulk > 0.0) {
+            strain += p * p / (2.0 * mm.bulk);
+        }
+        let g = vec3<f32>(motion.gravity_x, motion.gravity_y, motion.gravity_z);
+        let b = books[i];
+        e[0] = vec4<f32>(two_prod(0.5 * m.x, dot(v, v)), two_prod(m.x / m.w, strain));
+        e[1] = b;
+        e[2] = vec4<f32>(two_prod(m.x, dot(g, pos[i].xyz - x0[i].xyz)), 0.0, 0.0);
+    }
+    sh[lid] = e;
+    tree(lid, 1u);
+    let g = group_index(wid, nwg);
+    if (lid == 0u) {
+        for (var k = 0u; k < 3u; k++) {
+            partials[3u * g + k] = sh[0][k];
+        }
+    }
+}

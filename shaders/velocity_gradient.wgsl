@@ -1,0 +1,79 @@
+// velocity_gradient (contract "Passes" 4; PHYSICS.md "Density and motion", seed eq 6):
+//   L_i = sum_j V_j (v_j - v_i) (x) grad_i W_ij            (physics::mechanics::velocity_gradient_pair)
+//   corrected: L_i M_i^-1, M_i = sum_j V_j (x_j - x_i) (x) grad_i W_ij (Bonet & Lok), unless
+//     |det M_i| < det_min (then the standard L)
+//   continuity: drho_i/dt = sum_j m_j v_ij . grad_i W_ij   (standard; physics::mechanics::continuity_pair)
+//               drho_i/dt = -rho_i tr(L_i)                  (corrected)
+// with V_j = m_j / rho_j, grad_i W_ij = x_ij F(r_ij, h_ij) (physics::mechanics::grad_w).
+// Writes the rows of L (L[a][b] = d v_a / d x_b) and drho/dt in row 0's w (0 for summation).
+// CPU twin: effects::velocity_gradient::cpu. Rust owner: src/effects/velocity_gradient/gpu.rs.
+
+@group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> mat: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> vel: array<vec4<f32>>;
+@group(0) @binding(9) var<storage, read_write> grad0: array<vec4<f32>>;
+@group(0) @binding(10) var<storage, read_write> grad1: array<vec4<f32>>;
+@group(0) @binding(11) var<storage, read_write> grad2: array<vec4<f32>>;
+@group(0) @binding(22) var<uniform> motion: MotionParams;
+
+// M^-1 by the adjugate (WGSL has no inverse).
+fn inverse3(m: mat3x3<f32>, det: f32) -> mat3x3<f32> {
+    let a = m[0];
+    let b = m[1];
+    let c = m[2];
+    // Rows of the inverse are the cross products of the columns, over det.
+    let r0 = cross(b, c);
+    let r1 = cross(c, a);
+    let r2 = cross(a, b);
+    return transpose(mat3x3<f32>(r0, r1, r2)) * (1.0 / det);
+}
+
+@compute @workgroup_size(WG)
+fn velocity_gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                     @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i >= globals.n) {
+        return;
+    }
+    let pi = pos[i];
+    let vi = vel[i].xyz;
+    let rho_i = mat[i].w;
+    var l = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    var m = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    var drho = 0.0;
+    var walk = neighbours_of(pi.xyz);
+    while (next_neighbour(&walk)) {
+        let j = walk.j;
+        let pj = pos[j];
+        let x_ij = pi.xyz - pj.xyz;
+        let r2 = dot(x_ij, x_ij);
+        let h = pair_h(pi.w, pj.w);
+        if (j == i || r2 >= 4.0 * h * h) {
+            continue;
+        }
+        let g = x_ij * kernel_f(sqrt(r2), h);
+        let mj = mat[j];
+        let vol = mj.x / mj.w;
+        let v_ji = vel[j].xyz - vi;
+        // outer(a, b) as columns a * b_b, as glam's (physics::mechanics::outer).
+        let a = v_ji * vol;
+        l += mat3x3<f32>(a * g.x, a * g.y, a * g.z);
+        let d = -x_ij * vol;
+        m += mat3x3<f32>(d * g.x, d * g.y, d * g.z);
+        drho += mj.x * dot(-v_ji, g);
+    }
+    if (motion.corrected != 0u) {
+        let det = determinant(m);
+        if (abs(det) >= motion.det_min) {
+            l = l * inverse3(m, det);
+        }
+        drho = -rho_i * (l[0].x + l[1].y + l[2].z);
+    }
+    if (motion.continuity == 0u) {
+        drho = 0.0;
+    }
+    // Rows: row a is (L[a][0], L[a][1], L[a][2]) = (l[0][a], l[1][a], l[2][a]).
+    grad0[i] = vec4<f32>(l[0].x, l[1].x, l[2].x, drho);
+    grad1[i] = vec4<f32>(l[0].y, l[1].y, l[2].y, 0.0);
+    grad2[i] = vec4<f32>(l[0].z, l[1].z, l[2].z, 0.0);
+}

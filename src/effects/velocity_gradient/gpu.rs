@@ -1,0 +1,47 @@
+//! GPU twin of `velocity_gradient` (`shaders/velocity_gradient.wgsl`): one thread per
+//! particle over its 27 cells; reads positions, masses, densities, velocities; writes the
+//! rows of `L` and `drho/dt`.
+
+use crate::error::Result;
+use crate::gpu::buffers::{module, Bind, Plan};
+use crate::gpu::motion::{MotionFields, MotionPipe};
+use crate::gpu::GpuContext;
+
+pub const NAME: &str = "velocity_gradient";
+
+pub struct VelocityGradient {
+    pipe: MotionPipe,
+    n: u64,
+}
+
+impl VelocityGradient {
+    pub fn new(ctx: &GpuContext, f: &MotionFields) -> Result<VelocityGradient> {
+        let m = module(ctx, "velocity_gradient.wgsl", &crate::gpu::source(NAME))?;
+        use Bind::*;
+        let pipe = f.pipe(
+            ctx,
+            &m,
+            NAME,
+            &[
+                (0, Uniform),
+                (16, Read),
+                (1, Read),
+                (2, Read),
+                (3, Read),
+                (9, ReadWrite),
+                (10, ReadWrite),
+                (11, ReadWrite),
+                (22, Uniform),
+            ],
+            None,
+        );
+        Ok(VelocityGradient {
+            pipe,
+            n: f.p.n as u64,
+        })
+    }
+
+    pub fn record(&self, plan: &mut Plan) {
+        self.pipe.record(plan, NAME, self.n, 0);
+    }
+}

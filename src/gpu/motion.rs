@@ -1,0 +1,1005 @@
+//! The motion fields on the device and [`GpuMotion`], which sequences the motion passes of
+//! a step (contract "Passes"): `neighbours` (re-sort and permute, `gpu::neighbours`),
+//! `thermal_expansion`, `velocity_gradient`, `stress_rate`, `force`, `integrate_motion`, or
+//! `rigid_motion` for a `[motion]` scene, each owned by `effects::<pass>::gpu`. Testable
+//! standalone with a [`GpuContext`]: upload a [`MotionInput`], record steps into a [`Plan`],
+//! read the fields back ([`MotionSnapshot`], scene order).
+//!
+//! Fields are f32 in cell order, permuted together after every re-sort; the binding number
+//! of each is the same in every motion shader ([`MotionFields::buffer`]). Resident bytes per
+//! particle: [`GpuMotion::bytes_per_particle`].
+
+use glam::{DMat3, DVec3};
+
+use super::buffers::{read, Alloc, Bind, Pipe, Plan, WG};
+use super::neighbours::{Fields, Neighbours};
+use super::params::{split, Globals, MotionMaterial, MotionParams, MotionStep, RigidStep};
+use super::{GpuContext, Particles};
+use crate::cpu::neighbours::CellGrid;
+use crate::driver::CHUNK_STEPS;
+use crate::error::{Error, Result};
+use crate::physics::curve::Curve;
+use crate::physics::material::{Elastic, ThermalExpansion};
+use crate::physics::Kernel;
+
+/// One material's mechanics (no `elastic`: no stress, it moves only as it is carried).
+#[derive(Clone, Debug)]
+pub struct MotionMaterialSpec {
+    pub elastic: Option<Elastic>,
+    pub rest_density: f64,
+    pub expansion: Option<ThermalExpansion>,
+}
+
+/// The `[mechanics]` settings the passes read (contract `MechanicsSettings`).
+#[derive(Clone, Debug)]
+pub struct MotionSettings {
+    pub continuity: bool,
+    pub corrected: bool,
+    pub viscosity_alpha: f64,
+    pub viscosity_beta: f64,
+    pub artificial_stress: f64,
+    pub artificial_stress_n: i32,
+    pub xsph: f64,
+    pub gravity: [f64; 3],
+    pub domain: Option<([f64; 3], [f64; 3])>,
+}
+
+/// A velocity condition on a set of scene ids (contract `VelocityKind`).
+#[derive(Clone, Debug)]
+pub enum VelocityRule {
+    Fixed { axes: [bool; 3] },
+    Prescribed { axis: usize, velocity: Curve },
+}
+
+/// Rigid kinematic motion (contract `RigidMotion`).
+#[derive(Clone, Copy, Debug)]
+pub struct Rigid {
+    pub velocity: [f64; 3],
+    pub angular_velocity: [f64; 3],
+    pub center: [f64; 3],
+}
+
+impl Rigid {
+    /// The rigid map at time t: `x = c + R(w t)(x0 - c) + v t` as `(R, translation)`.
+    pub fn map(&self, t: f64) -> (DMat3, DVec3) {
+        let w = DVec3::from_array(self.angular_velocity);
+        let c = DVec3::from_array(self.center);
+        let angle = w.length() * t;
+        let r = if angle == 0.0 {
+            DMat3::IDENTITY
+        } else {
+            DMat3::from_axis_angle(w.normalize(), angle)
+        };
+        (r, c - r * c + DVec3::from_array(self.velocity) * t)
+    }
+}
+
+/// The state a motion run starts from, scene order, f64.
+#[derive(Clone, Debug)]
+pub struct MotionInput {
+    pub kernel: Kernel,
+    pub h_over_dx: f64,
+    pub position: Vec<[f64; 3]>,
+    pub velocity: Vec<[f64; 3]>,
+    /// Reference positions x0 (displacement = x - x0).
+    pub reference: Vec<[f64; 3]>,
+    pub h: Vec<f64>,
+    pub mass: Vec<f64>,
+    pub density: Vec<f64>,
+    pub temperature: Vec<f64>,
+    pub material: Vec<u32>,
+    /// Deviatoric stress (xx, yy, zz, xy, yz, zx).
+    pub stress: Vec<[f64; 6]>,
+    pub theta: Vec<f64>,
+    pub expansion_temperature: Vec<f64>,
+    pub materials: Vec<MotionMaterialSpec>,
+    pub settings: MotionSettings,
+    pub velocity_conditions: Vec<(Vec<u32>, VelocityRule)>,
+    pub rigid: Option<Rigid>,
+}
+
+/// The fields read back, scene order.
+#[derive(Clone, Debug, Default)]
+pub struct MotionSnapshot {
+    pub position: Vec<[f64; 3]>,
+    pub velocity: Vec<[f64; 3]>,
+    pub density: Vec<f64>,
+    pub stress: Vec<[f64; 6]>,
+    pub theta: Vec<f64>,
+    pub expansion_temperature: Vec<f64>,
+    /// `L[a][b] = d v_a / d x_b`, row-major.
+    pub velocity_gradient: Vec<[f64; 9]>,
+    pub drho_dt: Vec<f64>,
+    pub acceleration: Vec<[f64; 3]>,
+    pub ds_dt: Vec<[f64; 6]>,
+    /// Dissipation rate per unit mass of the artificial viscosity.
+    pub dissipation_rate: Vec<f64>,
+}
+
+/// The mechanical energy books (contract "Energy books").
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MotionEnergy {
+    pub kinetic_energy: f64,
+    pub strain_energy: f64,
+    pub viscous_dissipation: f64,
+    pub work_velocity_conditions: f64,
+    pub work_gravity: f64,
+}
+
+/// Which mechanical limit a time step comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MechanicalDt {
+    pub cfl: f64,
+    pub force: f64,
+}
+
+/// A particle that left the domain or became non-finite.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Escape {
+    pub step: u64,
+    pub particle: u32,
+    pub position: [f64; 3],
+    pub outside: bool,
+    pub not_finite: bool,
+}
+
+/// The second moment `M = sum_j V_j (x_j - x_i) (x) grad_i W_ij` of a full lattice
+/// (spacing 1, `h = h_over_dx`): `det_min` of the corrected gradient is 1e-3 of its
+/// determinant (contract, pass 4).
+pub fn lattice_moment_det(kernel: Kernel, h_over_dx: f64) -> f64 {
+    let h = h_over_dx;
+    let k = (2.0 * h).ceil() as i32;
+    let mut m = DMat3::ZERO;
+    for x in -k..=k {
+        for y in -k..=k {
+            for z in -k..=k {
+                let d = DVec3::new(x as f64, y as f64, z as f64);
+                let r = d.length();
+                if r > 0.0 && r < 2.0 * h {
+                    // x_ij = -d, grad = x_ij F; (x_j - x_i) (x) grad = d (x) (-d F).
+                    m += crate::physics::mechanics::outer(d, -d * kernel.f(r, h));
+                }
+            }
+        }
+    }
+    m.determinant()
+}
+
+/// Cells of at least `support` over the box, grown by 1.25 until at most `max_cells`
+/// (the CPU grid's rule, `cpu::neighbours::CellGrid::new`).
+pub fn grid_for_box(lo: [f64; 3], hi: [f64; 3], support: f64, max_cells: u64) -> CellGrid {
+    let extent = [0, 1, 2].map(|a| (hi[a] - lo[a]).max(0.0));
+    let mut cell = support.max(f64::MIN_POSITIVE);
+    loop {
+        let n: f64 = extent.iter().map(|e| (e / cell).floor() + 1.0).product();
+        if n <= max_cells as f64 {
+            break;
+        }
+        cell *= 1.25;
+    }
+    CellGrid {
+        origin: lo,
+        cell,
+        dims: extent.map(|e| ((e / cell).floor() as u32 + 1).max(1)),
+    }
+}
+
+/// The device buffers of the motion fields, with the binding number each has in every
+/// motion shader.
+#[derive(Clone)]
+pub struct MotionFields {
+    pub p: Particles,
+    pub vel: wgpu::Buffer,
+    pub x0: wgpu::Buffer,
+    pub material: wgpu::Buffer,
+    pub stress: [wgpu::Buffer; 2],
+    pub expansion: wgpu::Buffer,
+    pub grad: [wgpu::Buffer; 3],
+    pub ds_dt: [wgpu::Buffer; 2],
+    pub side: [wgpu::Buffer; 2],
+    pub art: [wgpu::Buffer; 2],
+    pub acc: wgpu::Buffer,
+    pub books: wgpu::Buffer,
+    pub constraint: wgpu::Buffer,
+    pub params: wgpu::Buffer,
+    pub materials: wgpu::Buffer,
+    pub curve: wgpu::Buffer,
+    pub escape: wgpu::Buffer,
+    pub prescribed: wgpu::Buffer,
+    pub partials: wgpu::Buffer,
+    pub sorted_of: wgpu::Buffer,
+    pub steps: wgpu::Buffer,
+    pub step_stride: u64,
+    pub rigid_steps: wgpu::Buffer,
+    pub rigid_stride: u64,
+    pub settings: MotionParams,
+}
+
+impl MotionFields {
+    /// The buffer bound at `binding` of group 0 in the motion shaders.
+    pub fn buffer(&self, binding: u32) -> &wgpu::Buffer {
+        match binding {
+            0 => &self.p.globals,
+            1 => &self.p.pos,
+            2 => &self.p.mat,
+            3 => &self.vel,
+            4 => &self.x0,
+            5 => &self.material,
+            6 => &self.stress[0],
+            7 => &self.stress[1],
+            8 => &self.expansion,
+            9 => &self.grad[0],
+            10 => &self.grad[1],
+            11 => &self.grad[2],
+            12 => &self.ds_dt[0],
+            13 => &self.ds_dt[1],
+            14 => &self.side[0],
+            15 => &self.side[1],
+            16 => &self.p.cells,
+            17 => &self.art[0],
+            18 => &self.art[1],
+            19 => &self.acc,
+            20 => &self.books,
+            21 => &self.constraint,
+            22 => &self.params,
+            23 => &self.materials,
+            24 => &self.curve,
+            25 => &self.p.temp,
+            26 => &self.escape,
+            27 => &self.prescribed,
+            28 => &self.p.orig,
+            29 => &self.partials,
+            _ => unreachable!("no motion field is bound at {binding}"),
+        }
+    }
+
+    /// A pipeline of a motion shader with its group 0 bound from the field map, and group
+    /// 1 (when given) the step records `(buffer, record size)` at a dynamic offset.
+    pub fn pipe(
+        &self,
+        ctx: &GpuContext,
+        module: &wgpu::ShaderModule,
+        entry: &str,
+        bindings: &[(u32, Bind)],
+        step: Option<(&wgpu::Buffer, u64)>,
+    ) -> MotionPipe {
+        let mut groups: Vec<&[(u32, Bind)]> = vec![bindings];
+        let dyn_layout;
+        if let Some((_, size)) = step {
+            dyn_layout = [(0, Bind::UniformDyn(size))];
+            groups.push(&dyn_layout);
+        }
+        let pipe = Pipe::new(ctx, module, entry, &groups);
+        let bufs: Vec<(u32, &wgpu::Buffer, Option<u64>)> = bindings
+            .iter()
+            .map(|&(b, _)| (b, self.buffer(b), None))
+            .collect();
+        let bg = pipe.bind(ctx, 0, &bufs);
+        let step_bg = step.map(|(buf, size)| pipe.bind(ctx, 1, &[(0, buf, Some(size))]));
+        MotionPipe { pipe, bg, step_bg }
+    }
+}
+
+/// A compiled motion pipeline and its bind groups.
+pub struct MotionPipe {
+    pipe: Pipe,
+    bg: wgpu::BindGroup,
+    step_bg: Option<wgpu::BindGroup>,
+}
+
+impl MotionPipe {
+    /// Dispatch over `threads`, with the step record at `offset` when the pipe has one.
+    pub fn record(&self, plan: &mut Plan, label: &'static str, threads: u64, offset: u32) {
+        match &self.step_bg {
+            Some(s) => plan.dispatch(
+                label,
+                &self.pipe,
+                &[(&self.bg, &[]), (s, &[offset])],
+                threads,
+            ),
+            None => plan.dispatch(label, &self.pipe, &[(&self.bg, &[])], threads),
+        }
+    }
+}
+
+/// The motion passes over their fields.
+pub struct GpuMotion<'a> {
+    ctx: &'a GpuContext,
+    pub fields: MotionFields,
+    neighbours: Neighbours,
+    density: Option<super::density::Density>,
+    expansion: Option<crate::effects::thermal_expansion::gpu::ThermalExpansion>,
+    gradient: crate::effects::velocity_gradient::gpu::VelocityGradient,
+    stress_rate: crate::effects::stress_rate::gpu::StressRate,
+    force: crate::effects::force::gpu::Force,
+    integrate: crate::effects::integrate_motion::gpu::IntegrateMotion,
+    rigid: Option<(crate::effects::rigid_motion::gpu::RigidMotion, Rigid, DVec3)>,
+    reduce: MotionPipe,
+    energy: MotionPipe,
+    prescribed: Vec<Option<Curve>>,
+    /// Frame origin: device positions are `x - origin`.
+    pub origin: [f64; 3],
+    n: u32,
+    groups: u64,
+    max_per_dim: u32,
+    bytes: u64,
+}
+
+fn vec4(v: [f64; 3], o: [f64; 3], w: f64) -> [f32; 4] {
+    [
+        (v[0] - o[0]) as f32,
+        (v[1] - o[1]) as f32,
+        (v[2] - o[2]) as f32,
+        w as f32,
+    ]
+}
+
+impl<'a> GpuMotion<'a> {
+    /// Uploads a state (scene order) and sorts it into cell order on the device.
+    pub fn new(ctx: &'a GpuContext, input: &MotionInput) -> Result<GpuMotion<'a>> {
+        let n = input.position.len();
+        let nb = n as u64;
+        let mut alloc = Alloc::new(ctx);
+        let s = &input.settings;
+        let support = Kernel::SUPPORT
+            * input.h.iter().cloned().fold(0.0, f64::max)
+            * (1.0 + super::cell_sort::CELL_MARGIN);
+        let initial = CellGrid::new(&input.position, support);
+        // Device positions are relative to this frame origin for the whole run.
+        let origin = match s.domain {
+            Some((lo, _)) => lo,
+            None => initial.origin,
+        };
+        let (grid, capacity) = match s.domain {
+            Some((lo, hi)) => {
+                let g = grid_for_box(lo, hi, support, (8 * nb).max(27));
+                let c = g.cells() as u64;
+                (g, c)
+            }
+            None => (initial.clone(), (4 * initial.cells() as u64).max(27)),
+        };
+        let grid_lo = [0, 1, 2].map(|a| (grid.origin[a] - origin[a]) as f32);
+        let globals = Globals {
+            n: n as u32,
+            cells: grid.cells() as u32,
+            kernel: match input.kernel {
+                Kernel::Cubic => 0,
+                Kernel::Wendland => 1,
+            },
+            dims_x: grid.dims[0],
+            dims_y: grid.dims[1],
+            dims_z: grid.dims[2],
+            inv_cell: (1.0 / grid.cell) as f32,
+            one: 1.0,
+            inv_c_inf: 1.0,
+            lo_x: grid_lo[0],
+            lo_y: grid_lo[1],
+            lo_z: grid_lo[2],
+            ..Default::default()
+        };
+        let sort_grid = super::params::SortGrid {
+            lo_x: grid_lo[0],
+            lo_y: grid_lo[1],
+            lo_z: grid_lo[2],
+            inv_cell: globals.inv_cell,
+            dims_x: grid.dims[0],
+            dims_y: grid.dims[1],
+            dims_z: grid.dims[2],
+            cells: globals.cells,
+            n: n as u32,
+            ..Default::default()
+        };
+
+        let pos: Vec<[f32; 4]> = (0..n)
+            .map(|i| vec4(input.position[i], origin, input.h[i]))
+            .collect();
+        let mat: Vec<[f32; 4]> = (0..n)
+            .map(|i| [input.mass[i] as f32, 0.0, 0.0, input.density[i] as f32])
+            .collect();
+        let temp: Vec<[f32; 2]> = input.temperature.iter().map(|&t| split(t)).collect();
+        let ids: Vec<u32> = (0..n as u32).collect();
+        let p = Particles {
+            n: n as u32,
+            globals: alloc.init("globals", &[globals], false)?,
+            pos: alloc.init("positions", &pos, true)?,
+            mat: alloc.init("materials", &mat, true)?,
+            temp: alloc.init("temperatures", &temp, true)?,
+            power: alloc.zeroed("power", nb * 4, true)?,
+            held: alloc.zeroed("held", nb * 4, true)?,
+            orig: alloc.init("order", &ids, true)?,
+            cells: alloc.zeroed("cell table", capacity * 8, true)?,
+            cells_count: capacity,
+        };
+
+        let vel: Vec<[f32; 4]> = input
+            .velocity
+            .iter()
+            .map(|&v| vec4(v, [0.0; 3], 0.0))
+            .collect();
+        let x0: Vec<[f32; 4]> = input
+            .reference
+            .iter()
+            .map(|&x| vec4(x, origin, 0.0))
+            .collect();
+        let sd: Vec<[f32; 4]> = input
+            .stress
+            .iter()
+            .map(|s| [s[0] as f32, s[1] as f32, s[2] as f32, 0.0])
+            .collect();
+        let so: Vec<[f32; 4]> = input
+            .stress
+            .iter()
+            .map(|s| [s[3] as f32, s[4] as f32, s[5] as f32, 0.0])
+            .collect();
+        let expansion: Vec<[f32; 4]> = (0..n)
+            .map(|i| {
+                let (th, te) = (input.theta[i] as f32, input.expansion_temperature[i] as f32);
+                [th, te, th, te]
+            })
+            .collect();
+        let mut constraint = vec![0u32; n];
+        let mut prescribed = Vec::new();
+        for (k, (set, rule)) in input.velocity_conditions.iter().enumerate() {
+            if k >= 1022 {
+                return Err(Error::Gpu(
+                    "more than 1022 velocity conditions on the GPU".into(),
+                ));
+            }
+            let (axes, code, curve) = match rule {
+                VelocityRule::Fixed { axes } => (*axes, 1, None),
+                VelocityRule::Prescribed { axis, velocity } => {
+                    let mut a = [false; 3];
+                    a[*axis] = true;
+                    (a, 2 + k as u32, Some(velocity.clone()))
+                }
+            };
+            prescribed.push(curve);
+            for &i in set {
+                for (a, on) in axes.iter().enumerate() {
+                    if *on {
+                        let c = &mut constraint[i as usize];
+                        *c = (*c & !(0x3ff << (10 * a))) | (code << (10 * a));
+                    }
+                }
+            }
+        }
+        let mut table = Vec::new();
+        let mut curve_points: Vec<[f32; 2]> = Vec::new();
+        for m in &input.materials {
+            let el = m.elastic.unwrap_or(Elastic {
+                bulk: 0.0,
+                shear: 0.0,
+            });
+            let (scale, first, count) = match &m.expansion {
+                None => (0.0, 0, 0),
+                Some(e) => {
+                    let first = curve_points.len() as u32;
+                    match &e.alpha {
+                        Curve::Constant(a) => curve_points.push([0.0, *a as f32]),
+                        Curve::Linear(pts) => {
+                            curve_points.extend(pts.iter().map(|&(t, a)| [t as f32, a as f32]))
+                        }
+                    }
+                    (e.mult, first, curve_points.len() as u32 - first)
+                }
+            };
+            table.push(MotionMaterial {
+                bulk: el.bulk as f32,
+                shear: el.shear as f32,
+                rest_density: m.rest_density as f32,
+                expansion_scale: scale as f32,
+                curve_first: first,
+                curve_count: count,
+                ..Default::default()
+            });
+        }
+        let (dom_lo, dom_hi) = match s.domain {
+            Some((lo, hi)) => (
+                [0, 1, 2].map(|a| (lo[a] - origin[a]) as f32),
+                [0, 1, 2].map(|a| (hi[a] - origin[a]) as f32),
+            ),
+            None => ([0.0; 3], [0.0; 3]),
+        };
+        let settings = MotionParams {
+            gravity_x: s.gravity[0] as f32,
+            gravity_y: s.gravity[1] as f32,
+            gravity_z: s.gravity[2] as f32,
+            viscosity_alpha: s.viscosity_alpha as f32,
+            viscosity_beta: s.viscosity_beta as f32,
+            artificial_stress: s.artificial_stress as f32,
+            artificial_stress_n: s.artificial_stress_n.max(0) as u32,
+            xsph: s.xsph as f32,
+            dx_over_h: (1.0 / input.h_over_dx) as f32,
+            corrected: s.corrected as u32,
+            continuity: s.continuity as u32,
+            det_min: (1e-3 * lattice_moment_det(input.kernel, input.h_over_dx).abs()) as f32,
+            domain: s.domain.is_some() as u32,
+            dom_lo_x: dom_lo[0],
+            dom_lo_y: dom_lo[1],
+            dom_lo_z: dom_lo[2],
+            dom_hi_x: dom_hi[0],
+            dom_hi_y: dom_hi[1],
+            dom_hi_z: dom_hi[2],
+            velocity_conditions: input.velocity_conditions.len() as u32,
+            ..Default::default()
+        };
+        let align = ctx.limits().min_uniform_buffer_offset_alignment as u64;
+        let step_stride = align.max(std::mem::size_of::<MotionStep>() as u64);
+        let rigid_stride = align.max(std::mem::size_of::<RigidStep>() as u64);
+        let artificial = s.artificial_stress > 0.0;
+        let z4 = |alloc: &mut Alloc, label: &str, on: bool| {
+            alloc.zeroed(label, if on { nb * 16 } else { 16 }, true)
+        };
+        let groups = nb.div_ceil(WG as u64).max(1);
+        let fields = MotionFields {
+            vel: alloc.init("velocity", &vel, true)?,
+            x0: alloc.init("reference positions", &x0, true)?,
+            material: alloc.init("material of each particle", &input.material, true)?,
+            stress: [
+                alloc.init("deviatoric stress (diagonal)", &sd, true)?,
+                alloc.init("deviatoric stress (off-diagonal)", &so, true)?,
+            ],
+            expansion: alloc.init("thermal strain", &expansion, true)?,
+            grad: [
+                z4(&mut alloc, "velocity gradient row 0, drho/dt", true)?,
+                z4(&mut alloc, "velocity gradient row 1", true)?,
+                z4(&mut alloc, "velocity gradient row 2", true)?,
+            ],
+            ds_dt: [
+                z4(&mut alloc, "stress rate (diagonal)", true)?,
+                z4(&mut alloc, "stress rate (off-diagonal)", true)?,
+            ],
+            side: [
+                z4(&mut alloc, "sigma / rho^2 (diagonal), c", true)?,
+                z4(&mut alloc, "sigma / rho^2 (off-diagonal)", true)?,
+            ],
+            art: [
+                z4(&mut alloc, "artificial stress (diagonal)", artificial)?,
+                z4(&mut alloc, "artificial stress (off-diagonal)", artificial)?,
+            ],
+            acc: z4(&mut alloc, "acceleration, dissipation rate", true)?,
+            books: z4(&mut alloc, "motion books", true)?,
+            constraint: alloc.init("velocity constraint codes", &constraint, true)?,
+            params: alloc.init("mechanics parameters", &[settings], false)?,
+            materials: alloc.init("mechanical materials", &table, true)?,
+            curve: alloc.init(
+                "expansion curves",
+                if curve_points.is_empty() {
+                    &[[0.0f32; 2]][..]
+                } else {
+                    &curve_points
+                },
+                true,
+            )?,
+            escape: alloc.init("escape record", &[u32::MAX, u32::MAX, 0, 0], true)?,
+            prescribed: alloc.zeroed(
+                "prescribed velocities",
+                CHUNK_STEPS * (input.velocity_conditions.len() as u64).max(1) * 4,
+                true,
+            )?,
+            partials: alloc.zeroed("motion partials", groups * 48, true)?,
+            sorted_of: alloc.init("cell index of each scene id", &ids, true)?,
+            steps: alloc.zeroed("motion step records", CHUNK_STEPS * step_stride, false)?,
+            step_stride,
+            rigid_steps: alloc.zeroed(
+                "rigid step records",
+                if input.rigid.is_some() {
+                    CHUNK_STEPS * rigid_stride
+                } else {
+                    rigid_stride
+                },
+                false,
+            )?,
+            rigid_stride,
+            settings,
+            p,
+        };
+        let f = &fields;
+        let scratch = f.grad[0].clone();
+        let neighbours = Neighbours::new(
+            ctx,
+            &mut alloc,
+            &f.p,
+            &sort_grid,
+            capacity,
+            support,
+            s.domain.is_none(),
+            &Fields {
+                vec4: vec![&f.vel, &f.x0, &f.stress[0], &f.stress[1], &f.expansion],
+                vec2: vec![],
+                u32s: vec![&f.material, &f.constraint],
+            },
+            &scratch,
+            &f.sorted_of,
+            None,
+        )?;
+        let density = (!s.continuity)
+            .then(|| super::density::Density::new(ctx, &mut alloc, &f.p))
+            .transpose()?;
+        let expansion = input
+            .materials
+            .iter()
+            .any(|m| m.expansion.is_some())
+            .then(|| crate::effects::thermal_expansion::gpu::ThermalExpansion::new(ctx, f))
+            .transpose()?;
+        let gradient = crate::effects::velocity_gradient::gpu::VelocityGradient::new(ctx, f)?;
+        let stress_rate = crate::effects::stress_rate::gpu::StressRate::new(ctx, f)?;
+        let force = crate::effects::force::gpu::Force::new(ctx, f)?;
+        let integrate = crate::effects::integrate_motion::gpu::IntegrateMotion::new(ctx, f)?;
+        let rigid = match input.rigid {
+            Some(r) => Some((
+                crate::effects::rigid_motion::gpu::RigidMotion::new(ctx, f)?,
+                r,
+                DVec3::from_array(origin),
+            )),
+            None => None,
+        };
+        let m = super::buffers::module(ctx, "motion_reduce.wgsl", &super::source("motion_reduce"))?;
+        use Bind::*;
+        let reduce = f.pipe(
+            ctx,
+            &m,
+            "mechanical_dt",
+            &[
+                (0, Uniform),
+                (1, Read),
+                (2, Read),
+                (3, Read),
+                (5, Read),
+                (19, Read),
+                (23, Read),
+                (29, ReadWrite),
+            ],
+            None,
+        );
+        let energy = f.pipe(
+            ctx,
+            &m,
+            "motion_energy",
+            &[
+                (0, Uniform),
+                (1, Read),
+                (2, Read),
+                (3, Read),
+                (4, Read),
+                (5, Read),
+                (6, Read),
+                (7, Read),
+                (8, Read),
+                (20, Read),
+                (22, Uniform),
+                (23, Read),
+                (29, ReadWrite),
+            ],
+            None,
+        );
+        let max_per_dim = ctx.limits().max_compute_workgroups_per_dimension;
+        let motion = GpuMotion {
+            ctx,
+            fields,
+            neighbours,
+            density,
+            expansion,
+            gradient,
+            stress_rate,
+            force,
+            integrate,
+            rigid,
+            reduce,
+            energy,
+            prescribed,
+            origin,
+            n: n as u32,
+            groups,
+            max_per_dim,
+            bytes: alloc.bytes,
+        };
+        // Into cell order (ties by scene id: the CPU's counting sort of the scene order).
+        let mut plan = motion.plan();
+        motion.record_neighbours(&mut plan);
+        plan.submit(ctx, None)?;
+        ctx.check_error()?;
+        Ok(motion)
+    }
+
+    pub fn plan(&self) -> Plan {
+        Plan::new(self.max_per_dim)
+    }
+
+    /// Device bytes of everything this owns.
+    pub fn gpu_bytes(&self) -> u64 {
+        self.bytes
+    }
+
+    /// Resident bytes per particle (all buffers over n; the few fixed-size ones included).
+    pub fn bytes_per_particle(&self) -> f64 {
+        self.bytes as f64 / self.n.max(1) as f64
+    }
+
+    /// Step records for steps `first..first + count` of an advance from `t0` (global step
+    /// index `step0 + first + k`), in slots `0..count`.
+    pub fn write_steps(&self, t0: f64, dt: f64, step0: u64, first: u64, count: u64) {
+        let f = &self.fields;
+        let mut data = vec![0u8; (count * f.step_stride) as usize];
+        let nv = self.prescribed.len().max(1);
+        let mut values = vec![0f32; count as usize * nv];
+        let mut rigid = vec![0u8; (count * f.rigid_stride) as usize];
+        for k in 0..count {
+            let t = t0 + (first + k) as f64 * dt;
+            let rec = MotionStep {
+                dt: dt as f32,
+                step: (step0 + first + k) as u32,
+                slot: k as u32,
+                _pad0: 0,
+            };
+            let at = (k * f.step_stride) as usize;
+            data[at..at + 16].copy_from_slice(bytemuck::bytes_of(&rec));
+            for (c, curve) in self.prescribed.iter().enumerate() {
+                if let Some(curve) = curve {
+                    values[k as usize * nv + c] = curve.eval(t + dt) as f32;
+                }
+            }
+            if let Some((_, r, origin)) = &self.rigid {
+                // In the frame: x - o = R (x0 - o) + (R o - o + t_R).
+                let (rot, tr) = r.map(t + dt);
+                let shift = rot * *origin - *origin + tr;
+                let rows = [rot.row(0), rot.row(1), rot.row(2)];
+                let c = DVec3::from_array(r.center) - *origin;
+                let rec = RigidStep {
+                    r0: [rows[0].x, rows[0].y, rows[0].z, shift.x].map(|v| v as f32),
+                    r1: [rows[1].x, rows[1].y, rows[1].z, shift.y].map(|v| v as f32),
+                    r2: [rows[2].x, rows[2].y, rows[2].z, shift.z].map(|v| v as f32),
+                    velocity: [r.velocity[0], r.velocity[1], r.velocity[2], 0.0].map(|v| v as f32),
+                    omega: [
+                        r.angular_velocity[0],
+                        r.angular_velocity[1],
+                        r.angular_velocity[2],
+                        0.0,
+                    ]
+                    .map(|v| v as f32),
+                    center: [c.x, c.y, c.z, 0.0].map(|v| v as f32),
+                };
+                let at = (k * f.rigid_stride) as usize;
+                rigid[at..at + std::mem::size_of::<RigidStep>()]
+                    .copy_from_slice(bytemuck::bytes_of(&rec));
+            }
+        }
+        let q = &self.ctx.queue;
+        q.write_buffer(&f.steps, 0, &data);
+        if !self.prescribed.is_empty() {
+            q.write_buffer(&f.prescribed, 0, bytemuck::cast_slice(&values));
+        }
+        if self.rigid.is_some() {
+            q.write_buffer(&f.rigid_steps, 0, &rigid);
+        }
+    }
+
+    /// `neighbours`: re-sort, permute, ids (and summation density when the scene asks).
+    pub fn record_neighbours(&self, plan: &mut Plan) {
+        self.neighbours.record(plan, &self.fields.p.globals);
+        if let Some(d) = &self.density {
+            d.record(plan);
+        }
+    }
+
+    /// `thermal_expansion` (nothing when no material expands).
+    pub fn record_thermal_expansion(&self, plan: &mut Plan) {
+        if let Some(e) = &self.expansion {
+            e.record(plan);
+        }
+    }
+
+    /// The rates of the current state: `velocity_gradient`, `stress_rate`, `force`.
+    pub fn record_rates(&self, plan: &mut Plan) {
+        self.gradient.record(plan);
+        self.stress_rate.record(plan);
+        self.force.record(plan);
+    }
+
+    /// `integrate_motion` with the records of slot `k`.
+    pub fn record_integrate(&self, plan: &mut Plan, k: u64) {
+        self.integrate
+            .record(plan, (k * self.fields.step_stride) as u32);
+    }
+
+    /// `rigid_motion` with the records of slot `k` (a `[motion]` scene).
+    pub fn record_rigid(&self, plan: &mut Plan, k: u64) {
+        if let Some((r, _, _)) = &self.rigid {
+            r.record(plan, (k * self.fields.rigid_stride) as u32);
+        }
+    }
+
+    /// One whole motion step without heat (the records of slot `k`): a `[mechanics]` step
+    /// in the contract's order, or `rigid_motion` then `neighbours`.
+    pub fn record_step(&self, plan: &mut Plan, k: u64) {
+        if self.rigid.is_some() {
+            self.record_rigid(plan, k);
+            self.record_neighbours(plan);
+            return;
+        }
+        self.record_neighbours(plan);
+        self.record_thermal_expansion(plan);
+        self.record_rates(plan);
+        self.record_integrate(plan, k);
+    }
+
+    /// `steps` motion steps from `t0` (global index `step0`), in submissions of up to
+    /// `CHUNK_STEPS`; stops early on an escape (which it returns).
+    pub fn advance(&self, t0: f64, dt: f64, step0: u64, steps: u64) -> Result<Option<Escape>> {
+        let mut done = 0;
+        while done < steps {
+            let count = CHUNK_STEPS.min(steps - done);
+            self.write_steps(t0, dt, step0, done, count);
+            let mut plan = self.plan();
+            for k in 0..count {
+                self.record_step(&mut plan, k);
+            }
+            plan.submit(self.ctx, None)?;
+            if let Some(e) = self.escape()? {
+                return Ok(Some(e));
+            }
+            done += count;
+        }
+        Ok(None)
+    }
+
+    /// The rates of the current state (after a re-sort), nothing integrated.
+    pub fn compute_rates(&self) -> Result<()> {
+        let mut plan = self.plan();
+        self.record_neighbours(&mut plan);
+        self.record_thermal_expansion(&mut plan);
+        self.record_rates(&mut plan);
+        plan.submit(self.ctx, None)?;
+        self.ctx.check_error()
+    }
+
+    /// The mechanical limits `c_cfl / max (c + |v|)/h` and `c_force / sqrt(max |a|/h)` of the
+    /// current state (its rates computed first), `Err` when a rate is not finite.
+    pub fn mechanical_dt(&self, c_cfl: f64, c_force: f64) -> Result<MechanicalDt> {
+        let mut plan = self.plan();
+        self.record_neighbours(&mut plan);
+        self.record_thermal_expansion(&mut plan);
+        self.record_rates(&mut plan);
+        self.reduce
+            .record(&mut plan, "mechanical_dt", self.n as u64, 0);
+        plan.submit(self.ctx, None)?;
+        let parts: Vec<[f32; 4]> = read(self.ctx, &self.fields.partials, self.groups as usize)?;
+        let (mut speed, mut accel, mut bad) = (0f64, 0f64, 0f64);
+        for p in &parts {
+            speed = speed.max(p[0] as f64);
+            accel = accel.max(p[1] as f64);
+            bad += p[2] as f64;
+        }
+        if bad > 0.0 {
+            return Err(Error::Gpu(format!(
+                "{bad} particles have a non-finite velocity, acceleration or sound speed"
+            )));
+        }
+        Ok(MechanicalDt {
+            cfl: if speed > 0.0 {
+                c_cfl / speed
+            } else {
+                f64::INFINITY
+            },
+            force: if accel > 0.0 {
+                c_force / accel.sqrt()
+            } else {
+                f64::INFINITY
+            },
+        })
+    }
+
+    /// The energy books of the current state (contract "Energy books").
+    pub fn energy(&self) -> Result<MotionEnergy> {
+        let mut plan = self.plan();
+        self.energy.record(&mut plan, "output", self.n as u64, 0);
+        plan.submit(self.ctx, None)?;
+        let parts: Vec<[f32; 4]> = read(self.ctx, &self.fields.partials, 3 * self.groups as usize)?;
+        let mut e = [0f64; 5];
+        for g in parts.chunks_exact(3) {
+            e[0] += g[0][0] as f64 + g[0][1] as f64;
+            e[1] += g[0][2] as f64 + g[0][3] as f64;
+            e[2] += g[1][0] as f64 + g[1][1] as f64;
+            e[3] += g[1][2] as f64 + g[1][3] as f64;
+            e[4] += g[2][0] as f64 + g[2][1] as f64;
+        }
+        Ok(MotionEnergy {
+            kinetic_energy: e[0],
+            strain_energy: e[1],
+            viscous_dissipation: e[2],
+            work_velocity_conditions: e[3],
+            work_gravity: e[4],
+        })
+    }
+
+    /// The first escape recorded on the device, if any.
+    pub fn escape(&self) -> Result<Option<Escape>> {
+        let rec: Vec<u32> = read(self.ctx, &self.fields.escape, 4)?;
+        if rec[0] == u32::MAX {
+            return Ok(None);
+        }
+        let id = rec[1];
+        let snap = self.snapshot()?;
+        Ok(Some(Escape {
+            step: rec[0] as u64,
+            particle: id,
+            position: snap
+                .position
+                .get(id as usize)
+                .copied()
+                .unwrap_or([f64::NAN; 3]),
+            outside: rec[2] & 1 != 0,
+            not_finite: rec[2] & 2 != 0,
+        }))
+    }
+
+    /// Scene index of each cell-order particle.
+    pub fn order(&self) -> Result<Vec<u32>> {
+        read(self.ctx, &self.fields.p.orig, self.n as usize)
+    }
+
+    /// Every field, scene order.
+    pub fn snapshot(&self) -> Result<MotionSnapshot> {
+        let n = self.n as usize;
+        let ctx = self.ctx;
+        let f = &self.fields;
+        let order = self.order()?;
+        let r4 = |b: &wgpu::Buffer| -> Result<Vec<[f32; 4]>> { read(ctx, b, n) };
+        let scene = |v: Vec<[f32; 4]>| -> Vec<[f32; 4]> {
+            let mut out = vec![[0f32; 4]; n];
+            for (s, &o) in order.iter().enumerate() {
+                out[o as usize] = v[s];
+            }
+            out
+        };
+        let pos = scene(r4(&f.p.pos)?);
+        let mat = scene(r4(&f.p.mat)?);
+        let vel = scene(r4(&f.vel)?);
+        let sd = scene(r4(&f.stress[0])?);
+        let so = scene(r4(&f.stress[1])?);
+        let ex = scene(r4(&f.expansion)?);
+        let g = [
+            scene(r4(&f.grad[0])?),
+            scene(r4(&f.grad[1])?),
+            scene(r4(&f.grad[2])?),
+        ];
+        let dd = scene(r4(&f.ds_dt[0])?);
+        let doff = scene(r4(&f.ds_dt[1])?);
+        let acc = scene(r4(&f.acc)?);
+        let d = |v: f32| v as f64;
+        let o = self.origin;
+        Ok(MotionSnapshot {
+            position: pos
+                .iter()
+                .map(|p| [d(p[0]) + o[0], d(p[1]) + o[1], d(p[2]) + o[2]])
+                .collect(),
+            velocity: vel.iter().map(|v| [d(v[0]), d(v[1]), d(v[2])]).collect(),
+            density: mat.iter().map(|m| d(m[3])).collect(),
+            stress: (0..n)
+                .map(|i| [sd[i][0], sd[i][1], sd[i][2], so[i][0], so[i][1], so[i][2]].map(d))
+                .collect(),
+            theta: ex.iter().map(|e| d(e[0])).collect(),
+            expansion_temperature: ex.iter().map(|e| d(e[1])).collect(),
+            velocity_gradient: (0..n)
+                .map(|i| {
+                    [
+                        g[0][i][0], g[0][i][1], g[0][i][2], g[1][i][0], g[1][i][1], g[1][i][2],
+                        g[2][i][0], g[2][i][1], g[2][i][2],
+                    ]
+                    .map(d)
+                })
+                .collect(),
+            drho_dt: g[0].iter().map(|r| d(r[3])).collect(),
+            acceleration: acc.iter().map(|a| [d(a[0]), d(a[1]), d(a[2])]).collect(),
+            ds_dt: (0..n)
+                .map(|i| {
+                    [
+                        dd[i][0], dd[i][1], dd[i][2], doff[i][0], doff[i][1], doff[i][2],
+                    ]
+                    .map(d)
+                })
+                .collect(),
+            dissipation_rate: acc.iter().map(|a| d(a[3])).collect(),
+        })
+    }
+}

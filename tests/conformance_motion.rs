@@ -1,0 +1,772 @@
+//! The GPU motion passes (f32, `calor::gpu::motion`) against f64 reference loops written with
+//! the `src/physics/` functions, pass by pass from the same state, on jittered, moving,
+//! two-material clouds of N = 1, 2, 10, 1000 and 10^4 particles, after the device has re-sorted
+//! the moving particles; GPU reruns bit-identical; a 50-step run against the reference.
+//!
+//! Tolerances: errors are measured relative to the field's scale (its largest magnitude over
+//! the cloud), `max_i |gpu_i - ref_i| / max_i |ref_i|`. Each rate is a sum of ~40-60 pair
+//! terms whose magnitudes add up to a few times the scale, with inputs rounded to f32 (positions
+//! relative to the frame origin, velocities, stresses): the a-priori bound is about
+//! `eps32 * (neighbours + a few) ≈ 6e-8 * 64 ≈ 4e-6`, and where differences of nearly equal
+//! terms are taken (the velocity gradient of a smooth field, the corrected gradient's M^-1)
+//! the cancellation ratio multiplies it. Each stated tolerance is that bound with the
+//! measured ratio (printed) below it.
+
+#![allow(clippy::needless_range_loop)]
+
+mod common;
+
+use calor::cpu::neighbours::Neighbours;
+use calor::gpu::motion::{
+    GpuMotion, MotionInput, MotionMaterialSpec, MotionSettings, MotionSnapshot, Rigid, VelocityRule,
+};
+use calor::physics::curve::Curve;
+use calor::physics::kernel::pair_h;
+use calor::physics::material::{deviator, stress, Elastic, ThermalExpansion};
+use calor::physics::mechanics::{
+    artificial_stress, artificial_stress_factor, artificial_viscosity, continuity_pair, grad_w,
+    jaumann_stress_rate, momentum_pair, outer, strain_rate_and_spin, velocity_gradient_pair,
+    MomentumSide,
+};
+use calor::physics::Kernel;
+use calor::setup::State;
+use glam::{DMat3, DVec3};
+use rand::{Rng, SeedableRng};
+
+const DX: f64 = 0.01;
+const H_OVER_DX: f64 = 1.3;
+
+fn materials() -> Vec<MotionMaterialSpec> {
+    vec![
+        MotionMaterialSpec {
+            elastic: Some(Elastic::from_youngs(70e9, 0.33)),
+            rest_density: 2700.0,
+            expansion: Some(ThermalExpansion {
+                alpha: Curve::Constant(2.3e-5),
+                mult: 1.0,
+            }),
+        },
+        MotionMaterialSpec {
+            elastic: Some(Elastic::from_youngs(200e9, 0.3)),
+            rest_density: 7850.0,
+            expansion: Some(ThermalExpansion {
+                alpha: Curve::Linear(vec![(250.0, 1.0e-5), (350.0, 1.5e-5), (500.0, 1.8e-5)]),
+                mult: 0.5,
+            }),
+        },
+    ]
+}
+
+fn settings(artificial: f64, xsph: f64, corrected: bool) -> MotionSettings {
+    MotionSettings {
+        continuity: true,
+        corrected,
+        viscosity_alpha: 1.0,
+        viscosity_beta: 1.0,
+        artificial_stress: artificial,
+        artificial_stress_n: 4,
+        xsph,
+        gravity: [0.0, 0.0, -9.81],
+        domain: None,
+    }
+}
+
+/// A jittered lattice of `n` particles (the first n of a near-cubic box), material 0 for
+/// x below the middle and 1 (h 1.2 times larger) above, a smooth velocity field with a spin
+/// plus noise, random deviatoric stresses, densities and thermal strains.
+fn cloud(n: usize, seed: u64, s: MotionSettings) -> MotionInput {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let side = (n as f64).cbrt().ceil().max(1.0) as usize;
+    let mut position = Vec::new();
+    'fill: for z in 0..side {
+        for y in 0..side {
+            for x in 0..side {
+                if position.len() == n {
+                    break 'fill;
+                }
+                let j = |r: &mut rand::rngs::StdRng| r.random_range(-0.15..0.15) * DX;
+                position.push([
+                    0.3 + x as f64 * DX + j(&mut rng),
+                    -0.2 + y as f64 * DX + j(&mut rng),
+                    0.1 + z as f64 * DX + j(&mut rng),
+                ]);
+            }
+        }
+    }
+    let mid = 0.3 + 0.5 * side as f64 * DX;
+    let material: Vec<u32> = position.iter().map(|p| (p[0] > mid) as u32).collect();
+    let mats = materials();
+    let a = DMat3::from_cols_array(&[3.0, 1.0, -2.0, 0.5, -1.0, 4.0, 2.0, 0.0, 1.5]);
+    let mut velocity = Vec::new();
+    let mut stress6 = Vec::new();
+    let mut density = Vec::new();
+    let mut mass = Vec::new();
+    let mut h = Vec::new();
+    let mut theta = Vec::new();
+    let mut temperature = Vec::new();
+    for (i, p) in position.iter().enumerate() {
+        let m = &mats[material[i] as usize];
+        let v = a * (DVec3::from_array(*p) - DVec3::new(0.3, -0.2, 0.1));
+        velocity.push([0, 1, 2].map(|k| v[k] + rng.random_range(-0.02..0.02)));
+        let sd = deviator(DMat3::from_cols_array(&[
+            rng.random_range(-1e7..1e7),
+            0.0,
+            0.0,
+            0.0,
+            rng.random_range(-1e7..1e7),
+            0.0,
+            0.0,
+            0.0,
+            rng.random_range(-1e7..1e7),
+        ]));
+        stress6.push([
+            sd.x_axis.x,
+            sd.y_axis.y,
+            sd.z_axis.z,
+            rng.random_range(-5e6..5e6),
+            rng.random_range(-5e6..5e6),
+            rng.random_range(-5e6..5e6),
+        ]);
+        let rho = m.rest_density * (1.0 + rng.random_range(-2e-3..2e-3));
+        density.push(rho);
+        mass.push(m.rest_density * DX * DX * DX);
+        h.push(H_OVER_DX * DX * if material[i] == 1 { 1.2 } else { 1.0 });
+        theta.push(rng.random_range(0.0..1e-3));
+        temperature.push(rng.random_range(280.0..420.0));
+    }
+    MotionInput {
+        kernel: Kernel::Wendland,
+        h_over_dx: H_OVER_DX,
+        reference: position.clone(),
+        expansion_temperature: temperature.iter().map(|t| t - 5.0).collect(),
+        position,
+        velocity,
+        h,
+        mass,
+        density,
+        temperature,
+        material,
+        stress: stress6,
+        theta,
+        materials: mats,
+        settings: s,
+        velocity_conditions: Vec::new(),
+        rigid: None,
+    }
+}
+
+fn state_of(input: &MotionInput) -> State {
+    let n = input.position.len();
+    State {
+        position: input.position.clone(),
+        mass: input.mass.clone(),
+        density: input.density.clone(),
+        temperature: input.temperature.clone(),
+        material: input.material.clone(),
+        h: input.h.clone(),
+        spacing: vec![DX; n],
+        block: vec![0; n],
+    }
+}
+
+fn v3(a: [f64; 3]) -> DVec3 {
+    DVec3::from_array(a)
+}
+
+fn sym(s: [f64; 6]) -> DMat3 {
+    DMat3::from_cols_array(&[s[0], s[3], s[5], s[3], s[1], s[4], s[5], s[4], s[2]])
+}
+
+fn six(m: DMat3) -> [f64; 6] {
+    [
+        m.x_axis.x, m.y_axis.y, m.z_axis.z, m.y_axis.x, m.z_axis.y, m.x_axis.z,
+    ]
+}
+
+/// Rows of L from glam's columns.
+fn rows(l: DMat3) -> [f64; 9] {
+    let t = l.transpose().to_cols_array();
+    [t[0], t[1], t[2], t[3], t[4], t[5], t[6], t[7], t[8]]
+}
+
+fn from_rows(r: [f64; 9]) -> DMat3 {
+    DMat3::from_cols_array(&r).transpose()
+}
+
+/// The f64 reference rates of a state: (L rows, drho/dt).
+fn reference_gradient(input: &MotionInput, nb: &Neighbours) -> (Vec<[f64; 9]>, Vec<f64>) {
+    let det_min =
+        1e-3 * calor::gpu::motion::lattice_moment_det(input.kernel, input.h_over_dx).abs();
+    let n = input.position.len();
+    let mut out = (Vec::new(), Vec::new());
+    for i in 0..n {
+        let (xi, vi) = (v3(input.position[i]), v3(input.velocity[i]));
+        let mut l = DMat3::ZERO;
+        let mut m = DMat3::ZERO;
+        let mut drho = 0.0;
+        for &j in nb.of(i) {
+            let j = j as usize;
+            let (xj, vj) = (v3(input.position[j]), v3(input.velocity[j]));
+            let h = pair_h(input.h[i], input.h[j]);
+            let g = grad_w(input.kernel, xi - xj, h);
+            l += velocity_gradient_pair(input.mass[j], input.density[j], vj - vi, g);
+            m += outer(xj - xi, g) * (input.mass[j] / input.density[j]);
+            drho += continuity_pair(input.mass[j], vi - vj, g);
+        }
+        if input.settings.corrected {
+            if m.determinant().abs() >= det_min {
+                l *= m.inverse();
+            }
+            drho = -input.density[i] * (l.x_axis.x + l.y_axis.y + l.z_axis.z);
+        }
+        out.0.push(rows(l));
+        out.1.push(drho);
+    }
+    out
+}
+
+fn pressure(input: &MotionInput, i: usize, theta: f64) -> (f64, Elastic) {
+    let m = &input.materials[input.material[i] as usize];
+    let el = m.elastic.unwrap();
+    let rho_t = m.rest_density * (-3.0 * theta).exp();
+    (el.pressure(input.density[i], rho_t), el)
+}
+
+/// dS/dt from a given L (the GPU's, so the pass is checked on its own inputs).
+fn reference_stress_rate(input: &MotionInput, l: &[[f64; 9]]) -> Vec<[f64; 6]> {
+    (0..input.position.len())
+        .map(|i| {
+            let (eps, omega) = strain_rate_and_spin(from_rows(l[i]));
+            let g = input.materials[input.material[i] as usize]
+                .elastic
+                .unwrap()
+                .shear;
+            six(jaumann_stress_rate(sym(input.stress[i]), eps, omega, g))
+        })
+        .collect()
+}
+
+/// Accelerations and dissipation rates.
+fn reference_force(input: &MotionInput, nb: &Neighbours) -> (Vec<[f64; 3]>, Vec<f64>) {
+    let s = &input.settings;
+    let n = input.position.len();
+    let sides: Vec<(MomentumSide, f64)> = (0..n)
+        .map(|i| {
+            let (p, el) = pressure(input, i, input.theta[i]);
+            let sigma = stress(p, sym(input.stress[i]));
+            let rho = input.density[i];
+            let r = if s.artificial_stress > 0.0 {
+                artificial_stress(sigma, rho, s.artificial_stress)
+            } else {
+                DMat3::ZERO
+            };
+            (MomentumSide::new(sigma, rho, r), el.sound_speed(rho))
+        })
+        .collect();
+    let mut acc = Vec::new();
+    let mut diss = Vec::new();
+    for i in 0..n {
+        let (xi, vi) = (v3(input.position[i]), v3(input.velocity[i]));
+        let mut a = DVec3::ZERO;
+        let mut d = 0.0;
+        for &j in nb.of(i) {
+            let j = j as usize;
+            let (xj, vj) = (v3(input.position[j]), v3(input.velocity[j]));
+            let h = pair_h(input.h[i], input.h[j]);
+            let (x_ij, v_ij) = (xi - xj, vi - vj);
+            let g = grad_w(input.kernel, x_ij, h);
+            let pi_ij = artificial_viscosity(
+                s.viscosity_alpha,
+                s.viscosity_beta,
+                h,
+                v_ij,
+                x_ij,
+                0.5 * (sides[i].1 + sides[j].1),
+                0.5 * (input.density[i] + input.density[j]),
+            );
+            let f_n = if s.artificial_stress > 0.0 {
+                artificial_stress_factor(
+                    input.kernel,
+                    x_ij.length(),
+                    h,
+                    h / input.h_over_dx,
+                    s.artificial_stress_n,
+                )
+            } else {
+                0.0
+            };
+            a += momentum_pair(input.mass[j], &sides[i].0, &sides[j].0, pi_ij, f_n, g);
+            d += 0.5 * input.mass[j] * pi_ij * v_ij.dot(g);
+        }
+        acc.push((a + v3(s.gravity)).to_array());
+        diss.push(d);
+    }
+    (acc, diss)
+}
+
+/// `max |a - b| / max |b|` over every component.
+fn rel_err<const K: usize>(gpu: &[[f64; K]], reference: &[[f64; K]]) -> f64 {
+    let scale = reference
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let err = gpu
+        .iter()
+        .flatten()
+        .zip(reference.iter().flatten())
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    if scale == 0.0 {
+        err
+    } else {
+        err / scale
+    }
+}
+
+fn rel_err1(gpu: &[f64], reference: &[f64]) -> f64 {
+    let g: Vec<[f64; 1]> = gpu.iter().map(|&v| [v]).collect();
+    let r: Vec<[f64; 1]> = reference.iter().map(|&v| [v]).collect();
+    rel_err(&g, &r)
+}
+
+/// The GPU's state as a reference input (f32 values in f64), so both sides start equal.
+fn input_from(snap: &MotionSnapshot, base: &MotionInput) -> MotionInput {
+    MotionInput {
+        position: snap.position.clone(),
+        velocity: snap.velocity.clone(),
+        density: snap.density.clone(),
+        stress: snap.stress.clone(),
+        theta: snap.theta.clone(),
+        expansion_temperature: snap.expansion_temperature.clone(),
+        ..base.clone()
+    }
+}
+
+const SIZES: [usize; 5] = [1, 2, 10, 1000, 10_000];
+
+/// Velocity gradient (corrected and standard), continuity, stress rate and force from the
+/// same state, after five GPU steps (so the device has re-sorted moving particles and every
+/// field went through the permutes).
+#[test]
+fn rates_match_the_f64_reference_after_resorting() {
+    let Some(ctx) = common::gpu() else { return };
+    for &n in &SIZES {
+        for (variant, s) in [
+            ("corrected, artificial stress", settings(0.3, 0.0, true)),
+            ("standard", settings(0.0, 0.0, false)),
+        ] {
+            let start = cloud(n, 7 + n as u64, s);
+            let gpu = GpuMotion::new(ctx, &start).unwrap();
+            // A step small against h / |v| and the wave crossing time of a particle.
+            assert!(gpu.advance(0.0, 2e-8, 0, 5).unwrap().is_none());
+            gpu.compute_rates().unwrap();
+            let snap = gpu.snapshot().unwrap();
+            let input = input_from(&snap, &start);
+            let nb = Neighbours::build(&state_of(&input));
+            let (l, drho) = reference_gradient(&input, &nb);
+            let e_l = rel_err(&snap.velocity_gradient, &l);
+            let e_rho = rel_err1(&snap.drho_dt, &drho);
+            let ds = reference_stress_rate(&input, &snap.velocity_gradient);
+            let e_ds = rel_err(&snap.ds_dt, &ds);
+            let (acc, diss) = reference_force(&input, &nb);
+            let e_a = rel_err(&snap.acceleration, &acc);
+            let e_d = rel_err1(&snap.dissipation_rate, &diss);
+            println!(
+                "N = {n:>5} {variant:<30}: L {e_l:.2e}, drho/dt {e_rho:.2e}, dS/dt {e_ds:.2e}, a {e_a:.2e}, dissipation {e_d:.2e}"
+            );
+            // The sums' bound (module doc), 64 eps32 = 8e-6, times 10 for the corrected
+            // gradient's M^-1 and the differences v_j - v_i of a smooth field.
+            assert!(e_l < 1e-4, "N = {n} {variant}: L {e_l:e}");
+            assert!(e_rho < 1e-4, "N = {n} {variant}: drho/dt {e_rho:e}");
+            assert!(e_ds < 1e-5, "N = {n} {variant}: dS/dt {e_ds:e}");
+            // The EOS p = K (rho / rho_T - 1) of an f32 density resolves p to about K eps32,
+            // while the force's scale is K times the cloud's strain spread (2e-3): each
+            // pressure term is good to eps32 / 2e-3 = 6e-5 of the scale, and the sum
+            // adds a few of those.
+            assert!(e_a < 2e-4, "N = {n} {variant}: a {e_a:e}");
+            assert!(e_d < 1e-5, "N = {n} {variant}: dissipation {e_d:e}");
+        }
+    }
+}
+
+/// Soft materials (E 1e6 and 3e6, c about 40 m/s) for runs of many steps at the CFL limit.
+fn soft(mut input: MotionInput, translation: [f64; 3]) -> MotionInput {
+    for (m, e) in input.materials.iter_mut().zip([1e6, 3e6]) {
+        m.elastic = Some(Elastic::from_youngs(e, 0.3));
+        m.rest_density = 1000.0;
+    }
+    for i in 0..input.position.len() {
+        input.density[i] = 1000.0 * (1.0 + 1e-3 * ((i % 7) as f64 - 3.0) / 3.0);
+        input.mass[i] = 1000.0 * DX * DX * DX;
+        for a in 0..3 {
+            input.velocity[i][a] += translation[a];
+        }
+        for s in &mut input.stress[i] {
+            *s *= 1e-4;
+        }
+    }
+    input
+}
+
+/// One f64 reference step of the contract's order (no heat; temperatures fixed).
+fn reference_step(input: &mut MotionInput, t: f64, dt: f64) {
+    let nb = Neighbours::build(&state_of(input));
+    let n = input.position.len();
+    for i in 0..n {
+        if let Some(e) = &input.materials[input.material[i] as usize].expansion {
+            input.theta[i] += e.log_stretch(input.expansion_temperature[i], input.temperature[i]);
+            input.expansion_temperature[i] = input.temperature[i];
+        }
+    }
+    let (l, drho) = reference_gradient(input, &nb);
+    let ds = reference_stress_rate(input, &l);
+    let (acc, _) = reference_force(input, &nb);
+    kick_and_drift(input, &l, &drho, &ds, &acc, t, dt, &nb);
+}
+
+/// integrate_motion in f64 from given rates.
+#[allow(clippy::too_many_arguments)]
+fn kick_and_drift(
+    input: &mut MotionInput,
+    _l: &[[f64; 9]],
+    drho: &[f64],
+    ds: &[[f64; 6]],
+    acc: &[[f64; 3]],
+    t: f64,
+    dt: f64,
+    nb: &Neighbours,
+) {
+    let n = input.position.len();
+    let mut fixed = vec![[false; 3]; n];
+    for i in 0..n {
+        for a in 0..3 {
+            input.velocity[i][a] += dt * acc[i][a];
+        }
+    }
+    for (set, rule) in &input.velocity_conditions {
+        for &i in set {
+            let i = i as usize;
+            match rule {
+                VelocityRule::Fixed { axes } => {
+                    for a in 0..3 {
+                        if axes[a] {
+                            input.velocity[i][a] = 0.0;
+                            fixed[i][a] = true;
+                        }
+                    }
+                }
+                VelocityRule::Prescribed { axis, velocity } => {
+                    input.velocity[i][*axis] = velocity.eval(t + dt);
+                    fixed[i][*axis] = true;
+                }
+            }
+        }
+    }
+    let eps = input.settings.xsph;
+    let mut moved = input.position.clone();
+    for i in 0..n {
+        let vi = v3(input.velocity[i]);
+        let mut corr = DVec3::ZERO;
+        if eps > 0.0 {
+            for &j in nb.of(i) {
+                let j = j as usize;
+                let h = pair_h(input.h[i], input.h[j]);
+                let r = (v3(input.position[i]) - v3(input.position[j])).length();
+                let rho_ij = 0.5 * (input.density[i] + input.density[j]);
+                corr +=
+                    (v3(input.velocity[j]) - vi) * (input.mass[j] / rho_ij * input.kernel.w(r, h));
+            }
+        }
+        for a in 0..3 {
+            let v = if fixed[i][a] {
+                vi[a]
+            } else {
+                vi[a] + eps * corr[a]
+            };
+            moved[i][a] += dt * v;
+        }
+    }
+    input.position = moved;
+    for i in 0..n {
+        input.density[i] += dt * drho[i];
+        for k in 0..6 {
+            input.stress[i][k] += dt * ds[i][k];
+        }
+    }
+}
+
+fn max_abs(v: &[[f64; 3]]) -> f64 {
+    v.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+/// integrate_motion alone: one GPU step against the f64 kick and drift from the GPU's own
+/// rates of the same state, with a fixed set (x and y held), a prescribed z velocity curve
+/// and XSPH on.
+#[test]
+fn integrate_motion_matches_with_velocity_conditions_and_xsph() {
+    let Some(ctx) = common::gpu() else { return };
+    for &n in &SIZES {
+        let mut start = cloud(n, 99 + n as u64, settings(0.0, 0.5, true));
+        let fixed: Vec<u32> = (0..n as u32).filter(|i| i % 5 == 0).collect();
+        let pushed: Vec<u32> = (0..n as u32).filter(|i| i % 7 == 3).collect();
+        start.velocity_conditions = vec![
+            (
+                fixed,
+                VelocityRule::Fixed {
+                    axes: [true, true, false],
+                },
+            ),
+            (
+                pushed,
+                VelocityRule::Prescribed {
+                    axis: 2,
+                    velocity: Curve::Linear(vec![(0.0, 0.0), (1e-3, 5.0)]),
+                },
+            ),
+        ];
+        let gpu = GpuMotion::new(ctx, &start).unwrap();
+        gpu.compute_rates().unwrap();
+        let before = gpu.snapshot().unwrap();
+        let (t, dt) = (2e-4, 1e-4);
+        assert!(gpu.advance(t, dt, 0, 1).unwrap().is_none());
+        let after = gpu.snapshot().unwrap();
+        let mut reference = input_from(&before, &start);
+        let nb = Neighbours::build(&state_of(&reference));
+        // The step's thermal_expansion had nothing left to do (T_e = T after compute_rates).
+        kick_and_drift(
+            &mut reference,
+            &before.velocity_gradient,
+            &before.drho_dt,
+            &before.ds_dt,
+            &before.acceleration,
+            t,
+            dt,
+            &nb,
+        );
+        let e_v = rel_err(&after.velocity, &reference.velocity);
+        let disp = |p: &[[f64; 3]]| -> Vec<[f64; 3]> {
+            p.iter()
+                .zip(&before.position)
+                .map(|(a, b)| [a[0] - b[0], a[1] - b[1], a[2] - b[2]])
+                .collect()
+        };
+        let (d_gpu, d_ref) = (disp(&after.position), disp(&reference.position));
+        // Positions are f32 in a frame a few cm wide: a displacement is known to an ulp of
+        // the frame (0.5 m at most here: 6e-8 m); the error beyond it, relative to the
+        // largest displacement.
+        let ulp = 0.5 * f32::EPSILON as f64;
+        let e_x = d_gpu
+            .iter()
+            .flatten()
+            .zip(d_ref.iter().flatten())
+            .fold(0.0f64, |m, (a, b)| m.max(((a - b).abs() - ulp).max(0.0)))
+            / max_abs(&d_ref).max(f64::MIN_POSITIVE);
+        let drho =
+            |a: &[f64]| -> Vec<f64> { a.iter().zip(&before.density).map(|(x, y)| x - y).collect() };
+        let (c_gpu, c_ref) = (drho(&after.density), drho(&reference.density));
+        // The change of an f32 density is known to an ulp of the density: the error beyond
+        // that ulp, relative to the largest change.
+        let e_rho = (0..n)
+            .map(|i| {
+                ((c_gpu[i] - c_ref[i]).abs() - after.density[i] * f32::EPSILON as f64).max(0.0)
+            })
+            .fold(0.0f64, f64::max)
+            / c_ref.iter().fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()));
+        let e_s = rel_err(&after.stress, &reference.stress);
+        println!("N = {n:>5}: v {e_v:.2e}, displacement {e_x:.2e}, density change {e_rho:.2e}, S {e_s:.2e}");
+        assert!(e_v < 1e-6, "N = {n}: v {e_v:e}");
+        assert!(e_x < 1e-5, "N = {n}: displacement {e_x:e}");
+        assert!(e_rho < 1e-4, "N = {n}: density change {e_rho:e}");
+        assert!(e_s < 1e-6, "N = {n}: S {e_s:e}");
+        // Held axes stay exactly: v = 0 and x unchanged to the bit.
+        for (k, (set, rule)) in start.velocity_conditions.iter().enumerate() {
+            for &i in set {
+                let i = i as usize;
+                match rule {
+                    VelocityRule::Fixed { .. } => {
+                        assert_eq!(after.velocity[i][0], 0.0);
+                        assert_eq!(after.position[i][1], before.position[i][1]);
+                    }
+                    VelocityRule::Prescribed { velocity, .. } => {
+                        let want = velocity.eval(t + dt) as f32 as f64;
+                        // The later condition wins the z axis only; x, y may be held.
+                        assert_eq!(after.velocity[i][2], want, "condition {k}");
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// thermal_expansion: theta follows the exact integral of the piecewise-linear alpha from
+/// T_e to T for both materials (constant and curve, MULT 1 and 0.5).
+#[test]
+fn thermal_expansion_integrates_the_alpha_curve() {
+    let Some(ctx) = common::gpu() else { return };
+    for &n in &SIZES {
+        let mut start = cloud(n, 5 + n as u64, settings(0.0, 0.0, true));
+        // Wide temperature steps across the curve's knots and beyond its ends.
+        for (i, t) in start.temperature.iter_mut().enumerate() {
+            *t = 200.0 + (i % 37) as f64 * 10.0;
+        }
+        let gpu = GpuMotion::new(ctx, &start).unwrap();
+        gpu.compute_rates().unwrap();
+        let snap = gpu.snapshot().unwrap();
+        let want: Vec<f64> = (0..n)
+            .map(|i| {
+                let e = start.materials[start.material[i] as usize]
+                    .expansion
+                    .as_ref()
+                    .unwrap();
+                start.theta[i] + e.log_stretch(start.expansion_temperature[i], start.temperature[i])
+            })
+            .collect();
+        let change =
+            |v: &[f64]| -> Vec<f64> { v.iter().zip(&start.theta).map(|(a, b)| a - b).collect() };
+        let e = rel_err1(&change(&snap.theta), &change(&want));
+        println!("N = {n:>5}: theta change {e:.2e}");
+        // Measured about 1e-6: theta_base (f32) is subtracted back out here.
+        assert!(e < 1e-5, "N = {n}: theta {e:e}");
+        for i in 0..n {
+            assert_eq!(
+                snap.expansion_temperature[i],
+                start.temperature[i] as f32 as f64
+            );
+        }
+    }
+}
+
+/// rigid_motion: the positions follow the exact rigid map of a translating, spinning body,
+/// re-sorted every step.
+#[test]
+fn rigid_motion_follows_the_rigid_map() {
+    let Some(ctx) = common::gpu() else { return };
+    for &n in &[1usize, 10, 1000] {
+        let mut start = cloud(n, 3, settings(0.0, 0.0, true));
+        let rigid = Rigid {
+            velocity: [2.0, -1.0, 0.5],
+            angular_velocity: [0.0, 3.0, 40.0],
+            center: [0.32, -0.18, 0.12],
+        };
+        start.rigid = Some(rigid);
+        let gpu = GpuMotion::new(ctx, &start).unwrap();
+        let (dt, steps) = (1e-3, 60);
+        assert!(gpu.advance(0.0, dt, 0, steps).unwrap().is_none());
+        let snap = gpu.snapshot().unwrap();
+        let (r, tr) = rigid.map(dt * steps as f64);
+        let mut err: f64 = 0.0;
+        let mut verr: f64 = 0.0;
+        for i in 0..n {
+            let x = r * v3(start.reference[i]) + tr;
+            err = err.max((v3(snap.position[i]) - x).length());
+            let v = v3(rigid.velocity) + v3(rigid.angular_velocity).cross(x - v3(rigid.center));
+            verr = verr.max((v3(snap.velocity[i]) - v).length() / v.length());
+        }
+        println!("N = {n:>5}: position {err:.2e} m, velocity {verr:.2e}");
+        // Positions are f32 in a frame a few cm wide around its origin: a few ulps.
+        assert!(err < 2e-7, "N = {n}: {err:e}");
+        assert!(verr < 1e-5, "N = {n}: {verr:e}");
+    }
+}
+
+/// Two GPU runs of the same state give the same bits, although the particles change cells
+/// (the order after the run is not the initial one).
+#[test]
+fn gpu_motion_reruns_are_bit_identical() {
+    let Some(ctx) = common::gpu() else { return };
+    let start = soft(cloud(1000, 11, settings(0.3, 0.2, true)), [10.0, 0.0, -4.0]);
+    let run = || {
+        let gpu = GpuMotion::new(ctx, &start).unwrap();
+        let first = gpu.order().unwrap();
+        let dt = gpu.mechanical_dt(0.3, 0.25).unwrap();
+        assert!(gpu
+            .advance(0.0, dt.cfl.min(dt.force), 0, 20)
+            .unwrap()
+            .is_none());
+        let order = gpu.order().unwrap();
+        assert!(order != first, "nothing re-sorted");
+        (gpu.snapshot().unwrap(), order, gpu.energy().unwrap())
+    };
+    let (a, order_a, e_a) = run();
+    let (b, order_b, e_b) = run();
+    assert_eq!(order_a, order_b);
+    assert_eq!(a.position, b.position);
+    assert_eq!(a.velocity, b.velocity);
+    assert_eq!(a.stress, b.stress);
+    assert_eq!(a.density, b.density);
+    assert_eq!(e_a, e_b);
+}
+
+/// A short whole motion run (50 steps at the CFL limit, XSPH and artificial stress on, a
+/// translating, spinning, straining soft cloud of two materials) against the f64 reference.
+#[test]
+fn fifty_steps_agree_with_the_f64_reference() {
+    let Some(ctx) = common::gpu() else { return };
+    let mut reference = soft(cloud(1000, 21, settings(0.3, 0.2, true)), [3.0, 0.0, 1.0]);
+    let gpu = GpuMotion::new(ctx, &reference).unwrap();
+    let lim = gpu.mechanical_dt(0.3, 0.25).unwrap();
+    let dt = lim.cfl.min(lim.force);
+    let start = reference.position.clone();
+    for k in 0..50 {
+        reference_step(&mut reference, k as f64 * dt, dt);
+    }
+    assert!(gpu.advance(0.0, dt, 0, 50).unwrap().is_none());
+    let snap = gpu.snapshot().unwrap();
+    let disp = |p: &[[f64; 3]]| -> Vec<[f64; 3]> {
+        p.iter()
+            .zip(&start)
+            .map(|(a, b)| [a[0] - b[0], a[1] - b[1], a[2] - b[2]])
+            .collect()
+    };
+    let e_x = rel_err(&disp(&snap.position), &disp(&reference.position));
+    let e_v = rel_err(&snap.velocity, &reference.velocity);
+    let e_s = rel_err(&snap.stress, &reference.stress);
+    let e_rho = rel_err1(&snap.density, &reference.density);
+    println!("dt {dt:.3e}: displacement {e_x:.2e}, v {e_v:.2e}, S {e_s:.2e}, rho {e_rho:.2e}");
+    assert!(e_x < 1e-4, "displacement {e_x:e}");
+    assert!(e_v < 1e-4, "v {e_v:e}");
+    assert!(e_s < 1e-3, "S {e_s:e}");
+    assert!(e_rho < 1e-5, "rho {e_rho:e}");
+}
+
+/// A particle leaving a fixed domain stops the run at that step, naming it and its position:
+/// a lone particle at 20 m/s (exact crossing step), and a translating cloud.
+#[test]
+fn leaving_the_domain_is_reported_with_step_particle_and_position() {
+    let Some(ctx) = common::gpu() else { return };
+    let lo = [0.25, -0.25, 0.05];
+    let hi = [0.36, -0.10, 0.20];
+    let dt = 1e-5;
+    for n in [1usize, 100] {
+        let mut start = soft(cloud(n, 4, settings(0.0, 0.0, true)), [20.0, 0.0, 0.0]);
+        start.settings.domain = Some((lo, hi));
+        start.settings.gravity = [0.0; 3];
+        let gpu = GpuMotion::new(ctx, &start).unwrap();
+        let esc = gpu
+            .advance(0.0, dt, 1000, 1000)
+            .unwrap()
+            .expect("an escape");
+        println!("N = {n}: {esc:?}");
+        assert!(esc.outside && !esc.not_finite);
+        assert!(esc.position[0] > hi[0], "{:?}", esc.position);
+        // The state left is the one of the step it crossed in: less than a step's travel out.
+        assert!(
+            esc.position[0] - 1.5 * 20.0 * dt <= hi[0],
+            "{:?}",
+            esc.position
+        );
+        if n == 1 {
+            assert_eq!(esc.particle, 0);
+            // x_k = x_0 + 20 dt (k + 1) after step k (f32 positions: one step either way).
+            let k = ((hi[0] - start.position[0][0]) / (20.0 * dt)).floor() as i64;
+            assert!(
+                (esc.step as i64 - 1000 - k).abs() <= 1,
+                "step {} vs {}",
+                esc.step,
+                1000 + k
+            );
+        } else {
+            assert!((esc.particle as usize) < n);
+            assert!(esc.step > 1000 && esc.step < 2000);
+        }
+    }
+}
