@@ -1,14 +1,19 @@
-// integrate_motion (contract "Passes" 7): symplectic Euler from the rates of state n,
-//   kick:    v += dt a, then the velocity conditions (fixed axes 0, prescribed axes curve(t + dt)),
-//            S += dt dS/dt, and without XSPH x += dt v, rho += dt drho/dt (continuity)
-//   drift:   x += dt (v_i + xsph sum_j (m_j / rho_ij) (v_j - v_i) W_ij)  (XSPH, with the
-//            densities of step n; not on the axes a velocity condition sets), into `moved`
-//   settle:  (XSPH) x from `moved`, rho += dt drho/dt
+// integrate_velocity and integrate_motion: symplectic Euler, kick then drift (the CPU twin's
+// order, effects::integrate_motion: the contract's all-rates-from-n order is forward Euler for
+// v and S and blows up). The step: force (state n), then
+//   integrate_velocity: v_{n+1} = v_n + dt a_n, then the velocity conditions (fixed axes 0,
+//            prescribed axes curve(t + dt)); books the artificial viscosity's dissipation
+//            dt m_i acc.w, the work of the conditions m (v_after - v_free) . (v_after + v_n) / 2
+//            and of gravity dt m g . (v_n + v_{n+1}) / 2 (two-float per particle, summed by
+//            motion_reduce)
+// then velocity_gradient and stress_rate of v_{n+1} at x_n, then
+//   integrate_motion: x += dt v_{n+1}, rho += dt drho/dt (continuity), S += dt dS/dt; with
+//            XSPH `drift` first puts x + dt (v_i + xsph sum_j (m_j / rho_ij) (v_j - v_i) W_ij)
+//            into `moved` (not on the axes a velocity condition sets;
+//            physics::mechanics::xsph_pair) and `settle` then does the updates
 //   confine: a particle with a non-finite position or velocity, or outside the fixed domain,
 //            is recorded (step, lowest scene id, why) and every later kick stops, so the state
 //            left is the one of the step it escaped in (the host reports it, exit 3).
-// Books per particle (two-float, folded by the host): the artificial viscosity's dissipation
-// dt m_i acc.w and the work of the velocity conditions m (v_after - v_free) . (v_after + v_n) / 2.
 // CPU twin: effects::integrate_motion::cpu. Rust owner: src/effects/integrate_motion/gpu.rs.
 
 @group(0) @binding(1) var<storage, read_write> pos: array<vec4<f32>>;
@@ -17,7 +22,8 @@
 @group(0) @binding(6) var<storage, read_write> stress_diag: array<vec4<f32>>;
 @group(0) @binding(7) var<storage, read_write> stress_off: array<vec4<f32>>;
 @group(0) @binding(9) var<storage, read> grad0: array<vec4<f32>>;
-@group(0) @binding(10) var<storage, read_write> moved: array<vec4<f32>>;
+// XSPH's drifted positions (the force sides' buffer, dead by now).
+@group(0) @binding(14) var<storage, read_write> moved: array<vec4<f32>>;
 @group(0) @binding(12) var<storage, read> ds_diag: array<vec4<f32>>;
 @group(0) @binding(13) var<storage, read> ds_off: array<vec4<f32>>;
 @group(0) @binding(19) var<storage, read> acc: array<vec4<f32>>;
@@ -31,6 +37,8 @@
 // Prescribed velocity of condition k at step slot s's t + dt: [s * conditions + k].
 @group(0) @binding(27) var<storage, read> prescribed: array<f32>;
 @group(0) @binding(28) var<storage, read> orig: array<u32>;
+// Two-float work of gravity per particle (xy).
+@group(0) @binding(30) var<storage, read_write> gravity_books: array<vec2<f32>>;
 @group(1) @binding(0) var<uniform> step: MotionStep;
 
 fn axis_code(c: u32, axis: u32) -> u32 {
@@ -38,14 +46,14 @@ fn axis_code(c: u32, axis: u32) -> u32 {
 }
 
 @compute @workgroup_size(WG)
-fn kick(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
-        @builtin(local_invocation_index) lid: u32) {
+fn integrate_velocity(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                      @builtin(local_invocation_index) lid: u32) {
     let i = thread_index(wid, nwg, lid);
     if (i >= globals.n || atomicLoad(&escape[0]) != NO_STEP) {
         return;
     }
     let dt = step.dt;
-    let m = mat[i];
+    let m = mat[i].x;
     let v_n = vel[i].xyz;
     let a = acc[i];
     let v_free = v_n + dt * a.xyz;
@@ -61,20 +69,35 @@ fn kick(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec
     }
     vel[i] = vec4<f32>(v, 0.0);
     let b = books[i];
-    let work = 0.5 * m.x * dot(v - v_free, v + v_n);
-    books[i] = vec4<f32>(df_add(b.xy, dt * m.x * a.w), df_add(b.zw, work));
-    stress_diag[i] = vec4<f32>(stress_diag[i].xyz + dt * ds_diag[i].xyz, 0.0);
-    stress_off[i] = vec4<f32>(stress_off[i].xyz + dt * ds_off[i].xyz, 0.0);
-    if (motion.xsph == 0.0) {
-        let p = pos[i];
-        pos[i] = vec4<f32>(p.xyz + dt * v, p.w);
-        if (motion.continuity != 0u) {
-            mat[i].w = m.w + dt * grad0[i].w;
-        }
-    }
+    let work = 0.5 * m * dot(v - v_free, v + v_n);
+    books[i] = vec4<f32>(df_add(b.xy, dt * m * a.w), df_add(b.zw, work));
+    let g = vec3<f32>(motion.gravity_x, motion.gravity_y, motion.gravity_z);
+    let gb = gravity_books[i];
+    gravity_books[i] = df_add(gb, dt * m * dot(g, 0.5 * (v_n + v)));
 }
 
-// XSPH's second half: the drifted positions and the density update the drift had to wait for.
+@compute @workgroup_size(WG)
+fn integrate_motion(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                    @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i >= globals.n || atomicLoad(&escape[0]) != NO_STEP) {
+        return;
+    }
+    let dt = step.dt;
+    let p = pos[i];
+    pos[i] = vec4<f32>(p.xyz + dt * vel[i].xyz, p.w);
+    update_density_and_stress(i, dt);
+}
+
+fn update_density_and_stress(i: u32, dt: f32) {
+    if (motion.continuity != 0u) {
+        mat[i].w = mat[i].w + dt * grad0[i].w;
+    }
+    stress_diag[i] = vec4<f32>(stress_diag[i].xyz + dt * ds_diag[i].xyz, 0.0);
+    stress_off[i] = vec4<f32>(stress_off[i].xyz + dt * ds_off[i].xyz, 0.0);
+}
+
+// XSPH's second half: the drifted positions, and the updates the drift had to wait for.
 @compute @workgroup_size(WG)
 fn settle(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
           @builtin(local_invocation_index) lid: u32) {
@@ -83,9 +106,7 @@ fn settle(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: v
         return;
     }
     pos[i] = moved[i];
-    if (motion.continuity != 0u) {
-        mat[i].w = mat[i].w + step.dt * grad0[i].w;
-    }
+    update_density_and_stress(i, step.dt);
 }
 
 // XSPH: the new positions into `moved` (settled afterwards: neighbours read pos and rho).

@@ -5,8 +5,7 @@
 //                  particles with a non-finite v or a
 //   motion_energy: two-float sums of the kinetic energy 1/2 m |v|^2, the strain energy
 //                  V (S:S / (4G) + p^2 / (2K)), the books (viscous dissipation, work of the
-//                  velocity conditions) and the work of gravity m g . (x - x0) (contract,
-//                  "Energy books").
+//                  velocity conditions, gravity) (contract, "Energy books").
 // Rust owner: src/gpu/motion.rs.
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
@@ -19,6 +18,7 @@
 @group(0) @binding(8) var<storage, read> expansion: array<vec4<f32>>;
 @group(0) @binding(19) var<storage, read> acc: array<vec4<f32>>;
 @group(0) @binding(20) var<storage, read> books: array<vec4<f32>>;
+@group(0) @binding(30) var<storage, read> gravity_books: array<vec2<f32>>;
 @group(0) @binding(22) var<uniform> motion: MotionParams;
 @group(0) @binding(23) var<storage, read> materials: array<MotionMaterial>;
 // mechanical_dt: one vec4 per workgroup; motion_energy: three.
@@ -95,11 +95,10 @@ fn motion_energy(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups)
         if (mm.bulk > 0.0) {
             strain += p * p / (2.0 * mm.bulk);
         }
-        let g = vec3<f32>(motion.gravity_x, motion.gravity_y, motion.gravity_z);
         let b = books[i];
         e[0] = vec4<f32>(two_prod(0.5 * m.x, dot(v, v)), two_prod(m.x / m.w, strain));
         e[1] = b;
-        e[2] = vec4<f32>(two_prod(m.x, dot(g, pos[i].xyz - x0[i].xyz)), 0.0, 0.0);
+        e[2] = vec4<f32>(gravity_books[i], 0.0, 0.0);
     }
     sh[lid] = e;
     tree(lid, 1u);

@@ -407,7 +407,8 @@ fn soft(mut input: MotionInput, translation: [f64; 3]) -> MotionInput {
     input
 }
 
-/// One f64 reference step of the contract's order (no heat; temperatures fixed).
+/// One f64 reference step in the CPU twin's kick-drift order (no heat; temperatures fixed):
+/// thermal expansion, force of state n, kick, strain rates of the kicked velocities, drift.
 fn reference_step(input: &mut MotionInput, t: f64, dt: f64) {
     let nb = Neighbours::build(&state_of(input));
     let n = input.position.len();
@@ -417,24 +418,14 @@ fn reference_step(input: &mut MotionInput, t: f64, dt: f64) {
             input.expansion_temperature[i] = input.temperature[i];
         }
     }
-    let (l, drho) = reference_gradient(input, &nb);
-    let ds = reference_stress_rate(input, &l);
     let (acc, _) = reference_force(input, &nb);
-    kick_and_drift(input, &l, &drho, &ds, &acc, t, dt, &nb);
+    let fixed = kick(input, &acc, t, dt);
+    drift(input, dt, &nb, &fixed);
 }
 
-/// integrate_motion in f64 from given rates.
-#[allow(clippy::too_many_arguments)]
-fn kick_and_drift(
-    input: &mut MotionInput,
-    _l: &[[f64; 9]],
-    drho: &[f64],
-    ds: &[[f64; 6]],
-    acc: &[[f64; 3]],
-    t: f64,
-    dt: f64,
-    nb: &Neighbours,
-) {
+/// integrate_velocity in f64: `v += dt a`, then the conditions at `t + dt`; the constrained
+/// axes.
+fn kick(input: &mut MotionInput, acc: &[[f64; 3]], t: f64, dt: f64) -> Vec<[bool; 3]> {
     let n = input.position.len();
     let mut fixed = vec![[false; 3]; n];
     for i in 0..n {
@@ -461,6 +452,14 @@ fn kick_and_drift(
             }
         }
     }
+    fixed
+}
+
+/// velocity_gradient, stress_rate and integrate_motion in f64 from the kicked velocities.
+fn drift(input: &mut MotionInput, dt: f64, nb: &Neighbours, fixed: &[[bool; 3]]) {
+    let n = input.position.len();
+    let (l, drho) = reference_gradient(input, nb);
+    let ds = reference_stress_rate(input, &l);
     let eps = input.settings.xsph;
     let mut moved = input.position.clone();
     for i in 0..n {
@@ -498,9 +497,9 @@ fn max_abs(v: &[[f64; 3]]) -> f64 {
     v.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()))
 }
 
-/// integrate_motion alone: one GPU step against the f64 kick and drift from the GPU's own
-/// rates of the same state, with a fixed set (x and y held), a prescribed z velocity curve
-/// and XSPH on.
+/// integrate_velocity and integrate_motion: one GPU step against the f64 kick (from the
+/// GPU's own acceleration of the same state) and drift (strain rates of the kicked
+/// velocities), with a fixed set (x and y held), a prescribed z velocity curve and XSPH on.
 #[test]
 fn integrate_motion_matches_with_velocity_conditions_and_xsph() {
     let Some(ctx) = common::gpu() else { return };
@@ -532,16 +531,8 @@ fn integrate_motion_matches_with_velocity_conditions_and_xsph() {
         let mut reference = input_from(&before, &start);
         let nb = Neighbours::build(&state_of(&reference));
         // The step's thermal_expansion had nothing left to do (T_e = T after compute_rates).
-        kick_and_drift(
-            &mut reference,
-            &before.velocity_gradient,
-            &before.drho_dt,
-            &before.ds_dt,
-            &before.acceleration,
-            t,
-            dt,
-            &nb,
-        );
+        let fixed = kick(&mut reference, &before.acceleration, t, dt);
+        drift(&mut reference, dt, &nb, &fixed);
         let e_v = rel_err(&after.velocity, &reference.velocity);
         let disp = |p: &[[f64; 3]]| -> Vec<[f64; 3]> {
             p.iter()
@@ -576,7 +567,8 @@ fn integrate_motion_matches_with_velocity_conditions_and_xsph() {
         assert!(e_v < 1e-6, "N = {n}: v {e_v:e}");
         assert!(e_x < 1e-5, "N = {n}: displacement {e_x:e}");
         assert!(e_rho < 1e-4, "N = {n}: density change {e_rho:e}");
-        assert!(e_s < 1e-6, "N = {n}: S {e_s:e}");
+        // S moves by dt dS/dt of the order of S itself: dS/dt's tolerance carries over.
+        assert!(e_s < 1e-5, "N = {n}: S {e_s:e}");
         // Held axes stay exactly: v = 0 and x unchanged to the bit.
         for (k, (set, rule)) in start.velocity_conditions.iter().enumerate() {
             for &i in set {

@@ -1,7 +1,8 @@
 //! The motion fields on the device and [`GpuMotion`], which sequences the motion passes of
-//! a step (contract "Passes"): `neighbours` (re-sort and permute, `gpu::neighbours`),
-//! `thermal_expansion`, `velocity_gradient`, `stress_rate`, `force`, `integrate_motion`, or
-//! `rigid_motion` for a `[motion]` scene, each owned by `effects::<pass>::gpu`. Testable
+//! a step in the CPU twin's kick-drift order: `neighbours` (re-sort and permute,
+//! `gpu::neighbours`), `thermal_expansion`, `force`, `integrate_velocity`,
+//! `velocity_gradient`, `stress_rate`, `integrate_motion`, or `rigid_motion` then
+//! `neighbours` for a `[motion]` scene, each owned by `effects::<pass>::gpu`. Testable
 //! standalone with a [`GpuContext`]: upload a [`MotionInput`], record steps into a [`Plan`],
 //! read the fields back ([`MotionSnapshot`], scene order).
 //!
@@ -200,6 +201,7 @@ pub struct MotionFields {
     pub art: [wgpu::Buffer; 2],
     pub acc: wgpu::Buffer,
     pub books: wgpu::Buffer,
+    pub gravity_books: wgpu::Buffer,
     pub constraint: wgpu::Buffer,
     pub params: wgpu::Buffer,
     pub materials: wgpu::Buffer,
@@ -249,6 +251,7 @@ impl MotionFields {
             27 => &self.prescribed,
             28 => &self.p.orig,
             29 => &self.partials,
+            30 => &self.gravity_books,
             _ => unreachable!("no motion field is bound at {binding}"),
         }
     }
@@ -312,6 +315,7 @@ pub struct GpuMotion<'a> {
     gradient: crate::effects::velocity_gradient::gpu::VelocityGradient,
     stress_rate: crate::effects::stress_rate::gpu::StressRate,
     force: crate::effects::force::gpu::Force,
+    integrate_velocity: crate::effects::integrate_motion::gpu::IntegrateVelocity,
     integrate: crate::effects::integrate_motion::gpu::IntegrateMotion,
     rigid: Option<(crate::effects::rigid_motion::gpu::RigidMotion, Rigid, DVec3)>,
     reduce: MotionPipe,
@@ -559,6 +563,7 @@ impl<'a> GpuMotion<'a> {
             ],
             acc: z4(&mut alloc, "acceleration, dissipation rate", true)?,
             books: z4(&mut alloc, "motion books", true)?,
+            gravity_books: alloc.zeroed("work of gravity", nb * 8, true)?,
             constraint: alloc.init("velocity constraint codes", &constraint, true)?,
             params: alloc.init("mechanics parameters", &[settings], false)?,
             materials: alloc.init("mechanical materials", &table, true)?,
@@ -625,6 +630,8 @@ impl<'a> GpuMotion<'a> {
         let gradient = crate::effects::velocity_gradient::gpu::VelocityGradient::new(ctx, f)?;
         let stress_rate = crate::effects::stress_rate::gpu::StressRate::new(ctx, f)?;
         let force = crate::effects::force::gpu::Force::new(ctx, f)?;
+        let integrate_velocity =
+            crate::effects::integrate_motion::gpu::IntegrateVelocity::new(ctx, f)?;
         let integrate = crate::effects::integrate_motion::gpu::IntegrateMotion::new(ctx, f)?;
         let rigid = match input.rigid {
             Some(r) => Some((
@@ -658,18 +665,16 @@ impl<'a> GpuMotion<'a> {
             "motion_energy",
             &[
                 (0, Uniform),
-                (1, Read),
                 (2, Read),
                 (3, Read),
-                (4, Read),
                 (5, Read),
                 (6, Read),
                 (7, Read),
                 (8, Read),
                 (20, Read),
-                (22, Uniform),
                 (23, Read),
                 (29, ReadWrite),
+                (30, Read),
             ],
             None,
         );
@@ -683,6 +688,7 @@ impl<'a> GpuMotion<'a> {
             gradient,
             stress_rate,
             force,
+            integrate_velocity,
             integrate,
             rigid,
             reduce,
@@ -789,11 +795,21 @@ impl<'a> GpuMotion<'a> {
         }
     }
 
-    /// The rates of the current state: `velocity_gradient`, `stress_rate`, `force`.
-    pub fn record_rates(&self, plan: &mut Plan) {
+    /// `force` of the current state (its sides, then the pair sum).
+    pub fn record_force(&self, plan: &mut Plan) {
+        self.force.record(plan);
+    }
+
+    /// `integrate_velocity` with the records of slot `k`.
+    pub fn record_integrate_velocity(&self, plan: &mut Plan, k: u64) {
+        self.integrate_velocity
+            .record(plan, (k * self.fields.step_stride) as u32);
+    }
+
+    /// `velocity_gradient` and `stress_rate` of the current velocities.
+    pub fn record_strain_rates(&self, plan: &mut Plan) {
         self.gradient.record(plan);
         self.stress_rate.record(plan);
-        self.force.record(plan);
     }
 
     /// `integrate_motion` with the records of slot `k`.
@@ -810,7 +826,9 @@ impl<'a> GpuMotion<'a> {
     }
 
     /// One whole motion step without heat (the records of slot `k`): a `[mechanics]` step
-    /// in the contract's order, or `rigid_motion` then `neighbours`.
+    /// in the CPU twin's kick-drift order (neighbours, thermal_expansion, force,
+    /// integrate_velocity, velocity_gradient, stress_rate, integrate_motion), or
+    /// `rigid_motion` then `neighbours`.
     pub fn record_step(&self, plan: &mut Plan, k: u64) {
         if self.rigid.is_some() {
             self.record_rigid(plan, k);
@@ -819,7 +837,9 @@ impl<'a> GpuMotion<'a> {
         }
         self.record_neighbours(plan);
         self.record_thermal_expansion(plan);
-        self.record_rates(plan);
+        self.record_force(plan);
+        self.record_integrate_velocity(plan, k);
+        self.record_strain_rates(plan);
         self.record_integrate(plan, k);
     }
 
@@ -843,23 +863,25 @@ impl<'a> GpuMotion<'a> {
         Ok(None)
     }
 
-    /// The rates of the current state (after a re-sort), nothing integrated.
+    /// Every rate of the current state (after a re-sort: force, velocity gradient, stress
+    /// rate of the current velocities), nothing integrated.
     pub fn compute_rates(&self) -> Result<()> {
         let mut plan = self.plan();
         self.record_neighbours(&mut plan);
         self.record_thermal_expansion(&mut plan);
-        self.record_rates(&mut plan);
+        self.record_force(&mut plan);
+        self.record_strain_rates(&mut plan);
         plan.submit(self.ctx, None)?;
         self.ctx.check_error()
     }
 
     /// The mechanical limits `c_cfl / max (c + |v|)/h` and `c_force / sqrt(max |a|/h)` of the
-    /// current state (its rates computed first), `Err` when a rate is not finite.
+    /// current state (its force computed first), `Err` when a rate is not finite.
     pub fn mechanical_dt(&self, c_cfl: f64, c_force: f64) -> Result<MechanicalDt> {
         let mut plan = self.plan();
         self.record_neighbours(&mut plan);
         self.record_thermal_expansion(&mut plan);
-        self.record_rates(&mut plan);
+        self.record_force(&mut plan);
         self.reduce
             .record(&mut plan, "mechanical_dt", self.n as u64, 0);
         plan.submit(self.ctx, None)?;

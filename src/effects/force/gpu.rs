@@ -1,6 +1,7 @@
-//! GPU twin of `force` (`shaders/force.wgsl`): one thread per particle over its 27 cells;
-//! reads positions, masses, densities, velocities and the stress sides; writes the
-//! acceleration and the viscous dissipation rate.
+//! GPU twin of `force` (`shaders/force.wgsl`): `force_sides` per particle (sigma/rho^2,
+//! sound speed, artificial stress from S, rho, theta and the material table), then `force`,
+//! one thread per particle over its 27 cells, writing the acceleration and the viscous
+//! dissipation rate.
 
 use crate::error::Result;
 use crate::gpu::buffers::{module, Bind, Plan};
@@ -10,6 +11,7 @@ use crate::gpu::GpuContext;
 pub const NAME: &str = "force";
 
 pub struct Force {
+    sides: MotionPipe,
     pipe: MotionPipe,
     n: u64,
 }
@@ -18,6 +20,26 @@ impl Force {
     pub fn new(ctx: &GpuContext, f: &MotionFields) -> Result<Force> {
         let m = module(ctx, "force.wgsl", &crate::gpu::source(NAME))?;
         use Bind::*;
+        let sides = f.pipe(
+            ctx,
+            &m,
+            "force_sides",
+            &[
+                (0, Uniform),
+                (2, Read),
+                (5, Read),
+                (6, Read),
+                (7, Read),
+                (8, Read),
+                (14, ReadWrite),
+                (15, ReadWrite),
+                (17, ReadWrite),
+                (18, ReadWrite),
+                (22, Uniform),
+                (23, Read),
+            ],
+            None,
+        );
         let pipe = f.pipe(
             ctx,
             &m,
@@ -28,22 +50,24 @@ impl Force {
                 (1, Read),
                 (2, Read),
                 (3, Read),
-                (14, Read),
-                (15, Read),
-                (17, Read),
-                (18, Read),
+                (14, ReadWrite),
+                (15, ReadWrite),
+                (17, ReadWrite),
+                (18, ReadWrite),
                 (19, ReadWrite),
                 (22, Uniform),
             ],
             None,
         );
         Ok(Force {
+            sides,
             pipe,
             n: f.p.n as u64,
         })
     }
 
     pub fn record(&self, plan: &mut Plan) {
+        self.sides.record(plan, NAME, self.n, 0);
         self.pipe.record(plan, NAME, self.n, 0);
     }
 }

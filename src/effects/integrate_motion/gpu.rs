@@ -1,18 +1,65 @@
-//! GPU twin of `integrate_motion` (`shaders/integrate_motion.wgsl`): `kick` (velocity,
-//! conditions, stress, and without XSPH positions and density), with XSPH `drift` (positions
-//! into a scratch: neighbours read the old ones) and `settle` (positions and density), then
-//! `confine` (the escape record), each per particle.
+//! GPU twins of `integrate_velocity` and `integrate_motion` (`shaders/integrate_motion.wgsl`),
+//! per particle: the kick (velocity, conditions, books), then after the strain rates the
+//! drift (positions, density, stress; with XSPH `drift` into a scratch, since neighbours read
+//! the old positions, then `settle`), then `confine` (the escape record).
 
 use crate::error::Result;
 use crate::gpu::buffers::{module, Bind, Plan};
 use crate::gpu::motion::{MotionFields, MotionPipe};
 use crate::gpu::GpuContext;
 
+pub const VELOCITY_NAME: &str = "integrate_velocity";
 pub const NAME: &str = "integrate_motion";
 
+fn step_records(f: &MotionFields) -> Option<(&wgpu::Buffer, u64)> {
+    Some((
+        &f.steps,
+        std::mem::size_of::<crate::gpu::params::MotionStep>() as u64,
+    ))
+}
+
+pub struct IntegrateVelocity {
+    pipe: MotionPipe,
+    n: u64,
+}
+
+impl IntegrateVelocity {
+    pub fn new(ctx: &GpuContext, f: &MotionFields) -> Result<IntegrateVelocity> {
+        let m = module(ctx, "integrate_motion.wgsl", &crate::gpu::source(NAME))?;
+        use Bind::*;
+        let pipe = f.pipe(
+            ctx,
+            &m,
+            VELOCITY_NAME,
+            &[
+                (0, Uniform),
+                (2, ReadWrite),
+                (3, ReadWrite),
+                (19, Read),
+                (20, ReadWrite),
+                (21, Read),
+                (22, Uniform),
+                (26, ReadWrite),
+                (27, Read),
+                (30, ReadWrite),
+            ],
+            step_records(f),
+        );
+        Ok(IntegrateVelocity {
+            pipe,
+            n: f.p.n as u64,
+        })
+    }
+
+    /// With the step record at `offset`.
+    pub fn record(&self, plan: &mut Plan, offset: u32) {
+        self.pipe.record(plan, VELOCITY_NAME, self.n, offset);
+    }
+}
+
 pub struct IntegrateMotion {
-    kick: MotionPipe,
-    drift: Option<(MotionPipe, MotionPipe)>,
+    /// `integrate_motion`, or XSPH's `drift` and `settle`.
+    passes: Vec<MotionPipe>,
     confine: MotionPipe,
     n: u64,
 }
@@ -21,69 +68,31 @@ impl IntegrateMotion {
     pub fn new(ctx: &GpuContext, f: &MotionFields) -> Result<IntegrateMotion> {
         let m = module(ctx, "integrate_motion.wgsl", &crate::gpu::source(NAME))?;
         use Bind::*;
-        let step = Some((
-            &f.steps,
-            std::mem::size_of::<crate::gpu::params::MotionStep>() as u64,
-        ));
-        let kick = f.pipe(
-            ctx,
-            &m,
-            "kick",
-            &[
-                (0, Uniform),
-                (1, ReadWrite),
-                (2, ReadWrite),
-                (3, ReadWrite),
-                (6, ReadWrite),
-                (7, ReadWrite),
-                (9, Read),
-                (12, Read),
-                (13, Read),
-                (19, Read),
-                (20, ReadWrite),
-                (21, Read),
-                (22, Uniform),
-                (26, ReadWrite),
-                (27, Read),
-            ],
-            step,
-        );
-        let drift = (f.settings.xsph > 0.0).then(|| {
-            (
-                f.pipe(
-                    ctx,
-                    &m,
-                    "drift",
-                    &[
-                        (0, Uniform),
-                        (16, Read),
-                        (1, ReadWrite),
-                        (2, ReadWrite),
-                        (3, ReadWrite),
-                        (10, ReadWrite),
-                        (21, Read),
-                        (22, Uniform),
-                        (26, ReadWrite),
-                    ],
-                    step,
-                ),
-                f.pipe(
-                    ctx,
-                    &m,
-                    "settle",
-                    &[
-                        (0, Uniform),
-                        (1, ReadWrite),
-                        (2, ReadWrite),
-                        (9, Read),
-                        (10, ReadWrite),
-                        (22, Uniform),
-                        (26, ReadWrite),
-                    ],
-                    step,
-                ),
-            )
-        });
+        let step = step_records(f);
+        let update: &[(u32, Bind)] = &[
+            (0, Uniform),
+            (1, ReadWrite),
+            (2, ReadWrite),
+            (3, ReadWrite),
+            (6, ReadWrite),
+            (7, ReadWrite),
+            (9, Read),
+            (12, Read),
+            (13, Read),
+            (14, ReadWrite),
+            (22, Uniform),
+            (26, ReadWrite),
+        ];
+        let passes = if f.settings.xsph > 0.0 {
+            let mut drift = update.to_vec();
+            drift.extend([(16, Read), (21, Read)]);
+            vec![
+                f.pipe(ctx, &m, "drift", &drift, step),
+                f.pipe(ctx, &m, "settle", update, step),
+            ]
+        } else {
+            vec![f.pipe(ctx, &m, NAME, update, step)]
+        };
         let confine = f.pipe(
             ctx,
             &m,
@@ -99,8 +108,7 @@ impl IntegrateMotion {
             step,
         );
         Ok(IntegrateMotion {
-            kick,
-            drift,
+            passes,
             confine,
             n: f.p.n as u64,
         })
@@ -108,10 +116,8 @@ impl IntegrateMotion {
 
     /// With the step record at `offset`.
     pub fn record(&self, plan: &mut Plan, offset: u32) {
-        self.kick.record(plan, NAME, self.n, offset);
-        if let Some((drift, settle)) = &self.drift {
-            drift.record(plan, NAME, self.n, offset);
-            settle.record(plan, NAME, self.n, offset);
+        for p in &self.passes {
+            p.record(plan, NAME, self.n, offset);
         }
         self.confine.record(plan, NAME, self.n, offset);
     }

@@ -1,6 +1,5 @@
 //! GPU twin of `stress_rate` (`shaders/stress_rate.wgsl`): per particle, no neighbours;
-//! reads `L`, S, rho, theta and the material table; writes `dS/dt`, `sigma/rho^2` with the
-//! sound speed, and the artificial stress when it is on.
+//! reads `L`, S and the material table; writes `dS/dt`.
 
 use crate::error::Result;
 use crate::gpu::buffers::{module, Bind, Plan};
@@ -24,21 +23,14 @@ impl StressRate {
             NAME,
             &[
                 (0, Uniform),
-                (2, Read),
                 (5, Read),
                 (6, Read),
                 (7, Read),
-                (8, Read),
                 (9, Read),
                 (10, Read),
                 (11, Read),
                 (12, ReadWrite),
                 (13, ReadWrite),
-                (14, ReadWrite),
-                (15, ReadWrite),
-                (17, ReadWrite),
-                (18, ReadWrite),
-                (22, Uniform),
                 (23, Read),
             ],
             None,
