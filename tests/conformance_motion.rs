@@ -159,6 +159,7 @@ fn state_of(input: &MotionInput) -> State {
     let n = input.position.len();
     State {
         position: input.position.clone(),
+        velocity: input.velocity.clone(),
         mass: input.mass.clone(),
         density: input.density.clone(),
         temperature: input.temperature.clone(),

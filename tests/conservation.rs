@@ -6,7 +6,7 @@ mod common;
 
 use calor::backend::{Backend, Guard};
 use calor::cpu::CpuBackend;
-use calor::schedule::{PassKind, Schedule};
+use calor::schedule::Schedule;
 use common::*;
 
 #[test]
@@ -79,9 +79,13 @@ fn noise_obeys_the_maximum_principle_and_decays() {
 #[test]
 fn every_builtin_scene_balances_its_energy() {
     for b in calor::scene::builtin::ALL {
+        // The thermal balance; scenes under stress keep mechanical books (tests/motion.rs).
+        if load(b.name, &[]).mechanics.is_some() {
+            continue;
+        }
         // Coarsened to keep the suite fast; the balance does not depend on resolution.
         let run = match b.name {
-            "bar-dirichlet" | "bar-flux" => run_cpu(b.name, &["blocks.0.dx=0.02"]),
+            "bar-dirichlet" | "bar-flux" | "moving-bar" => run_cpu(b.name, &["blocks.0.dx=0.02"]),
             _ => run_cpu(b.name, &[]),
         };
         let s = &run.result.summary;
@@ -98,19 +102,15 @@ fn every_builtin_scene_balances_its_energy() {
 fn a_static_scene_runs_only_what_it_needs() {
     let scene = load("noise", &[]);
     let s = Schedule::build(&scene);
-    let every: Vec<PassKind> = s.every_step().map(|p| p.kind).collect();
-    assert_eq!(every, vec![PassKind::HeatExchange, PassKind::Integrate]);
-    assert!(
-        s.has(PassKind::Neighbours) && s.has(PassKind::Density) && s.has(PassKind::Conductances)
-    );
+    assert_eq!(s.every_step_names(), ["heat_exchange", "integrate"]);
+    assert!(s.has("neighbours") && s.has("density") && s.has("conductances"));
     let bar = load("bar-flux", &["heat.form=\"on_the_fly\""]);
     let s = Schedule::build(&bar);
-    let every: Vec<PassKind> = s.every_step().map(|p| p.kind).collect();
     assert_eq!(
-        every,
-        vec![PassKind::HeatExchange, PassKind::Flux, PassKind::Integrate]
+        s.every_step_names(),
+        ["heat_exchange", "flux_boundary", "integrate"]
     );
-    assert!(!s.has(PassKind::Conductances));
+    assert!(!s.has("conductances"));
     assert!(s.explain().contains("boundary.0 (heated face)"));
 }
 

@@ -12,7 +12,7 @@ use super::params::{GridFit, SortGrid};
 use super::{GpuContext, Particles};
 use crate::error::Result;
 
-const NEIGHBOURS: &str = crate::schedule::PassKind::Neighbours.name();
+const NEIGHBOURS: &str = crate::effects::neighbours::NAME;
 
 /// The fields a re-sort moves, by element size: `(field, bytes per particle)`.
 pub struct Fields<'b> {
