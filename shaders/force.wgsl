@@ -2,7 +2,7 @@
 //   a_i = sum_j m_j (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I + (R_i + R_j) f_ij^n) . grad_i W_ij + g
 // (physics::mechanics::momentum_pair), Monaghan's Pi_ij (physics::mechanics::artificial_viscosity,
 // eta^2 = 0.01 h^2, pair means of c and rho), f_ij = W(r_ij) / W(dp) (physics::mechanics::
-// artificial_stress_factor, dp = dx_over_h h_ij), and in acc.w the artificial viscosity's
+// artificial_stress_factor, dp the pair's mean lattice spacing, kept in x0.w), and in acc.w the artificial viscosity's
 // dissipation rate per unit mass sum_j 1/2 m_j Pi_ij v_ij . grad_i W_ij (the energy books).
 // First `force_sides`, per particle from state n: sigma / rho^2 with sigma = -p I + S,
 // p = K (rho / rho_T - 1), rho_T = rho0 exp(-3 theta) (physics::mechanics::MomentumSide,
@@ -14,6 +14,8 @@
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read> mat: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read> vel: array<vec4<f32>>;
+// Reference positions; w: the particle's lattice spacing (setup's State::spacing).
+@group(0) @binding(4) var<storage, read> x0: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read> material: array<u32>;
 @group(0) @binding(6) var<storage, read> stress_diag: array<vec4<f32>>;
 @group(0) @binding(7) var<storage, read> stress_off: array<vec4<f32>>;
@@ -117,8 +119,8 @@ fn artificial_viscosity(h: f32, v_ij: vec3<f32>, x_ij: vec3<f32>, c_ij: f32, rho
 }
 
 // physics::mechanics::artificial_stress_factor, (W(r) / W(dp))^n.
-fn artificial_stress_factor(r: f32, h: f32) -> f32 {
-    let f = kernel_w(r, h) / kernel_w(motion.dx_over_h * h, h);
+fn artificial_stress_factor(r: f32, h: f32, dp: f32) -> f32 {
+    let f = kernel_w(r, h) / kernel_w(dp, h);
     var p = 1.0;
     for (var k = 0u; k < motion.artificial_stress_n; k++) {
         p *= f;
@@ -166,7 +168,7 @@ fn force(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
         var d = sd_i.xyz + sd_j.xyz - vec3<f32>(pi_ij);
         var o = so_i + side_off[j].xyz;
         if (artificial) {
-            let f = artificial_stress_factor(r, h);
+            let f = artificial_stress_factor(r, h, 0.5 * (x0[i].w + x0[j].w));
             d += (rd_i + art_diag[j].xyz) * f;
             o += (ro_i + art_off[j].xyz) * f;
         }

@@ -16,8 +16,6 @@ struct MotionParams {
     artificial_stress: f32,
     artificial_stress_n: u32,
     xsph: f32,
-    // The initial spacing over h: W(dp) of the artificial stress factor is W(dx_over_h h_ij).
-    dx_over_h: f32,
     // 1: Bonet-Lok corrected velocity gradient, 0: standard.
     corrected: u32,
     // 1: continuity density (rho += dt drho/dt), 0: summation.
@@ -38,6 +36,7 @@ struct MotionParams {
     _pad1: u32,
     _pad2: u32,
     _pad3: u32,
+    _pad4: u32,
 }
 
 // One material's mechanical constants (Rust: gpu::params::MotionMaterial).

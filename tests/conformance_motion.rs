@@ -141,6 +141,7 @@ fn cloud(n: usize, seed: u64, s: MotionSettings) -> MotionInput {
         expansion_temperature: temperature.iter().map(|t| t - 5.0).collect(),
         position,
         velocity,
+        spacing: vec![DX; n],
         h,
         mass,
         density,
@@ -165,7 +166,7 @@ fn state_of(input: &MotionInput) -> State {
         temperature: input.temperature.clone(),
         material: input.material.clone(),
         h: input.h.clone(),
-        spacing: vec![DX; n],
+        spacing: input.spacing.clone(),
         block: vec![0; n],
     }
 }
@@ -196,8 +197,10 @@ fn from_rows(r: [f64; 9]) -> DMat3 {
 
 /// The f64 reference rates of a state: (L rows, drho/dt).
 fn reference_gradient(input: &MotionInput, nb: &Neighbours) -> (Vec<[f64; 9]>, Vec<f64>) {
-    let det_min =
-        1e-3 * calor::gpu::motion::lattice_moment_det(input.kernel, input.h_over_dx).abs();
+    let det_min = calor::physics::mechanics::CORRECTION_DET_FRACTION
+        * calor::physics::mechanics::lattice_moment(input.kernel, input.h_over_dx)
+            .determinant()
+            .abs();
     let n = input.position.len();
     let mut out = (Vec::new(), Vec::new());
     for i in 0..n {
@@ -290,7 +293,7 @@ fn reference_force(input: &MotionInput, nb: &Neighbours) -> (Vec<[f64; 3]>, Vec<
                     input.kernel,
                     x_ij.length(),
                     h,
-                    h / input.h_over_dx,
+                    0.5 * (input.spacing[i] + input.spacing[j]),
                     s.artificial_stress_n,
                 )
             } else {
@@ -761,5 +764,19 @@ fn leaving_the_domain_is_reported_with_step_particle_and_position() {
             assert!((esc.particle as usize) < n);
             assert!(esc.step > 1000 && esc.step < 2000);
         }
+    }
+}
+
+/// Resident device bytes per particle of a moving scene (every buffer GpuMotion holds over
+/// N, cell table and sort included), for the benchmark's table: measured 315.5 B without and
+/// 347.5 B with the artificial stress (its R is two more vec4 per particle) at N = 1e4.
+#[test]
+fn motion_resident_bytes_per_particle() {
+    let Some(ctx) = common::gpu() else { return };
+    for (artificial, most) in [(0.0, 320.0), (0.3, 352.0)] {
+        let gpu = GpuMotion::new(ctx, &cloud(10_000, 1, settings(artificial, 0.0, true))).unwrap();
+        let b = gpu.bytes_per_particle();
+        println!("artificial stress {artificial}: {b:.1} B/particle");
+        assert!(b <= most, "{b} B/particle");
     }
 }

@@ -67,7 +67,6 @@ fn rust_structs() -> Vec<(&'static str, Layout)> {
                 artificial_stress,
                 artificial_stress_n,
                 xsph,
-                dx_over_h,
                 corrected,
                 continuity,
                 det_min,
@@ -82,7 +81,8 @@ fn rust_structs() -> Vec<(&'static str, Layout)> {
                 _pad0,
                 _pad1,
                 _pad2,
-                _pad3
+                _pad3,
+                _pad4
             ),
         ),
         (

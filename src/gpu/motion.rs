@@ -21,6 +21,7 @@ use crate::driver::CHUNK_STEPS;
 use crate::error::{Error, Result};
 use crate::physics::curve::Curve;
 use crate::physics::material::{Elastic, ThermalExpansion};
+use crate::physics::mechanics;
 use crate::physics::Kernel;
 
 /// One material's mechanics (no `elastic`: no stress, it moves only as it is carried).
@@ -85,6 +86,8 @@ pub struct MotionInput {
     /// Reference positions x0 (displacement = x - x0).
     pub reference: Vec<[f64; 3]>,
     pub h: Vec<f64>,
+    /// Lattice spacing (the artificial stress factor's `dp` is the pair's mean).
+    pub spacing: Vec<f64>,
     pub mass: Vec<f64>,
     pub density: Vec<f64>,
     pub temperature: Vec<f64>,
@@ -142,28 +145,6 @@ pub struct Escape {
     pub position: [f64; 3],
     pub outside: bool,
     pub not_finite: bool,
-}
-
-/// The second moment `M = sum_j V_j (x_j - x_i) (x) grad_i W_ij` of a full lattice
-/// (spacing 1, `h = h_over_dx`): `det_min` of the corrected gradient is 1e-3 of its
-/// determinant (contract, pass 4).
-pub fn lattice_moment_det(kernel: Kernel, h_over_dx: f64) -> f64 {
-    let h = h_over_dx;
-    let k = (2.0 * h).ceil() as i32;
-    let mut m = DMat3::ZERO;
-    for x in -k..=k {
-        for y in -k..=k {
-            for z in -k..=k {
-                let d = DVec3::new(x as f64, y as f64, z as f64);
-                let r = d.length();
-                if r > 0.0 && r < 2.0 * h {
-                    // x_ij = -d, grad = x_ij F; (x_j - x_i) (x) grad = d (x) (-d F).
-                    m += crate::physics::mechanics::outer(d, -d * kernel.f(r, h));
-                }
-            }
-        }
-    }
-    m.determinant()
 }
 
 /// Cells of at least `support` over the box, grown by 1.25 until at most `max_cells`
@@ -420,10 +401,8 @@ impl<'a> GpuMotion<'a> {
             .iter()
             .map(|&v| vec4(v, [0.0; 3], 0.0))
             .collect();
-        let x0: Vec<[f32; 4]> = input
-            .reference
-            .iter()
-            .map(|&x| vec4(x, origin, 0.0))
+        let x0: Vec<[f32; 4]> = (0..n)
+            .map(|i| vec4(input.reference[i], origin, input.spacing[i]))
             .collect();
         let sd: Vec<[f32; 4]> = input
             .stress
@@ -513,10 +492,14 @@ impl<'a> GpuMotion<'a> {
             artificial_stress: s.artificial_stress as f32,
             artificial_stress_n: s.artificial_stress_n.max(0) as u32,
             xsph: s.xsph as f32,
-            dx_over_h: (1.0 / input.h_over_dx) as f32,
             corrected: s.corrected as u32,
             continuity: s.continuity as u32,
-            det_min: (1e-3 * lattice_moment_det(input.kernel, input.h_over_dx).abs()) as f32,
+            // The CPU twin's cut-off (effects::velocity_gradient::cpu::CorrectionThresholds) for
+            // the scene's h / dx: one value, where the CPU takes each particle's own ratio.
+            det_min: (mechanics::CORRECTION_DET_FRACTION
+                * mechanics::lattice_moment(input.kernel, input.h_over_dx)
+                    .determinant()
+                    .abs()) as f32,
             domain: s.domain.is_some() as u32,
             dom_lo_x: dom_lo[0],
             dom_lo_y: dom_lo[1],

@@ -115,8 +115,6 @@ pub struct MotionParams {
     pub artificial_stress: f32,
     pub artificial_stress_n: u32,
     pub xsph: f32,
-    /// Initial spacing over h (`W(dp)` of the artificial stress factor).
-    pub dx_over_h: f32,
     /// 1: corrected velocity gradient.
     pub corrected: u32,
     /// 1: continuity density, 0: summation.
@@ -137,6 +135,7 @@ pub struct MotionParams {
     pub _pad1: u32,
     pub _pad2: u32,
     pub _pad3: u32,
+    pub _pad4: u32,
 }
 
 /// One material's mechanical constants (WGSL `MotionMaterial`, `motion_common.wgsl`).

@@ -50,6 +50,7 @@ impl Force {
                 (1, Read),
                 (2, Read),
                 (3, Read),
+                (4, Read),
                 (14, ReadWrite),
                 (15, ReadWrite),
                 (17, ReadWrite),
