@@ -16,9 +16,9 @@ use super::buffers::{read, Alloc, Bind, Pipe, Plan, WG};
 use super::neighbours::{Fields, Neighbours};
 use super::params::{split, Globals, MotionMaterial, MotionParams, MotionStep, RigidStep};
 use super::{GpuContext, Particles};
-use crate::cpu::neighbours::CellGrid;
 use crate::driver::CHUNK_STEPS;
 use crate::error::{Error, Result};
+use crate::grid::CellGrid;
 use crate::physics::curve::Curve;
 use crate::physics::material::{Elastic, ThermalExpansion};
 use crate::physics::mechanics;
@@ -148,7 +148,7 @@ pub struct Escape {
 }
 
 /// Cells of at least `support` over the box, grown by 1.25 until at most `max_cells`
-/// (the CPU grid's rule, `cpu::neighbours::CellGrid::new`).
+/// (the CPU grid's rule, `grid::CellGrid::new`).
 pub fn grid_for_box(lo: [f64; 3], hi: [f64; 3], support: f64, max_cells: u64) -> CellGrid {
     let extent = [0, 1, 2].map(|a| (hi[a] - lo[a]).max(0.0));
     let mut cell = support.max(f64::MIN_POSITIVE);
