@@ -16,6 +16,7 @@
 //! size of the boundary's), plus the eigen-decomposition of the artificial stress in f32.
 
 pub mod cpu;
+pub mod gpu;
 
 use super::{Decisions, Effect, When};
 use crate::scene::ValidScene;

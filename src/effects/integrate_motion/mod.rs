@@ -19,6 +19,7 @@
 //! scale (the field's scale here): 1e-6 covers the last bits of `x + dt v` over a step.
 
 pub mod cpu;
+pub mod gpu;
 
 use super::{Decisions, Effect, When};
 use crate::scene::ValidScene;

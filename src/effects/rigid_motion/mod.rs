@@ -8,6 +8,7 @@
 //! times `x0 - c`, plus `v t`; positions are stored in f32.
 
 pub mod cpu;
+pub mod gpu;
 
 use super::{Decisions, Effect, When};
 use crate::scene::ValidScene;

@@ -9,6 +9,7 @@
 //! 1e-5 leaves room for the spin terms cancelling one another in a rotating stressed body.
 
 pub mod cpu;
+pub mod gpu;
 
 use super::{Decisions, Effect, When};
 use crate::scene::ValidScene;

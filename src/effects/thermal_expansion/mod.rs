@@ -10,6 +10,7 @@
 //! stays near 6e-6 of a single increment's share, below 1e-6 of the total.
 
 pub mod cpu;
+pub mod gpu;
 
 use super::{Decisions, Effect, When};
 use crate::scene::ValidScene;

@@ -20,6 +20,7 @@
 //! error): ~5e-4, rounded up. The conformance test measures it.
 
 pub mod cpu;
+pub mod gpu;
 
 use super::{Decisions, Effect, When};
 use crate::scene::ValidScene;
