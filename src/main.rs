@@ -397,7 +397,17 @@ fn run(cli: Cli) -> calor::Result<bool> {
                 match calor::resources::check_host(&scene, &est) {
                     Ok(()) => {
                         let setup = calor::setup::build(&scene)?;
-                        print!("{}", calor::steps::StepPlan::of(&scene, &setup).explain());
+                        let plan = if scene.moves() {
+                            let cpu = calor::cpu::CpuBackend::new(
+                                &scene,
+                                setup.clone(),
+                                &Schedule::build(&scene),
+                            );
+                            calor::steps::StepPlan::of_moving(&scene, &setup, &cpu)
+                        } else {
+                            calor::steps::StepPlan::of(&scene, &setup)
+                        };
+                        print!("{}", plan.explain());
                     }
                     Err(e) => println!("step plan: not built, the particles do not fit: {e}"),
                 }

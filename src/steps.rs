@@ -68,6 +68,9 @@ pub struct StepPlan {
     pub steps: u64,
     pub dt_min: f64,
     pub dt_max: f64,
+    /// Moving particles: the limit is recomputed every step, so `steps` is the count at the
+    /// initial limit.
+    pub varies: bool,
 }
 
 impl StepPlan {
@@ -137,6 +140,65 @@ impl StepPlan {
             steps,
             dt_min,
             dt_max,
+            varies: false,
+        }
+    }
+
+    /// A moving scene's plan: the smaller of the thermal limit (when conduction runs) and the
+    /// mechanical limits of the initial state (`cpu` built from the scene, so its initial
+    /// accelerations are known), recomputed every step by the run.
+    pub fn of_moving(scene: &ValidScene, setup: &Setup, cpu: &crate::cpu::CpuBackend) -> StepPlan {
+        let thermal = if scene.conduction {
+            Some(StepPlan::of(scene, setup))
+        } else {
+            None
+        };
+        let limits = cpu
+            .world
+            .motion
+            .as_ref()
+            .and_then(|m| m.limits(&cpu.world.state));
+        let mut parts = Vec::new();
+        let mut dt = f64::INFINITY;
+        if let Some(t) = &thermal {
+            dt = dt.min(t.dt_stable);
+            parts.push(format!("thermal {:.4e} ({})", t.dt_stable, t.binding));
+        }
+        if let Some(l) = limits {
+            let at = |p: Option<usize>| p.map_or("none".to_string(), |i| format!("particle {i}"));
+            dt = dt.min(l.dt());
+            parts.push(format!(
+                "CFL c_cfl h/(c + |v|) {:.4e} ({}), force c_force sqrt(h/|a|) {:.4e} ({})",
+                l.cfl.0,
+                at(l.cfl.1),
+                l.force.0,
+                at(l.force.1)
+            ));
+        }
+        if let Some(f) = scene.fixed_dt {
+            dt = dt.min(f);
+            parts.push(format!("time.dt = {f:e} (fixed, an upper bound)"));
+        }
+        let binding = format!(
+            "the smallest of the active limits at t = 0, recomputed every step as the particles move: {}",
+            if parts.is_empty() {
+                "none (rigid motion without conduction: one step per output interval)".into()
+            } else {
+                parts.join("; ")
+            }
+        );
+        if !dt.is_finite() {
+            dt = scene.end_time;
+        }
+        let (steps, dt_min, dt_max) = plan(&scene.output_times, dt);
+        StepPlan {
+            dt_stable: dt,
+            dt,
+            binding,
+            steps,
+            dt_min,
+            dt_max,
+            varies: true,
         }
     }
 
@@ -149,11 +211,19 @@ impl StepPlan {
         } else {
             format!("dt {:.4e} to {:.4e}", self.dt_min, self.dt_max)
         };
-        let _ = writeln!(
-            s,
-            "steps: {} ({sizes}: each interval between output times takes equal steps no longer than dt, so outputs land on their times)",
-            self.steps
-        );
+        if self.varies {
+            let _ = writeln!(
+                s,
+                "steps: about {} at the initial limit (the step follows the limit as the state changes; outputs still land on their times)",
+                self.steps
+            );
+        } else {
+            let _ = writeln!(
+                s,
+                "steps: {} ({sizes}: each interval between output times takes equal steps no longer than dt, so outputs land on their times)",
+                self.steps
+            );
+        }
         s
     }
 }
