@@ -5,6 +5,7 @@ pub mod boundary;
 pub mod density;
 pub mod heat;
 pub mod integrate;
+pub mod motion;
 pub mod neighbours;
 pub mod world;
 
@@ -162,6 +163,13 @@ impl Backend for CpuBackend {
 
     fn temperatures(&mut self) -> Result<Vec<f64>> {
         Ok(self.world.state.temperature.clone())
+    }
+
+    fn snapshot(&mut self) -> Result<crate::snapshot::Snapshot> {
+        Ok(crate::snapshot::Snapshot::at_rest(
+            self.world.state.position.clone(),
+            self.world.state.temperature.clone(),
+        ))
     }
 
     fn energy(&mut self) -> Result<f64> {

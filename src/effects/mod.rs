@@ -6,9 +6,16 @@
 
 pub mod conditions;
 pub mod density;
+pub mod force;
 pub mod heat;
 pub mod integrate;
+pub mod integrate_motion;
+pub mod motion_fields;
 pub mod neighbours;
+pub mod rigid_motion;
+pub mod stress_rate;
+pub mod thermal_expansion;
+pub mod velocity_gradient;
 
 use crate::cpu::world::CpuPass;
 use crate::error::Result;
@@ -86,4 +93,31 @@ pub static REGISTRY: &[&Effect] = &[
 /// The effect of a pass name.
 pub fn find(name: &str) -> Option<&'static Effect> {
     REGISTRY.iter().copied().find(|e| e.name == name)
+}
+
+/// A motion pass's spec until it joins [`REGISTRY`]: name, fields, f32 tolerance.
+#[derive(Clone, Copy, Debug)]
+pub struct Spec {
+    pub name: &'static str,
+    pub reads: &'static [&'static str],
+    pub writes: &'static [&'static str],
+    /// Largest `max_i |gpu_i - cpu_i|` of each written field, relative to the field's scale
+    /// `max_i |cpu_i|` (componentwise maxima), that the conformance test accepts.
+    pub f32_tolerance: f64,
+}
+
+/// `max_i |a_i - b_i| / max_i |b_i|` over every component: the measure the motion passes'
+/// tolerances bound (0 when both are zero everywhere).
+pub fn relative_max_difference<const N: usize>(a: &[[f64; N]], b: &[[f64; N]]) -> f64 {
+    let scale = b.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    let diff = a
+        .iter()
+        .flatten()
+        .zip(b.iter().flatten())
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    if diff == 0.0 {
+        0.0
+    } else {
+        diff / scale
+    }
 }

@@ -4,19 +4,24 @@
 
 use std::collections::BTreeMap;
 
+use super::images::{self, Colormap, FieldName, ImageRequest, ImageTimes, RenderOptions, View};
 use super::schema::*;
 use crate::error::{Error, Result};
 use crate::physics::heat::{ConductivityMean, Laplacian};
 use crate::physics::timestep::C_TH_MAX;
 use crate::physics::{Curve, Kernel};
-use crate::render::{self, Colormap, ImageRequest, ImageTimes, RenderOptions, View};
 
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Material {
     pub name: String,
     pub density: f64,
+    /// 0 when the scene runs no heat and the key is left out (`docs/scenes.md`).
     pub specific_heat: f64,
     pub conductivity: f64,
+    /// Bulk and shear moduli; required for every material of a `[mechanics]` scene.
+    pub elastic: Option<crate::physics::material::Elastic>,
+    /// `alpha(T)` and `MULT`.
+    pub expansion: Option<crate::physics::material::ThermalExpansion>,
 }
 
 impl Material {
@@ -96,6 +101,12 @@ pub enum InitialKind {
         origin: [f64; 3],
         gradient: [f64; 3],
         temperature: f64,
+    },
+    /// `v = velocity + angular_velocity x (x - center)`; sets no temperature.
+    Velocity {
+        velocity: [f64; 3],
+        angular_velocity: [f64; 3],
+        center: [f64; 3],
     },
 }
 
@@ -198,9 +209,21 @@ pub struct ValidScene {
     /// Absolute zero on the scene's scale (`-t_abs`) when a radiation condition fixes it,
     /// and which key does; no temperature may lie below it.
     pub absolute_zero: Option<(f64, String)>,
+    /// `heat.conduction`: whether the conduction pass runs (conditions apply either way).
+    pub conduction: bool,
+    /// `[mechanics]`: particles move under stress.
+    pub mechanics: Option<super::mechanics::MechanicsSettings>,
+    /// `[[velocity]]`, in scene order (only with `mechanics`).
+    pub velocity_conditions: Vec<super::mechanics::VelocityCondition>,
+    /// `[motion] kind = "rigid"` (never with `mechanics`).
+    pub rigid_motion: Option<super::mechanics::RigidMotion>,
 }
 
 impl ValidScene {
+    /// Whether particles move (under stress, or rigidly).
+    pub fn moves(&self) -> bool {
+        self.mechanics.is_some() || self.rigid_motion.is_some()
+    }
     pub fn particles(&self) -> usize {
         self.block_particles() + self.clouds.iter().map(|c| c.particles()).sum::<usize>()
     }
@@ -213,16 +236,16 @@ impl ValidScene {
 /// Largest particle count a scene may ask for (indices are u32 on the GPU).
 pub const MAX_PARTICLES: usize = 1 << 30;
 
-struct Checker<'a> {
-    file: &'a str,
+pub(super) struct Checker<'a> {
+    pub(super) file: &'a str,
 }
 
 impl Checker<'_> {
-    fn err(&self, key: &str, message: impl Into<String>) -> Error {
+    pub(super) fn err(&self, key: &str, message: impl Into<String>) -> Error {
         Error::scene(self.file, key, message)
     }
 
-    fn finite(&self, key: &str, v: f64) -> Result<f64> {
+    pub(super) fn finite(&self, key: &str, v: f64) -> Result<f64> {
         if v.is_finite() {
             Ok(v)
         } else {
@@ -230,7 +253,7 @@ impl Checker<'_> {
         }
     }
 
-    fn positive(&self, key: &str, v: f64) -> Result<f64> {
+    pub(super) fn positive(&self, key: &str, v: f64) -> Result<f64> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
@@ -238,7 +261,7 @@ impl Checker<'_> {
         }
     }
 
-    fn non_negative(&self, key: &str, v: f64) -> Result<f64> {
+    pub(super) fn non_negative(&self, key: &str, v: f64) -> Result<f64> {
         if v.is_finite() && v >= 0.0 {
             Ok(v)
         } else {
@@ -246,7 +269,7 @@ impl Checker<'_> {
         }
     }
 
-    fn within(&self, key: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<f64> {
+    pub(super) fn within(&self, key: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<f64> {
         let ok_lo = if lo_open { v > lo } else { v >= lo };
         if v.is_finite() && ok_lo && v <= hi {
             Ok(v)
@@ -256,14 +279,14 @@ impl Checker<'_> {
         }
     }
 
-    fn vec3(&self, key: &str, v: [f64; 3]) -> Result<[f64; 3]> {
+    pub(super) fn vec3(&self, key: &str, v: [f64; 3]) -> Result<[f64; 3]> {
         for (i, c) in v.iter().enumerate() {
             self.finite(&format!("{key}.{i}"), *c)?;
         }
         Ok(v)
     }
 
-    fn curve(&self, key: &str, c: &CurveSpec) -> Result<Curve> {
+    pub(super) fn curve(&self, key: &str, c: &CurveSpec) -> Result<Curve> {
         match c {
             CurveSpec::Constant(v) => Ok(Curve::Constant(self.finite(key, *v)?)),
             CurveSpec::Points(p) => {
@@ -292,14 +315,14 @@ impl Checker<'_> {
         }
     }
 
-    fn required<'v, T>(&self, key: &str, kind: &str, v: &'v Option<T>) -> Result<&'v T> {
+    pub(super) fn required<'v, T>(&self, key: &str, kind: &str, v: &'v Option<T>) -> Result<&'v T> {
         v.as_ref()
             .ok_or_else(|| self.err(key, format!("required for kind = \"{kind}\"")))
     }
 }
 
 /// Keys that must be absent for a given kind (they belong to other kinds).
-fn reject_unused(
+pub(super) fn reject_unused(
     ck: &Checker,
     base: &str,
     kind: &str,
@@ -366,16 +389,59 @@ pub fn validate(
     if scene.materials.is_empty() {
         return Err(ck.err("materials", "at least one material is required"));
     }
+    // The thermal properties are needed whenever a temperature can change or drives
+    // something; a purely mechanical scene may leave them out.
+    // A prescribed temperature (`temperature`, `load_curve`) and thermal expansion read
+    // neither `c` nor `k`; conduction and the power conditions do.
+    let power = scene
+        .boundary
+        .iter()
+        .find(|b| !matches!(b.kind.as_str(), "temperature" | "load_curve"));
+    let heat_reason = if scene.heat.conduction {
+        Some("the scene runs conduction (heat.conduction defaults to true)".to_string())
+    } else {
+        power.map(|b| {
+            format!(
+                "the scene has a [[boundary]] condition of kind \"{}\", which heats by power",
+                b.kind
+            )
+        })
+    };
     let mut materials = Vec::new();
     let mut material_index = BTreeMap::new();
     for (name, m) in &scene.materials {
         let base = format!("materials.{name}");
+        let thermal = |key: &str, v: Option<f64>| -> Result<f64> {
+            let key = format!("{base}.{key}");
+            match (v, &heat_reason) {
+                (Some(v), _) => ck.positive(&key, v),
+                (None, Some(why)) => Err(ck.err(
+                    &key,
+                    format!("required (a finite number > 0): {why}; it may be left out only with heat.conduction = false and no power condition (flux, convection, radiation, source)"),
+                )),
+                (None, None) => Ok(0.0),
+            }
+        };
+        let elastic = super::mechanics::elastic(&ck, &base, m)?;
+        if scene.mechanics.is_some() && elastic.is_none() {
+            return Err(ck.err(
+                &format!("{base}.youngs_modulus"),
+                format!("material \"{name}\" has no elastic constants, which [mechanics] needs: give youngs_modulus (> 0) and poisson_ratio (in (-1, 0.5)), or bulk_modulus and shear_modulus (> 0)"),
+            ));
+        }
         materials.push(Material {
             name: name.clone(),
             density: ck.positive(&format!("{base}.density"), m.density)?,
-            specific_heat: ck.positive(&format!("{base}.specific_heat"), m.specific_heat)?,
-            conductivity: ck.positive(&format!("{base}.conductivity"), m.conductivity)?,
+            specific_heat: thermal("specific_heat", m.specific_heat)?,
+            conductivity: thermal("conductivity", m.conductivity)?,
+            elastic,
+            expansion: super::mechanics::expansion(&ck, &base, m)?,
         });
+        if materials.last().is_some_and(|m| m.expansion.is_some()) && scene.mechanics.is_none() {
+            warnings.push(format!(
+                "{base}.expansion has no effect without [mechanics] (particles do not move)"
+            ));
+        }
         material_index.insert(name.clone(), materials.len() - 1);
     }
 
@@ -658,6 +724,8 @@ pub fn validate(
             ("seed", s.seed.is_some()),
             ("origin", s.origin.is_some()),
             ("gradient", s.gradient.is_some()),
+            ("velocity", s.velocity.is_some()),
+            ("angular_velocity", s.angular_velocity.is_some()),
         ];
         let k = s.kind.as_str();
         let key = |n: &str| format!("{base}.{n}");
@@ -709,10 +777,42 @@ pub fn validate(
                     temperature: ck.finite(&key("temperature"), s.temperature.unwrap_or(0.0))?,
                 }
             }
+            "velocity" => {
+                reject_unused(
+                    &ck,
+                    &base,
+                    k,
+                    &present,
+                    &["velocity", "angular_velocity", "center"],
+                )?;
+                if scene.mechanics.is_none() {
+                    return Err(ck.err(
+                        &key("kind"),
+                        "an initial velocity needs [mechanics] (without it particles never move, or [motion] prescribes their velocity)",
+                    ));
+                }
+                if s.velocity.is_none() && s.angular_velocity.is_none() {
+                    return Err(ck.err(
+                        &key("velocity"),
+                        "required for kind = \"velocity\" (or give angular_velocity)",
+                    ));
+                }
+                if s.center.is_some() && s.angular_velocity.is_none() {
+                    return Err(ck.err(&key("center"), "only used with `angular_velocity`"));
+                }
+                InitialKind::Velocity {
+                    velocity: ck.vec3(&key("velocity"), s.velocity.unwrap_or([0.0; 3]))?,
+                    angular_velocity: ck.vec3(
+                        &key("angular_velocity"),
+                        s.angular_velocity.unwrap_or([0.0; 3]),
+                    )?,
+                    center: ck.vec3(&key("center"), s.center.unwrap_or([0.0; 3]))?,
+                }
+            }
             other => {
                 return Err(ck.err(
                     &key("kind"),
-                    format!("unknown initial kind \"{other}\" (allowed: uniform, gaussian, noise, linear)"),
+                    format!("unknown initial kind \"{other}\" (allowed: uniform, gaussian, noise, linear, velocity)"),
                 ));
             }
         };
@@ -821,6 +921,52 @@ pub fn validate(
         });
     }
 
+    let mechanics = match &scene.mechanics {
+        Some(m) => Some(super::mechanics::settings(&ck, m)?),
+        None => None,
+    };
+    let rigid_motion = match &scene.motion {
+        Some(m) => Some(super::mechanics::rigid_motion(&ck, m)?),
+        None => None,
+    };
+    if mechanics.is_some() && rigid_motion.is_some() {
+        return Err(ck.err(
+            "motion",
+            "[motion] prescribes a rigid motion and [mechanics] computes the motion from stress: give one of them, not both",
+        ));
+    }
+    // Weights computed once hold only while particles keep their places.
+    if mechanics.is_some() || rigid_motion.is_some() {
+        let moving = if mechanics.is_some() {
+            "[mechanics]"
+        } else {
+            "[motion]"
+        };
+        if scene.heat.form == HeatForm::Precomputed {
+            return Err(ck.err(
+                "heat.form",
+                format!("\"precomputed\" pair conductances are computed once, but particles move in a {moving} scene: use \"auto\" or \"on_the_fly\""),
+            ));
+        }
+        if scene.heat.laplacian == Laplacian::Corrected {
+            return Err(ck.err(
+                "heat.laplacian",
+                format!("\"corrected\" uses image weights across fixed block faces, computed once, but particles move in a {moving} scene: use \"standard\""),
+            ));
+        }
+    }
+    let velocity_conditions = super::mechanics::velocity_conditions(&ck, &scene.velocity, &select)?;
+    if !velocity_conditions.is_empty() && mechanics.is_none() {
+        return Err(ck.err(
+            "velocity.0",
+            if rigid_motion.is_some() {
+                "[motion] moves every particle rigidly: velocity conditions need [mechanics] instead"
+            } else {
+                "velocity conditions need [mechanics] (without it particles never move)"
+            },
+        ));
+    }
+
     let mut probes = Vec::new();
     for (i, p) in scene.probes.iter().enumerate() {
         let base = format!("probes.{i}");
@@ -890,7 +1036,9 @@ pub fn validate(
         }
         None => None,
     };
-    let images = images(&ck, &scene.output.images, end_time)?;
+    // Particles move only with `[mechanics]` or `[motion]`: only then are motion fields drawn.
+    let moves = mechanics.is_some() || rigid_motion.is_some();
+    let images = images(&ck, &scene.output.images, end_time, moves)?;
     for img in &images {
         if let ImageTimes::At(times) = &img.times {
             output_times.extend(times.iter().copied().filter(|&t| t > 0.0));
@@ -991,6 +1139,10 @@ pub fn validate(
         },
         images,
         warnings,
+        conduction: scene.heat.conduction,
+        mechanics,
+        velocity_conditions,
+        rigid_motion,
     })
 }
 
@@ -1045,8 +1197,14 @@ fn absolute_zero(
 }
 
 /// Check `[[output.images]]` entries.
-fn images(ck: &Checker, specs: &[ImageSpec], end_time: f64) -> Result<Vec<ImageRequest>> {
-    use render::overlay::{MAX_SIZE, MIN_SIZE};
+/// `moves`: the scene's particles move, so motion fields may be drawn.
+fn images(
+    ck: &Checker,
+    specs: &[ImageSpec],
+    end_time: f64,
+    moves: bool,
+) -> Result<Vec<ImageRequest>> {
+    use images::{MAX_SIZE, MIN_SIZE};
     let mut out: Vec<ImageRequest> = Vec::new();
     for (i, s) in specs.iter().enumerate() {
         let base = format!("output.images.{i}");
@@ -1117,7 +1275,7 @@ fn images(ck: &Checker, specs: &[ImageSpec], end_time: f64) -> Result<Vec<ImageR
             }
         };
         let size = match s.size {
-            None => render::DEFAULT_SIZE,
+            None => images::DEFAULT_SIZE,
             Some([w, h]) => {
                 let w = ck.within(
                     &format!("{base}.size.0"),
@@ -1161,8 +1319,8 @@ fn images(ck: &Checker, specs: &[ImageSpec], end_time: f64) -> Result<Vec<ImageR
         };
         let slice = match &s.slice {
             None => None,
-            Some(sl) => Some(render::Slice {
-                axis: render::Slice::axis_from_name(&sl.axis).ok_or_else(|| {
+            Some(sl) => Some(images::Slice {
+                axis: images::Slice::axis_from_name(&sl.axis).ok_or_else(|| {
                     ck.err(
                         &format!("{base}.slice.axis"),
                         format!("must be \"x\", \"y\" or \"z\", got \"{}\"", sl.axis),
@@ -1172,12 +1330,12 @@ fn images(ck: &Checker, specs: &[ImageSpec], end_time: f64) -> Result<Vec<ImageR
             }),
         };
         let contours = s.contours.clone().unwrap_or_default();
-        if contours.len() > render::pipeline::MAX_CONTOURS {
+        if contours.len() > images::MAX_CONTOURS {
             return Err(ck.err(
                 &key("contours"),
                 format!(
                     "at most {} levels, got {}",
-                    render::pipeline::MAX_CONTOURS,
+                    images::MAX_CONTOURS,
                     contours.len()
                 ),
             ));
@@ -1185,10 +1343,30 @@ fn images(ck: &Checker, specs: &[ImageSpec], end_time: f64) -> Result<Vec<ImageR
         for (j, &l) in contours.iter().enumerate() {
             ck.finite(&format!("{base}.contours.{j}"), l)?;
         }
+        let field = match &s.field {
+            None => FieldName::Temperature,
+            Some(f) => {
+                let field = FieldName::from_name(f).ok_or_else(|| {
+                    ck.err(
+                        &key("field"),
+                        format!("unknown field \"{f}\" (allowed: {})", FieldName::NAMES),
+                    )
+                })?;
+                if field.needs_motion() && !moves {
+                    return Err(ck.err(
+                        &key("field"),
+                        format!(
+                            "\"{f}\" needs particles that move (a [mechanics] or [motion] table); this scene's particles stay put, so only \"temperature\" is allowed"
+                        ),
+                    ));
+                }
+                field
+            }
+        };
         let unit = s
             .unit
             .clone()
-            .unwrap_or_else(|| render::DEFAULT_UNIT.into());
+            .unwrap_or_else(|| field.default_unit().into());
         if unit.len() > 24 || !unit.chars().all(|c| c.is_ascii_graphic() || c == ' ') {
             return Err(ck.err(
                 &key("unit"),
@@ -1223,6 +1401,7 @@ fn images(ck: &Checker, specs: &[ImageSpec], end_time: f64) -> Result<Vec<ImageR
                 range,
                 slice,
                 contours,
+                field,
                 unit,
             },
         });
