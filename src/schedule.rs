@@ -75,8 +75,8 @@ pub fn choose_precomputed(scene: &ValidScene) -> (bool, String) {
 pub const AUXILIARY: &[(&str, &str, &str)] = &[
     (
         "stable_dt",
-        "once, before the first step",
-        "min over particles of rho c h^2 / k, for the time step (eq 12)",
+        "once, before the first step (before every advance when particles move)",
+        "min over particles of rho c h^2 / k, for the time step (eq 12); with motion also the CFL and force limits",
     ),
     (
         "watchdog",

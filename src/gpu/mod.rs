@@ -431,10 +431,13 @@ impl<'a> GpuBackend<'a> {
         let mut every_step = Vec::new();
         let mut used = 0;
         for pass in schedule.every_step() {
-            let build = pass
-                .effect
-                .gpu
-                .ok_or_else(|| Error::Gpu(format!("the pass {} has no GPU twin", pass.name())))?;
+            let build = pass.effect.gpu.ok_or_else(|| Error::Input {
+                file: scene.file.clone(),
+                message: format!(
+                    "the GPU backend cannot run this scene yet: its every-step pass `{}` has no GPU twin connected (moving particles run on the CPU: --backend cpu, or auto)",
+                    pass.name()
+                ),
+            })?;
             let twin = build(&parts)?;
             let first = used;
             used += twin.slots();
