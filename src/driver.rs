@@ -202,7 +202,8 @@ pub fn run_long(
     // min(rho c h^2 / k): the dt of C_th = 1 (PHYSICS.md eq 12).
     let thermal_time = dt_stable / scene.c_th;
     let mut warnings = scene.warnings.clone();
-    if let Some(fixed) = scene.fixed_dt {
+    // With moving particles time.dt is only an upper bound on the step (docs/scenes.md).
+    if let Some(fixed) = scene.fixed_dt.filter(|_| !backend.dt_varies()) {
         let limit = crate::physics::timestep::C_TH_WARN * thermal_time;
         if fixed > limit {
             let w = format!(
@@ -216,7 +217,8 @@ pub fn run_long(
             warnings.push(w);
         }
     }
-    let advice = |c_th_used: f64| match scene.fixed_dt {
+    let moving = scene.mechanics.is_some();
+    let thermal_advice = |c_th_used: f64| match scene.fixed_dt {
         Some(_) => {
             let safe = floor_2_digits(safe_c_th(c_th_used) * thermal_time);
             format!(
@@ -226,6 +228,18 @@ pub fn run_long(
         None => {
             let safe = safe_c_th(c_th_used);
             format!("rerun with C_th <= {safe} (`--set time.c_th={safe}`)")
+        }
+    };
+    // Moving particles can also stop for a mechanical reason (a particle leaving the domain,
+    // a collapsed step limit, non-finite motion): their limits are the CFL and force factors.
+    let advice = |c_th_used: f64| {
+        if moving {
+            format!(
+                "if the motion broke, lower mechanics.c_cfl or mechanics.c_force (`--set mechanics.c_cfl=0.15`) or check the loads and velocities; if a temperature did, {}",
+                thermal_advice(c_th_used)
+            )
+        } else {
+            thermal_advice(c_th_used)
         }
     };
 

@@ -520,7 +520,7 @@ fn launch(
         eprintln!("warning: {w}");
     }
     println!(
-        "{}: {} particles, {} steps of {} to t = {} on {} in {:.2} s ({:.2e} particle-steps/s); energy error {:.1e} -> {}",
+        "{}: {} particles, {} steps of {} to t = {} on {} in {:.2} s ({:.2e} particle-steps/s); energy error {:.1e}{} -> {}",
         s.scene,
         s.particles,
         s.steps,
@@ -530,6 +530,10 @@ fn launch(
         s.wall_seconds,
         s.particle_steps_per_second,
         s.energy_error_relative,
+        s.mechanical.as_ref().map_or(String::new(), |m| format!(
+            ", mechanical energy error {:.1e}",
+            m.mechanical_energy_error
+        )),
         out_dir.display()
     );
     Ok(true)

@@ -435,8 +435,9 @@ fn shorten(name: &str, end: f64) -> Vec<String> {
 fn every_builtin_scene_cpu_vs_gpu() {
     let Some(ctx) = common::gpu() else { return };
     for b in calor::scene::builtin::ALL {
-        // The conduction scenes (the mechanics scenes' CPU/GPU runs: tests/motion.rs).
-        if calor::load_scene(b.name, &[]).unwrap().mechanics.is_some() {
+        // The conduction scenes of static bodies (the moving scenes' CPU/GPU runs:
+        // tests/motion.rs).
+        if calor::load_scene(b.name, &[]).unwrap().moves() {
             continue;
         }
         // About 200 steps each (gaussian: its whole run, 19 steps).
