@@ -446,6 +446,23 @@ fn moving_bar(backend: &str, extra: &[&str], tol: f64) {
             "particle {id}: {got:?} vs {want:?}"
         );
     }
+    // The rigid body's kinetic energy from t = 0: 1/2 sum m |v(x0, 0)|^2, and it keeps it.
+    let ke0: f64 = (0..setup.state.len())
+        .map(|i| {
+            let v = rigid.velocity_at(setup.state.position[i], 0.0);
+            0.5 * setup.state.mass[i] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        })
+        .sum();
+    let ke = find(&moving.summary, "kinetic_energy").unwrap();
+    let err = find(&moving.summary, "mechanical_energy_error").unwrap();
+    assert!(
+        ke0 > 0.0 && (ke - ke0).abs() <= 1e-9 * ke0,
+        "{backend} {extra:?}: KE {ke} vs {ke0}"
+    );
+    assert!(
+        err <= 1e-9,
+        "{backend} {extra:?}: mechanical energy error {err}"
+    );
 }
 
 #[test]

@@ -54,7 +54,17 @@ fn scene_motion(scene: &ValidScene, setup: &mut Setup) -> Option<motion::CpuMoti
         .zip(&setup.velocity_sets)
         .map(|(c, set)| (set.indices.clone(), c.kind.clone()))
         .collect();
-    let velocity = setup.state.velocity.clone();
+    // A rigid map moves every particle from t = 0: its velocity then is the map's (so the
+    // books start with the body's kinetic energy).
+    let velocity = match &kinematics {
+        motion::Kinematics::Rigid(r) => setup
+            .state
+            .position
+            .iter()
+            .map(|&x0| r.velocity_at(x0, 0.0))
+            .collect(),
+        motion::Kinematics::Mechanics(_) => setup.state.velocity.clone(),
+    };
     Some(motion::CpuMotion::new(
         &mut setup.state,
         velocity,
