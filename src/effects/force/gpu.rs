@@ -8,7 +8,7 @@ use crate::gpu::buffers::{module, Bind, Plan};
 use crate::gpu::motion::{MotionFields, MotionPipe};
 use crate::gpu::GpuContext;
 
-pub const NAME: &str = "force";
+pub use super::NAME;
 
 pub struct Force {
     sides: MotionPipe,

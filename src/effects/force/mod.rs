@@ -21,8 +21,11 @@ pub mod gpu;
 use super::{Decisions, Effect, When};
 use crate::scene::ValidScene;
 
+/// The pass's name (`--explain`, `--profile`, `calor check`), written once.
+pub const NAME: &str = "force";
+
 pub static FORCE: Effect = Effect {
-    name: "force",
+    name: NAME,
     computes: "a_i = sum_j m_j (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I + R_ij f^n) . grad W_ij + g (eq 7)",
     reads: &["position", "velocity", "mass", "density", "rest_density", "theta", "stress", "h", "spacing", "material"],
     writes: &["acceleration", "dissipation"],

@@ -8,8 +8,7 @@ use crate::gpu::buffers::{module, Bind, Plan};
 use crate::gpu::motion::{MotionFields, MotionPipe};
 use crate::gpu::GpuContext;
 
-pub const VELOCITY_NAME: &str = "integrate_velocity";
-pub const NAME: &str = "integrate_motion";
+pub use super::{NAME, VELOCITY_NAME};
 
 fn step_records(f: &MotionFields) -> Option<(&wgpu::Buffer, u64)> {
     Some((

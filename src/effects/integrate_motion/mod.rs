@@ -24,8 +24,12 @@ pub mod gpu;
 use super::{Decisions, Effect, When};
 use crate::scene::ValidScene;
 
+/// The passes' names (`--explain`, `--profile`, `calor check`), written once.
+pub const VELOCITY_NAME: &str = "integrate_velocity";
+pub const NAME: &str = "integrate_motion";
+
 pub static INTEGRATE_VELOCITY: Effect = Effect {
-    name: "integrate_velocity",
+    name: VELOCITY_NAME,
     computes: "v += dt a, then the velocity conditions at t + dt",
     reads: &["acceleration", "velocity", "mass"],
     writes: &["velocity"],
@@ -47,7 +51,7 @@ fn integrate_velocity_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, Str
 }
 
 pub static INTEGRATE_MOTION: Effect = Effect {
-    name: "integrate_motion",
+    name: NAME,
     computes: "x += dt (v + XSPH), rho += dt drho/dt, S += dt dS/dt; the domain check",
     reads: &[
         "velocity", "drho_dt", "ds_dt", "position", "mass", "density", "h",

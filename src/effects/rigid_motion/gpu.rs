@@ -7,7 +7,7 @@ use crate::gpu::buffers::{module, Bind, Plan};
 use crate::gpu::motion::{MotionFields, MotionPipe};
 use crate::gpu::GpuContext;
 
-pub const NAME: &str = "rigid_motion";
+pub use super::NAME;
 
 pub struct RigidMotion {
     pipe: MotionPipe,

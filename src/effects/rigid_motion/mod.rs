@@ -13,8 +13,11 @@ pub mod gpu;
 use super::{Decisions, Effect, When};
 use crate::scene::ValidScene;
 
+/// The pass's name (`--explain`, `--profile`, `calor check`), written once.
+pub const NAME: &str = "rigid_motion";
+
 pub static RIGID_MOTION: Effect = Effect {
-    name: "rigid_motion",
+    name: NAME,
     computes: "positions and velocities of the rigid map x(t) = c + R(w t)(x0 - c) + v t",
     reads: &["reference"],
     writes: &["position", "velocity"],

@@ -6,7 +6,7 @@ use crate::gpu::buffers::{module, Bind, Plan};
 use crate::gpu::motion::{MotionFields, MotionPipe};
 use crate::gpu::GpuContext;
 
-pub const NAME: &str = "stress_rate";
+pub use super::NAME;
 
 pub struct StressRate {
     pipe: MotionPipe,

@@ -14,8 +14,11 @@ pub mod gpu;
 use super::{Decisions, Effect, When};
 use crate::scene::ValidScene;
 
+/// The pass's name (`--explain`, `--profile`, `calor check`), written once.
+pub const NAME: &str = "stress_rate";
+
 pub static STRESS_RATE: Effect = Effect {
-    name: "stress_rate",
+    name: NAME,
     computes: "dS/dt = 2G dev(eps_dot) + Omega S - S Omega (Hooke, Jaumann)",
     reads: &["velocity_gradient", "stress", "material"],
     writes: &["ds_dt"],

@@ -15,8 +15,11 @@ pub mod gpu;
 use super::{Decisions, Effect, When};
 use crate::scene::ValidScene;
 
+/// The pass's name (`--explain`, `--profile`, `calor check`), written once.
+pub const NAME: &str = "thermal_expansion";
+
 pub static THERMAL_EXPANSION: Effect = Effect {
-    name: "thermal_expansion",
+    name: NAME,
     computes: "theta += MULT integral alpha dT from the last temperature to the new one",
     reads: &["temperature", "expansion_temperature", "material"],
     writes: &["theta", "expansion_temperature"],

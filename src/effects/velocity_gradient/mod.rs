@@ -25,8 +25,11 @@ pub mod gpu;
 use super::{Decisions, Effect, When};
 use crate::scene::ValidScene;
 
+/// The pass's name (`--explain`, `--profile`, `calor check`), written once.
+pub const NAME: &str = "velocity_gradient";
+
 pub static VELOCITY_GRADIENT: Effect = Effect {
-    name: "velocity_gradient",
+    name: NAME,
     computes: "L_i = sum_j V_j (v_j - v_i) (x) grad W_ij (times M_i^-1 when corrected) and drho/dt",
     reads: &["position", "velocity", "mass", "density", "h"],
     writes: &["velocity_gradient", "drho_dt"],
