@@ -10,6 +10,7 @@ pub mod neighbours;
 pub mod world;
 
 use crate::backend::{Backend, Breach, Guard};
+use crate::effects::motion_fields::MechanicalLimits;
 use crate::error::Result;
 use crate::physics::heat::HeatParams;
 use crate::physics::timestep;
@@ -26,6 +27,9 @@ pub struct CpuBackend {
     every_step: Vec<Box<dyn CpuPass>>,
     /// Whether the conduction pass runs (its time-step limit applies).
     conduction: bool,
+    /// The mechanical limits of the current state when `stable_dt` computed them, so the
+    /// advance that follows does not compute them again; cleared by every step and restore.
+    limits: Option<MechanicalLimits>,
 }
 
 /// Most sub-steps one driver step may be split into when the mechanical limit has fallen
@@ -129,6 +133,7 @@ impl CpuBackend {
             world,
             every_step,
             conduction: scene.conduction,
+            limits: None,
         }
     }
 
@@ -155,6 +160,7 @@ impl CpuBackend {
     /// One step from `t` to `t + dt`: the schedule's every-step passes in order; `Some(particle)`
     /// if the guard tripped (the heat books of the step are then not committed).
     fn step(&mut self, t: f64, dt: f64, guard: &Guard) -> Option<usize> {
+        self.limits = None;
         let info = StepInfo {
             t,
             dt,
@@ -214,12 +220,8 @@ impl Backend for CpuBackend {
         } else {
             f64::INFINITY
         };
-        let mechanical = self
-            .world
-            .motion
-            .as_ref()
-            .and_then(|mo| mo.limits(s))
-            .map_or(f64::INFINITY, |l| l.dt());
+        self.limits = self.world.motion.as_ref().and_then(|mo| mo.limits(s));
+        let mechanical = self.limits.map_or(f64::INFINITY, |l| l.dt());
         Ok(thermal.min(mechanical))
     }
 
@@ -238,11 +240,12 @@ impl Backend for CpuBackend {
     fn advance(&mut self, t0: f64, dt: f64, steps: u64, guard: &Guard) -> Result<Option<Breach>> {
         for k in 0..steps {
             let t = t0 + k as f64 * dt;
-            let limits = self
-                .world
-                .motion
-                .as_ref()
-                .and_then(|m| m.limits(&self.world.state));
+            let limits = self.limits.take().or_else(|| {
+                self.world
+                    .motion
+                    .as_ref()
+                    .and_then(|m| m.limits(&self.world.state))
+            });
             let sub = match limits {
                 Some(l) if l.dt() < dt => {
                     let n = (dt / l.dt()).ceil();
@@ -414,6 +417,7 @@ impl Backend for CpuBackend {
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
+        self.limits = None;
         let n = self.world.state.len();
         let mut sizes = vec![
             (n, "temperatures"),
