@@ -419,12 +419,6 @@ fn run(cli: Cli) -> calor::Result<bool> {
             let ctx = match backend {
                 BackendArg::Cpu => None,
                 BackendArg::Gpu => Some(calor::gpu::GpuContext::new(adapter.as_deref())?),
-                BackendArg::Auto if scene.moves() => {
-                    let why = "particles move: the GPU backend does not run the motion passes yet, so the CPU runs them".to_string();
-                    eprintln!("backend auto: {why}");
-                    backend_choice = Some(why);
-                    None
-                }
                 BackendArg::Auto => {
                     let (ctx, why) = calor::device::auto_choice(adapter.as_deref());
                     eprintln!("backend auto: {why}");

@@ -16,6 +16,9 @@ pub struct Boundary {
     /// gross lo]`).
     pub acc: wgpu::Buffer,
     pub entries: usize,
+    /// The entries themselves (`Entry`, cell-order particle and scene id): a moving scene's
+    /// re-sort remaps them (`gpu::neighbours`).
+    pub entry_buf: wgpu::Buffer,
 }
 
 impl Boundary {
@@ -58,6 +61,7 @@ impl Boundary {
                 pipe.bind(ctx, 1, &[(0, steps, Some(rec))]),
             )
         };
+        let entry_buf = entry_buf.clone();
         Ok(Boundary {
             bg_power: bind(&add_power),
             bg_prescribe: bind(&prescribe),
@@ -65,6 +69,7 @@ impl Boundary {
             prescribe,
             acc,
             entries: entries.len(),
+            entry_buf,
         })
     }
 

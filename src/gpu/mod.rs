@@ -197,6 +197,28 @@ pub struct GpuBackend<'a> {
     max_per_dim: u32,
     profiler: Option<Profiler>,
     bytes: u64,
+    /// The motion of a scene whose particles move.
+    moving: Option<Moving<'a>>,
+}
+
+/// A moving scene's motion fields and what the backend needs besides them.
+struct Moving<'a> {
+    motion: motion::GpuMotion<'a>,
+    /// `(c_cfl, c_force)` of a `[mechanics]` scene (`None` for rigid motion: its map is exact
+    /// for any step).
+    limits: Option<(f64, f64)>,
+    domain: Option<([f64; 3], [f64; 3])>,
+    conduction: bool,
+    /// Scene order: material index and rest density of each particle, and per material its
+    /// elastic constants (the snapshot's pressure and von Mises).
+    material: Vec<u32>,
+    rest_density: Vec<f64>,
+    elastic: Vec<Option<crate::physics::material::Elastic>>,
+    /// `KE0 + SE0`.
+    initial_energy: f64,
+    /// Steps completed (the escape record's step numbers).
+    steps: u64,
+    bytes: u64,
 }
 
 fn mean_code(m: ConductivityMean) -> u32 {
@@ -244,123 +266,147 @@ impl<'a> GpuBackend<'a> {
             }
         }
 
-        let grid = cell_sort::grid(&state);
-        let cells = grid.cells();
-        let globals = Globals {
-            n: n as u32,
-            cells: cells as u32,
-            kernel: match scene.kernel {
-                Kernel::Cubic => 0,
-                Kernel::Wendland => 1,
-            },
-            dims_x: grid.dims[0],
-            dims_y: grid.dims[1],
-            dims_z: grid.dims[2],
-            mean: mean_code(scene.conductivity_mean),
-            inv_cell: (1.0 / grid.cell) as f32,
-            eta_over_h: scene.eta_over_h as f32,
-            one: 1.0,
-            inv_c_inf: match scene.laplacian {
-                Laplacian::Standard => 1.0,
-                Laplacian::Corrected => {
-                    let p = crate::physics::heat::HeatParams {
-                        kernel: scene.kernel,
-                        mean: scene.conductivity_mean,
-                        eta_over_h: scene.eta_over_h,
-                    };
-                    (1.0 / crate::physics::heat::lattice_constant(&p, scene.h_over_dx)) as f32
-                }
-            },
-            ..Default::default()
+        let inv_c_inf = match scene.laplacian {
+            Laplacian::Standard => 1.0,
+            Laplacian::Corrected => {
+                let p = crate::physics::heat::HeatParams {
+                    kernel: scene.kernel,
+                    mean: scene.conductivity_mean,
+                    eta_over_h: scene.eta_over_h,
+                };
+                (1.0 / crate::physics::heat::lattice_constant(&p, scene.h_over_dx)) as f32
+            }
         };
-        // Fail early, with sizes, when the conductance table cannot fit.
-        if schedule.precomputed {
-            let est =
-                (n as f64 * crate::schedule::lattice_neighbours(scene.h_over_dx) * 4.0) as u64;
-            alloc.check("pair conductances (estimate)", est, true)?;
-        }
-
-        let pos_in: Vec<[f32; 4]> = (0..n)
-            .map(|i| {
-                let p = state.position[i];
-                [
-                    (p[0] - grid.origin[0]) as f32,
-                    (p[1] - grid.origin[1]) as f32,
-                    (p[2] - grid.origin[2]) as f32,
-                    state.h[i] as f32,
-                ]
-            })
-            .collect();
-        let mat_in: Vec<[f32; 4]> = (0..n)
-            .map(|i| {
-                let m = &setup.materials[state.material[i] as usize];
-                [
-                    state.mass[i] as f32,
-                    m.specific_heat as f32,
-                    m.conductivity as f32,
-                    state.density[i] as f32,
-                ]
-            })
-            .collect();
-        let temp_in: Vec<[f32; 2]> = state.temperature.iter().map(|&t| split(t)).collect();
-        let held_in: Vec<u32> = holder.iter().map(|h| h.is_some() as u32).collect();
-        // Scene-order inputs, permuted into cell order on the device, then freed.
-        let inputs = [
-            alloc.init("positions (scene order)", &pos_in, true)?,
-            alloc.init("materials (scene order)", &mat_in, true)?,
-            alloc.init("temperatures (scene order)", &temp_in, true)?,
-            alloc.init("held (scene order)", &held_in, true)?,
-        ];
-        let nb = n as u64;
-        let p = Particles {
-            n: n as u32,
-            globals: alloc.init("globals", &[globals], false)?,
-            pos: alloc.zeroed("positions", nb * 16, true)?,
-            mat: alloc.zeroed("materials", nb * 16, true)?,
-            temp: alloc.zeroed("temperatures", nb * 8, true)?,
-            power: alloc.zeroed("power", nb * 4, true)?,
-            held: alloc.zeroed("held", nb * 4, true)?,
-            orig: alloc.zeroed("order", nb * 4, true)?,
-            cells: alloc.zeroed("cell table", cells as u64 * 8, true)?,
-            cells_count: cells as u64,
-        };
-
         // Setup passes, in the schedule's order (profiled too).
         let mut profiler = if opts.profile {
             Profiler::new(ctx)
         } else {
             None
         };
-        // Particles never move in these scenes: sort once, then free the sort's buffers.
-        let sort = cell_sort::CellSort::new(
-            ctx,
-            &mut alloc,
-            &inputs[0],
-            None,
-            &cell_sort::sort_grid(&grid, n as u32),
-            &p.cells,
-            cells as u64,
-        )?;
-        let permute = cell_sort::Permute::new(
-            ctx,
-            &sort,
-            &cell_sort::Arrays {
-                vec4: vec![(&inputs[0], &p.pos), (&inputs[1], &p.mat)],
-                vec2: vec![(&inputs[2], &p.temp)],
-                u32s: vec![(&inputs[3], &p.held)],
-                order: Some(&p.orig),
-            },
-        )?;
-        let mut plan = Plan::new(max_per_dim);
-        sort.record(&mut plan);
-        permute.record(&mut plan);
-        plan.submit(ctx, profiler.as_mut())?;
-        drop(permute);
-        sort.release(&mut alloc);
-        for b in inputs {
-            alloc.release(b);
-        }
-        let orig: Vec<u32> = read(ctx, &p.orig, n)?;
+        // A moving scene: the motion fields own the particle arrays and re-sort them every
+        // step; the heat passes bind the same arrays (on-the-fly form, cell order shared).
+        let moving = motion::MotionInput::of_scene(scene, setup, &state.temperature);
+        let (p, globals, orig, grid_origin, mut motion) = if let Some(input) = moving {
+            let heat_in = motion::MotionHeat {
+                specific_heat: (0..n)
+                    .map(|i| setup.materials[state.material[i] as usize].specific_heat)
+                    .collect(),
+                conductivity: (0..n)
+                    .map(|i| setup.materials[state.material[i] as usize].conductivity)
+                    .collect(),
+                held: holder.iter().map(|h| h.is_some() as u32).collect(),
+                mean: mean_code(scene.conductivity_mean),
+                eta_over_h: scene.eta_over_h as f32,
+                inv_c_inf,
+            };
+            let m = motion::GpuMotion::with_heat(ctx, &input, Some(&heat_in))?;
+            let orig = m.order()?;
+            (m.fields.p.clone(), m.globals, orig, m.origin, Some(m))
+        } else {
+            let grid = cell_sort::grid(&state);
+            let cells = grid.cells();
+            let globals = Globals {
+                n: n as u32,
+                cells: cells as u32,
+                kernel: match scene.kernel {
+                    Kernel::Cubic => 0,
+                    Kernel::Wendland => 1,
+                },
+                dims_x: grid.dims[0],
+                dims_y: grid.dims[1],
+                dims_z: grid.dims[2],
+                mean: mean_code(scene.conductivity_mean),
+                inv_cell: (1.0 / grid.cell) as f32,
+                eta_over_h: scene.eta_over_h as f32,
+                one: 1.0,
+                inv_c_inf,
+                ..Default::default()
+            };
+            // Fail early, with sizes, when the conductance table cannot fit.
+            if schedule.precomputed {
+                let est =
+                    (n as f64 * crate::schedule::lattice_neighbours(scene.h_over_dx) * 4.0) as u64;
+                alloc.check("pair conductances (estimate)", est, true)?;
+            }
+
+            let pos_in: Vec<[f32; 4]> = (0..n)
+                .map(|i| {
+                    let p = state.position[i];
+                    [
+                        (p[0] - grid.origin[0]) as f32,
+                        (p[1] - grid.origin[1]) as f32,
+                        (p[2] - grid.origin[2]) as f32,
+                        state.h[i] as f32,
+                    ]
+                })
+                .collect();
+            let mat_in: Vec<[f32; 4]> = (0..n)
+                .map(|i| {
+                    let m = &setup.materials[state.material[i] as usize];
+                    [
+                        state.mass[i] as f32,
+                        m.specific_heat as f32,
+                        m.conductivity as f32,
+                        state.density[i] as f32,
+                    ]
+                })
+                .collect();
+            let temp_in: Vec<[f32; 2]> = state.temperature.iter().map(|&t| split(t)).collect();
+            let held_in: Vec<u32> = holder.iter().map(|h| h.is_some() as u32).collect();
+            // Scene-order inputs, permuted into cell order on the device, then freed.
+            let inputs = [
+                alloc.init("positions (scene order)", &pos_in, true)?,
+                alloc.init("materials (scene order)", &mat_in, true)?,
+                alloc.init("temperatures (scene order)", &temp_in, true)?,
+                alloc.init("held (scene order)", &held_in, true)?,
+            ];
+            let nb = n as u64;
+            let p = Particles {
+                n: n as u32,
+                globals: alloc.init("globals", &[globals], false)?,
+                pos: alloc.zeroed("positions", nb * 16, true)?,
+                mat: alloc.zeroed("materials", nb * 16, true)?,
+                temp: alloc.zeroed("temperatures", nb * 8, true)?,
+                power: alloc.zeroed("power", nb * 4, true)?,
+                held: alloc.zeroed("held", nb * 4, true)?,
+                orig: alloc.zeroed("order", nb * 4, true)?,
+                cells: alloc.zeroed("cell table", cells as u64 * 8, true)?,
+                cells_count: cells as u64,
+            };
+
+            // Particles never move in these scenes: sort once, then free the sort's buffers.
+            let sort = cell_sort::CellSort::new(
+                ctx,
+                &mut alloc,
+                &inputs[0],
+                None,
+                &cell_sort::sort_grid(&grid, n as u32),
+                &p.cells,
+                cells as u64,
+            )?;
+            let permute = cell_sort::Permute::new(
+                ctx,
+                &sort,
+                &cell_sort::Arrays {
+                    vec4: vec![(&inputs[0], &p.pos), (&inputs[1], &p.mat)],
+                    vec2: vec![(&inputs[2], &p.temp)],
+                    u32s: vec![(&inputs[3], &p.held)],
+                    order: Some(&p.orig),
+                },
+            )?;
+            let mut plan = Plan::new(max_per_dim);
+            sort.record(&mut plan);
+            permute.record(&mut plan);
+            plan.submit(ctx, profiler.as_mut())?;
+            drop(permute);
+            sort.release(&mut alloc);
+            for b in inputs {
+                alloc.release(b);
+            }
+            let orig: Vec<u32> = read(ctx, &p.orig, n)?;
+            (p, globals, orig, grid.origin, None)
+        };
+        let nb = n as u64;
         if scene.density == DensityMode::Summation {
             let d = density::Density::new(ctx, &mut alloc, &p)?;
             let mut plan = Plan::new(max_per_dim);
@@ -370,7 +416,7 @@ impl<'a> GpuBackend<'a> {
         // Only the precomputed form builds a table, and only its build reads the mirrors.
         let mirrors = schedule
             .precomputed
-            .then(|| heat::MirrorInputs::new(scene, setup, &orig, grid.origin));
+            .then(|| heat::MirrorInputs::new(scene, setup, &orig, grid_origin));
         let heat = heat::Heat::new(
             ctx,
             &mut alloc,
@@ -421,12 +467,16 @@ impl<'a> GpuBackend<'a> {
         )?);
         let integrate = Rc::new(integrate::Integrate::new(ctx, &p, &steps)?);
         let heat = Rc::new(heat);
+        if let Some(m) = &mut motion {
+            m.attach_entries(&boundary.entry_buf, entries.len() as u64)?;
+        }
         let parts = GpuParts {
             heat: heat.clone(),
             boundary: boundary.clone(),
             integrate,
             kinds: scene.boundaries.iter().map(|b| b.kind.clone()).collect(),
             ranges: ranges.clone(),
+            motion: motion.as_ref().map(motion::GpuMotion::passes),
         };
         let mut every_step = Vec::new();
         let mut used = 0;
@@ -434,7 +484,7 @@ impl<'a> GpuBackend<'a> {
             let build = pass.effect.gpu.ok_or_else(|| Error::Input {
                 file: scene.file.clone(),
                 message: format!(
-                    "the GPU backend cannot run this scene yet: its every-step pass `{}` has no GPU twin connected (moving particles run on the CPU: --backend cpu, or auto)",
+                    "the GPU backend cannot run this scene: its every-step pass `{}` has no GPU twin (--backend cpu runs it)",
                     pass.name()
                 ),
             })?;
@@ -452,9 +502,33 @@ impl<'a> GpuBackend<'a> {
         let temp_backup = alloc.zeroed("temperature backup", nb * 8, true)?;
         let acc_backup = alloc.zeroed("boundary energy backup", entries.len() as u64 * 16, true)?;
         ctx.check_error()?;
+        let moving = match motion {
+            None => None,
+            Some(m) => {
+                let e = m.energy()?;
+                Some(Moving {
+                    limits: scene.mechanics.as_ref().map(|s| (s.c_cfl, s.c_force)),
+                    domain: scene.mechanics.as_ref().and_then(|s| s.domain),
+                    conduction: scene.conduction,
+                    material: state.material.clone(),
+                    rest_density: state
+                        .material
+                        .iter()
+                        .map(|&k| setup.materials[k as usize].density)
+                        .collect(),
+                    elastic: scene.materials.iter().map(|m| m.elastic).collect(),
+                    initial_energy: e.kinetic_energy + e.strain_energy,
+                    steps: 0,
+                    bytes: m.gpu_bytes(),
+                    motion: m,
+                })
+            }
+        };
+        let bytes = alloc.bytes + moving.as_ref().map_or(0, |m| m.bytes);
         Ok(GpuBackend {
             ctx,
             p,
+            moving,
             globals,
             heat,
             boundary,
@@ -487,7 +561,7 @@ impl<'a> GpuBackend<'a> {
                 .collect(),
             max_per_dim,
             profiler,
-            bytes: alloc.bytes,
+            bytes,
         })
     }
 
@@ -531,6 +605,9 @@ impl<'a> GpuBackend<'a> {
             }
         }
         self.ctx.queue.write_buffer(&self.steps, 0, &data);
+        if let Some(m) = &self.moving {
+            m.motion.write_steps(t0, dt, m.steps, first, count);
+        }
     }
 
     /// The dispatches of step `k` (its records in slot `k`), in the schedule's order.
@@ -539,7 +616,7 @@ impl<'a> GpuBackend<'a> {
             let offsets: Vec<u32> = (0..twin.slots())
                 .map(|s| self.offset(k, base + s))
                 .collect();
-            twin.record(plan, &offsets);
+            twin.record(plan, &offsets, k);
         }
     }
 
@@ -595,7 +672,10 @@ impl<'a> GpuBackend<'a> {
             .iter()
             .position(|&x| !x.is_finite() || guard.bounds.is_some_and(|(a, b)| x < a || x > b))
             .unwrap_or(0);
-        let p = self.position[i];
+        let p = match &self.moving {
+            Some(m) => m.motion.snapshot()?.position[i],
+            None => self.position[i],
+        };
         Ok(format!(
             "particle {i} at ({:.4e}, {:.4e}, {:.4e}) would reach T = {:e}",
             p[0], p[1], p[2], t[i]
@@ -620,9 +700,41 @@ impl<'a> GpuBackend<'a> {
         }
         self.reduce.record(&mut plan, Reduction::Bounds);
         self.submit(plan)?;
+        if let Some(m) = &self.moving {
+            if let Some(e) = m.motion.escape()? {
+                let at = format!(
+                    "({:.4e}, {:.4e}, {:.4e})",
+                    e.position[0], e.position[1], e.position[2]
+                );
+                let id = e.particle;
+                let message = match m.domain {
+                    Some((lo, hi)) if !e.not_finite => format!(
+                        "particle {id} left the domain [{lo:?}, {hi:?}] (mechanics.domain); it is at {at} after this advance"
+                    ),
+                    _ => format!(
+                        "particle {id} has a non-finite position, velocity or density (at {at} after this advance)"
+                    ),
+                };
+                return Ok(Some(Breach {
+                    step: e.step.saturating_sub(m.steps),
+                    message,
+                }));
+            }
+        }
         if self.guard_ok(guard)? {
             self.fold_books()?;
             return Ok(None);
+        }
+        if self.moving.is_some() {
+            // The backup holds temperatures only; moving fields cannot be replayed, so the
+            // breach is reported at the advance's last step with the state it reached.
+            let message = self.breach_message(guard)?;
+            return Ok(Some(Breach {
+                step: first + count - 1,
+                message: format!(
+                    "{message} (moving particles on the GPU are checked once per advance of up to {CHUNK_STEPS} steps: the step named is the last of that advance)"
+                ),
+            }));
         }
         self.restore()?;
         for k in 0..count {
@@ -643,6 +755,14 @@ impl<'a> GpuBackend<'a> {
         Err(Error::Gpu(
             "the guard tripped but replaying the steps did not reproduce it".into(),
         ))
+    }
+
+    /// A moving scene's cell order after the device re-sorted it.
+    fn refresh_order(&mut self) -> Result<()> {
+        if let Some(m) = &self.moving {
+            self.orig = m.motion.order()?;
+        }
+        Ok(())
     }
 
     /// The precomputed form's CSR in cell order: `(start, neighbour, conductance)`.
@@ -785,20 +905,49 @@ impl Backend for GpuBackend<'_> {
         )
     }
 
+    /// The thermal limit (when conduction runs) and, for a `[mechanics]` scene, the
+    /// mechanical ones from the device reduction of the current state (contract "time
+    /// step"): `min(C_th min rho c h^2 / k, c_cfl min h / (c + |v|), c_force min sqrt(h/|a|))`.
     fn stable_dt(&mut self, c_th: f64) -> Result<f64> {
-        let mut plan = Plan::new(self.max_per_dim);
-        self.reduce.record(&mut plan, Reduction::ThermalTime);
-        self.submit(plan)?;
-        let parts = self.reduce.partials(self.ctx)?;
-        let min = parts.iter().map(|p| p[0]).fold(f32::INFINITY, f32::min);
-        Ok(c_th * min as f64)
+        let thermal = if self.moving.as_ref().is_none_or(|m| m.conduction) {
+            let mut plan = Plan::new(self.max_per_dim);
+            self.reduce.record(&mut plan, Reduction::ThermalTime);
+            self.submit(plan)?;
+            let parts = self.reduce.partials(self.ctx)?;
+            let min = parts.iter().map(|p| p[0]).fold(f32::INFINITY, f32::min);
+            c_th * min as f64
+        } else {
+            f64::INFINITY
+        };
+        let mechanical = match &self.moving {
+            Some(Moving {
+                motion,
+                limits: Some((c_cfl, c_force)),
+                ..
+            }) => {
+                let l = motion.mechanical_dt(*c_cfl, *c_force)?;
+                l.cfl.min(l.force)
+            }
+            _ => f64::INFINITY,
+        };
+        self.refresh_order()?;
+        Ok(thermal.min(mechanical))
+    }
+
+    fn dt_varies(&self) -> bool {
+        self.moving.as_ref().is_some_and(|m| m.limits.is_some())
     }
 
     fn advance(&mut self, t0: f64, dt: f64, steps: u64, guard: &Guard) -> Result<Option<Breach>> {
         let mut done = 0;
         while done < steps {
             let count = CHUNK_STEPS.min(steps - done);
-            if let Some(b) = self.advance_chunk(t0, dt, done, count, guard)? {
+            let breach = self.advance_chunk(t0, dt, done, count, guard)?;
+            if let Some(m) = &mut self.moving {
+                m.steps += count;
+            }
+            self.refresh_order()?;
+            if let Some(b) = breach {
                 return Ok(Some(b));
             }
             done += count;
@@ -812,11 +961,31 @@ impl Backend for GpuBackend<'_> {
     }
 
     fn snapshot(&mut self) -> Result<crate::snapshot::Snapshot> {
-        // Conduction particles never move: the scene-order positions kept at upload.
-        Ok(crate::snapshot::Snapshot::at_rest(
-            self.position.clone(),
-            self.temperatures()?,
-        ))
+        let temperature = self.temperatures()?;
+        let Some(m) = &self.moving else {
+            // Conduction particles never move: the scene-order positions kept at upload.
+            return Ok(crate::snapshot::Snapshot::at_rest(
+                self.position.clone(),
+                temperature,
+            ));
+        };
+        let s = m.motion.snapshot()?;
+        let fields = crate::snapshot::Motion::of(&crate::snapshot::MotionState {
+            position: &s.position,
+            reference: &s.reference,
+            velocity: &s.velocity,
+            density: &s.density,
+            rest_density: &m.rest_density,
+            theta: &s.theta,
+            deviatoric: &s.stress,
+            material: &m.material,
+            elastic: &m.elastic,
+        });
+        Ok(crate::snapshot::Snapshot {
+            position: s.position,
+            temperature,
+            motion: Some(fields),
+        })
     }
 
     fn energy(&mut self) -> Result<f64> {
@@ -886,22 +1055,44 @@ impl Backend for GpuBackend<'_> {
             .iter()
             .flat_map(|f| [f[0].to_bits(), f[1].to_bits()])
             .collect();
-        Ok(crate::checkpoint::pack::<u32>(&[
-            bytemuck::cast_slice(&t),
-            bytemuck::cast_slice(&acc),
-            bytemuck::cast_slice(&folded),
-        ]))
+        let mut parts: Vec<Vec<u32>> = vec![
+            bytemuck::cast_slice(&t).to_vec(),
+            bytemuck::cast_slice(&acc).to_vec(),
+            bytemuck::cast_slice(&folded).to_vec(),
+        ];
+        if let Some(m) = &self.moving {
+            // Every carried-over motion buffer, bit for bit, cell order; then the step count.
+            for b in m.motion.state_buffers() {
+                parts.push(read(self.ctx, b, (b.size() / 4) as usize)?);
+            }
+            parts.push(bytemuck::cast_slice(&[m.steps]).to_vec());
+        }
+        let slices: Vec<&[u32]> = parts.iter().map(Vec::as_slice).collect();
+        Ok(crate::checkpoint::pack::<u32>(&slices))
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
-        let parts = crate::checkpoint::unpack::<u32>(
-            bytes,
-            &[
-                (2 * self.p.n as usize, "temperature words"),
-                (4 * self.boundary.entries, "condition accumulator words"),
-                (4 * self.folded.len(), "folded book words"),
-            ],
-        )?;
+        let mut sizes = vec![
+            (2 * self.p.n as usize, "temperature words"),
+            (4 * self.boundary.entries, "condition accumulator words"),
+            (4 * self.folded.len(), "folded book words"),
+        ];
+        if let Some(m) = &self.moving {
+            for b in m.motion.state_buffers() {
+                sizes.push(((b.size() / 4) as usize, "motion field words"));
+            }
+            sizes.push((2, "step count words"));
+        }
+        let parts = crate::checkpoint::unpack::<u32>(bytes, &sizes)?;
+        if let Some(m) = &mut self.moving {
+            let k = m.motion.state_buffers().len();
+            for (b, data) in m.motion.state_buffers().into_iter().zip(&parts[3..3 + k]) {
+                self.ctx
+                    .queue
+                    .write_buffer(b, 0, bytemuck::cast_slice(data));
+            }
+            m.steps = bytemuck::pod_read_unaligned::<u64>(bytemuck::cast_slice(&parts[3 + k]));
+        }
         for (buf, data) in [(&self.p.temp, &parts[0]), (&self.boundary.acc, &parts[1])] {
             if !data.is_empty() {
                 self.ctx
@@ -914,11 +1105,27 @@ impl Backend for GpuBackend<'_> {
             .chunks_exact(2)
             .map(|f| [f64::from_bits(f[0]), f64::from_bits(f[1])])
             .collect();
+        self.refresh_order()?;
         self.ctx.check_error()
     }
 
     fn epsilon(&self) -> f64 {
         f32::EPSILON as f64
+    }
+
+    fn mechanical_books(&mut self) -> Result<Option<crate::backend::MechanicalBooks>> {
+        let Some(m) = &self.moving else {
+            return Ok(None);
+        };
+        let e = m.motion.energy()?;
+        Ok(Some(crate::backend::MechanicalBooks::new(
+            e.kinetic_energy,
+            e.strain_energy,
+            e.viscous_dissipation,
+            e.work_gravity,
+            e.work_velocity_conditions,
+            m.initial_energy,
+        )))
     }
 
     fn adapter(&self) -> Option<String> {

@@ -10,6 +10,8 @@
 //! of each is the same in every motion shader ([`MotionFields::buffer`]). Resident bytes per
 //! particle: [`GpuMotion::bytes_per_particle`].
 
+use std::rc::Rc;
+
 use glam::{DMat3, DVec3};
 
 use super::buffers::{read, Alloc, Bind, Pipe, Plan, WG};
@@ -102,10 +104,160 @@ pub struct MotionInput {
     pub rigid: Option<Rigid>,
 }
 
+/// The heat constants of each particle (scene order) and of the scene, for a backend whose
+/// conduction passes share the motion fields' particle arrays.
+#[derive(Clone, Debug)]
+pub struct MotionHeat {
+    pub specific_heat: Vec<f64>,
+    pub conductivity: Vec<f64>,
+    /// 1 for a particle a temperature condition holds.
+    pub held: Vec<u32>,
+    /// `Globals::mean`, `eta_over_h`, `inv_c_inf` (as `GpuBackend` sets them).
+    pub mean: u32,
+    pub eta_over_h: f32,
+    pub inv_c_inf: f32,
+}
+
+impl MotionInput {
+    /// The motion state of a scene whose particles move (`None` for a static one), from its
+    /// setup with `temperature` (the holds at T(0) applied): what `cpu::scene_motion` builds
+    /// for the CPU twin, in this module's types.
+    pub fn of_scene(
+        scene: &crate::scene::ValidScene,
+        setup: &crate::setup::Setup,
+        temperature: &[f64],
+    ) -> Option<MotionInput> {
+        use crate::scene::{MotionDensity, VelocityGradient, VelocityKind};
+        let s = &setup.state;
+        let (settings, rigid) = match (&scene.mechanics, &scene.rigid_motion) {
+            (Some(m), _) => (
+                MotionSettings {
+                    continuity: m.density == MotionDensity::Continuity,
+                    corrected: m.gradient == VelocityGradient::Corrected,
+                    viscosity_alpha: m.viscosity_alpha,
+                    viscosity_beta: m.viscosity_beta,
+                    artificial_stress: m.artificial_stress,
+                    artificial_stress_n: m.artificial_stress_n,
+                    xsph: m.xsph,
+                    gravity: m.gravity,
+                    domain: m.domain,
+                },
+                None,
+            ),
+            (None, Some(r)) => (
+                MotionSettings {
+                    continuity: true,
+                    corrected: false,
+                    viscosity_alpha: 0.0,
+                    viscosity_beta: 0.0,
+                    artificial_stress: 0.0,
+                    artificial_stress_n: 1,
+                    xsph: 0.0,
+                    gravity: [0.0; 3],
+                    domain: None,
+                },
+                Some(Rigid {
+                    velocity: r.velocity,
+                    angular_velocity: r.angular_velocity,
+                    center: r.center,
+                }),
+            ),
+            (None, None) => return None,
+        };
+        // A rigid map moves every particle from t = 0 with the map's velocity (as the CPU).
+        let velocity = match &scene.rigid_motion {
+            Some(r) if scene.mechanics.is_none() => s
+                .position
+                .iter()
+                .map(|&x0| r.velocity_at(x0, 0.0))
+                .collect(),
+            _ => s.velocity.clone(),
+        };
+        let n = s.len();
+        Some(MotionInput {
+            kernel: scene.kernel,
+            h_over_dx: scene.h_over_dx,
+            position: s.position.clone(),
+            velocity,
+            reference: s.position.clone(),
+            h: s.h.clone(),
+            spacing: s.spacing.clone(),
+            mass: s.mass.clone(),
+            density: s.density.clone(),
+            temperature: temperature.to_vec(),
+            material: s.material.clone(),
+            stress: vec![[0.0; 6]; n],
+            theta: vec![0.0; n],
+            expansion_temperature: temperature.to_vec(),
+            materials: scene
+                .materials
+                .iter()
+                .map(|m| MotionMaterialSpec {
+                    elastic: m.elastic,
+                    rest_density: m.density,
+                    expansion: m.expansion.clone(),
+                })
+                .collect(),
+            settings,
+            velocity_conditions: scene
+                .velocity_conditions
+                .iter()
+                .zip(&setup.velocity_sets)
+                .map(|(c, set)| {
+                    (
+                        set.indices.clone(),
+                        match &c.kind {
+                            VelocityKind::Fixed { axes } => VelocityRule::Fixed { axes: *axes },
+                            VelocityKind::Prescribed { axis, velocity } => {
+                                VelocityRule::Prescribed {
+                                    axis: *axis,
+                                    velocity: velocity.clone(),
+                                }
+                            }
+                        },
+                    )
+                })
+                .collect(),
+            rigid,
+        })
+    }
+}
+
+/// The motion pass owners a backend's every-step twins dispatch (shared with the
+/// [`GpuMotion`] that built them), with the step-record strides.
+#[derive(Clone)]
+pub struct MotionPasses {
+    pub globals: wgpu::Buffer,
+    pub neighbours: Rc<Neighbours>,
+    pub density: Option<Rc<super::density::Density>>,
+    pub expansion: Option<Rc<crate::effects::thermal_expansion::gpu::ThermalExpansion>>,
+    pub gradient: Rc<crate::effects::velocity_gradient::gpu::VelocityGradient>,
+    pub stress_rate: Rc<crate::effects::stress_rate::gpu::StressRate>,
+    pub force: Rc<crate::effects::force::gpu::Force>,
+    pub integrate_velocity: Rc<crate::effects::integrate_motion::gpu::IntegrateVelocity>,
+    pub integrate: Rc<crate::effects::integrate_motion::gpu::IntegrateMotion>,
+    pub rigid: Option<Rc<crate::effects::rigid_motion::gpu::RigidMotion>>,
+    /// Bytes between the `MotionStep` (and `RigidStep`) records of consecutive steps.
+    pub step_stride: u64,
+    pub rigid_stride: u64,
+}
+
+impl MotionPasses {
+    /// `neighbours`: re-sort, permute, ids, entries (and summation density).
+    pub fn record_neighbours(&self, plan: &mut Plan) {
+        self.neighbours.record(plan, &self.globals);
+        if let Some(d) = &self.density {
+            d.record(plan);
+        }
+    }
+}
+
 /// The fields read back, scene order.
 #[derive(Clone, Debug, Default)]
 pub struct MotionSnapshot {
     pub position: Vec<[f64; 3]>,
+    /// Reference positions x0 as the device holds them (displacement = position - x0).
+    pub reference: Vec<[f64; 3]>,
     pub velocity: Vec<[f64; 3]>,
     pub density: Vec<f64>,
     pub stress: Vec<[f64; 6]>,
@@ -290,15 +442,22 @@ impl MotionPipe {
 pub struct GpuMotion<'a> {
     ctx: &'a GpuContext,
     pub fields: MotionFields,
-    neighbours: Neighbours,
-    density: Option<super::density::Density>,
-    expansion: Option<crate::effects::thermal_expansion::gpu::ThermalExpansion>,
-    gradient: crate::effects::velocity_gradient::gpu::VelocityGradient,
-    stress_rate: crate::effects::stress_rate::gpu::StressRate,
-    force: crate::effects::force::gpu::Force,
-    integrate_velocity: crate::effects::integrate_motion::gpu::IntegrateVelocity,
-    integrate: crate::effects::integrate_motion::gpu::IntegrateMotion,
-    rigid: Option<(crate::effects::rigid_motion::gpu::RigidMotion, Rigid, DVec3)>,
+    /// The grid the particles were first sorted on (refitted on the device every step
+    /// unless the domain is fixed).
+    pub globals: Globals,
+    neighbours: Rc<Neighbours>,
+    density: Option<Rc<super::density::Density>>,
+    expansion: Option<Rc<crate::effects::thermal_expansion::gpu::ThermalExpansion>>,
+    gradient: Rc<crate::effects::velocity_gradient::gpu::VelocityGradient>,
+    stress_rate: Rc<crate::effects::stress_rate::gpu::StressRate>,
+    force: Rc<crate::effects::force::gpu::Force>,
+    integrate_velocity: Rc<crate::effects::integrate_motion::gpu::IntegrateVelocity>,
+    integrate: Rc<crate::effects::integrate_motion::gpu::IntegrateMotion>,
+    rigid: Option<(
+        Rc<crate::effects::rigid_motion::gpu::RigidMotion>,
+        Rigid,
+        DVec3,
+    )>,
     reduce: MotionPipe,
     energy: MotionPipe,
     prescribed: Vec<Option<Curve>>,
@@ -322,6 +481,16 @@ fn vec4(v: [f64; 3], o: [f64; 3], w: f64) -> [f32; 4] {
 impl<'a> GpuMotion<'a> {
     /// Uploads a state (scene order) and sorts it into cell order on the device.
     pub fn new(ctx: &'a GpuContext, input: &MotionInput) -> Result<GpuMotion<'a>> {
+        GpuMotion::with_heat(ctx, input, None)
+    }
+
+    /// As [`GpuMotion::new`], with the heat constants the conduction passes read from the
+    /// same particle arrays (`GpuBackend` of a moving scene: heat shares the cell order).
+    pub fn with_heat(
+        ctx: &'a GpuContext,
+        input: &MotionInput,
+        heat: Option<&MotionHeat>,
+    ) -> Result<GpuMotion<'a>> {
         let n = input.position.len();
         let nb = n as u64;
         let mut alloc = Alloc::new(ctx);
@@ -356,10 +525,12 @@ impl<'a> GpuMotion<'a> {
             dims_z: grid.dims[2],
             inv_cell: (1.0 / grid.cell) as f32,
             one: 1.0,
-            inv_c_inf: 1.0,
             lo_x: grid_lo[0],
             lo_y: grid_lo[1],
             lo_z: grid_lo[2],
+            mean: heat.map_or(0, |h| h.mean),
+            eta_over_h: heat.map_or(0.0, |h| h.eta_over_h),
+            inv_c_inf: heat.map_or(1.0, |h| h.inv_c_inf),
             ..Default::default()
         };
         let sort_grid = super::params::SortGrid {
@@ -379,7 +550,15 @@ impl<'a> GpuMotion<'a> {
             .map(|i| vec4(input.position[i], origin, input.h[i]))
             .collect();
         let mat: Vec<[f32; 4]> = (0..n)
-            .map(|i| [input.mass[i] as f32, 0.0, 0.0, input.density[i] as f32])
+            .map(|i| {
+                let (c, k) = heat.map_or((0.0, 0.0), |h| (h.specific_heat[i], h.conductivity[i]));
+                [
+                    input.mass[i] as f32,
+                    c as f32,
+                    k as f32,
+                    input.density[i] as f32,
+                ]
+            })
             .collect();
         let temp: Vec<[f32; 2]> = input.temperature.iter().map(|&t| split(t)).collect();
         let ids: Vec<u32> = (0..n as u32).collect();
@@ -390,7 +569,10 @@ impl<'a> GpuMotion<'a> {
             mat: alloc.init("materials", &mat, true)?,
             temp: alloc.init("temperatures", &temp, true)?,
             power: alloc.zeroed("power", nb * 4, true)?,
-            held: alloc.zeroed("held", nb * 4, true)?,
+            held: match heat {
+                Some(h) => alloc.init("held", &h.held, true)?,
+                None => alloc.zeroed("held", nb * 4, true)?,
+            },
             orig: alloc.init("order", &ids, true)?,
             cells: alloc.zeroed("cell table", capacity * 8, true)?,
             cells_count: capacity,
@@ -602,23 +784,28 @@ impl<'a> GpuMotion<'a> {
             None,
         )?;
         let density = (!s.continuity)
-            .then(|| super::density::Density::new(ctx, &mut alloc, &f.p))
+            .then(|| super::density::Density::new(ctx, &mut alloc, &f.p).map(Rc::new))
             .transpose()?;
         let expansion = input
             .materials
             .iter()
             .any(|m| m.expansion.is_some())
-            .then(|| crate::effects::thermal_expansion::gpu::ThermalExpansion::new(ctx, f))
+            .then(|| {
+                crate::effects::thermal_expansion::gpu::ThermalExpansion::new(ctx, f).map(Rc::new)
+            })
             .transpose()?;
-        let gradient = crate::effects::velocity_gradient::gpu::VelocityGradient::new(ctx, f)?;
-        let stress_rate = crate::effects::stress_rate::gpu::StressRate::new(ctx, f)?;
-        let force = crate::effects::force::gpu::Force::new(ctx, f)?;
+        let gradient =
+            Rc::new(crate::effects::velocity_gradient::gpu::VelocityGradient::new(ctx, f)?);
+        let stress_rate = Rc::new(crate::effects::stress_rate::gpu::StressRate::new(ctx, f)?);
+        let force = Rc::new(crate::effects::force::gpu::Force::new(ctx, f)?);
         let integrate_velocity =
-            crate::effects::integrate_motion::gpu::IntegrateVelocity::new(ctx, f)?;
-        let integrate = crate::effects::integrate_motion::gpu::IntegrateMotion::new(ctx, f)?;
+            Rc::new(crate::effects::integrate_motion::gpu::IntegrateVelocity::new(ctx, f)?);
+        let integrate = Rc::new(crate::effects::integrate_motion::gpu::IntegrateMotion::new(
+            ctx, f,
+        )?);
         let rigid = match input.rigid {
             Some(r) => Some((
-                crate::effects::rigid_motion::gpu::RigidMotion::new(ctx, f)?,
+                Rc::new(crate::effects::rigid_motion::gpu::RigidMotion::new(ctx, f)?),
                 r,
                 DVec3::from_array(origin),
             )),
@@ -665,7 +852,8 @@ impl<'a> GpuMotion<'a> {
         let motion = GpuMotion {
             ctx,
             fields,
-            neighbours,
+            globals,
+            neighbours: Rc::new(neighbours),
             density,
             expansion,
             gradient,
@@ -693,6 +881,63 @@ impl<'a> GpuMotion<'a> {
 
     pub fn plan(&self) -> Plan {
         Plan::new(self.max_per_dim)
+    }
+
+    /// The pass owners, for a backend's every-step twins.
+    pub fn passes(&self) -> MotionPasses {
+        MotionPasses {
+            globals: self.fields.p.globals.clone(),
+            neighbours: self.neighbours.clone(),
+            density: self.density.clone(),
+            expansion: self.expansion.clone(),
+            gradient: self.gradient.clone(),
+            stress_rate: self.stress_rate.clone(),
+            force: self.force.clone(),
+            integrate_velocity: self.integrate_velocity.clone(),
+            integrate: self.integrate.clone(),
+            rigid: self.rigid.as_ref().map(|r| r.0.clone()),
+            step_stride: self.fields.step_stride,
+            rigid_stride: self.fields.rigid_stride,
+        }
+    }
+
+    /// Boundary entries (`count` of them, built for the current order) that every re-sort
+    /// remaps from now on; before [`GpuMotion::passes`] is taken.
+    pub fn attach_entries(&mut self, entries: &wgpu::Buffer, count: u64) -> Result<()> {
+        let nb = Rc::get_mut(&mut self.neighbours).ok_or_else(|| {
+            Error::Gpu("boundary entries attached after the motion passes were shared".into())
+        })?;
+        nb.set_entries(self.ctx, &self.fields.sorted_of, entries, count)
+    }
+
+    /// Every buffer whose contents carry over from one step to the next (a checkpoint holds
+    /// them bit for bit): positions, materials, temperatures, held flags, order, cell table,
+    /// velocity, reference, stress, thermal strain, constraints, books, escape record, the
+    /// fitted grid, and the rates of the last step (read by the snapshot).
+    pub fn state_buffers(&self) -> Vec<&wgpu::Buffer> {
+        let f = &self.fields;
+        let p = &f.p;
+        let mut v = vec![
+            &p.globals,
+            &p.pos,
+            &p.mat,
+            &p.temp,
+            &p.held,
+            &p.orig,
+            &p.cells,
+            &f.vel,
+            &f.x0,
+            &f.material,
+            &f.expansion,
+            &f.constraint,
+            &f.books,
+            &f.gravity_books,
+            &f.escape,
+            &f.sorted_of,
+            &f.acc,
+        ];
+        v.extend(f.stress.iter().chain(&f.grad).chain(&f.ds_dt));
+        v
     }
 
     /// Device bytes of everything this owns.
@@ -960,6 +1205,7 @@ impl<'a> GpuMotion<'a> {
         let pos = scene(r4(&f.p.pos)?);
         let mat = scene(r4(&f.p.mat)?);
         let vel = scene(r4(&f.vel)?);
+        let x0 = scene(r4(&f.x0)?);
         let sd = scene(r4(&f.stress[0])?);
         let so = scene(r4(&f.stress[1])?);
         let ex = scene(r4(&f.expansion)?);
@@ -975,6 +1221,10 @@ impl<'a> GpuMotion<'a> {
         let o = self.origin;
         Ok(MotionSnapshot {
             position: pos
+                .iter()
+                .map(|p| [d(p[0]) + o[0], d(p[1]) + o[1], d(p[2]) + o[2]])
+                .collect(),
+            reference: x0
                 .iter()
                 .map(|p| [d(p[0]) + o[0], d(p[1]) + o[1], d(p[2]) + o[2]])
                 .collect(),

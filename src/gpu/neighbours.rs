@@ -157,19 +157,7 @@ impl Neighbours {
                 (7, sorted_of, None),
             ],
         );
-        let remap = match entries {
-            Some((buf, count)) if count > 0 => {
-                let pipe = Pipe::new(
-                    ctx,
-                    &m,
-                    "remap_entries",
-                    &[&[(7, ReadWrite), (8, ReadWrite)]],
-                );
-                let bg = pipe.bind(ctx, 0, &[(7, sorted_of, None), (8, buf, None)]);
-                Some((pipe, bg, count))
-            }
-            _ => None,
-        };
+        let remap = entries.and_then(|e| remap(ctx, &m, sorted_of, e));
         Ok(Neighbours {
             sort,
             permute,
@@ -181,6 +169,20 @@ impl Neighbours {
             remap,
             n,
         })
+    }
+
+    /// Remap `count` boundary entries (`entries`) through `sorted_of` after every re-sort
+    /// from now on (a backend whose conditions are built after the first sort).
+    pub fn set_entries(
+        &mut self,
+        ctx: &GpuContext,
+        sorted_of: &wgpu::Buffer,
+        entries: &wgpu::Buffer,
+        count: u64,
+    ) -> Result<()> {
+        let m = super::buffers::module(ctx, "neighbours.wgsl", &super::source("neighbours"))?;
+        self.remap = remap(ctx, &m, sorted_of, (entries, count));
+        Ok(())
     }
 
     /// The sort's grid uniform, for a host-set (fixed domain) grid.
@@ -218,4 +220,25 @@ impl Neighbours {
             plan.dispatch(NEIGHBOURS, pipe, &[(bg, &[])], *count);
         }
     }
+}
+
+/// The pipeline that points each boundary entry at its particle's new cell-order index.
+fn remap(
+    ctx: &GpuContext,
+    m: &wgpu::ShaderModule,
+    sorted_of: &wgpu::Buffer,
+    (buf, count): (&wgpu::Buffer, u64),
+) -> Option<(Pipe, wgpu::BindGroup, u64)> {
+    if count == 0 {
+        return None;
+    }
+    use Bind::*;
+    let pipe = Pipe::new(
+        ctx,
+        m,
+        "remap_entries",
+        &[&[(7, ReadWrite), (8, ReadWrite)]],
+    );
+    let bg = pipe.bind(ctx, 0, &[(7, sorted_of, None), (8, buf, None)]);
+    Some((pipe, bg, count))
 }

@@ -9,6 +9,7 @@ use super::boundary::Boundary;
 use super::buffers::Plan;
 use super::heat::Heat;
 use super::integrate::Integrate;
+use super::motion::MotionPasses;
 use super::params::Step;
 use crate::scene::BoundaryKind;
 
@@ -21,8 +22,10 @@ pub trait GpuPass {
     /// Its records for the step from `t` to `t + dt` (curves evaluated in f64 at the step's
     /// time, as on the CPU), `slots()` of them.
     fn write_step(&self, _t: f64, _dt: f64, _out: &mut [Step]) {}
-    /// Its dispatches for one step; `offsets` are the dynamic offsets of its records.
-    fn record(&self, plan: &mut Plan, offsets: &[u32]);
+    /// Its dispatches for the `k`-th step of a submission; `offsets` are the dynamic
+    /// offsets of its `Step` records (the motion passes read their own records of step `k`,
+    /// written by `GpuMotion::write_steps`).
+    fn record(&self, plan: &mut Plan, offsets: &[u32], k: u64);
 }
 
 /// The pipeline owners the passes dispatch, and the thermal conditions.
@@ -33,4 +36,17 @@ pub struct GpuParts {
     pub kinds: Vec<BoundaryKind>,
     /// `(first entry, entries)` per condition.
     pub ranges: Vec<(u32, u32)>,
+    /// The motion pass owners of a scene whose particles move.
+    pub motion: Option<MotionPasses>,
+}
+
+impl GpuParts {
+    /// The motion passes, or an error naming the pass that needs them.
+    pub fn motion(&self, pass: &str) -> crate::error::Result<&MotionPasses> {
+        self.motion.as_ref().ok_or_else(|| {
+            crate::error::Error::Gpu(format!(
+                "the pass `{pass}` runs on moving particles, but the scene has no motion fields"
+            ))
+        })
+    }
 }

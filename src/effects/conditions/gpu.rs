@@ -71,7 +71,7 @@ impl GpuPass for Conditions {
             *o = condition_step(k, *r, t, dt);
         }
     }
-    fn record(&self, plan: &mut Plan, offsets: &[u32]) {
+    fn record(&self, plan: &mut Plan, offsets: &[u32], _k: u64) {
         for (&off, (_, r)) in offsets.iter().zip(&self.conditions) {
             self.boundary
                 .record(plan, self.name, self.prescribed, off, r.1);

@@ -32,7 +32,7 @@ pub static FORCE: Effect = Effect {
     tolerance: Some(|_| 1e-3),
     rule: force_rule,
     cpu: cpu::build,
-    gpu: None,
+    gpu: Some(gpu::build),
 };
 
 fn force_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {

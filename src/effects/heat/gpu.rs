@@ -10,7 +10,7 @@ use crate::gpu::passes::{GpuParts, GpuPass};
 struct Exchange(Rc<Heat>);
 
 impl GpuPass for Exchange {
-    fn record(&self, plan: &mut Plan, _offsets: &[u32]) {
+    fn record(&self, plan: &mut Plan, _offsets: &[u32], _k: u64) {
         self.0.record(plan);
     }
 }

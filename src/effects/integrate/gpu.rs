@@ -20,7 +20,7 @@ impl GpuPass for Euler {
             ..Default::default()
         };
     }
-    fn record(&self, plan: &mut Plan, offsets: &[u32]) {
+    fn record(&self, plan: &mut Plan, offsets: &[u32], _k: u64) {
         self.0.record(plan, offsets[0]);
     }
 }

@@ -3,9 +3,12 @@
 //! drift (positions, density, stress; with XSPH `drift` into a scratch, since neighbours read
 //! the old positions, then `settle`), then `confine` (the escape record).
 
+use std::rc::Rc;
+
 use crate::error::Result;
 use crate::gpu::buffers::{module, Bind, Plan};
 use crate::gpu::motion::{MotionFields, MotionPipe};
+use crate::gpu::passes::{GpuParts, GpuPass};
 use crate::gpu::GpuContext;
 
 pub use super::{NAME, VELOCITY_NAME};
@@ -120,4 +123,35 @@ impl IntegrateMotion {
         }
         self.confine.record(plan, NAME, self.n, offset);
     }
+}
+
+/// The every-step twin of `integrate_velocity`, reading the motion record of step `k`.
+struct VelocityTwin(Rc<IntegrateVelocity>, u64);
+
+impl GpuPass for VelocityTwin {
+    fn record(&self, plan: &mut Plan, _offsets: &[u32], k: u64) {
+        self.0.record(plan, (k * self.1) as u32);
+    }
+}
+
+pub fn build_velocity(parts: &GpuParts) -> Result<Box<dyn GpuPass>> {
+    let m = parts.motion(VELOCITY_NAME)?;
+    Ok(Box::new(VelocityTwin(
+        m.integrate_velocity.clone(),
+        m.step_stride,
+    )))
+}
+
+/// The every-step twin of `integrate_motion`, reading the motion record of step `k`.
+struct Twin(Rc<IntegrateMotion>, u64);
+
+impl GpuPass for Twin {
+    fn record(&self, plan: &mut Plan, _offsets: &[u32], k: u64) {
+        self.0.record(plan, (k * self.1) as u32);
+    }
+}
+
+pub fn build(parts: &GpuParts) -> Result<Box<dyn GpuPass>> {
+    let m = parts.motion(NAME)?;
+    Ok(Box::new(Twin(m.integrate.clone(), m.step_stride)))
 }

@@ -36,7 +36,7 @@ pub static INTEGRATE_VELOCITY: Effect = Effect {
     tolerance: Some(|_| 1e-6),
     rule: integrate_velocity_rule,
     cpu: cpu::build_velocity,
-    gpu: None,
+    gpu: Some(gpu::build_velocity),
 };
 
 fn integrate_velocity_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
@@ -60,7 +60,7 @@ pub static INTEGRATE_MOTION: Effect = Effect {
     tolerance: Some(|_| 1e-6),
     rule: integrate_motion_rule,
     cpu: cpu::build,
-    gpu: None,
+    gpu: Some(gpu::build),
 };
 
 fn integrate_motion_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {

@@ -2,6 +2,7 @@
 //! `gpu::cell_sort`). Particles that never move are sorted once, before the first step.
 
 pub mod cpu;
+pub mod gpu;
 
 use super::{Decisions, Effect, When};
 use crate::scene::ValidScene;
@@ -18,8 +19,9 @@ pub static NEIGHBOURS: Effect = Effect {
     tolerance: Some(|_| 0.0),
     rule,
     cpu: cpu::build,
-    // The GPU sorts while it builds its buffers (`GpuBackend::new`).
-    gpu: None,
+    // Static particles: the GPU sorts once while it builds its buffers (`GpuBackend::new`);
+    // moving ones re-sort every step with this twin.
+    gpu: Some(gpu::build),
 };
 
 fn rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {

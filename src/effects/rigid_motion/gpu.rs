@@ -2,9 +2,12 @@
 //! velocities of the rigid map at t + dt from the reference positions (the map itself is
 //! evaluated in f64 on the host, `gpu::motion::Rigid::map`, one record per step).
 
-use crate::error::Result;
+use std::rc::Rc;
+
+use crate::error::{Error, Result};
 use crate::gpu::buffers::{module, Bind, Plan};
 use crate::gpu::motion::{MotionFields, MotionPipe};
+use crate::gpu::passes::{GpuParts, GpuPass};
 use crate::gpu::GpuContext;
 
 pub use super::NAME;
@@ -39,4 +42,23 @@ impl RigidMotion {
     pub fn record(&self, plan: &mut Plan, offset: u32) {
         self.pipe.record(plan, NAME, self.n, offset);
     }
+}
+
+/// The every-step twin, reading the rigid record of step `k`.
+struct Twin(Rc<RigidMotion>, u64);
+
+impl GpuPass for Twin {
+    fn record(&self, plan: &mut Plan, _offsets: &[u32], k: u64) {
+        self.0.record(plan, (k * self.1) as u32);
+    }
+}
+
+pub fn build(parts: &GpuParts) -> Result<Box<dyn GpuPass>> {
+    let m = parts.motion(NAME)?;
+    let owner = m.rigid.clone().ok_or_else(|| {
+        Error::Gpu(format!(
+            "`{NAME}` is scheduled but the scene has no [motion]"
+        ))
+    })?;
+    Ok(Box::new(Twin(owner, m.rigid_stride)))
 }

@@ -24,7 +24,7 @@ pub static RIGID_MOTION: Effect = Effect {
     tolerance: Some(|_| 1e-6),
     rule: rigid_motion_rule,
     cpu: cpu::build,
-    gpu: None,
+    gpu: Some(gpu::build),
 };
 
 fn rigid_motion_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {

@@ -25,7 +25,7 @@ pub static STRESS_RATE: Effect = Effect {
     tolerance: Some(|_| 1e-5),
     rule: stress_rate_rule,
     cpu: cpu::build,
-    gpu: None,
+    gpu: Some(gpu::build),
 };
 
 fn stress_rate_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {

@@ -2,9 +2,12 @@
 //! the two-float temperature, the material table and the alpha curve table (every material's
 //! (T, alpha) points, f32); writes `theta` and `T_e`.
 
-use crate::error::Result;
+use std::rc::Rc;
+
+use crate::error::{Error, Result};
 use crate::gpu::buffers::{module, Bind, Plan};
 use crate::gpu::motion::{MotionFields, MotionPipe};
+use crate::gpu::passes::{GpuParts, GpuPass};
 use crate::gpu::GpuContext;
 
 pub use super::NAME;
@@ -41,4 +44,22 @@ impl ThermalExpansion {
     pub fn record(&self, plan: &mut Plan) {
         self.pipe.record(plan, NAME, self.n, 0);
     }
+}
+
+/// The every-step twin: the owner [`GpuMotion`](crate::gpu::motion::GpuMotion) built.
+struct Twin(Rc<ThermalExpansion>);
+
+impl GpuPass for Twin {
+    fn record(&self, plan: &mut Plan, _offsets: &[u32], _k: u64) {
+        self.0.record(plan);
+    }
+}
+
+pub fn build(parts: &GpuParts) -> Result<Box<dyn GpuPass>> {
+    let owner = parts
+        .motion(NAME)?
+        .expansion
+        .clone()
+        .ok_or_else(|| Error::Gpu(format!("`{NAME}` is scheduled but no material expands")))?;
+    Ok(Box::new(Twin(owner)))
 }

@@ -26,7 +26,7 @@ pub static THERMAL_EXPANSION: Effect = Effect {
     tolerance: Some(|_| 1e-6),
     rule: thermal_expansion_rule,
     cpu: cpu::build,
-    gpu: None,
+    gpu: Some(gpu::build),
 };
 
 fn thermal_expansion_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {

@@ -36,7 +36,7 @@ pub static VELOCITY_GRADIENT: Effect = Effect {
     tolerance: Some(|_| 1e-3),
     rule: velocity_gradient_rule,
     cpu: cpu::build,
-    gpu: None,
+    gpu: Some(gpu::build),
 };
 
 fn velocity_gradient_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
