@@ -654,7 +654,9 @@ fn rigid_motion_follows_the_rigid_map() {
         for i in 0..n {
             let x = r * v3(start.reference[i]) + tr;
             err = err.max((v3(snap.position[i]) - x).length());
-            let v = v3(rigid.velocity) + v3(rigid.angular_velocity).cross(x - v3(rigid.center));
+            // scene::RigidMotion::velocity_at: v + w x (x - c - v t).
+            let c_t = v3(rigid.center) + v3(rigid.velocity) * (dt * steps as f64);
+            let v = v3(rigid.velocity) + v3(rigid.angular_velocity).cross(x - c_t);
             verr = verr.max((v3(snap.velocity[i]) - v).length() / v.length());
         }
         println!("N = {n:>5}: position {err:.2e} m, velocity {verr:.2e}");
@@ -778,5 +780,232 @@ fn motion_resident_bytes_per_particle() {
         let b = gpu.bytes_per_particle();
         println!("artificial stress {artificial}: {b:.1} B/particle");
         assert!(b <= most, "{b} B/particle");
+    }
+}
+
+/// Whole moving scenes through the `Backend` trait: `GpuBackend` (the registry's GPU twins,
+/// heat sharing the motion fields) against `CpuBackend` (f64), checkpoints, reruns.
+mod backends {
+    use super::common;
+    use calor::backend::{Backend, Guard};
+    use calor::cpu::CpuBackend;
+    use calor::gpu::{GpuBackend, GpuOptions};
+    use calor::schedule::Schedule;
+    use calor::snapshot::Snapshot;
+
+    const NO_GUARD: Guard = Guard { bounds: None };
+
+    fn scene(name: &str, sets: &[&str]) -> (calor::scene::ValidScene, calor::setup::Setup) {
+        let o: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let scene = calor::load_scene(name, &o).unwrap();
+        let setup = calor::setup::build(&scene).unwrap();
+        (scene, setup)
+    }
+
+    fn gpu<'a>(
+        ctx: &'a calor::gpu::GpuContext,
+        scene: &calor::scene::ValidScene,
+        setup: &calor::setup::Setup,
+    ) -> GpuBackend<'a> {
+        GpuBackend::new(
+            ctx,
+            scene,
+            setup,
+            &Schedule::build(scene),
+            &GpuOptions::default(),
+        )
+        .unwrap()
+    }
+
+    /// `max_i |a_i - b_i|` over every component, and `max_i |b_i|`.
+    fn diff<const K: usize>(a: &[[f64; K]], b: &[[f64; K]]) -> (f64, f64) {
+        let d = a
+            .iter()
+            .flatten()
+            .zip(b.iter().flatten())
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        let s = b.iter().flatten().fold(0.0f64, |m, y| m.max(y.abs()));
+        (d, s)
+    }
+
+    fn one(v: &[f64]) -> Vec<[f64; 1]> {
+        v.iter().map(|&x| [x]).collect()
+    }
+
+    /// Per field, `(difference, scale)`: positions against the body's extent, the others
+    /// against their own largest magnitude.
+    fn compare(g: &Snapshot, c: &Snapshot) -> Vec<(&'static str, f64, f64)> {
+        let (gm, cm) = (g.motion.as_ref().unwrap(), c.motion.as_ref().unwrap());
+        let extent = (0..3)
+            .map(|a| {
+                let (lo, hi) = c
+                    .position
+                    .iter()
+                    .fold((f64::MAX, f64::MIN), |(l, h), p| (l.min(p[a]), h.max(p[a])));
+                hi - lo
+            })
+            .fold(0.0, f64::max);
+        let (dp, _) = diff(&g.position, &c.position);
+        let field = |name, a: &[f64], b: &[f64]| {
+            let (d, s) = diff(&one(a), &one(b));
+            (name, d, s)
+        };
+        let (dv, sv) = diff(&gm.velocity, &cm.velocity);
+        vec![
+            ("position", dp, extent),
+            ("velocity", dv, sv),
+            field("pressure", &gm.pressure, &cm.pressure),
+            field("von_mises", &gm.von_mises, &cm.von_mises),
+            field("density", &gm.density, &cm.density),
+            field("temperature", &g.temperature, &c.temperature),
+        ]
+    }
+
+    /// A short run of each built-in moving scene, the same 100 steps on both backends, agrees
+    /// within f32 tolerances, each `diff <= rel * scale + floor`:
+    /// - positions, against the body's extent: every drift rounds `x` to f32 (half an ulp,
+    ///   `EPS32 |x|`), and a nearly constant increment rounds the same way every step, so the
+    ///   roundings add: `rel = steps * EPS32` (6e-6), no floor;
+    /// - pressure, von Mises: the accumulated rates, each step's within the passes' own
+    ///   tolerances (`rates_match...` above), `rel = 2e-3`; the floor is the EOS's f32
+    ///   resolution: `p = K (rho / rho_T - 1)` from an f32 density resolves `K EPS32`, the
+    ///   deviator `S += dt dS/dt` likewise `G EPS32`: `floor = 8 M EPS32`, `M = K + 4G/3`;
+    /// - velocity: `rel = 2e-3`, the same floor through the impedance, `8 M EPS32 / (rho c)
+    ///   = 8 c EPS32`; kinetic energy `2e-3` of its value plus `sum m |v| * 8 c EPS32`;
+    /// - density: `rel = 1e-5` (f32 rho plus 100 f32 increments: ~100 EPS32);
+    /// - temperature: `rel = 1e-5` (two-float T, f32 pair weights on f32 positions).
+    #[test]
+    fn built_in_moving_scenes_agree_cpu_vs_gpu() {
+        let Some(ctx) = common::gpu() else { return };
+        let cases: &[(&str, &[&str])] = &[
+            ("expansion-cube", &[]),
+            ("constrained-expansion", &[]),
+            ("elastic-wave", &[]),
+            ("rod-impact", &[]),
+            ("oscillating-plate", &[]),
+            ("moving-bar", &["blocks.0.dx=0.02"]),
+        ];
+        let eps32 = f32::EPSILON as f64 * 0.5;
+        let steps = 100;
+        let mut failed = Vec::new();
+        for (name, sets) in cases {
+            let (scene, setup) = scene(name, sets);
+            // The stiffest material's modulus and sound speed.
+            let (modulus, sound) = scene
+                .materials
+                .iter()
+                .filter_map(|m| m.elastic.map(|e| (e.bulk + 4.0 * e.shear / 3.0, m.density)))
+                .fold((0.0f64, 0.0f64), |(mm, cc), (m, rho)| {
+                    (mm.max(m), cc.max((m / rho).sqrt()))
+                });
+            let stress_floor = 8.0 * modulus * eps32;
+            let velocity_floor = 8.0 * sound * eps32;
+            let mut c = CpuBackend::new(&scene, setup.clone(), &Schedule::build(&scene));
+            let mut g = gpu(ctx, &scene, &setup);
+            let dt = 0.5 * c.stable_dt(scene.c_th).unwrap();
+            let dt_gpu = 0.5 * g.stable_dt(scene.c_th).unwrap();
+            assert!(
+                (dt_gpu - dt).abs() <= 1e-5 * dt,
+                "{name}: stable dt gpu {dt_gpu:e} vs cpu {dt:e}"
+            );
+            assert!(c.advance(0.0, dt, steps, &NO_GUARD).unwrap().is_none());
+            assert!(g.advance(0.0, dt, steps, &NO_GUARD).unwrap().is_none());
+            let (sg, sc) = (g.snapshot().unwrap(), c.snapshot().unwrap());
+            for (field, d, s) in compare(&sg, &sc) {
+                let (rel, floor) = match field {
+                    "position" => (steps as f64 * eps32, 0.0),
+                    "pressure" | "von_mises" => (2e-3, stress_floor),
+                    "velocity" => (2e-3, velocity_floor),
+                    _ => (1e-5, 0.0),
+                };
+                let allowed = rel * s + floor;
+                println!(
+                    "{name:>22} {field:>12}: {d:.3e} of scale {s:.3e} ({:.2e}), allowed {allowed:.3e}",
+                    d / s.max(f64::MIN_POSITIVE)
+                );
+                if d > allowed {
+                    failed.push(format!("{name} {field}: {d:e} > {allowed:e}"));
+                }
+            }
+            let (bg, bc) = (
+                g.mechanical_books().unwrap().unwrap(),
+                c.mechanical_books().unwrap().unwrap(),
+            );
+            let momentum: f64 = sc
+                .motion
+                .as_ref()
+                .unwrap()
+                .velocity
+                .iter()
+                .zip(&setup.state.mass)
+                .map(|(v, m)| m * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+                .sum();
+            let ke = (bg.kinetic_energy - bc.kinetic_energy).abs();
+            let allowed = 2e-3 * bc.kinetic_energy + momentum * velocity_floor;
+            println!(
+                "{name:>22} {:>12}: {ke:.3e} of {:.3e}, allowed {allowed:.3e}",
+                "KE", bc.kinetic_energy
+            );
+            if ke > allowed {
+                failed.push(format!("{name} kinetic energy: {ke:e} > {allowed:e}"));
+            }
+        }
+        assert!(failed.is_empty(), "{failed:#?}");
+    }
+
+    /// A checkpoint of a moving GPU run restores every evolving bit: restored then 30 steps
+    /// equals the uninterrupted run bit for bit, and a fresh rerun is bit-identical too.
+    #[test]
+    fn gpu_checkpoint_restores_and_reruns_bit_identical() {
+        let Some(ctx) = common::gpu() else { return };
+        for (name, sets) in [
+            ("rod-impact", &["blocks.0.size=[0.1, 0.03, 0.03]"][..]),
+            ("expansion-cube", &[][..]),
+            ("moving-bar", &["blocks.0.dx=0.02"][..]),
+        ] {
+            let (scene, setup) = scene(name, sets);
+            let run = |restore: Option<&[u8]>| {
+                let mut b = gpu(ctx, &scene, &setup);
+                let dt = b.stable_dt(scene.c_th).unwrap() * 0.5;
+                let mut saved = Vec::new();
+                match restore {
+                    None => {
+                        assert!(b.advance(0.0, dt, 30, &NO_GUARD).unwrap().is_none());
+                        saved = b.save_state().unwrap();
+                    }
+                    Some(bytes) => b.restore_state(bytes).unwrap(),
+                }
+                let dt2 = b.stable_dt(scene.c_th).unwrap();
+                assert!(b.advance(30.0 * dt, dt, 30, &NO_GUARD).unwrap().is_none());
+                let books = b.mechanical_books().unwrap().unwrap();
+                (
+                    saved,
+                    b.snapshot().unwrap(),
+                    books,
+                    dt2,
+                    b.save_state().unwrap(),
+                )
+            };
+            let (saved, snap, books, dt2, end) = run(None);
+            let (_, snap_r, books_r, dt2_r, end_r) = run(Some(&saved));
+            let (_, snap_again, books_again, _, end_again) = run(None);
+            assert!(snap
+                .motion
+                .as_ref()
+                .unwrap()
+                .velocity
+                .iter()
+                .flatten()
+                .any(|&v| v != 0.0));
+            assert_eq!(dt2, dt2_r, "{name}: stable dt after a restore");
+            assert!(snap == snap_r, "{name}: restored run differs");
+            assert_eq!(books, books_r, "{name}");
+            assert!(end == end_r, "{name}: restored state bits differ");
+            assert!(
+                snap == snap_again && end == end_again,
+                "{name}: rerun differs"
+            );
+            assert_eq!(books, books_again, "{name}");
+        }
     }
 }

@@ -118,7 +118,6 @@ fn expansion_cube_follows_the_exact_stretch_stress_free_cpu() {
 }
 
 #[test]
-#[ignore = "needs the GPU motion passes (branch mech-gpu): today the GPU has no twin for the moving neighbours pass"]
 fn expansion_cube_follows_the_exact_stretch_stress_free_gpu() {
     if common::gpu().is_some() {
         expansion_cube("gpu");
@@ -224,13 +223,24 @@ fn expansion_cube(backend: &str) {
 
 #[test]
 fn constrained_expansion_carries_minus_e_alpha_dt() {
+    constrained_expansion("cpu");
+}
+
+#[test]
+fn constrained_expansion_carries_minus_e_alpha_dt_gpu() {
+    if common::gpu().is_some() {
+        constrained_expansion("gpu");
+    }
+}
+
+fn constrained_expansion(backend: &str) {
     let scene = common::load("constrained-expansion", &[]);
     let m = &scene.materials[0];
     let e = m.elastic.unwrap().youngs();
     let alpha_dt = m.expansion.as_ref().unwrap().log_stretch(0.0, 10.0);
     let want = -e * alpha_dt;
     let b = &scene.blocks[0];
-    let r = run("constrained-expansion", "cpu", &[]);
+    let r = run("constrained-expansion", backend, &[]);
     let f = &r.final_csv;
     // The middle cross-section: lattice columns n/2 - 1 and n/2. Uniaxial stress, so
     // sigma_xx = -3 p (sigma_yy = sigma_zz = 0).
@@ -243,7 +253,7 @@ fn constrained_expansion_carries_minus_e_alpha_dt() {
     let vm = mean_where(f, f.col("von_mises"), mid);
     let sigma = -3.0 * p;
     eprintln!(
-        "sigma_xx = -3p = {sigma:.5e} vs -E alpha dT = {want:.5e} ({:.2e}); von Mises {vm:.5e}",
+        "{backend}: sigma_xx = -3p = {sigma:.5e} vs -E alpha dT = {want:.5e} ({:.2e}); von Mises {vm:.5e}",
         (sigma - want) / want
     );
     assert!(
@@ -396,8 +406,10 @@ fn oscillating_plate_period_and_bounded_energy() {
     assert!(closest > 0.5 * b.dx, "clumping: {closest}");
 }
 
-/// The moving bar's temperatures against the static bar's, coarsened and shortened.
-fn moving_bar(backend: &str, extra: &[&str], tol: f64) {
+/// The moving bar's temperatures against the static bar's, coarsened and shortened; `tol`
+/// bounds the temperatures, `pos_tol` the positions against the rigid map and `books` the
+/// kinetic energy and the mechanical energy error (relative).
+fn moving_bar(backend: &str, extra: &[&str], tol: f64, pos_tol: f64, books: f64) {
     let mut sets: Vec<String> = ["blocks.0.dx=0.02", "time.end=0.01", "output.times=[]"]
         .iter()
         .map(|s| s.to_string())
@@ -442,7 +454,7 @@ fn moving_bar(backend: &str, extra: &[&str], tol: f64) {
             moving.final_csv.col("z")[row],
         ];
         assert!(
-            (0..3).all(|k| (got[k] - want[k]).abs() < 1e-9),
+            (0..3).all(|k| (got[k] - want[k]).abs() < pos_tol),
             "particle {id}: {got:?} vs {want:?}"
         );
     }
@@ -456,26 +468,43 @@ fn moving_bar(backend: &str, extra: &[&str], tol: f64) {
     let ke = find(&moving.summary, "kinetic_energy").unwrap();
     let err = find(&moving.summary, "mechanical_energy_error").unwrap();
     assert!(
-        ke0 > 0.0 && (ke - ke0).abs() <= 1e-9 * ke0,
+        ke0 > 0.0 && (ke - ke0).abs() <= books * ke0,
         "{backend} {extra:?}: KE {ke} vs {ke0}"
     );
     assert!(
-        err <= 1e-9,
+        err <= books,
         "{backend} {extra:?}: mechanical energy error {err}"
     );
 }
 
 #[test]
 fn moving_bar_has_the_static_bar_temperatures_cpu() {
-    moving_bar("cpu", &[], 1e-12);
-    moving_bar("cpu", &["motion.angular_velocity=[0.0, 0.0, 10.0]"], 1e-12);
+    moving_bar("cpu", &[], 1e-12, 1e-9, 1e-9);
+    moving_bar(
+        "cpu",
+        &["motion.angular_velocity=[0.0, 0.0, 10.0]"],
+        1e-12,
+        1e-9,
+        1e-9,
+    );
 }
 
+/// f32 tolerances: the heat pass is the static bar's on positions that differ from it only by
+/// the rigid map, evaluated in f32 (pair vectors change by ~ EPS32 |x| ~ 6e-8 m on a 1 m bar,
+/// kernel weights by ~1e-7 relative), so T, which rises to ~1, differs by about 1e-7 per
+/// unit, well within 2e-6. Positions: the rotation and shift are f32 (|x| <= 1.1 m: ~8 ulps,
+/// 1e-6). Books: f32 velocities squared and summed, 1e-6 relative.
 #[test]
-#[ignore = "needs the GPU motion passes (branch mech-gpu): today the GPU has no twin for the moving neighbours pass"]
 fn moving_bar_has_the_static_bar_temperatures_gpu() {
     if common::gpu().is_none() {
         return;
     }
-    moving_bar("gpu", &["motion.angular_velocity=[0.0, 0.0, 10.0]"], 2e-6);
+    moving_bar("gpu", &[], 2e-6, 1e-6, 1e-6);
+    moving_bar(
+        "gpu",
+        &["motion.angular_velocity=[0.0, 0.0, 10.0]"],
+        2e-6,
+        1e-6,
+        1e-6,
+    );
 }

@@ -53,7 +53,8 @@ impl<'a> Alloc<'a> {
         if storage {
             U::STORAGE | U::COPY_SRC | U::COPY_DST
         } else {
-            U::UNIFORM | U::COPY_DST
+            // COPY_SRC: a checkpoint reads a moving scene's device-fitted grid back.
+            U::UNIFORM | U::COPY_SRC | U::COPY_DST
         }
     }
 

@@ -978,7 +978,10 @@ impl<'a> GpuMotion<'a> {
                 let (rot, tr) = r.map(t + dt);
                 let shift = rot * *origin - *origin + tr;
                 let rows = [rot.row(0), rot.row(1), rot.row(2)];
-                let c = DVec3::from_array(r.center) - *origin;
+                // The velocity is v + w x (x - c - v t) (`scene::RigidMotion::velocity_at`):
+                // the centre carried with the translation, in the frame.
+                let c = DVec3::from_array(r.center) + DVec3::from_array(r.velocity) * (t + dt)
+                    - *origin;
                 let rec = RigidStep {
                     r0: [rows[0].x, rows[0].y, rows[0].z, shift.x].map(|v| v as f32),
                     r1: [rows[1].x, rows[1].y, rows[1].z, shift.y].map(|v| v as f32),
