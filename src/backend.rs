@@ -70,6 +70,30 @@ impl MechanicalBooks {
     }
 }
 
+/// The rates the motion passes compute from one state, scene order (`calor check`):
+/// `velocity_gradient` (L, row-major, and `drho_dt`), `stress_rate` (dS/dt) and `force`
+/// (the acceleration), all of the state as it is, nothing integrated.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MotionRates {
+    pub velocity_gradient: Vec<[f64; 9]>,
+    pub drho_dt: Vec<f64>,
+    pub ds_dt: Vec<[f64; 6]>,
+    pub acceleration: Vec<[f64; 3]>,
+}
+
+/// The evolving state of moving particles, scene order, that one backend hands another so
+/// that both compute the motion passes from the same input (`calor check`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MotionInputs {
+    pub position: Vec<[f64; 3]>,
+    pub velocity: Vec<[f64; 3]>,
+    pub density: Vec<f64>,
+    /// Deviatoric stress (xx, yy, zz, xy, yz, zx).
+    pub stress: Vec<[f64; 6]>,
+    pub theta: Vec<f64>,
+    pub expansion_temperature: Vec<f64>,
+}
+
 pub trait Backend {
     /// `"cpu"` or `"gpu"`.
     fn name(&self) -> &'static str;
@@ -133,6 +157,23 @@ pub trait Backend {
     /// scene).
     fn mechanical_books(&mut self) -> Result<Option<MechanicalBooks>> {
         Ok(None)
+    }
+    /// The motion passes' rates of the current state (a re-sort first, then
+    /// `thermal_expansion`, `force`, `velocity_gradient`, `stress_rate` of the current
+    /// velocities); `None` unless the scene has `[mechanics]`.
+    fn motion_rates(&mut self) -> Result<Option<MotionRates>> {
+        Ok(None)
+    }
+    /// The evolving motion state (`None` unless particles move).
+    fn motion_inputs(&mut self) -> Result<Option<MotionInputs>> {
+        Ok(None)
+    }
+    /// Replaces the evolving motion state with another backend's (scene order).
+    fn set_motion_inputs(&mut self, _inputs: &MotionInputs) -> Result<()> {
+        Err(crate::error::Error::Gpu(format!(
+            "the {} backend holds no moving particles",
+            self.name()
+        )))
     }
     /// The GPU adapter's name (`None` on the CPU).
     fn adapter(&self) -> Option<String> {

@@ -249,6 +249,31 @@ pub fn compare(
         "max_i sum_j |g_ij (T_j - T_i)|",
     ));
 
+    // The motion passes of a `[mechanics]` scene at step N, both from the CPU's state (and
+    // its temperatures), each against the largest magnitude of its field with its effect's
+    // own tolerance (`effects::<pass>::mod.rs`).
+    if let Some(inputs) = reference
+        .motion_inputs()?
+        .filter(|_| scene.mechanics.is_some())
+    {
+        device.set_temperatures(&tc)?;
+        device.set_motion_inputs(&inputs)?;
+        if let (Some(rc), Some(rg)) = (reference.motion_rates()?, device.motion_rates()?) {
+            motion_rows(&mut rows, scene, &rc, &rg, &state, steps);
+        }
+        device.set_temperatures(&tg)?;
+    }
+
+    if !scene.conduction {
+        // No heat moves (conduction off): the books below have nothing to balance.
+        return Ok(Report {
+            scene: scene.name.clone(),
+            particles: n,
+            steps,
+            rows,
+        });
+    }
+
     // Energy balance on the GPU: E(N) - E(0) against the heat the conditions put in. The
     // two-float accumulators and temperatures keep this to the f32 round-off of the power
     // sums, which cancel pairwise in exact arithmetic (eq 11): each P_i is an f32 sum of
@@ -289,6 +314,81 @@ pub fn compare(
         steps,
         rows,
     })
+}
+
+/// One row per motion pass: `max_i |gpu - cpu| / max_i |cpu|` over every component.
+fn motion_rows(
+    rows: &mut Vec<Row>,
+    scene: &ValidScene,
+    cpu: &crate::backend::MotionRates,
+    gpu: &crate::backend::MotionRates,
+    state: &State,
+    steps: u64,
+) {
+    use crate::effects::{force, relative_max_difference, stress_rate, velocity_gradient};
+    let scale = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let one = |v: &[f64]| v.iter().map(|&x| [x]).collect::<Vec<[f64; 1]>>();
+    let mut add = |name: String, rel: f64, s: f64, effect: &Effect, what: &str| {
+        rows.push(Row {
+            field: name,
+            max_abs: rel * s,
+            max_rel: rel,
+            tolerance: tolerance(effect, state),
+            scale: what.into(),
+        });
+    };
+    add(
+        format!("{} L at step {steps}", velocity_gradient::NAME),
+        relative_max_difference(&gpu.velocity_gradient, &cpu.velocity_gradient),
+        scale(cpu.velocity_gradient.as_flattened()),
+        &velocity_gradient::VELOCITY_GRADIENT,
+        "max |L| (CPU)",
+    );
+    add(
+        format!("{} drho/dt at step {steps}", velocity_gradient::NAME),
+        relative_max_difference(&one(&gpu.drho_dt), &one(&cpu.drho_dt)),
+        scale(&cpu.drho_dt),
+        &velocity_gradient::VELOCITY_GRADIENT,
+        "max |drho/dt| (CPU)",
+    );
+    add(
+        format!("{} dS/dt at step {steps}", stress_rate::NAME),
+        relative_max_difference(&gpu.ds_dt, &cpu.ds_dt),
+        scale(cpu.ds_dt.as_flattened()),
+        &stress_rate::STRESS_RATE,
+        "max |dS/dt| (CPU)",
+    );
+    // The force reads p = K (rho / rho_T - 1) of an f32 density: rho handed over in f32 is
+    // off by EPS32 rho, so each p by M EPS32 (M = K + 4G/3, the stiffest material's), and
+    // the pressure gradient by about that over rho h. While the stress is still small
+    // against M EPS32 (early steps of a slow load) that floor, 8 M EPS32 / (rho h) (min
+    // rho, min h), is what f32 can resolve: the row passes when the difference is within
+    // the effect's tolerance of max |a| plus the floor.
+    let modulus = scene
+        .materials
+        .iter()
+        .filter_map(|m| m.elastic.map(|e| e.bulk + 4.0 * e.shear / 3.0))
+        .fold(0.0, f64::max);
+    let rho_h = (0..state.len())
+        .map(|i| state.density[i] * state.h[i])
+        .fold(f64::INFINITY, f64::min);
+    let floor = 8.0 * modulus * EPS32 / rho_h;
+    let a_max = scale(cpu.acceleration.as_flattened());
+    let tol = tolerance(&force::FORCE, state);
+    let diff = cpu
+        .acceleration
+        .as_flattened()
+        .iter()
+        .zip(gpu.acceleration.as_flattened())
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    let s = a_max + if tol > 0.0 { floor / tol } else { 0.0 };
+    rows.push(row(
+        format!("{} acceleration at step {steps}", force::NAME),
+        diff,
+        s,
+        tol,
+        "max |a| (CPU) + (8 M EPS32 / (rho h)) / tolerance",
+    ));
 }
 
 fn run_steps(backend: &mut dyn Backend, steps: u64, dt: f64, guard: &Guard) -> Result<()> {

@@ -1,7 +1,8 @@
-//! The GPU motion passes (f32, `calor::gpu::motion`) against f64 reference loops written with
-//! the `src/physics/` functions, pass by pass from the same state, on jittered, moving,
-//! two-material clouds of N = 1, 2, 10, 1000 and 10^4 particles, after the device has re-sorted
-//! the moving particles; GPU reruns bit-identical; a 50-step run against the reference.
+//! The GPU motion passes (f32, `calor::gpu::motion`) against their CPU twins themselves
+//! (f64, `cpu::motion::CpuMotion` over `effects::*::cpu`), pass by pass from the same state, on
+//! jittered, moving, two-material clouds of N = 1, 2, 10, 1000 and 10^4 particles, after the
+//! device has re-sorted the moving particles; GPU reruns bit-identical; a 50-step run against
+//! the CPU twins' steps. Then whole moving scenes through the `Backend` trait (`backends`).
 //!
 //! Tolerances: errors are measured relative to the field's scale (its largest magnitude over
 //! the cloud), `max_i |gpu_i - ref_i| / max_i |ref_i|`. Each rate is a sum of ~40-60 pair
@@ -16,19 +17,17 @@
 
 mod common;
 
+use calor::cpu::motion::{CpuMotion, Kinematics};
 use calor::cpu::neighbours::Neighbours;
-use calor::gpu::motion::{
-    GpuMotion, MotionInput, MotionMaterialSpec, MotionSettings, MotionSnapshot, Rigid, VelocityRule,
+use calor::effects::integrate_motion::cpu::VelocityConditions;
+use calor::effects::motion_fields::{
+    MotionDensity, MotionMaterial, MotionParams, VelocityGradient,
 };
+use calor::gpu::motion::{rigid_map, GpuMotion, MotionInput, MotionMaterialSpec, MotionSnapshot};
 use calor::physics::curve::Curve;
-use calor::physics::kernel::pair_h;
-use calor::physics::material::{deviator, stress, Elastic, ThermalExpansion};
-use calor::physics::mechanics::{
-    artificial_stress, artificial_stress_factor, artificial_viscosity, continuity_pair, grad_w,
-    jaumann_stress_rate, momentum_pair, outer, strain_rate_and_spin, velocity_gradient_pair,
-    MomentumSide,
-};
+use calor::physics::material::{deviator, Elastic, ThermalExpansion};
 use calor::physics::Kernel;
+use calor::scene::{RigidMotion, VelocityKind};
 use calor::setup::State;
 use glam::{DMat3, DVec3};
 use rand::{Rng, SeedableRng};
@@ -57,24 +56,30 @@ fn materials() -> Vec<MotionMaterialSpec> {
     ]
 }
 
-fn settings(artificial: f64, xsph: f64, corrected: bool) -> MotionSettings {
-    MotionSettings {
-        continuity: true,
-        corrected,
+fn settings(artificial: f64, xsph: f64, corrected: bool) -> MotionParams {
+    MotionParams {
+        kernel: Kernel::Wendland,
+        density: MotionDensity::Continuity,
+        gradient: if corrected {
+            VelocityGradient::Corrected
+        } else {
+            VelocityGradient::Standard
+        },
         viscosity_alpha: 1.0,
         viscosity_beta: 1.0,
         artificial_stress: artificial,
         artificial_stress_n: 4,
         xsph,
         gravity: [0.0, 0.0, -9.81],
-        domain: None,
+        c_cfl: 0.3,
+        c_force: 0.25,
     }
 }
 
 /// A jittered lattice of `n` particles (the first n of a near-cubic box), material 0 for
 /// x below the middle and 1 (h 1.2 times larger) above, a smooth velocity field with a spin
 /// plus noise, random deviatoric stresses, densities and thermal strains.
-fn cloud(n: usize, seed: u64, s: MotionSettings) -> MotionInput {
+fn cloud(n: usize, seed: u64, s: MotionParams) -> MotionInput {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let side = (n as f64).cbrt().ceil().max(1.0) as usize;
     let mut position = Vec::new();
@@ -135,7 +140,6 @@ fn cloud(n: usize, seed: u64, s: MotionSettings) -> MotionInput {
         temperature.push(rng.random_range(280.0..420.0));
     }
     MotionInput {
-        kernel: Kernel::Wendland,
         h_over_dx: H_OVER_DX,
         reference: position.clone(),
         expansion_temperature: temperature.iter().map(|t| t - 5.0).collect(),
@@ -150,7 +154,8 @@ fn cloud(n: usize, seed: u64, s: MotionSettings) -> MotionInput {
         stress: stress6,
         theta,
         materials: mats,
-        settings: s,
+        params: s,
+        domain: None,
         velocity_conditions: Vec::new(),
         rigid: None,
     }
@@ -175,137 +180,56 @@ fn v3(a: [f64; 3]) -> DVec3 {
     DVec3::from_array(a)
 }
 
-fn sym(s: [f64; 6]) -> DMat3 {
-    DMat3::from_cols_array(&[s[0], s[3], s[5], s[3], s[1], s[4], s[5], s[4], s[2]])
-}
-
-fn six(m: DMat3) -> [f64; 6] {
-    [
-        m.x_axis.x, m.y_axis.y, m.z_axis.z, m.y_axis.x, m.z_axis.y, m.x_axis.z,
-    ]
-}
-
-/// Rows of L from glam's columns.
-fn rows(l: DMat3) -> [f64; 9] {
-    let t = l.transpose().to_cols_array();
-    [t[0], t[1], t[2], t[3], t[4], t[5], t[6], t[7], t[8]]
-}
-
-fn from_rows(r: [f64; 9]) -> DMat3 {
-    DMat3::from_cols_array(&r).transpose()
-}
-
-/// The f64 reference rates of a state: (L rows, drho/dt).
-fn reference_gradient(input: &MotionInput, nb: &Neighbours) -> (Vec<[f64; 9]>, Vec<f64>) {
-    let det_min = calor::physics::mechanics::CORRECTION_DET_FRACTION
-        * calor::physics::mechanics::lattice_moment(input.kernel, input.h_over_dx)
-            .determinant()
-            .abs();
-    let n = input.position.len();
-    let mut out = (Vec::new(), Vec::new());
-    for i in 0..n {
-        let (xi, vi) = (v3(input.position[i]), v3(input.velocity[i]));
-        let mut l = DMat3::ZERO;
-        let mut m = DMat3::ZERO;
-        let mut drho = 0.0;
-        for &j in nb.of(i) {
-            let j = j as usize;
-            let (xj, vj) = (v3(input.position[j]), v3(input.velocity[j]));
-            let h = pair_h(input.h[i], input.h[j]);
-            let g = grad_w(input.kernel, xi - xj, h);
-            l += velocity_gradient_pair(input.mass[j], input.density[j], vj - vi, g);
-            m += outer(xj - xi, g) * (input.mass[j] / input.density[j]);
-            drho += continuity_pair(input.mass[j], vi - vj, g);
-        }
-        if input.settings.corrected {
-            if m.determinant().abs() >= det_min {
-                l *= m.inverse();
-            }
-            drho = -input.density[i] * (l.x_axis.x + l.y_axis.y + l.z_axis.z);
-        }
-        out.0.push(rows(l));
-        out.1.push(drho);
-    }
-    out
-}
-
-fn pressure(input: &MotionInput, i: usize, theta: f64) -> (f64, Elastic) {
-    let m = &input.materials[input.material[i] as usize];
-    let el = m.elastic.unwrap();
-    let rho_t = m.rest_density * (-3.0 * theta).exp();
-    (el.pressure(input.density[i], rho_t), el)
-}
-
-/// dS/dt from a given L (the GPU's, so the pass is checked on its own inputs).
-fn reference_stress_rate(input: &MotionInput, l: &[[f64; 9]]) -> Vec<[f64; 6]> {
-    (0..input.position.len())
-        .map(|i| {
-            let (eps, omega) = strain_rate_and_spin(from_rows(l[i]));
-            let g = input.materials[input.material[i] as usize]
-                .elastic
-                .unwrap()
-                .shear;
-            six(jaumann_stress_rate(sym(input.stress[i]), eps, omega, g))
-        })
-        .collect()
-}
-
-/// Accelerations and dissipation rates.
-fn reference_force(input: &MotionInput, nb: &Neighbours) -> (Vec<[f64; 3]>, Vec<f64>) {
-    let s = &input.settings;
-    let n = input.position.len();
-    let sides: Vec<(MomentumSide, f64)> = (0..n)
-        .map(|i| {
-            let (p, el) = pressure(input, i, input.theta[i]);
-            let sigma = stress(p, sym(input.stress[i]));
-            let rho = input.density[i];
-            let r = if s.artificial_stress > 0.0 {
-                artificial_stress(sigma, rho, s.artificial_stress)
-            } else {
-                DMat3::ZERO
-            };
-            (MomentumSide::new(sigma, rho, r), el.sound_speed(rho))
-        })
+/// The CPU twins (`cpu::motion::CpuMotion`, `effects::*::cpu`) holding the same state as
+/// `input`: f64, scene order, the reference every GPU pass is compared with.
+fn cpu_twin(input: &MotionInput) -> (State, CpuMotion) {
+    let mut state = state_of(input);
+    let materials = input
+        .materials
+        .iter()
+        .map(|m| MotionMaterial::new(m.elastic, m.expansion.clone()))
         .collect();
-    let mut acc = Vec::new();
-    let mut diss = Vec::new();
-    for i in 0..n {
-        let (xi, vi) = (v3(input.position[i]), v3(input.velocity[i]));
-        let mut a = DVec3::ZERO;
-        let mut d = 0.0;
-        for &j in nb.of(i) {
-            let j = j as usize;
-            let (xj, vj) = (v3(input.position[j]), v3(input.velocity[j]));
-            let h = pair_h(input.h[i], input.h[j]);
-            let (x_ij, v_ij) = (xi - xj, vi - vj);
-            let g = grad_w(input.kernel, x_ij, h);
-            let pi_ij = artificial_viscosity(
-                s.viscosity_alpha,
-                s.viscosity_beta,
-                h,
-                v_ij,
-                x_ij,
-                0.5 * (sides[i].1 + sides[j].1),
-                0.5 * (input.density[i] + input.density[j]),
-            );
-            let f_n = if s.artificial_stress > 0.0 {
-                artificial_stress_factor(
-                    input.kernel,
-                    x_ij.length(),
-                    h,
-                    0.5 * (input.spacing[i] + input.spacing[j]),
-                    s.artificial_stress_n,
-                )
-            } else {
-                0.0
-            };
-            a += momentum_pair(input.mass[j], &sides[i].0, &sides[j].0, pi_ij, f_n, g);
-            d += 0.5 * input.mass[j] * pi_ij * v_ij.dot(g);
-        }
-        acc.push((a + v3(s.gravity)).to_array());
-        diss.push(d);
-    }
-    (acc, diss)
+    let rules = input.velocity_conditions.clone();
+    let n = input.position.len();
+    let mut m = CpuMotion::new(
+        &mut state,
+        input.velocity.clone(),
+        Kinematics::Mechanics(input.params.clone()),
+        materials,
+        VelocityConditions::new(n, rules),
+        input.domain,
+    );
+    let f = &mut m.fields;
+    f.reference = input.reference.clone();
+    f.rest_density = input
+        .material
+        .iter()
+        .map(|&k| input.materials[k as usize].rest_density)
+        .collect();
+    f.stress = input.stress.clone();
+    f.theta = input.theta.clone();
+    f.expansion_temperature = input.expansion_temperature.clone();
+    (state, m)
+}
+
+/// The CPU twins' rates of the state (a fresh neighbour build, then thermal_expansion,
+/// force, velocity_gradient, stress_rate): `GpuMotion::compute_rates`'s sequence.
+fn cpu_rates(input: &MotionInput) -> (State, CpuMotion) {
+    let (mut state, mut m) = cpu_twin(input);
+    let nb = Neighbours::build(&state);
+    m.thermal_expansion(&state);
+    m.force(&mut state, &nb);
+    m.velocity_gradient(&state, &nb);
+    m.stress_rate(&state);
+    (state, m)
+}
+
+/// One CPU step in the kick-drift order (`CpuBackend`'s motion passes without heat).
+fn cpu_step(state: &mut State, m: &mut CpuMotion, t: f64, dt: f64) {
+    let nb = Neighbours::build(state);
+    m.thermal_expansion(state);
+    m.force(state, &nb);
+    m.integrate(state, &nb, t, dt).unwrap();
 }
 
 /// `max |a - b| / max |b|` over every component.
@@ -351,7 +275,7 @@ const SIZES: [usize; 5] = [1, 2, 10, 1000, 10_000];
 /// same state, after five GPU steps (so the device has re-sorted moving particles and every
 /// field went through the permutes).
 #[test]
-fn rates_match_the_f64_reference_after_resorting() {
+fn rates_match_the_cpu_twins_after_resorting() {
     let Some(ctx) = common::gpu() else { return };
     for &n in &SIZES {
         for (variant, s) in [
@@ -364,16 +288,13 @@ fn rates_match_the_f64_reference_after_resorting() {
             assert!(gpu.advance(0.0, 2e-8, 0, 5).unwrap().is_none());
             gpu.compute_rates().unwrap();
             let snap = gpu.snapshot().unwrap();
-            let input = input_from(&snap, &start);
-            let nb = Neighbours::build(&state_of(&input));
-            let (l, drho) = reference_gradient(&input, &nb);
-            let e_l = rel_err(&snap.velocity_gradient, &l);
-            let e_rho = rel_err1(&snap.drho_dt, &drho);
-            let ds = reference_stress_rate(&input, &snap.velocity_gradient);
-            let e_ds = rel_err(&snap.ds_dt, &ds);
-            let (acc, diss) = reference_force(&input, &nb);
-            let e_a = rel_err(&snap.acceleration, &acc);
-            let e_d = rel_err1(&snap.dissipation_rate, &diss);
+            let (_, twin) = cpu_rates(&input_from(&snap, &start));
+            let f = &twin.fields;
+            let e_l = rel_err(&snap.velocity_gradient, &f.velocity_gradient);
+            let e_rho = rel_err1(&snap.drho_dt, &f.drho_dt);
+            let e_ds = rel_err(&snap.ds_dt, &f.ds_dt);
+            let e_a = rel_err(&snap.acceleration, &f.acceleration);
+            let e_d = rel_err1(&snap.dissipation, &f.dissipation);
             println!(
                 "N = {n:>5} {variant:<30}: L {e_l:.2e}, drho/dt {e_rho:.2e}, dS/dt {e_ds:.2e}, a {e_a:.2e}, dissipation {e_d:.2e}"
             );
@@ -411,92 +332,6 @@ fn soft(mut input: MotionInput, translation: [f64; 3]) -> MotionInput {
     input
 }
 
-/// One f64 reference step in the CPU twin's kick-drift order (no heat; temperatures fixed):
-/// thermal expansion, force of state n, kick, strain rates of the kicked velocities, drift.
-fn reference_step(input: &mut MotionInput, t: f64, dt: f64) {
-    let nb = Neighbours::build(&state_of(input));
-    let n = input.position.len();
-    for i in 0..n {
-        if let Some(e) = &input.materials[input.material[i] as usize].expansion {
-            input.theta[i] += e.log_stretch(input.expansion_temperature[i], input.temperature[i]);
-            input.expansion_temperature[i] = input.temperature[i];
-        }
-    }
-    let (acc, _) = reference_force(input, &nb);
-    let fixed = kick(input, &acc, t, dt);
-    drift(input, dt, &nb, &fixed);
-}
-
-/// integrate_velocity in f64: `v += dt a`, then the conditions at `t + dt`; the constrained
-/// axes.
-fn kick(input: &mut MotionInput, acc: &[[f64; 3]], t: f64, dt: f64) -> Vec<[bool; 3]> {
-    let n = input.position.len();
-    let mut fixed = vec![[false; 3]; n];
-    for i in 0..n {
-        for a in 0..3 {
-            input.velocity[i][a] += dt * acc[i][a];
-        }
-    }
-    for (set, rule) in &input.velocity_conditions {
-        for &i in set {
-            let i = i as usize;
-            match rule {
-                VelocityRule::Fixed { axes } => {
-                    for a in 0..3 {
-                        if axes[a] {
-                            input.velocity[i][a] = 0.0;
-                            fixed[i][a] = true;
-                        }
-                    }
-                }
-                VelocityRule::Prescribed { axis, velocity } => {
-                    input.velocity[i][*axis] = velocity.eval(t + dt);
-                    fixed[i][*axis] = true;
-                }
-            }
-        }
-    }
-    fixed
-}
-
-/// velocity_gradient, stress_rate and integrate_motion in f64 from the kicked velocities.
-fn drift(input: &mut MotionInput, dt: f64, nb: &Neighbours, fixed: &[[bool; 3]]) {
-    let n = input.position.len();
-    let (l, drho) = reference_gradient(input, nb);
-    let ds = reference_stress_rate(input, &l);
-    let eps = input.settings.xsph;
-    let mut moved = input.position.clone();
-    for i in 0..n {
-        let vi = v3(input.velocity[i]);
-        let mut corr = DVec3::ZERO;
-        if eps > 0.0 {
-            for &j in nb.of(i) {
-                let j = j as usize;
-                let h = pair_h(input.h[i], input.h[j]);
-                let r = (v3(input.position[i]) - v3(input.position[j])).length();
-                let rho_ij = 0.5 * (input.density[i] + input.density[j]);
-                corr +=
-                    (v3(input.velocity[j]) - vi) * (input.mass[j] / rho_ij * input.kernel.w(r, h));
-            }
-        }
-        for a in 0..3 {
-            let v = if fixed[i][a] {
-                vi[a]
-            } else {
-                vi[a] + eps * corr[a]
-            };
-            moved[i][a] += dt * v;
-        }
-    }
-    input.position = moved;
-    for i in 0..n {
-        input.density[i] += dt * drho[i];
-        for k in 0..6 {
-            input.stress[i][k] += dt * ds[i][k];
-        }
-    }
-}
-
 fn max_abs(v: &[[f64; 3]]) -> f64 {
     v.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()))
 }
@@ -514,13 +349,13 @@ fn integrate_motion_matches_with_velocity_conditions_and_xsph() {
         start.velocity_conditions = vec![
             (
                 fixed,
-                VelocityRule::Fixed {
+                VelocityKind::Fixed {
                     axes: [true, true, false],
                 },
             ),
             (
                 pushed,
-                VelocityRule::Prescribed {
+                VelocityKind::Prescribed {
                     axis: 2,
                     velocity: Curve::Linear(vec![(0.0, 0.0), (1e-3, 5.0)]),
                 },
@@ -532,11 +367,21 @@ fn integrate_motion_matches_with_velocity_conditions_and_xsph() {
         let (t, dt) = (2e-4, 1e-4);
         assert!(gpu.advance(t, dt, 0, 1).unwrap().is_none());
         let after = gpu.snapshot().unwrap();
-        let mut reference = input_from(&before, &start);
-        let nb = Neighbours::build(&state_of(&reference));
-        // The step's thermal_expansion had nothing left to do (T_e = T after compute_rates).
-        let fixed = kick(&mut reference, &before.acceleration, t, dt);
-        drift(&mut reference, dt, &nb, &fixed);
+        // The CPU twins from the GPU's state before the step, with its accelerations (so
+        // the integration alone is compared): integrate_velocity, velocity_gradient,
+        // stress_rate, integrate_motion. The step's thermal_expansion had nothing left to do
+        // (T_e = T after compute_rates).
+        let (mut state, mut twin) = cpu_twin(&input_from(&before, &start));
+        twin.fields.acceleration = before.acceleration.clone();
+        let nb = Neighbours::build(&state);
+        twin.integrate(&mut state, &nb, t, dt).unwrap();
+        let reference = MotionInput {
+            position: state.position.clone(),
+            velocity: twin.fields.velocity.clone(),
+            density: state.density.clone(),
+            stress: twin.fields.stress.clone(),
+            ..start.clone()
+        };
         let e_v = rel_err(&after.velocity, &reference.velocity);
         let disp = |p: &[[f64; 3]]| -> Vec<[f64; 3]> {
             p.iter()
@@ -578,11 +423,11 @@ fn integrate_motion_matches_with_velocity_conditions_and_xsph() {
             for &i in set {
                 let i = i as usize;
                 match rule {
-                    VelocityRule::Fixed { .. } => {
+                    VelocityKind::Fixed { .. } => {
                         assert_eq!(after.velocity[i][0], 0.0);
                         assert_eq!(after.position[i][1], before.position[i][1]);
                     }
-                    VelocityRule::Prescribed { velocity, .. } => {
+                    VelocityKind::Prescribed { velocity, .. } => {
                         let want = velocity.eval(t + dt) as f32 as f64;
                         // The later condition wins the z axis only; x, y may be held.
                         assert_eq!(after.velocity[i][2], want, "condition {k}");
@@ -638,7 +483,7 @@ fn rigid_motion_follows_the_rigid_map() {
     let Some(ctx) = common::gpu() else { return };
     for &n in &[1usize, 10, 1000] {
         let mut start = cloud(n, 3, settings(0.0, 0.0, true));
-        let rigid = Rigid {
+        let rigid = RigidMotion {
             velocity: [2.0, -1.0, 0.5],
             angular_velocity: [0.0, 3.0, 40.0],
             center: [0.32, -0.18, 0.12],
@@ -648,7 +493,7 @@ fn rigid_motion_follows_the_rigid_map() {
         let (dt, steps) = (1e-3, 60);
         assert!(gpu.advance(0.0, dt, 0, steps).unwrap().is_none());
         let snap = gpu.snapshot().unwrap();
-        let (r, tr) = rigid.map(dt * steps as f64);
+        let (r, tr) = rigid_map(&rigid, dt * steps as f64);
         let mut err: f64 = 0.0;
         let mut verr: f64 = 0.0;
         for i in 0..n {
@@ -697,16 +542,24 @@ fn gpu_motion_reruns_are_bit_identical() {
 /// A short whole motion run (50 steps at the CFL limit, XSPH and artificial stress on, a
 /// translating, spinning, straining soft cloud of two materials) against the f64 reference.
 #[test]
-fn fifty_steps_agree_with_the_f64_reference() {
+fn fifty_steps_agree_with_the_cpu_twins() {
     let Some(ctx) = common::gpu() else { return };
-    let mut reference = soft(cloud(1000, 21, settings(0.3, 0.2, true)), [3.0, 0.0, 1.0]);
-    let gpu = GpuMotion::new(ctx, &reference).unwrap();
+    let input = soft(cloud(1000, 21, settings(0.3, 0.2, true)), [3.0, 0.0, 1.0]);
+    let gpu = GpuMotion::new(ctx, &input).unwrap();
     let lim = gpu.mechanical_dt(0.3, 0.25).unwrap();
     let dt = lim.cfl.min(lim.force);
-    let start = reference.position.clone();
+    let start = input.position.clone();
+    let (mut state, mut twin) = cpu_twin(&input);
     for k in 0..50 {
-        reference_step(&mut reference, k as f64 * dt, dt);
+        cpu_step(&mut state, &mut twin, k as f64 * dt, dt);
     }
+    let reference = MotionInput {
+        position: state.position.clone(),
+        velocity: twin.fields.velocity.clone(),
+        density: state.density.clone(),
+        stress: twin.fields.stress.clone(),
+        ..input.clone()
+    };
     assert!(gpu.advance(0.0, dt, 0, 50).unwrap().is_none());
     let snap = gpu.snapshot().unwrap();
     let disp = |p: &[[f64; 3]]| -> Vec<[f64; 3]> {
@@ -736,8 +589,8 @@ fn leaving_the_domain_is_reported_with_step_particle_and_position() {
     let dt = 1e-5;
     for n in [1usize, 100] {
         let mut start = soft(cloud(n, 4, settings(0.0, 0.0, true)), [20.0, 0.0, 0.0]);
-        start.settings.domain = Some((lo, hi));
-        start.settings.gravity = [0.0; 3];
+        start.domain = Some((lo, hi));
+        start.params.gravity = [0.0; 3];
         let gpu = GpuMotion::new(ctx, &start).unwrap();
         let esc = gpu
             .advance(0.0, dt, 1000, 1000)
@@ -1006,6 +859,65 @@ mod backends {
                 "{name}: rerun differs"
             );
             assert_eq!(books, books_again, "{name}");
+        }
+    }
+
+    /// A particle leaving `mechanics.domain` on the GPU backend stops the advance with a
+    /// breach naming the particle, the domain and the step (exit 3 through the driver), as
+    /// on the CPU (`tests/mechanics_cpu.rs`).
+    #[test]
+    fn gpu_particle_leaving_the_domain_stops_the_run_naming_it() {
+        let Some(ctx) = common::gpu() else { return };
+        let (scene, setup) = scene(
+            "rod-impact",
+            &[
+                "blocks.0.size=[0.1, 0.03, 0.03]",
+                "velocity=[]",
+                "mechanics.domain={ min = [-0.0001, -1.0, -1.0], max = [1.0, 1.0, 1.0] }",
+            ],
+        );
+        let mut be = gpu(ctx, &scene, &setup);
+        let dt = be.stable_dt(0.1).unwrap();
+        let breach = be
+            .advance(0.0, dt, 10_000, &NO_GUARD)
+            .unwrap()
+            .expect("it leaves");
+        println!("{} at step {}", breach.message, breach.step);
+        assert!(
+            breach.message.starts_with("particle ") && breach.message.contains("left the domain"),
+            "{}",
+            breach.message
+        );
+        // 1e-4 at 1 m/s (plus the 0.005 of the first layer's centre): about 1.05e-4 / dt steps.
+        let expected = (0.0051 / dt) as u64;
+        assert!(
+            breach.step + 2 >= expected && breach.step < expected + 2,
+            "step {} of {expected}",
+            breach.step
+        );
+    }
+
+    /// `calor check` on a moving scene compares the motion passes through the `Backend`
+    /// trait from the CPU's state after N steps, each within its effect's tolerance.
+    #[test]
+    fn check_compares_the_motion_passes() {
+        let Some(ctx) = common::gpu() else { return };
+        for name in ["expansion-cube", "rod-impact"] {
+            let scene = calor::load_scene(name, &[]).unwrap();
+            let report = calor::check::check(&scene, 40, ctx, &GpuOptions::default()).unwrap();
+            print!("{}", report.table());
+            for pass in [
+                "velocity_gradient L",
+                "velocity_gradient drho/dt",
+                "stress_rate",
+                "force",
+            ] {
+                assert!(
+                    report.rows.iter().any(|r| r.field.starts_with(pass)),
+                    "{name}: no {pass} row"
+                );
+            }
+            assert!(report.ok(), "{name}:\n{}", report.table());
         }
     }
 }

@@ -464,6 +464,37 @@ impl Backend for CpuBackend {
         Ok(())
     }
 
+    fn motion_rates(&mut self) -> Result<Option<crate::backend::MotionRates>> {
+        let w = &mut self.world;
+        let Some(m) = w.motion.as_mut().filter(|m| m.params().is_some()) else {
+            return Ok(None);
+        };
+        let nb = Neighbours::build(&w.state);
+        m.thermal_expansion(&w.state);
+        m.force(&mut w.state, &nb);
+        m.velocity_gradient(&w.state, &nb);
+        m.stress_rate(&w.state);
+        let f = &m.fields;
+        Ok(Some(crate::backend::MotionRates {
+            velocity_gradient: f.velocity_gradient.clone(),
+            drho_dt: f.drho_dt.clone(),
+            ds_dt: f.ds_dt.clone(),
+            acceleration: f.acceleration.clone(),
+        }))
+    }
+
+    fn motion_inputs(&mut self) -> Result<Option<crate::backend::MotionInputs>> {
+        let w = &self.world;
+        Ok(w.motion.as_ref().map(|m| crate::backend::MotionInputs {
+            position: w.state.position.clone(),
+            velocity: m.fields.velocity.clone(),
+            density: w.state.density.clone(),
+            stress: m.fields.stress.clone(),
+            theta: m.fields.theta.clone(),
+            expansion_temperature: m.fields.expansion_temperature.clone(),
+        }))
+    }
+
     fn mechanical_books(&mut self) -> Result<Option<crate::backend::MechanicalBooks>> {
         Ok(self
             .world

@@ -1113,6 +1113,44 @@ impl Backend for GpuBackend<'_> {
         f32::EPSILON as f64
     }
 
+    fn motion_rates(&mut self) -> Result<Option<crate::backend::MotionRates>> {
+        let Some(m) = self.moving.as_ref().filter(|m| m.limits.is_some()) else {
+            return Ok(None);
+        };
+        m.motion.compute_rates()?;
+        let f = m.motion.snapshot()?.fields;
+        self.refresh_order()?;
+        Ok(Some(crate::backend::MotionRates {
+            velocity_gradient: f.velocity_gradient,
+            drho_dt: f.drho_dt,
+            ds_dt: f.ds_dt,
+            acceleration: f.acceleration,
+        }))
+    }
+
+    fn motion_inputs(&mut self) -> Result<Option<crate::backend::MotionInputs>> {
+        let Some(m) = &self.moving else {
+            return Ok(None);
+        };
+        let s = m.motion.snapshot()?;
+        let f = s.fields;
+        Ok(Some(crate::backend::MotionInputs {
+            position: s.position,
+            velocity: f.velocity,
+            density: s.density,
+            stress: f.stress,
+            theta: f.theta,
+            expansion_temperature: f.expansion_temperature,
+        }))
+    }
+
+    fn set_motion_inputs(&mut self, inputs: &crate::backend::MotionInputs) -> Result<()> {
+        match &self.moving {
+            Some(m) => m.motion.set_state(inputs),
+            None => Err(Error::Gpu("the scene's particles do not move".into())),
+        }
+    }
+
     fn mechanical_books(&mut self) -> Result<Option<crate::backend::MechanicalBooks>> {
         let Some(m) = &self.moving else {
             return Ok(None);

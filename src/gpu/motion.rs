@@ -16,15 +16,20 @@ use glam::{DMat3, DVec3};
 
 use super::buffers::{read, Alloc, Bind, Pipe, Plan, WG};
 use super::neighbours::{Fields, Neighbours};
-use super::params::{split, Globals, MotionMaterial, MotionParams, MotionStep, RigidStep};
+use super::params::{
+    split, Globals, MotionMaterial, MotionParams as DeviceParams, MotionStep, RigidStep,
+};
 use super::{GpuContext, Particles};
 use crate::driver::CHUNK_STEPS;
+use crate::effects::motion_fields::MotionFields as Fields64;
+use crate::effects::motion_fields::{MotionDensity, MotionParams, VelocityGradient};
 use crate::error::{Error, Result};
 use crate::grid::CellGrid;
 use crate::physics::curve::Curve;
 use crate::physics::material::{Elastic, ThermalExpansion};
 use crate::physics::mechanics;
 use crate::physics::Kernel;
+use crate::scene::{RigidMotion, VelocityKind};
 
 /// One material's mechanics (no `elastic`: no stress, it moves only as it is carried).
 #[derive(Clone, Debug)]
@@ -34,54 +39,24 @@ pub struct MotionMaterialSpec {
     pub expansion: Option<ThermalExpansion>,
 }
 
-/// The `[mechanics]` settings the passes read (contract `MechanicsSettings`).
-#[derive(Clone, Debug)]
-pub struct MotionSettings {
-    pub continuity: bool,
-    pub corrected: bool,
-    pub viscosity_alpha: f64,
-    pub viscosity_beta: f64,
-    pub artificial_stress: f64,
-    pub artificial_stress_n: i32,
-    pub xsph: f64,
-    pub gravity: [f64; 3],
-    pub domain: Option<([f64; 3], [f64; 3])>,
-}
-
-/// A velocity condition on a set of scene ids (contract `VelocityKind`).
-#[derive(Clone, Debug)]
-pub enum VelocityRule {
-    Fixed { axes: [bool; 3] },
-    Prescribed { axis: usize, velocity: Curve },
-}
-
-/// Rigid kinematic motion (contract `RigidMotion`).
-#[derive(Clone, Copy, Debug)]
-pub struct Rigid {
-    pub velocity: [f64; 3],
-    pub angular_velocity: [f64; 3],
-    pub center: [f64; 3],
-}
-
-impl Rigid {
-    /// The rigid map at time t: `x = c + R(w t)(x0 - c) + v t` as `(R, translation)`.
-    pub fn map(&self, t: f64) -> (DMat3, DVec3) {
-        let w = DVec3::from_array(self.angular_velocity);
-        let c = DVec3::from_array(self.center);
-        let angle = w.length() * t;
-        let r = if angle == 0.0 {
-            DMat3::IDENTITY
-        } else {
-            DMat3::from_axis_angle(w.normalize(), angle)
-        };
-        (r, c - r * c + DVec3::from_array(self.velocity) * t)
-    }
+/// The rigid map at time t, `x = c + R(w t)(x0 - c) + v t`, as `(R, translation)`
+/// (`scene::RigidMotion::position`, read off at the origin and the unit vectors).
+pub fn rigid_map(r: &RigidMotion, t: f64) -> (DMat3, DVec3) {
+    let shift = DVec3::from_array(r.position([0.0; 3], t));
+    let col = |e: [f64; 3]| DVec3::from_array(r.position(e, t)) - shift;
+    (
+        DMat3::from_cols(
+            col([1.0, 0.0, 0.0]),
+            col([0.0, 1.0, 0.0]),
+            col([0.0, 0.0, 1.0]),
+        ),
+        shift,
+    )
 }
 
 /// The state a motion run starts from, scene order, f64.
 #[derive(Clone, Debug)]
 pub struct MotionInput {
-    pub kernel: Kernel,
     pub h_over_dx: f64,
     pub position: Vec<[f64; 3]>,
     pub velocity: Vec<[f64; 3]>,
@@ -99,9 +74,12 @@ pub struct MotionInput {
     pub theta: Vec<f64>,
     pub expansion_temperature: Vec<f64>,
     pub materials: Vec<MotionMaterialSpec>,
-    pub settings: MotionSettings,
-    pub velocity_conditions: Vec<(Vec<u32>, VelocityRule)>,
-    pub rigid: Option<Rigid>,
+    /// The `[mechanics]` settings (the CPU twin's type; the kernel is theirs too).
+    pub params: MotionParams,
+    /// `mechanics.domain`: a fixed grid box, leaving it is an escape.
+    pub domain: Option<([f64; 3], [f64; 3])>,
+    pub velocity_conditions: Vec<(Vec<u32>, VelocityKind)>,
+    pub rigid: Option<RigidMotion>,
 }
 
 /// The heat constants of each particle (scene order) and of the scene, for a backend whose
@@ -127,41 +105,11 @@ impl MotionInput {
         setup: &crate::setup::Setup,
         temperature: &[f64],
     ) -> Option<MotionInput> {
-        use crate::scene::{MotionDensity, VelocityGradient, VelocityKind};
         let s = &setup.state;
-        let (settings, rigid) = match (&scene.mechanics, &scene.rigid_motion) {
-            (Some(m), _) => (
-                MotionSettings {
-                    continuity: m.density == MotionDensity::Continuity,
-                    corrected: m.gradient == VelocityGradient::Corrected,
-                    viscosity_alpha: m.viscosity_alpha,
-                    viscosity_beta: m.viscosity_beta,
-                    artificial_stress: m.artificial_stress,
-                    artificial_stress_n: m.artificial_stress_n,
-                    xsph: m.xsph,
-                    gravity: m.gravity,
-                    domain: m.domain,
-                },
-                None,
-            ),
-            (None, Some(r)) => (
-                MotionSettings {
-                    continuity: true,
-                    corrected: false,
-                    viscosity_alpha: 0.0,
-                    viscosity_beta: 0.0,
-                    artificial_stress: 0.0,
-                    artificial_stress_n: 1,
-                    xsph: 0.0,
-                    gravity: [0.0; 3],
-                    domain: None,
-                },
-                Some(Rigid {
-                    velocity: r.velocity,
-                    angular_velocity: r.angular_velocity,
-                    center: r.center,
-                }),
-            ),
+        let (params, rigid) = match (&scene.mechanics, &scene.rigid_motion) {
+            (Some(m), _) => (MotionParams::new(scene.kernel, m), None),
+            // Rigid motion computes no rates: the parameters are never read.
+            (None, Some(r)) => (MotionParams::elastic(scene.kernel), Some(*r)),
             (None, None) => return None,
         };
         // A rigid map moves every particle from t = 0 with the map's velocity (as the CPU).
@@ -175,7 +123,6 @@ impl MotionInput {
         };
         let n = s.len();
         Some(MotionInput {
-            kernel: scene.kernel,
             h_over_dx: scene.h_over_dx,
             position: s.position.clone(),
             velocity,
@@ -198,25 +145,13 @@ impl MotionInput {
                     expansion: m.expansion.clone(),
                 })
                 .collect(),
-            settings,
+            params,
+            domain: scene.mechanics.as_ref().and_then(|m| m.domain),
             velocity_conditions: scene
                 .velocity_conditions
                 .iter()
                 .zip(&setup.velocity_sets)
-                .map(|(c, set)| {
-                    (
-                        set.indices.clone(),
-                        match &c.kind {
-                            VelocityKind::Fixed { axes } => VelocityRule::Fixed { axes: *axes },
-                            VelocityKind::Prescribed { axis, velocity } => {
-                                VelocityRule::Prescribed {
-                                    axis: *axis,
-                                    velocity: velocity.clone(),
-                                }
-                            }
-                        },
-                    )
-                })
+                .map(|(c, set)| (set.indices.clone(), c.kind.clone()))
                 .collect(),
             rigid,
         })
@@ -252,24 +187,21 @@ impl MotionPasses {
     }
 }
 
-/// The fields read back, scene order.
+/// The fields read back, scene order: positions and densities (the CPU keeps them in
+/// `setup::State`) and the CPU twin's fields ([`Fields64`]), in its units (its members read
+/// through `Deref`).
 #[derive(Clone, Debug, Default)]
 pub struct MotionSnapshot {
     pub position: Vec<[f64; 3]>,
-    /// Reference positions x0 as the device holds them (displacement = position - x0).
-    pub reference: Vec<[f64; 3]>,
-    pub velocity: Vec<[f64; 3]>,
     pub density: Vec<f64>,
-    pub stress: Vec<[f64; 6]>,
-    pub theta: Vec<f64>,
-    pub expansion_temperature: Vec<f64>,
-    /// `L[a][b] = d v_a / d x_b`, row-major.
-    pub velocity_gradient: Vec<[f64; 9]>,
-    pub drho_dt: Vec<f64>,
-    pub acceleration: Vec<[f64; 3]>,
-    pub ds_dt: Vec<[f64; 6]>,
-    /// Dissipation rate per unit mass of the artificial viscosity.
-    pub dissipation_rate: Vec<f64>,
+    pub fields: Fields64,
+}
+
+impl std::ops::Deref for MotionSnapshot {
+    type Target = Fields64;
+    fn deref(&self) -> &Fields64 {
+        &self.fields
+    }
 }
 
 /// The mechanical energy books (contract "Energy books").
@@ -347,7 +279,7 @@ pub struct MotionFields {
     pub step_stride: u64,
     pub rigid_steps: wgpu::Buffer,
     pub rigid_stride: u64,
-    pub settings: MotionParams,
+    pub settings: DeviceParams,
 }
 
 impl MotionFields {
@@ -455,9 +387,11 @@ pub struct GpuMotion<'a> {
     integrate: Rc<crate::effects::integrate_motion::gpu::IntegrateMotion>,
     rigid: Option<(
         Rc<crate::effects::rigid_motion::gpu::RigidMotion>,
-        Rigid,
+        RigidMotion,
         DVec3,
     )>,
+    /// Each particle's rest density (scene order: its material's).
+    rest_density: Vec<f64>,
     reduce: MotionPipe,
     energy: MotionPipe,
     prescribed: Vec<Option<Curve>>,
@@ -494,17 +428,19 @@ impl<'a> GpuMotion<'a> {
         let n = input.position.len();
         let nb = n as u64;
         let mut alloc = Alloc::new(ctx);
-        let s = &input.settings;
+        let s = &input.params;
+        let continuity = s.density == MotionDensity::Continuity;
+        let corrected = s.gradient == VelocityGradient::Corrected;
         let support = Kernel::SUPPORT
             * input.h.iter().cloned().fold(0.0, f64::max)
             * (1.0 + super::cell_sort::CELL_MARGIN);
         let initial = CellGrid::new(&input.position, support);
         // Device positions are relative to this frame origin for the whole run.
-        let origin = match s.domain {
+        let origin = match input.domain {
             Some((lo, _)) => lo,
             None => initial.origin,
         };
-        let (grid, capacity) = match s.domain {
+        let (grid, capacity) = match input.domain {
             Some((lo, hi)) => {
                 let g = grid_for_box(lo, hi, support, (8 * nb).max(27));
                 let c = g.cells() as u64;
@@ -516,7 +452,7 @@ impl<'a> GpuMotion<'a> {
         let globals = Globals {
             n: n as u32,
             cells: grid.cells() as u32,
-            kernel: match input.kernel {
+            kernel: match s.kernel {
                 Kernel::Cubic => 0,
                 Kernel::Wendland => 1,
             },
@@ -611,8 +547,8 @@ impl<'a> GpuMotion<'a> {
                 ));
             }
             let (axes, code, curve) = match rule {
-                VelocityRule::Fixed { axes } => (*axes, 1, None),
-                VelocityRule::Prescribed { axis, velocity } => {
+                VelocityKind::Fixed { axes } => (*axes, 1, None),
+                VelocityKind::Prescribed { axis, velocity } => {
                     let mut a = [false; 3];
                     a[*axis] = true;
                     (a, 2 + k as u32, Some(velocity.clone()))
@@ -658,14 +594,14 @@ impl<'a> GpuMotion<'a> {
                 ..Default::default()
             });
         }
-        let (dom_lo, dom_hi) = match s.domain {
+        let (dom_lo, dom_hi) = match input.domain {
             Some((lo, hi)) => (
                 [0, 1, 2].map(|a| (lo[a] - origin[a]) as f32),
                 [0, 1, 2].map(|a| (hi[a] - origin[a]) as f32),
             ),
             None => ([0.0; 3], [0.0; 3]),
         };
-        let settings = MotionParams {
+        let settings = DeviceParams {
             gravity_x: s.gravity[0] as f32,
             gravity_y: s.gravity[1] as f32,
             gravity_z: s.gravity[2] as f32,
@@ -674,15 +610,15 @@ impl<'a> GpuMotion<'a> {
             artificial_stress: s.artificial_stress as f32,
             artificial_stress_n: s.artificial_stress_n.max(0) as u32,
             xsph: s.xsph as f32,
-            corrected: s.corrected as u32,
-            continuity: s.continuity as u32,
+            corrected: corrected as u32,
+            continuity: continuity as u32,
             // The CPU twin's cut-off (effects::velocity_gradient::cpu::CorrectionThresholds) for
             // the scene's h / dx: one value, where the CPU takes each particle's own ratio.
             det_min: (mechanics::CORRECTION_DET_FRACTION
-                * mechanics::lattice_moment(input.kernel, input.h_over_dx)
+                * mechanics::lattice_moment(s.kernel, input.h_over_dx)
                     .determinant()
                     .abs()) as f32,
-            domain: s.domain.is_some() as u32,
+            domain: input.domain.is_some() as u32,
             dom_lo_x: dom_lo[0],
             dom_lo_y: dom_lo[1],
             dom_lo_z: dom_lo[2],
@@ -773,7 +709,7 @@ impl<'a> GpuMotion<'a> {
             &sort_grid,
             capacity,
             support,
-            s.domain.is_none(),
+            input.domain.is_none(),
             &Fields {
                 vec4: vec![&f.vel, &f.x0, &f.stress[0], &f.stress[1], &f.expansion],
                 vec2: vec![],
@@ -783,7 +719,7 @@ impl<'a> GpuMotion<'a> {
             &f.sorted_of,
             None,
         )?;
-        let density = (!s.continuity)
+        let density = (!continuity)
             .then(|| super::density::Density::new(ctx, &mut alloc, &f.p).map(Rc::new))
             .transpose()?;
         let expansion = input
@@ -865,6 +801,11 @@ impl<'a> GpuMotion<'a> {
             reduce,
             energy,
             prescribed,
+            rest_density: input
+                .material
+                .iter()
+                .map(|&k| input.materials[k as usize].rest_density)
+                .collect(),
             origin,
             n: n as u32,
             groups,
@@ -975,7 +916,7 @@ impl<'a> GpuMotion<'a> {
             }
             if let Some((_, r, origin)) = &self.rigid {
                 // In the frame: x - o = R (x0 - o) + (R o - o + t_R).
-                let (rot, tr) = r.map(t + dt);
+                let (rot, tr) = rigid_map(r, t + dt);
                 let shift = rot * *origin - *origin + tr;
                 let rows = [rot.row(0), rot.row(1), rot.row(2)];
                 // The velocity is v + w x (x - c - v t) (`scene::RigidMotion::velocity_at`):
@@ -1186,6 +1127,58 @@ impl<'a> GpuMotion<'a> {
         }))
     }
 
+    /// Replaces the evolving fields with `s` (scene order), in the current cell order; the
+    /// next `neighbours` re-sorts them (smoothing lengths and masses stay).
+    pub fn set_state(&self, s: &crate::backend::MotionInputs) -> Result<()> {
+        let n = self.n as usize;
+        let f = &self.fields;
+        for (what, len) in [
+            ("positions", s.position.len()),
+            ("velocities", s.velocity.len()),
+            ("densities", s.density.len()),
+            ("stresses", s.stress.len()),
+            ("thermal strains", s.theta.len()),
+            ("expansion temperatures", s.expansion_temperature.len()),
+        ] {
+            if len != n {
+                return Err(Error::Gpu(format!("{len} {what} for {n} particles")));
+            }
+        }
+        if n == 0 {
+            return Ok(());
+        }
+        let order = self.order()?;
+        let mut pos: Vec<[f32; 4]> = read(self.ctx, &f.p.pos, n)?;
+        let mut mat: Vec<[f32; 4]> = read(self.ctx, &f.p.mat, n)?;
+        let mut vel = vec![[0f32; 4]; n];
+        let mut sd = vec![[0f32; 4]; n];
+        let mut so = vec![[0f32; 4]; n];
+        let mut ex = vec![[0f32; 4]; n];
+        for (c, &o) in order.iter().enumerate() {
+            let i = o as usize;
+            pos[c] = vec4(s.position[i], self.origin, pos[c][3] as f64);
+            mat[c][3] = s.density[i] as f32;
+            vel[c] = vec4(s.velocity[i], [0.0; 3], 0.0);
+            let st = s.stress[i].map(|v| v as f32);
+            sd[c] = [st[0], st[1], st[2], 0.0];
+            so[c] = [st[3], st[4], st[5], 0.0];
+            let (th, te) = (s.theta[i] as f32, s.expansion_temperature[i] as f32);
+            ex[c] = [th, te, th, te];
+        }
+        let q = &self.ctx.queue;
+        for (buf, data) in [
+            (&f.p.pos, &pos),
+            (&f.p.mat, &mat),
+            (&f.vel, &vel),
+            (&f.stress[0], &sd),
+            (&f.stress[1], &so),
+            (&f.expansion, &ex),
+        ] {
+            q.write_buffer(buf, 0, bytemuck::cast_slice(data));
+        }
+        self.ctx.check_error()
+    }
+
     /// Scene index of each cell-order particle.
     pub fn order(&self) -> Result<Vec<u32>> {
         read(self.ctx, &self.fields.p.orig, self.n as usize)
@@ -1222,17 +1215,17 @@ impl<'a> GpuMotion<'a> {
         let acc = scene(r4(&f.acc)?);
         let d = |v: f32| v as f64;
         let o = self.origin;
-        Ok(MotionSnapshot {
-            position: pos
-                .iter()
-                .map(|p| [d(p[0]) + o[0], d(p[1]) + o[1], d(p[2]) + o[2]])
-                .collect(),
+        let position = pos
+            .iter()
+            .map(|p| [d(p[0]) + o[0], d(p[1]) + o[1], d(p[2]) + o[2]])
+            .collect();
+        let fields = Fields64 {
+            velocity: vel.iter().map(|v| [d(v[0]), d(v[1]), d(v[2])]).collect(),
             reference: x0
                 .iter()
                 .map(|p| [d(p[0]) + o[0], d(p[1]) + o[1], d(p[2]) + o[2]])
                 .collect(),
-            velocity: vel.iter().map(|v| [d(v[0]), d(v[1]), d(v[2])]).collect(),
-            density: mat.iter().map(|m| d(m[3])).collect(),
+            rest_density: self.rest_density.clone(),
             stress: (0..n)
                 .map(|i| [sd[i][0], sd[i][1], sd[i][2], so[i][0], so[i][1], so[i][2]].map(d))
                 .collect(),
@@ -1257,7 +1250,17 @@ impl<'a> GpuMotion<'a> {
                     .map(d)
                 })
                 .collect(),
-            dissipation_rate: acc.iter().map(|a| d(a[3])).collect(),
+            // The device keeps it per unit mass (acc.w); times m_i it is the CPU's power.
+            dissipation: acc
+                .iter()
+                .zip(&mat)
+                .map(|(a, m)| d(a[3]) * d(m[0]))
+                .collect(),
+        };
+        Ok(MotionSnapshot {
+            position,
+            density: mat.iter().map(|m| d(m[3])).collect(),
+            fields,
         })
     }
 }

@@ -1,6 +1,6 @@
 //! GPU twin of `rigid_motion` (`shaders/rigid_motion.wgsl`): per particle, positions and
 //! velocities of the rigid map at t + dt from the reference positions (the map itself is
-//! evaluated in f64 on the host, `gpu::motion::Rigid::map`, one record per step).
+//! evaluated in f64 on the host, `gpu::motion::rigid_map`, one record per step).
 
 use std::rc::Rc;
 
