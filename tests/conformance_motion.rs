@@ -313,6 +313,25 @@ fn rates_match_the_cpu_twins_after_resorting() {
     }
 }
 
+/// `stress_rate` at N = 1e5: the GPU pass against the CPU twin given the GPU's own velocity
+/// gradient (the pass alone: a local formula, Hooke plus the Jaumann terms, a few f32
+/// products and sums of inputs rounded to f32: 1e-5 of max |dS/dt|, as at smaller N).
+#[test]
+fn stress_rate_matches_the_cpu_twin_at_1e5_particles() {
+    let Some(ctx) = common::gpu() else { return };
+    let n = 100_000;
+    let start = cloud(n, 77, settings(0.0, 0.0, true));
+    let gpu = GpuMotion::new(ctx, &start).unwrap();
+    gpu.compute_rates().unwrap();
+    let snap = gpu.snapshot().unwrap();
+    let (state, mut twin) = cpu_twin(&input_from(&snap, &start));
+    twin.fields.velocity_gradient = snap.velocity_gradient.clone();
+    twin.stress_rate(&state);
+    let e = rel_err(&snap.ds_dt, &twin.fields.ds_dt);
+    println!("N = {n}: dS/dt {e:.2e}");
+    assert!(e < 1e-5, "dS/dt {e:e}");
+}
+
 /// Soft materials (E 1e6 and 3e6, c about 40 m/s) for runs of many steps at the CFL limit.
 fn soft(mut input: MotionInput, translation: [f64; 3]) -> MotionInput {
     for (m, e) in input.materials.iter_mut().zip([1e6, 3e6]) {
