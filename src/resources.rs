@@ -87,7 +87,15 @@ impl MemoryEstimate {
         let n_pad = (n.max(1) as u64).next_power_of_two() as f64;
         let keys = 8.0 * n_pad;
         let table = if precomputed { 4.0 * pairs } else { 0.0 };
-        let total = nf * (44.0 + 60.0 + 64.0 + 4.0) + keys + 2.0 * table;
+        // A moving scene's motion fields (`gpu::motion`, at most 320 B per particle, 352 with
+        // artificial stress: tests/conformance_motion.rs `motion_resident_bytes_per_particle`)
+        // hold the cell-order arrays themselves and need no scene-order uploads.
+        let motion = match (&scene.mechanics, scene.moves()) {
+            (_, false) => 0.0,
+            (Some(m), true) if m.artificial_stress > 0.0 => 352.0 - 44.0 - 60.0,
+            _ => 320.0 - 44.0 - 60.0,
+        };
+        let total = nf * (44.0 + 60.0 + 64.0 + 4.0 + motion) + keys + 2.0 * table;
         let (largest_label, largest) = if table > keys.max(16.0 * nf) {
             ("pair conductances", table)
         } else if keys > 16.0 * nf {

@@ -939,4 +939,36 @@ mod backends {
             assert!(report.ok(), "{name}:\n{}", report.table());
         }
     }
+
+    /// `calor run --explain`'s device estimate of a moving scene (`resources::MemoryEstimate`)
+    /// bounds what the GPU backend allocates, within a factor 1.5.
+    #[test]
+    fn gpu_memory_estimate_covers_a_moving_scene() {
+        let Some(ctx) = common::gpu() else { return };
+        for (name, sets) in [
+            ("rod-impact", &["blocks.0.size=[3.0, 0.06, 0.06]"][..]),
+            (
+                "rod-impact",
+                &[
+                    "blocks.0.size=[3.0, 0.06, 0.06]",
+                    "mechanics.artificial_stress=0.3",
+                ][..],
+            ),
+            ("moving-bar", &[][..]),
+        ] {
+            let (scene, setup) = scene(name, sets);
+            let est = calor::resources::MemoryEstimate::new(&scene, true)
+                .gpu
+                .unwrap()
+                .total as f64;
+            let used = gpu(ctx, &scene, &setup).gpu_bytes() as f64;
+            let n = setup.state.len() as f64;
+            println!(
+                "{name} {sets:?}: {n} particles, allocated {:.1} B/particle, estimated {:.1}",
+                used / n,
+                est / n
+            );
+            assert!(used <= est && est <= 1.5 * used, "{name}: {used} vs {est}");
+        }
+    }
 }
