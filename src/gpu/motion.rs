@@ -19,6 +19,7 @@ use super::neighbours::{Fields, Neighbours};
 use super::params::{
     split, Globals, MotionMaterial, MotionParams as DeviceParams, MotionStep, RigidStep,
 };
+use super::passes::StepRecorder;
 use super::{GpuContext, Particles};
 use crate::driver::CHUNK_STEPS;
 use crate::effects::motion_fields::MotionFields as Fields64;
@@ -159,7 +160,7 @@ impl MotionInput {
 }
 
 /// The motion pass owners a backend's every-step twins dispatch (shared with the
-/// [`GpuMotion`] that built them), with the step-record strides.
+/// [`GpuMotion`] that built them; each knows its step records' stride).
 #[derive(Clone)]
 pub struct MotionPasses {
     pub globals: wgpu::Buffer,
@@ -172,9 +173,6 @@ pub struct MotionPasses {
     pub integrate_velocity: Rc<crate::effects::integrate_motion::gpu::IntegrateVelocity>,
     pub integrate: Rc<crate::effects::integrate_motion::gpu::IntegrateMotion>,
     pub rigid: Option<Rc<crate::effects::rigid_motion::gpu::RigidMotion>>,
-    /// Bytes between the `MotionStep` (and `RigidStep`) records of consecutive steps.
-    pub step_stride: u64,
-    pub rigid_stride: u64,
 }
 
 impl MotionPasses {
@@ -837,8 +835,6 @@ impl<'a> GpuMotion<'a> {
             integrate_velocity: self.integrate_velocity.clone(),
             integrate: self.integrate.clone(),
             rigid: self.rigid.as_ref().map(|r| r.0.clone()),
-            step_stride: self.fields.step_stride,
-            rigid_stride: self.fields.rigid_stride,
         }
     }
 
@@ -974,8 +970,7 @@ impl<'a> GpuMotion<'a> {
 
     /// `integrate_velocity` with the records of slot `k`.
     pub fn record_integrate_velocity(&self, plan: &mut Plan, k: u64) {
-        self.integrate_velocity
-            .record(plan, (k * self.fields.step_stride) as u32);
+        self.integrate_velocity.record_step(plan, k);
     }
 
     /// `velocity_gradient` and `stress_rate` of the current velocities.
@@ -986,14 +981,13 @@ impl<'a> GpuMotion<'a> {
 
     /// `integrate_motion` with the records of slot `k`.
     pub fn record_integrate(&self, plan: &mut Plan, k: u64) {
-        self.integrate
-            .record(plan, (k * self.fields.step_stride) as u32);
+        self.integrate.record_step(plan, k);
     }
 
     /// `rigid_motion` with the records of slot `k` (a `[motion]` scene).
     pub fn record_rigid(&self, plan: &mut Plan, k: u64) {
         if let Some((r, _, _)) = &self.rigid {
-            r.record(plan, (k * self.fields.rigid_stride) as u32);
+            r.record_step(plan, k);
         }
     }
 

@@ -28,6 +28,21 @@ pub trait GpuPass {
     fn record(&self, plan: &mut Plan, offsets: &[u32], k: u64);
 }
 
+/// A pass owner that records its dispatches for the `k`-th step of a submission by itself
+/// (the motion passes: their per-step records are `GpuMotion::write_steps`'s).
+pub trait StepRecorder {
+    fn record_step(&self, plan: &mut Plan, k: u64);
+}
+
+/// The every-step twin of a [`StepRecorder`] shared with the `GpuMotion` that built it.
+pub struct Shared<T>(pub Rc<T>);
+
+impl<T: StepRecorder> GpuPass for Shared<T> {
+    fn record(&self, plan: &mut Plan, _offsets: &[u32], k: u64) {
+        self.0.record_step(plan, k);
+    }
+}
+
 /// The pipeline owners the passes dispatch, and the thermal conditions.
 pub struct GpuParts {
     pub heat: Rc<Heat>,

@@ -3,12 +3,10 @@
 //! one thread per particle over its 27 cells, writing the acceleration and the viscous
 //! dissipation rate.
 
-use std::rc::Rc;
-
 use crate::error::Result;
 use crate::gpu::buffers::{module, Bind, Plan};
 use crate::gpu::motion::{MotionFields, MotionPipe};
-use crate::gpu::passes::{GpuParts, GpuPass};
+use crate::gpu::passes::{GpuParts, GpuPass, Shared, StepRecorder};
 use crate::gpu::GpuContext;
 
 pub use super::NAME;
@@ -76,15 +74,12 @@ impl Force {
     }
 }
 
-/// The every-step twin: the owner [`GpuMotion`](crate::gpu::motion::GpuMotion) built.
-struct Twin(Rc<Force>);
-
-impl GpuPass for Twin {
-    fn record(&self, plan: &mut Plan, _offsets: &[u32], _k: u64) {
-        self.0.record(plan);
+impl StepRecorder for Force {
+    fn record_step(&self, plan: &mut Plan, _k: u64) {
+        self.record(plan);
     }
 }
 
 pub fn build(parts: &GpuParts) -> Result<Box<dyn GpuPass>> {
-    Ok(Box::new(Twin(parts.motion(NAME)?.force.clone())))
+    Ok(Box::new(Shared(parts.motion(NAME)?.force.clone())))
 }

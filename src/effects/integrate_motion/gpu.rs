@@ -3,12 +3,10 @@
 //! drift (positions, density, stress; with XSPH `drift` into a scratch, since neighbours read
 //! the old positions, then `settle`), then `confine` (the escape record).
 
-use std::rc::Rc;
-
 use crate::error::Result;
 use crate::gpu::buffers::{module, Bind, Plan};
 use crate::gpu::motion::{MotionFields, MotionPipe};
-use crate::gpu::passes::{GpuParts, GpuPass};
+use crate::gpu::passes::{GpuParts, GpuPass, Shared, StepRecorder};
 use crate::gpu::GpuContext;
 
 pub use super::{NAME, VELOCITY_NAME};
@@ -23,6 +21,8 @@ fn step_records(f: &MotionFields) -> Option<(&wgpu::Buffer, u64)> {
 pub struct IntegrateVelocity {
     pipe: MotionPipe,
     n: u64,
+    /// Bytes between consecutive steps' motion records.
+    stride: u64,
 }
 
 impl IntegrateVelocity {
@@ -50,6 +50,7 @@ impl IntegrateVelocity {
         Ok(IntegrateVelocity {
             pipe,
             n: f.p.n as u64,
+            stride: f.step_stride,
         })
     }
 
@@ -64,6 +65,8 @@ pub struct IntegrateMotion {
     passes: Vec<MotionPipe>,
     confine: MotionPipe,
     n: u64,
+    /// Bytes between consecutive steps' motion records.
+    stride: u64,
 }
 
 impl IntegrateMotion {
@@ -113,6 +116,7 @@ impl IntegrateMotion {
             passes,
             confine,
             n: f.p.n as u64,
+            stride: f.step_stride,
         })
     }
 
@@ -125,33 +129,23 @@ impl IntegrateMotion {
     }
 }
 
-/// The every-step twin of `integrate_velocity`, reading the motion record of step `k`.
-struct VelocityTwin(Rc<IntegrateVelocity>, u64);
+impl StepRecorder for IntegrateVelocity {
+    fn record_step(&self, plan: &mut Plan, k: u64) {
+        self.record(plan, (k * self.stride) as u32);
+    }
+}
 
-impl GpuPass for VelocityTwin {
-    fn record(&self, plan: &mut Plan, _offsets: &[u32], k: u64) {
-        self.0.record(plan, (k * self.1) as u32);
+impl StepRecorder for IntegrateMotion {
+    fn record_step(&self, plan: &mut Plan, k: u64) {
+        self.record(plan, (k * self.stride) as u32);
     }
 }
 
 pub fn build_velocity(parts: &GpuParts) -> Result<Box<dyn GpuPass>> {
     let m = parts.motion(VELOCITY_NAME)?;
-    Ok(Box::new(VelocityTwin(
-        m.integrate_velocity.clone(),
-        m.step_stride,
-    )))
-}
-
-/// The every-step twin of `integrate_motion`, reading the motion record of step `k`.
-struct Twin(Rc<IntegrateMotion>, u64);
-
-impl GpuPass for Twin {
-    fn record(&self, plan: &mut Plan, _offsets: &[u32], k: u64) {
-        self.0.record(plan, (k * self.1) as u32);
-    }
+    Ok(Box::new(Shared(m.integrate_velocity.clone())))
 }
 
 pub fn build(parts: &GpuParts) -> Result<Box<dyn GpuPass>> {
-    let m = parts.motion(NAME)?;
-    Ok(Box::new(Twin(m.integrate.clone(), m.step_stride)))
+    Ok(Box::new(Shared(parts.motion(NAME)?.integrate.clone())))
 }

@@ -2,12 +2,10 @@
 //! velocities of the rigid map at t + dt from the reference positions (the map itself is
 //! evaluated in f64 on the host, `gpu::motion::rigid_map`, one record per step).
 
-use std::rc::Rc;
-
 use crate::error::{Error, Result};
 use crate::gpu::buffers::{module, Bind, Plan};
 use crate::gpu::motion::{MotionFields, MotionPipe};
-use crate::gpu::passes::{GpuParts, GpuPass};
+use crate::gpu::passes::{GpuParts, GpuPass, Shared, StepRecorder};
 use crate::gpu::GpuContext;
 
 pub use super::NAME;
@@ -15,6 +13,8 @@ pub use super::NAME;
 pub struct RigidMotion {
     pipe: MotionPipe,
     n: u64,
+    /// Bytes between consecutive steps' rigid records.
+    stride: u64,
 }
 
 impl RigidMotion {
@@ -35,6 +35,7 @@ impl RigidMotion {
         Ok(RigidMotion {
             pipe,
             n: f.p.n as u64,
+            stride: f.rigid_stride,
         })
     }
 
@@ -44,21 +45,17 @@ impl RigidMotion {
     }
 }
 
-/// The every-step twin, reading the rigid record of step `k`.
-struct Twin(Rc<RigidMotion>, u64);
-
-impl GpuPass for Twin {
-    fn record(&self, plan: &mut Plan, _offsets: &[u32], k: u64) {
-        self.0.record(plan, (k * self.1) as u32);
+impl StepRecorder for RigidMotion {
+    fn record_step(&self, plan: &mut Plan, k: u64) {
+        self.record(plan, (k * self.stride) as u32);
     }
 }
 
 pub fn build(parts: &GpuParts) -> Result<Box<dyn GpuPass>> {
-    let m = parts.motion(NAME)?;
-    let owner = m.rigid.clone().ok_or_else(|| {
+    let owner = parts.motion(NAME)?.rigid.clone().ok_or_else(|| {
         Error::Gpu(format!(
             "`{NAME}` is scheduled but the scene has no [motion]"
         ))
     })?;
-    Ok(Box::new(Twin(owner, m.rigid_stride)))
+    Ok(Box::new(Shared(owner)))
 }

@@ -1,12 +1,10 @@
 //! GPU twin of `stress_rate` (`shaders/stress_rate.wgsl`): per particle, no neighbours;
 //! reads `L`, S and the material table; writes `dS/dt`.
 
-use std::rc::Rc;
-
 use crate::error::Result;
 use crate::gpu::buffers::{module, Bind, Plan};
 use crate::gpu::motion::{MotionFields, MotionPipe};
-use crate::gpu::passes::{GpuParts, GpuPass};
+use crate::gpu::passes::{GpuParts, GpuPass, Shared, StepRecorder};
 use crate::gpu::GpuContext;
 
 pub use super::NAME;
@@ -49,15 +47,12 @@ impl StressRate {
     }
 }
 
-/// The every-step twin: the owner [`GpuMotion`](crate::gpu::motion::GpuMotion) built.
-struct Twin(Rc<StressRate>);
-
-impl GpuPass for Twin {
-    fn record(&self, plan: &mut Plan, _offsets: &[u32], _k: u64) {
-        self.0.record(plan);
+impl StepRecorder for StressRate {
+    fn record_step(&self, plan: &mut Plan, _k: u64) {
+        self.record(plan);
     }
 }
 
 pub fn build(parts: &GpuParts) -> Result<Box<dyn GpuPass>> {
-    Ok(Box::new(Twin(parts.motion(NAME)?.stress_rate.clone())))
+    Ok(Box::new(Shared(parts.motion(NAME)?.stress_rate.clone())))
 }

@@ -2,12 +2,10 @@
 //! the two-float temperature, the material table and the alpha curve table (every material's
 //! (T, alpha) points, f32); writes `theta` and `T_e`.
 
-use std::rc::Rc;
-
 use crate::error::{Error, Result};
 use crate::gpu::buffers::{module, Bind, Plan};
 use crate::gpu::motion::{MotionFields, MotionPipe};
-use crate::gpu::passes::{GpuParts, GpuPass};
+use crate::gpu::passes::{GpuParts, GpuPass, Shared, StepRecorder};
 use crate::gpu::GpuContext;
 
 pub use super::NAME;
@@ -46,12 +44,9 @@ impl ThermalExpansion {
     }
 }
 
-/// The every-step twin: the owner [`GpuMotion`](crate::gpu::motion::GpuMotion) built.
-struct Twin(Rc<ThermalExpansion>);
-
-impl GpuPass for Twin {
-    fn record(&self, plan: &mut Plan, _offsets: &[u32], _k: u64) {
-        self.0.record(plan);
+impl StepRecorder for ThermalExpansion {
+    fn record_step(&self, plan: &mut Plan, _k: u64) {
+        self.record(plan);
     }
 }
 
@@ -61,5 +56,5 @@ pub fn build(parts: &GpuParts) -> Result<Box<dyn GpuPass>> {
         .expansion
         .clone()
         .ok_or_else(|| Error::Gpu(format!("`{NAME}` is scheduled but no material expands")))?;
-    Ok(Box::new(Twin(owner)))
+    Ok(Box::new(Shared(owner)))
 }

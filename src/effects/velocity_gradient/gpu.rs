@@ -2,12 +2,10 @@
 //! particle over its 27 cells; reads positions, masses, densities, velocities; writes the
 //! rows of `L` and `drho/dt`.
 
-use std::rc::Rc;
-
 use crate::error::Result;
 use crate::gpu::buffers::{module, Bind, Plan};
 use crate::gpu::motion::{MotionFields, MotionPipe};
-use crate::gpu::passes::{GpuParts, GpuPass};
+use crate::gpu::passes::{GpuParts, GpuPass, Shared, StepRecorder};
 use crate::gpu::GpuContext;
 
 pub use super::NAME;
@@ -49,15 +47,12 @@ impl VelocityGradient {
     }
 }
 
-/// The every-step twin: the owner [`GpuMotion`](crate::gpu::motion::GpuMotion) built.
-struct Twin(Rc<VelocityGradient>);
-
-impl GpuPass for Twin {
-    fn record(&self, plan: &mut Plan, _offsets: &[u32], _k: u64) {
-        self.0.record(plan);
+impl StepRecorder for VelocityGradient {
+    fn record_step(&self, plan: &mut Plan, _k: u64) {
+        self.record(plan);
     }
 }
 
 pub fn build(parts: &GpuParts) -> Result<Box<dyn GpuPass>> {
-    Ok(Box::new(Twin(parts.motion(NAME)?.gradient.clone())))
+    Ok(Box::new(Shared(parts.motion(NAME)?.gradient.clone())))
 }
