@@ -35,9 +35,17 @@ pub struct MechanicalBooks {
     pub work_velocity_conditions: f64,
     /// `KE0 + SE0`.
     pub initial_mechanical_energy: f64,
-    /// `|KE + SE + dissipation - work - (KE0 + SE0)|` over the largest of `|work|`,
-    /// `KE + SE`, `KE0 + SE0` and the dissipation (0 when all are 0).
+    /// `|KE + SE + dissipation + plastic work - work - (KE0 + SE0)|` over the largest of
+    /// `|work|`, `KE + SE`, `KE0 + SE0`, the dissipation and the plastic work (0 when all
+    /// are 0).
     pub mechanical_energy_error: f64,
+    /// A scene with plasticity (issue 9): the plastic work `sum_steps sum_i V_i sigma_y d ep`
+    /// so far, and the heat it gave the particles (`fwork eqheat` of it where the material
+    /// has a specific heat and no temperature condition holds the particle).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plastic_work: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plastic_heat: Option<f64>,
 }
 
 impl MechanicalBooks {
@@ -49,23 +57,46 @@ impl MechanicalBooks {
         work_velocity_conditions: f64,
         initial_mechanical_energy: f64,
     ) -> MechanicalBooks {
-        let work = work_gravity + work_velocity_conditions;
-        let imbalance = (kinetic_energy + strain_energy + viscous_dissipation
-            - work
-            - initial_mechanical_energy)
-            .abs();
-        let scale = (work_gravity.abs() + work_velocity_conditions.abs())
-            .max(kinetic_energy + strain_energy)
-            .max(initial_mechanical_energy)
-            .max(viscous_dissipation);
-        MechanicalBooks {
+        let mut b = MechanicalBooks {
             kinetic_energy,
             strain_energy,
             viscous_dissipation,
             work_gravity,
             work_velocity_conditions,
             initial_mechanical_energy,
-            mechanical_energy_error: if scale > 0.0 { imbalance / scale } else { 0.0 },
+            mechanical_energy_error: 0.0,
+            plastic_work: None,
+            plastic_heat: None,
+        };
+        b.mechanical_energy_error = b.error();
+        b
+    }
+
+    /// The books of a plastic scene: the plastic work joins the dissipated energy.
+    pub fn with_plastic(mut self, plastic_work: f64, plastic_heat: f64) -> MechanicalBooks {
+        self.plastic_work = Some(plastic_work);
+        self.plastic_heat = Some(plastic_heat);
+        self.mechanical_energy_error = self.error();
+        self
+    }
+
+    fn error(&self) -> f64 {
+        let plastic = self.plastic_work.unwrap_or(0.0);
+        let work = self.work_gravity + self.work_velocity_conditions;
+        let imbalance =
+            (self.kinetic_energy + self.strain_energy + self.viscous_dissipation + plastic
+                - work
+                - self.initial_mechanical_energy)
+                .abs();
+        let scale = (self.work_gravity.abs() + self.work_velocity_conditions.abs())
+            .max(self.kinetic_energy + self.strain_energy)
+            .max(self.initial_mechanical_energy)
+            .max(self.viscous_dissipation)
+            .max(plastic);
+        if scale > 0.0 {
+            imbalance / scale
+        } else {
+            0.0
         }
     }
 }

@@ -163,6 +163,9 @@ struct Header {
     /// Per energy row, the mechanical books of a scene whose particles move
     /// (`MechanicalBooks` fields in declaration order, as bits).
     energy_mechanical: Vec<Option<[u64; 7]>>,
+    /// Per energy row, a plastic scene's `plastic_work` and `plastic_heat`, as bits.
+    #[serde(default)]
+    energy_plastic: Vec<Option<[u64; 2]>>,
     probe_rows: Vec<(u64, Vec<u64>)>,
     probe_next: u64,
     frames: Vec<(u64, String)>,
@@ -203,7 +206,13 @@ fn mechanical_from_bits(b: [u64; 7]) -> MechanicalBooks {
         work_velocity_conditions: v[4],
         initial_mechanical_energy: v[5],
         mechanical_energy_error: v[6],
+        plastic_work: None,
+        plastic_heat: None,
     }
+}
+
+fn plastic_bits(m: &MechanicalBooks) -> Option<[u64; 2]> {
+    Some([m.plastic_work?.to_bits(), m.plastic_heat?.to_bits()])
 }
 
 impl Checkpoint {
@@ -239,6 +248,11 @@ impl Checkpoint {
                 .energy_rows
                 .iter()
                 .map(|r| r.mechanical.map(|m| mechanical_bits(&m)))
+                .collect(),
+            energy_plastic: self
+                .energy_rows
+                .iter()
+                .map(|r| r.mechanical.as_ref().and_then(plastic_bits))
                 .collect(),
             probe_rows: self
                 .probe_rows
@@ -306,12 +320,15 @@ impl Checkpoint {
                     thermal_energy: f(e),
                     heat_in: floats(&i),
                     heat_rate: floats(&q),
-                    mechanical: h
-                        .energy_mechanical
-                        .get(k)
-                        .copied()
-                        .flatten()
-                        .map(mechanical_from_bits),
+                    mechanical: h.energy_mechanical.get(k).copied().flatten().map(|b| {
+                        let m = mechanical_from_bits(b);
+                        match h.energy_plastic.get(k).copied().flatten() {
+                            // The plastic books recompute the balance error from the
+                            // same bits: it comes back bit for bit.
+                            Some([w, q]) => m.with_plastic(f(w), f(q)),
+                            None => m,
+                        }
+                    }),
                 })
                 .collect(),
             probe_rows: h

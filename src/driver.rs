@@ -32,7 +32,8 @@ pub use crate::steps::segment_steps;
 /// Euler below the stable dt makes each new temperature a convex combination of old ones plus
 /// what conditions add, so temperatures stay within the initial, prescribed and ambient
 /// values, widened by the most heat that flux and source conditions can have delivered to
-/// (or taken from) one particle by time `t`. Breaching them, or any NaN, is an instability.
+/// (or taken from) one particle by time `t`; plastic heating lifts the upper bound. Breaching
+/// them, or any NaN, is an instability.
 #[derive(Clone, Copy, Debug)]
 pub struct Watchdog {
     lo: f64,
@@ -82,9 +83,15 @@ impl Watchdog {
             hi = hi.max(range.1);
         }
         let slack = 1e-6 * (hi - lo) + 64.0 * epsilon * lo.abs().max(hi.abs()) + f64::MIN_POSITIVE;
+        // Plastic work only heats (issue 9), by as much as the body deforms: no upper bound.
+        let plastic_heating = !scene.plastic_heating().is_empty();
         Watchdog {
             lo: lo - slack,
-            hi: hi + slack,
+            hi: if plastic_heating {
+                f64::INFINITY
+            } else {
+                hi + slack
+            },
             rate: power / min_mc,
         }
     }
@@ -135,6 +142,10 @@ fn energy_csv_row(r: &EnergyRow) -> (f64, Vec<f64>) {
             m.work_velocity_conditions,
             m.mechanical_energy_error,
         ]);
+        // `csv::PLASTIC_BOOK_COLUMNS`.
+        if let (Some(w), Some(q)) = (m.plastic_work, m.plastic_heat) {
+            v.extend([w, q]);
+        }
     }
     (r.time, v)
 }
@@ -282,6 +293,8 @@ pub fn run_long(
             &opts.out_dir.join("energy.csv"),
             &columns,
             rows.iter().any(|r| r.mechanical.is_some()),
+            rows.iter()
+                .any(|r| r.mechanical.is_some_and(|m| m.plastic_work.is_some())),
             &rows.iter().map(energy_csv_row).collect::<Vec<_>>(),
         )
     };
@@ -477,7 +490,12 @@ pub fn run_long(
     let per_bc = backend.boundary_energy()?;
     let energy_in: f64 = per_bc.iter().sum();
     let gross_bc = backend.boundary_gross()?;
-    let energy_gross: f64 = gross_bc.iter().sum();
+    // Plastic work heats the particles too (issue 9): it joins the heat the books expect.
+    let plastic_heat = backend
+        .mechanical_books()?
+        .and_then(|m| m.plastic_heat)
+        .unwrap_or(0.0);
+    let energy_gross: f64 = gross_bc.iter().sum::<f64>() + plastic_heat;
     // The balance is judged against the heat that crossed the conditions: a body with heat
     // flowing through it can hold a constant energy while its books grow without bound.
     let scale = if energy_gross > 0.0 {
@@ -486,7 +504,7 @@ pub fn run_long(
         energy_initial.abs().max(energy_final.abs())
     };
     let energy_error_relative = if scale > 0.0 {
-        (energy_final - energy_initial - energy_in).abs() / scale
+        (energy_final - energy_initial - energy_in - plastic_heat).abs() / scale
     } else {
         0.0
     };

@@ -418,7 +418,25 @@ fn run(cli: Cli) -> calor::Result<bool> {
             let mut backend_choice = None;
             let ctx = match backend {
                 BackendArg::Cpu => None,
+                BackendArg::Gpu if scene.plastic() => {
+                    return Err(calor::Error::Input {
+                        file: scene.file.clone(),
+                        message: format!(
+                            "the GPU backend cannot run this scene: its pass `{}` (a material has materials.NAME.plasticity) has no GPU twin yet (issue 9); run it with --backend cpu (or auto)",
+                            calor::effects::plasticity::NAME
+                        ),
+                    });
+                }
                 BackendArg::Gpu => Some(calor::gpu::GpuContext::new(adapter.as_deref())?),
+                BackendArg::Auto if scene.plastic() => {
+                    let why = format!(
+                        "a material is plastic: the `{}` pass has no GPU twin yet, so the CPU runs the scene",
+                        calor::effects::plasticity::NAME
+                    );
+                    eprintln!("backend auto: {why}");
+                    backend_choice = Some(why);
+                    None
+                }
                 BackendArg::Auto if scene.moves() => {
                     let why = "particles move: the GPU backend does not run the motion passes yet, so the CPU runs them".to_string();
                     eprintln!("backend auto: {why}");

@@ -94,6 +94,16 @@ pub struct Motion {
     pub pressure: Vec<f64>,
     /// `sqrt(3/2 S:S)` of the deviatoric stress.
     pub von_mises: Vec<f64>,
+    /// A scene with plasticity: effective plastic strain and its rate over the last step.
+    pub plastic: Option<Plastic>,
+}
+
+/// The plastic fields of a scene with a plastic material (issue 9), scene order; 0 on the
+/// particles of an elastic material.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Plastic {
+    pub plastic_strain: Vec<f64>,
+    pub plastic_strain_rate: Vec<f64>,
 }
 
 /// What a mechanics backend keeps per particle (scene order), from which [`Motion`] derives
@@ -130,6 +140,7 @@ impl Motion {
             density: s.density.to_vec(),
             pressure: Vec::with_capacity(n),
             von_mises: Vec::with_capacity(n),
+            plastic: None,
         };
         for i in 0..n {
             let (x, x0) = (s.position[i], s.reference[i]);
@@ -155,6 +166,15 @@ impl Motion {
             FieldName::Pressure => Cow::Borrowed(&self.pressure),
             FieldName::VonMises => Cow::Borrowed(&self.von_mises),
         })
+    }
+
+    /// With the plastic fields of the CPU backend.
+    pub fn with_plastic(mut self, p: &crate::effects::plasticity::cpu::PlasticFields) -> Motion {
+        self.plastic = Some(Plastic {
+            plastic_strain: p.plastic_strain.clone(),
+            plastic_strain_rate: p.plastic_strain_rate.clone(),
+        });
+        self
     }
 
     /// The output fields of the CPU backend's motion state (`cpu::motion`).

@@ -563,23 +563,24 @@ fn bad_decks_exit_2_naming_file_line_and_column() {
             let l = line_of(&t, "*MAT_THERMAL_ISOTROPIC_TD");
             (t, format!("{deck}:{l}:1:"), "only *MAT_THERMAL_ISOTROPIC")
         },
-        // Plasticity and contact cards: refused, not ignored.
+        // A plasticity card with its law's card missing, and the rigid wall (not yet read):
+        // refused, not ignored.
         {
             let t = good.replace(
                 "*END",
-                "*MAT_JOHNSON_COOK\n         2    8930.0     4.6E10\n*END",
+                "*MAT_JOHNSON_COOK\n         2    8930.0     4.6E10               0.34\n*END",
             );
-            let l = line_of(&t, "*MAT_JOHNSON_COOK");
-            (
-                t,
-                format!("{deck}:{l}:1:"),
-                "needs plasticity (issue 9), not yet implemented",
-            )
+            let l = line_of(&t, "*MAT_JOHNSON_COOK") + 1;
+            (t, format!("{deck}:{l}:"), "the A card is missing")
         },
         {
             let t = good.replace("*END", "*RIGIDWALL_PLANAR\n         0\n*END");
             let l = line_of(&t, "*RIGIDWALL_PLANAR");
-            (t, format!("{deck}:{l}:1:"), "needs plasticity (issue 9)")
+            (
+                t,
+                format!("{deck}:{l}:1:"),
+                "needs the rigid wall (issue 9)",
+            )
         },
         // A structural analysis with no structural material.
         {

@@ -120,6 +120,7 @@ impl CpuBackend {
                 gained_gross: vec![0.0; conditions],
             },
             motion,
+            plastic: crate::effects::plasticity::cpu::CpuPlasticity::of(scene, n),
             breach: None,
         };
         for pass in schedule.passes.iter().filter(|p| p.when == When::Setup) {
@@ -297,7 +298,11 @@ impl Backend for CpuBackend {
             motion: w
                 .motion
                 .as_ref()
-                .map(|m| crate::snapshot::Motion::of_fields(&w.state, &m.fields, &m.materials)),
+                .map(|m| crate::snapshot::Motion::of_fields(&w.state, &m.fields, &m.materials))
+                .map(|m| match &w.plastic {
+                    Some(p) => m.with_plastic(&p.fields),
+                    None => m,
+                }),
         })
     }
 
@@ -394,6 +399,7 @@ impl Backend for CpuBackend {
             &w.conditions.gross,
         ];
         let books;
+        let plastic_books;
         if let Some(m) = &w.motion {
             let f = &m.fields;
             books = [
@@ -411,6 +417,14 @@ impl Backend for CpuBackend {
                 bytemuck::cast_slice(&f.acceleration),
                 bytemuck::cast_slice(&f.dissipation),
                 &books,
+            ]);
+        }
+        if let Some(p) = &w.plastic {
+            plastic_books = [p.plastic_work, p.plastic_heat];
+            parts.extend([
+                &p.fields.plastic_strain[..],
+                &p.fields.plastic_strain_rate,
+                &plastic_books,
             ]);
         }
         Ok(crate::checkpoint::pack::<f64>(&parts))
@@ -440,6 +454,13 @@ impl Backend for CpuBackend {
                 (3, "mechanical energy books"),
             ]);
         }
+        if self.world.plastic.is_some() {
+            sizes.extend([
+                (n, "plastic strains"),
+                (n, "plastic strain rates"),
+                (2, "plastic work books"),
+            ]);
+        }
         let mut parts = crate::checkpoint::unpack::<f64>(bytes, &sizes)?.into_iter();
         let mut next = || parts.next().unwrap_or_default();
         let w = &mut self.world;
@@ -461,15 +482,24 @@ impl Backend for CpuBackend {
             m.books.work_gravity = books[1];
             m.books.work_velocity_conditions = books[2];
         }
+        if let Some(p) = &mut w.plastic {
+            p.fields.plastic_strain = next();
+            p.fields.plastic_strain_rate = next();
+            let books = next();
+            p.plastic_work = books[0];
+            p.plastic_heat = books[1];
+        }
         Ok(())
     }
 
     fn mechanical_books(&mut self) -> Result<Option<crate::backend::MechanicalBooks>> {
-        Ok(self
-            .world
-            .motion
-            .as_ref()
-            .map(|m| m.books(&self.world.state)))
+        Ok(self.world.motion.as_ref().map(|m| {
+            let b = m.books(&self.world.state);
+            match &self.world.plastic {
+                Some(p) => b.with_plastic(p.plastic_work, p.plastic_heat),
+                None => b,
+            }
+        }))
     }
 
     fn epsilon(&self) -> f64 {

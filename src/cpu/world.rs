@@ -68,6 +68,8 @@ pub struct CpuWorld {
     pub conditions: Conditions,
     /// The motion of a scene whose particles move (`[mechanics]` or `[motion]`).
     pub motion: Option<super::motion::CpuMotion>,
+    /// The plastic fields and books of a scene with a plastic material.
+    pub plastic: Option<crate::effects::plasticity::cpu::CpuPlasticity>,
     /// Why the last failed step failed, when a pass can say it better than "would reach T"
     /// (a particle leaving the domain).
     pub breach: Option<String>,

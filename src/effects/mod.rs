@@ -12,6 +12,7 @@ pub mod integrate;
 pub mod integrate_motion;
 pub mod motion_fields;
 pub mod neighbours;
+pub mod plasticity;
 pub mod rigid_motion;
 pub mod stress_rate;
 pub mod thermal_expansion;
@@ -94,6 +95,7 @@ pub static REGISTRY: &[&Effect] = &[
     &velocity_gradient::VELOCITY_GRADIENT,
     &stress_rate::STRESS_RATE,
     &integrate_motion::INTEGRATE_MOTION,
+    &plasticity::PLASTICITY,
     &rigid_motion::RIGID_MOTION,
 ];
 

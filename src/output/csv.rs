@@ -10,12 +10,16 @@ use crate::snapshot::Snapshot;
 /// Header `id,x,y,z,temperature,material,dx`; `id` is the particle's index in scene order and
 /// `x,y,z` where the snapshot has it. A scene whose particles move adds
 /// `vx,vy,vz,ux,uy,uz,density,pressure,von_mises` (velocity, displacement `x - x0`, density,
-/// pressure positive in compression, von Mises stress of the deviator).
+/// pressure positive in compression, von Mises stress of the deviator); a scene with a
+/// plastic material then adds [`PLASTIC_COLUMNS`] (effective plastic strain and its rate).
 pub fn write_particles(path: &Path, state: &State, snap: &Snapshot) -> Result<()> {
     write_atomic(path, |w| {
         write!(w, "id,x,y,z,temperature,material,dx")?;
         if snap.motion.is_some() {
             write!(w, ",{}", MOTION_COLUMNS.join(","))?;
+        }
+        if snap.motion.as_ref().is_some_and(|m| m.plastic.is_some()) {
+            write!(w, ",{}", PLASTIC_COLUMNS.join(","))?;
         }
         writeln!(w)?;
         for (i, (p, t)) in snap.position.iter().zip(&snap.temperature).enumerate() {
@@ -31,6 +35,9 @@ pub fn write_particles(path: &Path, state: &State, snap: &Snapshot) -> Result<()
                     ",{},{},{},{},{},{},{},{},{}",
                     v[0], v[1], v[2], u[0], u[1], u[2], m.density[i], m.pressure[i], m.von_mises[i]
                 )?;
+                if let Some(p) = &m.plastic {
+                    write!(w, ",{},{}", p.plastic_strain[i], p.plastic_strain_rate[i])?;
+                }
             }
             writeln!(w)?;
         }
@@ -51,6 +58,12 @@ pub const MOTION_COLUMNS: [&str; 9] = [
     "von_mises",
 ];
 
+/// The columns `final.csv` adds after [`MOTION_COLUMNS`] for a scene with a plastic material.
+pub const PLASTIC_COLUMNS: [&str; 2] = ["plastic_strain", "plastic_strain_rate"];
+
+/// The plastic books' `energy.csv` columns, after [`MECHANICAL_COLUMNS`].
+pub const PLASTIC_BOOK_COLUMNS: [&str; 2] = ["plastic_work", "plastic_heat"];
+
 /// Header `time,<probe name>,...`.
 pub fn write_probes(path: &Path, names: &[String], rows: &[(f64, Vec<f64>)]) -> Result<()> {
     write_table(path, names, rows)
@@ -58,11 +71,13 @@ pub fn write_probes(path: &Path, names: &[String], rows: &[(f64, Vec<f64>)]) -> 
 
 /// `energy.csv`: header `time,thermal_energy,<cond>_heat_in,<cond>_heat_rate,...`, `<cond>`
 /// each condition's `energy_column` (`bc0_temperature`); with `mechanical` (a scene whose
-/// particles move) then [`MECHANICAL_COLUMNS`]. One row at t = 0 and one per output time.
+/// particles move) then [`MECHANICAL_COLUMNS`], and with `plastic` (a plastic material) then
+/// [`PLASTIC_BOOK_COLUMNS`]. One row at t = 0 and one per output time.
 pub fn write_energy(
     path: &Path,
     conditions: &[String],
     mechanical: bool,
+    plastic: bool,
     rows: &[(f64, Vec<f64>)],
 ) -> Result<()> {
     let mut names = vec!["thermal_energy".to_string()];
@@ -72,6 +87,9 @@ pub fn write_energy(
     }
     if mechanical {
         names.extend(MECHANICAL_COLUMNS.iter().map(|c| c.to_string()));
+    }
+    if plastic {
+        names.extend(PLASTIC_BOOK_COLUMNS.iter().map(|c| c.to_string()));
     }
     write_table(path, &names, rows)
 }

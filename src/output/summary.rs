@@ -82,10 +82,11 @@ pub struct Summary {
     pub energy_final: f64,
     /// Net heat that entered through boundary conditions and sources.
     pub energy_boundary_in: f64,
-    /// Gross heat the conditions moved, summed over them.
+    /// Gross heat the conditions moved, summed over them, plus the heat plastic work gave
+    /// (`mechanical.plastic_heat`, a plastic scene).
     pub energy_gross: f64,
-    /// `|E_final - E_initial - E_in|` over `energy_gross` (over the larger of `|E_initial|`
-    /// and `|E_final|` when no condition moved heat).
+    /// `|E_final - E_initial - E_in - plastic heat|` over `energy_gross` (over the larger of
+    /// `|E_initial|` and `|E_final|` when no condition or plastic work moved heat).
     pub energy_error_relative: f64,
     /// A scene whose particles move: the mechanical books at `time` (kinetic and strain
     /// energy, viscous dissipation, work of gravity and of the velocity conditions, and the

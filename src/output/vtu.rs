@@ -12,7 +12,8 @@
 //! Points are where the snapshot has the particles (deformed positions). A scene whose
 //! particles move adds `velocity` and `displacement` (`x - x0`, 3-component arrays),
 //! `density`, `pressure` (positive in compression) and `von_mises`, and its `volume` is the
-//! current `m / rho`.
+//! current `m / rho`; a scene with a plastic material then adds `plastic_strain` (effective)
+//! and `plastic_strain_rate` (over the last step).
 
 use std::path::{Path, PathBuf};
 
@@ -174,6 +175,10 @@ impl Series {
             fields.push(f64_field("density", &m.density));
             fields.push(f64_field("pressure", &m.pressure));
             fields.push(f64_field("von_mises", &m.von_mises));
+            if let Some(p) = &m.plastic {
+                fields.push(f64_field("plastic_strain", &p.plastic_strain));
+                fields.push(f64_field("plastic_strain_rate", &p.plastic_strain_rate));
+            }
         }
         write_frame(
             &self.dir.join(&name),
@@ -372,6 +377,14 @@ pub fn read_frame(path: &Path) -> Result<super::csv::ParticleTable> {
             density: f64s(array(r#"Name="density""#)?),
             pressure: f64s(array(r#"Name="pressure""#)?),
             von_mises: f64s(array(r#"Name="von_mises""#)?),
+            plastic: if text.contains(r#"Name="plastic_strain""#) {
+                Some(crate::snapshot::Plastic {
+                    plastic_strain: f64s(array(r#"Name="plastic_strain""#)?),
+                    plastic_strain_rate: f64s(array(r#"Name="plastic_strain_rate""#)?),
+                })
+            } else {
+                None
+            },
         };
         if [
             m.velocity.len(),
@@ -379,6 +392,10 @@ pub fn read_frame(path: &Path) -> Result<super::csv::ParticleTable> {
             m.density.len(),
             m.pressure.len(),
             m.von_mises.len(),
+            m.plastic.as_ref().map_or(n, |p| p.plastic_strain.len()),
+            m.plastic
+                .as_ref()
+                .map_or(n, |p| p.plastic_strain_rate.len()),
         ]
         .iter()
         .any(|&k| k != n)

@@ -6,10 +6,13 @@
 use glam::{DMat3, DVec3};
 use serde::{Deserialize, Serialize};
 
-use super::schema::{CurveSpec, MaterialSpec, MechanicsSpec, MotionSpec, SelectSpec, VelocitySpec};
+use super::schema::{
+    CurveSpec, MaterialSpec, MechanicsSpec, MotionSpec, PlasticitySpec, SelectSpec, VelocitySpec,
+};
 use super::valid::{Checker, Selector};
 use crate::error::Result;
 use crate::physics::material::{Elastic, ThermalExpansion};
+use crate::physics::plasticity::{plastic_modulus, Hardening, JohnsonCook};
 use crate::physics::Curve;
 
 /// How a moving particle's density evolves.
@@ -219,6 +222,109 @@ pub(super) fn expansion(
         m.expansion_scale.unwrap_or(1.0),
     )?;
     Ok(Some(ThermalExpansion { alpha, mult }))
+}
+
+/// The keys of each plasticity model (`materials.NAME.plasticity`).
+const BILINEAR_KEYS: [&str; 2] = ["yield_stress", "tangent_modulus"];
+const JOHNSON_COOK_KEYS: [&str; 8] = ["a", "b", "n", "c", "m", "t_melt", "t_room", "strain_rate0"];
+
+/// A material's yield law (`materials.NAME.plasticity`), with its elastic constants (the
+/// bilinear law's plastic modulus reads `E`; J2 plasticity needs a shear modulus).
+pub(super) fn plasticity(
+    ck: &Checker,
+    base: &str,
+    spec: Option<&PlasticitySpec>,
+    elastic: Option<&Elastic>,
+    youngs: Option<f64>,
+) -> Result<Option<Hardening>> {
+    let Some(p) = spec else {
+        return Ok(None);
+    };
+    let base = format!("{base}.plasticity");
+    let key = |k: &str| format!("{base}.{k}");
+    let Some(el) = elastic else {
+        return Err(ck.err(
+            &key("model"),
+            "plasticity needs the material's elastic constants: give youngs_modulus and poisson_ratio (or bulk_modulus and shear_modulus)",
+        ));
+    };
+    let given: Vec<(&str, Option<f64>)> = vec![
+        ("yield_stress", p.yield_stress),
+        ("tangent_modulus", p.tangent_modulus),
+        ("a", p.a),
+        ("b", p.b),
+        ("n", p.n),
+        ("c", p.c),
+        ("m", p.m),
+        ("t_melt", p.t_melt),
+        ("t_room", p.t_room),
+        ("strain_rate0", p.strain_rate0),
+    ];
+    let (own, model): (&[&str], &str) = match p.model.as_str() {
+        "bilinear" => (&BILINEAR_KEYS, "bilinear (yield_stress, tangent_modulus)"),
+        "johnson_cook" => (
+            &JOHNSON_COOK_KEYS,
+            "johnson_cook (a, b, n, c, m, t_melt, t_room, strain_rate0)",
+        ),
+        other => {
+            return Err(ck.err(
+                &key("model"),
+                format!("must be \"bilinear\" or \"johnson_cook\", got \"{other}\""),
+            ))
+        }
+    };
+    if let Some((k, _)) = given.iter().find(|(k, v)| v.is_some() && !own.contains(k)) {
+        return Err(ck.err(&key(k), format!("is not a key of the {model} model")));
+    }
+    let get = |k: &str| -> Result<f64> {
+        let v = given.iter().find(|(n, _)| *n == k).and_then(|(_, v)| *v);
+        match v {
+            Some(v) => ck.finite(&key(k), v),
+            None => Err(ck.err(&key(k), format!("required by the {model} model"))),
+        }
+    };
+    if p.model == "bilinear" {
+        let sigma_y0 = ck.positive(&key("yield_stress"), get("yield_stress")?)?;
+        // The E the material gives, bit for bit (else the one its K and G make).
+        let e = youngs.unwrap_or_else(|| el.youngs());
+        let e_tan = get("tangent_modulus")?;
+        if !(0.0..e).contains(&e_tan) {
+            return Err(ck.err(
+                &key("tangent_modulus"),
+                format!("must be in [0, E) with E = {e:e} the material's Young's modulus (0 is perfectly plastic), got {e_tan}"),
+            ));
+        }
+        return Ok(Some(Hardening::Bilinear {
+            sigma_y0,
+            plastic_modulus: plastic_modulus(e, e_tan),
+        }));
+    }
+    let a = ck.non_negative(&key("a"), get("a")?)?;
+    let b = ck.non_negative(&key("b"), get("b")?)?;
+    if a == 0.0 && b == 0.0 {
+        return Err(ck.err(
+            &key("a"),
+            "a and b are both 0: the material has no strength (give a > 0 or b > 0)",
+        ));
+    }
+    let t_room = get("t_room")?;
+    let t_melt = get("t_melt")?;
+    if t_melt <= t_room {
+        return Err(ck.err(
+            &key("t_melt"),
+            format!("must be above t_room = {t_room}, got {t_melt}"),
+        ));
+    }
+    Ok(Some(Hardening::JohnsonCook(JohnsonCook {
+        a,
+        b,
+        n: ck.non_negative(&key("n"), get("n")?)?,
+        c: ck.non_negative(&key("c"), get("c")?)?,
+        m: ck.positive(&key("m"), get("m")?)?,
+        t_melt,
+        t_room,
+        rate0: ck.positive(&key("strain_rate0"), get("strain_rate0")?)?,
+    })))
 }
 
 /// `[mechanics]`.

@@ -226,6 +226,10 @@ pub struct HeatSpec {
     /// `false`: no conduction pass (temperature conditions still apply).
     #[serde(default = "yes")]
     pub conduction: bool,
+    /// Fraction of plastic work that becomes heat (`*CONTROL_THERMAL_SOLVER` FWORK; default 1).
+    pub fwork: Option<f64>,
+    /// Mechanical equivalent of heat (EQHEAT; default 1 in consistent units).
+    pub eqheat: Option<f64>,
 }
 
 fn yes() -> bool {
@@ -249,6 +253,8 @@ impl Default for HeatSpec {
             laplacian: default_laplacian(),
             memory_budget_mib: default_budget(),
             conduction: true,
+            fwork: None,
+            eqheat: None,
         }
     }
 }
@@ -270,6 +276,28 @@ pub struct MaterialSpec {
     pub expansion: Option<CurveSpec>,
     /// `MULT` of `*MAT_ADD_THERMAL_EXPANSION` (default 1).
     pub expansion_scale: Option<f64>,
+    /// J2 plasticity (issue 9): the yield law, checked in `scene/mechanics.rs`.
+    pub plasticity: Option<PlasticitySpec>,
+}
+
+/// `materials.NAME.plasticity`: `model = "bilinear"` with `yield_stress` and
+/// `tangent_modulus`, or `model = "johnson_cook"` with `a`, `b`, `n`, `c`, `m`, `t_melt`,
+/// `t_room` and `strain_rate0`. Every key is optional here so that the checks can name the
+/// one that is missing or does not belong to the model.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlasticitySpec {
+    pub model: String,
+    pub yield_stress: Option<f64>,
+    pub tangent_modulus: Option<f64>,
+    pub a: Option<f64>,
+    pub b: Option<f64>,
+    pub n: Option<f64>,
+    pub c: Option<f64>,
+    pub m: Option<f64>,
+    pub t_melt: Option<f64>,
+    pub t_room: Option<f64>,
+    pub strain_rate0: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -22,6 +22,8 @@ pub struct Material {
     pub elastic: Option<crate::physics::material::Elastic>,
     /// `alpha(T)` and `MULT`.
     pub expansion: Option<crate::physics::material::ThermalExpansion>,
+    /// The yield law (`plasticity`; only with `[mechanics]`).
+    pub plasticity: Option<crate::physics::plasticity::Hardening>,
 }
 
 impl Material {
@@ -217,9 +219,30 @@ pub struct ValidScene {
     pub velocity_conditions: Vec<super::mechanics::VelocityCondition>,
     /// `[motion] kind = "rigid"` (never with `mechanics`).
     pub rigid_motion: Option<super::mechanics::RigidMotion>,
+    /// `heat.fwork` and `heat.eqheat`: plastic work heats by `fwork eqheat S : ep_rate`.
+    pub fwork: f64,
+    pub eqheat: f64,
 }
 
 impl ValidScene {
+    /// Whether a material has a yield law (with `[mechanics]`: the `plasticity` pass runs).
+    pub fn plastic(&self) -> bool {
+        self.mechanics.is_some() && self.materials.iter().any(|m| m.plasticity.is_some())
+    }
+
+    /// The materials whose plastic work heats them: plastic, with a specific heat (the
+    /// scene has a thermal field for them), and `fwork eqheat > 0`.
+    pub fn plastic_heating(&self) -> Vec<&str> {
+        if !self.plastic() || self.fwork * self.eqheat == 0.0 {
+            return vec![];
+        }
+        self.materials
+            .iter()
+            .filter(|m| m.plasticity.is_some() && m.specific_heat > 0.0)
+            .map(|m| m.name.as_str())
+            .collect()
+    }
+
     /// Whether particles move (under stress, or rigidly).
     pub fn moves(&self) -> bool {
         self.mechanics.is_some() || self.rigid_motion.is_some()
@@ -384,6 +407,15 @@ pub fn validate(
         ));
     }
     let memory_budget_mib = ck.positive("heat.memory_budget_mib", scene.heat.memory_budget_mib)?;
+    // Seed eq 13: the fraction of plastic work that becomes heat, and the unit conversion.
+    let fwork = ck.within(
+        "heat.fwork",
+        scene.heat.fwork.unwrap_or(1.0),
+        0.0,
+        1.0,
+        false,
+    )?;
+    let eqheat = ck.positive("heat.eqheat", scene.heat.eqheat.unwrap_or(1.0))?;
     let eta_over_h = ck.within("sph.eta_over_h", scene.sph.eta_over_h, 0.0, 1.0, true)?;
 
     if scene.materials.is_empty() {
@@ -434,9 +466,21 @@ pub fn validate(
             density: ck.positive(&format!("{base}.density"), m.density)?,
             specific_heat: thermal("specific_heat", m.specific_heat)?,
             conductivity: thermal("conductivity", m.conductivity)?,
+            plasticity: super::mechanics::plasticity(
+                &ck,
+                &base,
+                m.plasticity.as_ref(),
+                elastic.as_ref(),
+                m.youngs_modulus,
+            )?,
             elastic,
             expansion: super::mechanics::expansion(&ck, &base, m)?,
         });
+        if materials.last().is_some_and(|m| m.plasticity.is_some()) && scene.mechanics.is_none() {
+            warnings.push(format!(
+                "{base}.plasticity has no effect without [mechanics] (particles do not move)"
+            ));
+        }
         if materials.last().is_some_and(|m| m.expansion.is_some()) && scene.mechanics.is_none() {
             warnings.push(format!(
                 "{base}.expansion has no effect without [mechanics] (particles do not move)"
@@ -1097,6 +1141,14 @@ pub fn validate(
         }
     }
 
+    let plastic = mechanics.is_some() && materials.iter().any(|m| m.plasticity.is_some());
+    for (k, v) in [("fwork", scene.heat.fwork), ("eqheat", scene.heat.eqheat)] {
+        if v.is_some() && !plastic {
+            warnings.push(format!(
+                "heat.{k} has no effect without a plastic material (materials.NAME.plasticity) in a [mechanics] scene"
+            ));
+        }
+    }
     Ok(ValidScene {
         name,
         absolute_zero,
@@ -1140,6 +1192,8 @@ pub fn validate(
         images,
         warnings,
         conduction: scene.heat.conduction,
+        fwork,
+        eqheat,
         mechanics,
         velocity_conditions,
         rigid_motion,

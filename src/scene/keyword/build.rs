@@ -409,6 +409,17 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
         if let Some(e) = elastic {
             t.insert("youngs_modulus".into(), Value::Float(e.youngs));
             t.insert("poisson_ratio".into(), Value::Float(e.poisson));
+            if let Some(law) = &e.plasticity {
+                t.insert("plasticity".into(), plasticity_table(law));
+                // *MAT_JOHNSON_COOK's CP heats a part with no thermal material (adiabatic).
+                if let (None, super::cards::PlasticCard::JohnsonCook { specific_heat, .. }) =
+                    (thermal, law)
+                {
+                    if *specific_heat > 0.0 {
+                        t.insert("specific_heat".into(), Value::Float(*specific_heat));
+                    }
+                }
+            }
         }
         if let Some(x) = expansion {
             if part.mid == 0 {
@@ -475,9 +486,16 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
         // calor's defaults for the SPH solid (docs/scenes.md, `[mechanics]`).
         table.insert("mechanics".into(), Value::Table(Table::new()));
     }
+    let mut heat = Table::new();
     if soln == 0 {
-        let mut heat = Table::new();
         heat.insert("conduction".into(), Value::Boolean(false));
+    }
+    let plastic = d.elastic_mats.values().any(|m| m.plasticity.is_some());
+    if let (Some((fwork, eqheat)), true) = (d.plastic_heat, plastic) {
+        heat.insert("fwork".into(), Value::Float(fwork));
+        heat.insert("eqheat".into(), Value::Float(eqheat));
+    }
+    if !heat.is_empty() {
         table.insert("heat".into(), Value::Table(heat));
     }
 
@@ -674,4 +692,28 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
         csv_name: csv_name.to_string(),
         warnings,
     })
+}
+
+/// `materials.NAME.plasticity` of a plastic card.
+fn plasticity_table(law: &super::cards::PlasticCard) -> Value {
+    use super::cards::PlasticCard;
+    let mut t = Table::new();
+    match law {
+        PlasticCard::Bilinear {
+            yield_stress,
+            tangent_modulus,
+        } => {
+            t.insert("model".into(), Value::String("bilinear".into()));
+            t.insert("yield_stress".into(), Value::Float(*yield_stress));
+            t.insert("tangent_modulus".into(), Value::Float(*tangent_modulus));
+        }
+        PlasticCard::JohnsonCook { law, .. } => {
+            t.insert("model".into(), Value::String("johnson_cook".into()));
+            let keys = ["a", "b", "n", "c", "m", "t_melt", "t_room", "strain_rate0"];
+            for (k, v) in keys.iter().zip(law) {
+                t.insert(k.to_string(), Value::Float(*v));
+            }
+        }
+    }
+    Value::Table(t)
 }

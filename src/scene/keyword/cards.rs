@@ -85,14 +85,33 @@ pub struct Part {
     pub tmid_at: Loc,
 }
 
-/// `*MAT_ELASTIC`: RO, E, PR.
+/// A structural material: `*MAT_ELASTIC` (RO, E, PR), `*MAT_PLASTIC_KINEMATIC` (and SIGY,
+/// ETAN) or `*MAT_JOHNSON_COOK` (G, PR and the law's constants).
 #[derive(Clone, Debug)]
 pub struct ElasticMat {
     pub title: Option<String>,
     pub density: f64,
     pub youngs: f64,
     pub poisson: f64,
+    /// The yield law of a plastic card.
+    pub plasticity: Option<PlasticCard>,
     pub at: Loc,
+}
+
+/// The yield law of `*MAT_PLASTIC_KINEMATIC` or `*MAT_JOHNSON_COOK`, as the scene's
+/// `materials.NAME.plasticity` keys.
+#[derive(Clone, Debug)]
+pub enum PlasticCard {
+    Bilinear {
+        yield_stress: f64,
+        tangent_modulus: f64,
+    },
+    JohnsonCook {
+        /// `a, b, n, c, m, t_melt, t_room, strain_rate0`.
+        law: [f64; 8],
+        /// CP, the specific heat of the adiabatic temperature rise (0: blank).
+        specific_heat: f64,
+    },
 }
 
 /// `*MAT_ADD_THERMAL_EXPANSION` of one part: `alpha = MULT` (LCID 0) or `MULT` times curve
@@ -165,6 +184,8 @@ pub struct Deck {
     pub sections: BTreeMap<i64, (f64, Loc)>,
     pub thermal_mats: BTreeMap<i64, ThermalMat>,
     pub elastic_mats: BTreeMap<i64, ElasticMat>,
+    /// FWORK and EQHEAT of `*CONTROL_THERMAL_SOLVER`.
+    pub plastic_heat: Option<(f64, f64)>,
     /// By part id.
     pub expansions: BTreeMap<i64, Expansion>,
     pub initial_velocity: Vec<InitialVelocity>,
@@ -186,19 +207,17 @@ pub struct Deck {
     pub warnings: Vec<String>,
 }
 
-/// Keywords that need plasticity or contact (issue 9): refused, never ignored.
-const NEEDS_PLASTICITY: &[&str] = &[
-    "MAT_PLASTIC_KINEMATIC",
-    "MAT_003",
-    "MAT_JOHNSON_COOK",
-    "MAT_015",
-    "RIGIDWALL_PLANAR",
-];
+/// Keywords that need contact (issue 9's rigid wall): refused, never ignored.
+const NEEDS_PLASTICITY: &[&str] = &["RIGIDWALL_PLANAR"];
 
 /// The mechanics keywords read here; other variants of their families are refused.
 const MECHANICS: &[&str] = &[
     "MAT_ELASTIC",
     "MAT_001",
+    "MAT_PLASTIC_KINEMATIC",
+    "MAT_003",
+    "MAT_JOHNSON_COOK",
+    "MAT_015",
     "MAT_ADD_THERMAL_EXPANSION",
     "INITIAL_VELOCITY",
     "INITIAL_VELOCITY_GENERATION",
@@ -284,6 +303,226 @@ fn condition(r: &mut Reader, id: bool, params: &Params) -> Result<Option<(Option
     Ok(Some(((!name.is_empty()).then_some(name), c)))
 }
 
+/// Refuses a field that must stay blank (0) because calor has no meaning for it.
+fn blank(c: &Card, k: usize, name: &str, why: &str, p: &Params) -> Result<()> {
+    if c.real(k, name, 0.0, p)? != 0.0 {
+        return Err(c.bad(k, name, format!("{why} (leave blank)")));
+    }
+    Ok(())
+}
+
+/// RO (> 0) and PR (in (-1, 0.5)) of a material card.
+fn density_and_poisson(c: &Card, ro: usize, pr: usize, p: &Params) -> Result<(f64, f64)> {
+    let rho = c.real(ro, "RO", 0.0, p)?;
+    if rho.is_nan() || rho <= 0.0 {
+        return Err(c.bad(ro, "RO", format!("the density must be > 0, got {rho}")));
+    }
+    let nu = c.real(pr, "PR", 0.0, p)?;
+    if !(nu > -1.0 && nu < 0.5) {
+        return Err(c.bad(
+            pr,
+            "PR",
+            format!("Poisson's ratio must be in (-1, 0.5), got {nu}"),
+        ));
+    }
+    Ok((rho, nu))
+}
+
+/// `*MAT_PLASTIC_KINEMATIC` (`*MAT_003`) with BETA = 1: MID, RO, E, PR, SIGY, ETAN, BETA;
+/// SRC, SRP, FS, VP blank. Returns the first card (for MID) and the material.
+fn plastic_kinematic(r: &mut Reader, p: &Params) -> Result<(Card, ElasticMat)> {
+    let c = r.need(Layout::Standard, "MID")?;
+    c.id(0, "MID", p)?;
+    let (ro, pr) = density_and_poisson(&c, 1, 3, p)?;
+    let e = c.real(2, "E", 0.0, p)?;
+    if e.is_nan() || e <= 0.0 {
+        return Err(c.bad(2, "E", format!("Young's modulus must be > 0, got {e}")));
+    }
+    let sigy = c.real(4, "SIGY", 0.0, p)?;
+    if sigy.is_nan() || sigy <= 0.0 {
+        return Err(c.bad(
+            4,
+            "SIGY",
+            format!("the yield stress must be > 0, got {sigy}"),
+        ));
+    }
+    let etan = c.real(5, "ETAN", 0.0, p)?;
+    if !(0.0..e).contains(&etan) {
+        return Err(c.bad(
+            5,
+            "ETAN",
+            format!(
+                "the tangent modulus must be in [0, E = {e}) (0: perfectly plastic), got {etan}"
+            ),
+        ));
+    }
+    let beta = c.real(6, "BETA", 0.0, p)?;
+    if beta != 1.0 {
+        return Err(c.bad(
+            6,
+            "BETA",
+            format!("calor's hardening is isotropic: BETA must be 1, got {beta} (0 is kinematic hardening)"),
+        ));
+    }
+    if let Some(c2) = r.card(Layout::Standard)? {
+        blank(
+            &c2,
+            0,
+            "SRC",
+            "Cowper–Symonds rate effects are not supported",
+            p,
+        )?;
+        blank(
+            &c2,
+            1,
+            "SRP",
+            "Cowper–Symonds rate effects are not supported",
+            p,
+        )?;
+        blank(&c2, 2, "FS", "failure is not supported", p)?;
+        blank(
+            &c2,
+            3,
+            "VP",
+            "calor's return is rate independent for this law",
+            p,
+        )?;
+    }
+    let m = ElasticMat {
+        title: None,
+        density: ro,
+        youngs: e,
+        poisson: pr,
+        plasticity: Some(PlasticCard::Bilinear {
+            yield_stress: sigy,
+            tangent_modulus: etan,
+        }),
+        at: c.loc(0),
+    };
+    Ok((c, m))
+}
+
+/// `*MAT_JOHNSON_COOK` (`*MAT_015`): MID, RO, G, E, PR (DTF, VP, RATEOP blank); A, B, N, C,
+/// M, TM, TR, EPSO; CP (PC, SPALL, IT, D1..D4 blank); D5, C2/P, EROD, EFMIN, NUMINT blank.
+/// calor's EOS is `K (rho / rho0 - 1)`: `K` and `G` come from G and PR (E, which LS-DYNA reads
+/// for shells only, may be blank or must agree with `2 G (1 + PR)`).
+fn johnson_cook(r: &mut Reader, p: &Params) -> Result<(Card, ElasticMat)> {
+    let c = r.need(Layout::Standard, "MID")?;
+    c.id(0, "MID", p)?;
+    let (ro, pr) = density_and_poisson(&c, 1, 4, p)?;
+    let g = c.real(2, "G", 0.0, p)?;
+    if g.is_nan() || g <= 0.0 {
+        return Err(c.bad(2, "G", format!("the shear modulus must be > 0, got {g}")));
+    }
+    let e = 2.0 * g * (1.0 + pr);
+    let e_card = c.real(3, "E", 0.0, p)?;
+    if e_card != 0.0 && (e_card - e).abs() > 1e-3 * e {
+        return Err(c.bad(
+            3,
+            "E",
+            format!("disagrees with G and PR: 2 G (1 + PR) = {e}, got {e_card} (leave E blank)"),
+        ));
+    }
+    blank(&c, 5, "DTF", "element deletion is not supported", p)?;
+    blank(
+        &c,
+        6,
+        "VP",
+        "the viscoplastic formulation is not supported",
+        p,
+    )?;
+    blank(
+        &c,
+        7,
+        "RATEOP",
+        "only the original log rate form (RATEOP = 0) is supported",
+        p,
+    )?;
+    let c2 = r.need(Layout::Standard, "A")?;
+    let names = ["A", "B", "N", "C", "M", "TM", "TR", "EPSO"];
+    let mut law = [0.0; 8];
+    for (k, name) in names.iter().enumerate() {
+        law[k] = c2.real(k, name, 0.0, p)?;
+    }
+    let [a, b, n, cc, m, tm, tr, epso] = law;
+    for (k, v, what) in [(0, a, "A"), (1, b, "B"), (2, n, "N"), (3, cc, "C")] {
+        if v.is_nan() || v < 0.0 {
+            return Err(c2.bad(k, what, format!("must be >= 0, got {v}")));
+        }
+    }
+    if a == 0.0 && b == 0.0 {
+        return Err(c2.bad(0, "A", "A and B are both 0: the material has no strength"));
+    }
+    if m.is_nan() || m <= 0.0 {
+        return Err(c2.bad(
+            4,
+            "M",
+            format!("the softening exponent must be > 0, got {m}"),
+        ));
+    }
+    if tm.is_nan() || tm <= tr {
+        return Err(c2.bad(
+            5,
+            "TM",
+            format!("the melting temperature must be above TR = {tr}, got {tm}"),
+        ));
+    }
+    if epso.is_nan() || epso <= 0.0 {
+        return Err(c2.bad(
+            7,
+            "EPSO",
+            format!("the reference strain rate must be > 0, got {epso}"),
+        ));
+    }
+    let mut cp = 0.0;
+    if let Some(c3) = r.card(Layout::Standard)? {
+        cp = c3.real(0, "CP", 0.0, p)?;
+        if cp.is_nan() || cp < 0.0 {
+            return Err(c3.bad(0, "CP", format!("the specific heat must be >= 0, got {cp}")));
+        }
+        for (k, name) in [
+            (1, "PC"),
+            (2, "SPALL"),
+            (3, "IT"),
+            (4, "D1"),
+            (5, "D2"),
+            (6, "D3"),
+            (7, "D4"),
+        ] {
+            blank(&c3, k, name, "spall and damage are not supported", p)?;
+        }
+    }
+    if let Some(c4) = r.card(Layout::Standard)? {
+        for (k, name) in [
+            (0, "D5"),
+            (1, "C2/P"),
+            (2, "EROD"),
+            (3, "EFMIN"),
+            (4, "NUMINT"),
+        ] {
+            blank(
+                &c4,
+                k,
+                name,
+                "damage, erosion and the rate options are not supported",
+                p,
+            )?;
+        }
+    }
+    let m = ElasticMat {
+        title: None,
+        density: ro,
+        youngs: e,
+        poisson: pr,
+        plasticity: Some(PlasticCard::JohnsonCook {
+            law,
+            specific_heat: cp,
+        }),
+        at: c.loc(0),
+    };
+    Ok((c, m))
+}
+
 /// Read all blocks into a deck.
 pub fn read(blocks: &[Block]) -> Result<Deck> {
     let mut d = Deck::default();
@@ -294,12 +533,21 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
             return Err(error(
                 &b.at,
                 format!(
-                    "*{}: needs plasticity (issue 9), not yet implemented (calor reads elastic solids: *MAT_ELASTIC)",
+                    "*{}: needs the rigid wall (issue 9), not yet implemented",
                     b.keyword
                 ),
             ));
         }
-        let family = ["MAT_ELASTIC", "MAT_001", "INITIAL_VELOCITY", "BOUNDARY_SPC"];
+        let family = [
+            "MAT_ELASTIC",
+            "MAT_001",
+            "MAT_PLASTIC_KINEMATIC",
+            "MAT_003",
+            "MAT_JOHNSON_COOK",
+            "MAT_015",
+            "INITIAL_VELOCITY",
+            "BOUNDARY_SPC",
+        ];
         if family.iter().any(|f| base.starts_with(f)) && !MECHANICS.contains(&base) {
             return Err(error(
                 &b.at,
@@ -604,7 +852,28 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                     density: ro,
                     youngs: e,
                     poisson: pr,
+                    plasticity: None,
                     at: c.loc(0),
+                };
+                if d.elastic_mats.insert(mid, m).is_some() {
+                    return Err(c.bad(0, "MID", format!("material {mid} is defined twice")));
+                }
+            }
+            "MAT_PLASTIC_KINEMATIC" | "MAT_003" | "MAT_JOHNSON_COOK" | "MAT_015" => {
+                let t = if title {
+                    Some(r.need(Layout::Text, "title")?.text(0))
+                } else {
+                    None
+                };
+                let (c, m) = if base.starts_with("MAT_PLASTIC") || base == "MAT_003" {
+                    plastic_kinematic(&mut r, p)?
+                } else {
+                    johnson_cook(&mut r, p)?
+                };
+                let mid = c.id(0, "MID", p)?;
+                let m = ElasticMat {
+                    title: t.filter(|s| !s.is_empty()),
+                    ..m
                 };
                 if d.elastic_mats.insert(mid, m).is_some() {
                     return Err(c.bad(0, "MID", format!("material {mid} is defined twice")));
@@ -1080,10 +1349,16 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                         ),
                     ));
                 }
-                // EQHEAT and FWORK scale plastic work into heat: no plastic work without
-                // motion, so they are read (checked as numbers) and have no effect yet.
-                c.real(5, "EQHEAT", 1.0, p)?;
-                c.real(6, "FWORK", 1.0, p)?;
+                // EQHEAT and FWORK scale plastic work into heat (heat.eqheat, heat.fwork).
+                let eqheat = c.real(5, "EQHEAT", 1.0, p)?;
+                if eqheat.is_nan() || eqheat <= 0.0 {
+                    return Err(c.bad(5, "EQHEAT", format!("must be > 0, got {eqheat}")));
+                }
+                let fwork = c.real(6, "FWORK", 1.0, p)?;
+                if !(0.0..=1.0).contains(&fwork) {
+                    return Err(c.bad(6, "FWORK", format!("must be in [0, 1], got {fwork}")));
+                }
+                d.plastic_heat = Some((fwork, eqheat));
                 d.warnings.push(format!(
                     "{}: *CONTROL_THERMAL_SOLVER: calor is explicit; PTYPE, SOLVER, CGTOL and GPT have no meaning",
                     c.loc(1)
