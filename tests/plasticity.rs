@@ -519,14 +519,56 @@ fn cli_outputs_books_and_backends() {
     let work = summary["plastic_work"].as_f64().unwrap();
     let heat = summary["plastic_heat"].as_f64().unwrap();
     assert!(work > 0.0 && (heat - 0.9 * work).abs() <= 1e-13 * work);
-    // The thermal balance counts the plastic heat.
+    // The thermal balance counts the plastic heat. Its error is the round-off of adding each
+    // step's dT to T ~ 295: at most steps x ulp(295)/2 over the rise (measured 6e-13).
     let err = summary["energy_error_relative"].as_f64().unwrap();
-    assert!(err <= 1e-12, "energy_error_relative {err}");
+    let steps = summary["steps"].as_f64().unwrap();
+    let rise = rows
+        .iter()
+        .map(|r| r[4] - 295.0)
+        .fold(f64::INFINITY, f64::min);
+    assert!(rise > 0.0);
+    let bound = steps * 0.5 * (295.0f64 * f64::EPSILON) / rise;
+    assert!(err <= bound, "energy_error_relative {err} > {bound}");
     let energy = std::fs::read_to_string(out.join("energy.csv")).unwrap();
     let head = energy.lines().next().unwrap();
     assert!(
         head.ends_with(",mechanical_energy_error,plastic_work,plastic_heat"),
         "{head}"
+    );
+
+    // With conduction on (a uniform temperature: nothing to exchange) the heating is the same
+    // and the watchdog does not stop it: plastic work lifts its upper bound. VTU frames carry
+    // the plastic fields.
+    let (code, _, stderr) = common::calor_in(
+        dir.path(),
+        &[
+            "run",
+            "scene.toml",
+            "--out",
+            "conducting",
+            "--set",
+            "heat.conduction=true",
+            "--set",
+            "materials.cu.conductivity=400.0",
+            "--set",
+            "output.vtu=true",
+        ],
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let out = dir.path().join("conducting");
+    let conducting = std::fs::read_to_string(out.join("final.csv")).unwrap();
+    for (a, b) in csv.lines().zip(conducting.lines()).skip(1) {
+        let (ta, tb): (f64, f64) = (
+            a.split(',').nth(4).unwrap().parse().unwrap(),
+            b.split(',').nth(4).unwrap().parse().unwrap(),
+        );
+        assert!((ta - tb).abs() <= 1e-12 * ta, "{ta} vs {tb}");
+    }
+    let frame = std::fs::read_to_string(out.join("frames").join("00001.vtu")).unwrap();
+    assert!(
+        frame.contains(r#"Name="plastic_strain""#)
+            && frame.contains(r#"Name="plastic_strain_rate""#)
     );
 }
 
@@ -720,4 +762,44 @@ fn keyword_plastic_cards() {
         assert_eq!(e.exit_code(), 2);
         assert!(msg.contains(field) && msg.contains(what), "{field}: {msg}");
     }
+}
+
+/// Without a specific heat the plastic work is booked and heats nothing; a particle a
+/// temperature condition holds keeps its prescribed temperature, and the heat booked is
+/// `fwork` of the work of the others.
+#[test]
+fn heating_needs_a_thermal_field_and_spares_held_particles() {
+    let drive = Drive::constant(-1e3);
+    let text = scene(BILINEAR, drive, 1e-5, 295.0, 0.9);
+    assert!(text.contains("specific_heat = 383\n"));
+    let (b, path) = run_path(&text.replace("specific_heat = 383\n", ""), &[1e-5]);
+    let p = b.world.plastic.as_ref().unwrap();
+    assert!(p.plastic_work > 0.0 && path[0].ep > 0.0);
+    assert_eq!(p.plastic_heat, 0.0);
+    assert!(b.world.state.temperature.iter().all(|&t| t == 295.0));
+
+    // The xmin layer held at 295.
+    let held = text.clone()
+        + "\n[[boundary]]\nkind = \"temperature\"\ntemperature = 295.0\nselect = { block = \"b\", face = \"xmin\" }\n";
+    let (b, _) = run_path(&held, &[1e-5]);
+    let w = &b.world;
+    let p = w.plastic.as_ref().unwrap();
+    let (mut free_work, mut n_held) = (0.0, 0);
+    for i in 0..w.state.len() {
+        if w.conditions.held[i] {
+            n_held += 1;
+            assert_eq!(w.state.temperature[i], 295.0);
+        } else {
+            assert!(w.state.temperature[i] > 295.0);
+            free_work += w.state.mass[i] * C * (w.state.temperature[i] - 295.0) / 0.9;
+        }
+    }
+    assert_eq!(n_held, N * N);
+    // Held particles do the same work as the others: the free ones' share is 3/4 of it.
+    assert!(
+        rel(free_work, 0.75 * p.plastic_work) <= 1e-12,
+        "{free_work} vs {}",
+        p.plastic_work
+    );
+    assert!(rel(p.plastic_heat, 0.9 * free_work) <= 1e-12);
 }
