@@ -112,11 +112,12 @@ enum Command {
         #[arg(long, allow_hyphen_values = true)]
         contours: Option<String>,
         /// The field drawn: temperature, or for a moving scene's file velocity (speed),
-        /// displacement (its length), density, pressure or von_mises.
+        /// displacement (its length), density, pressure or von_mises; for a plastic scene's
+        /// file plastic_strain.
         #[arg(long, default_value = "temperature")]
         field: String,
         /// Unit shown in the caption "<field> [UNIT]" [default: the field's dimension: T, L/t,
-        /// L, M/L^3, F/L^2].
+        /// L, M/L^3, F/L^2, 1].
         #[arg(long)]
         unit: Option<String>,
         /// Simulated time shown [default: the .vtu's time, or summary.json's next to the file];

@@ -22,19 +22,22 @@ pub enum FieldName {
     Density,
     Pressure,
     VonMises,
+    /// Effective plastic strain (a scene with a plastic material).
+    PlasticStrain,
 }
 
 impl FieldName {
-    pub const ALL: [FieldName; 6] = [
+    pub const ALL: [FieldName; 7] = [
         FieldName::Temperature,
         FieldName::Velocity,
         FieldName::Displacement,
         FieldName::Density,
         FieldName::Pressure,
         FieldName::VonMises,
+        FieldName::PlasticStrain,
     ];
     pub const NAMES: &'static str =
-        "temperature, velocity, displacement, density, pressure, von_mises";
+        "temperature, velocity, displacement, density, pressure, von_mises, plastic_strain";
 
     pub fn from_name(name: &str) -> Option<FieldName> {
         FieldName::ALL.into_iter().find(|f| f.name() == name)
@@ -49,7 +52,13 @@ impl FieldName {
             FieldName::Density => "density",
             FieldName::Pressure => "pressure",
             FieldName::VonMises => "von_mises",
+            FieldName::PlasticStrain => "plastic_strain",
         }
+    }
+
+    /// Whether only a scene with a plastic material has this field.
+    pub fn needs_plasticity(self) -> bool {
+        self == FieldName::PlasticStrain
     }
 
     /// Whether only a scene whose particles move has this field.
@@ -66,6 +75,7 @@ impl FieldName {
             FieldName::Density => "density",
             FieldName::Pressure => "pressure",
             FieldName::VonMises => "von Mises stress",
+            FieldName::PlasticStrain => "effective plastic strain",
         }
     }
 
@@ -78,6 +88,7 @@ impl FieldName {
             FieldName::Displacement => "L",
             FieldName::Density => "M/L^3",
             FieldName::Pressure | FieldName::VonMises => "F/L^2",
+            FieldName::PlasticStrain => "1",
         }
     }
 }
@@ -165,6 +176,7 @@ impl Motion {
             FieldName::Density => Cow::Borrowed(&self.density),
             FieldName::Pressure => Cow::Borrowed(&self.pressure),
             FieldName::VonMises => Cow::Borrowed(&self.von_mises),
+            FieldName::PlasticStrain => Cow::Borrowed(&self.plastic.as_ref()?.plastic_strain),
         })
     }
 

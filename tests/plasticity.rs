@@ -570,6 +570,46 @@ fn cli_outputs_books_and_backends() {
         frame.contains(r#"Name="plastic_strain""#)
             && frame.contains(r#"Name="plastic_strain_rate""#)
     );
+
+    // An image of the plastic strain: from the run, and by `calor render` of its final.csv.
+    let with_image = text.clone()
+        + "\n[[output.images]]\nname = \"ep\"\nfield = \"plastic_strain\"\nview = \"z\"\n";
+    std::fs::write(dir.path().join("image.toml"), &with_image).unwrap();
+    let (code, _, stderr) = common::calor_in(dir.path(), &["run", "image.toml", "--out", "image"]);
+    assert_eq!(code, 0, "{stderr}");
+    let png = dir.path().join("image").join("images");
+    let names: Vec<_> = std::fs::read_dir(&png)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert!(
+        names.iter().any(|n| n.to_string_lossy().starts_with("ep_")),
+        "{names:?}"
+    );
+    let (code, _, stderr) = common::calor_in(
+        dir.path(),
+        &[
+            "render",
+            "out/final.csv",
+            "--field",
+            "plastic_strain",
+            "--out",
+            "ep.png",
+        ],
+    );
+    assert_eq!(code, 0, "{stderr}");
+    assert!(dir.path().join("ep.png").exists());
+    // Refused where no material is plastic.
+    let elastic = with_image.replace(&format!("plasticity = {OFHC}\n"), "");
+    assert_ne!(elastic, with_image);
+    std::fs::write(dir.path().join("elastic.toml"), elastic).unwrap();
+    let (code, _, stderr) =
+        common::calor_in(dir.path(), &["run", "elastic.toml", "--out", "elastic"]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("output.images.0.field") && stderr.contains("needs a plastic material"),
+        "{stderr}"
+    );
 }
 
 /// A checkpoint carries the plastic fields and books: restore, then more steps, is

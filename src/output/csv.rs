@@ -169,6 +169,8 @@ pub fn read_particles(path: &Path) -> crate::error::Result<ParticleTable> {
     };
     let dx = col("dx");
     let motion: Option<Vec<usize>> = MOTION_COLUMNS.iter().map(|c| col(c)).collect();
+    let plastic: Option<Vec<usize>> = PLASTIC_COLUMNS.iter().map(|c| col(c)).collect();
+    let mut p = crate::snapshot::Plastic::default();
     let mut table = ParticleTable::default();
     let mut m = crate::snapshot::Motion::default();
     for (n, line) in lines.enumerate() {
@@ -214,6 +216,13 @@ pub fn read_particles(path: &Path) -> crate::error::Result<ParticleTable> {
             m.pressure.push(v[7]);
             m.von_mises.push(v[8]);
         }
+        if let Some(c) = &plastic {
+            p.plastic_strain.push(num(c[0])?);
+            p.plastic_strain_rate.push(num(c[1])?);
+        }
+    }
+    if plastic.is_some() {
+        m.plastic = Some(p);
     }
     if motion.is_some() {
         table.motion = Some(m);

@@ -1082,7 +1082,8 @@ pub fn validate(
     };
     // Particles move only with `[mechanics]` or `[motion]`: only then are motion fields drawn.
     let moves = mechanics.is_some() || rigid_motion.is_some();
-    let images = images(&ck, &scene.output.images, end_time, moves)?;
+    let plastic = mechanics.is_some() && materials.iter().any(|m| m.plasticity.is_some());
+    let images = images(&ck, &scene.output.images, end_time, moves, plastic)?;
     for img in &images {
         if let ImageTimes::At(times) = &img.times {
             output_times.extend(times.iter().copied().filter(|&t| t > 0.0));
@@ -1141,7 +1142,6 @@ pub fn validate(
         }
     }
 
-    let plastic = mechanics.is_some() && materials.iter().any(|m| m.plasticity.is_some());
     for (k, v) in [("fwork", scene.heat.fwork), ("eqheat", scene.heat.eqheat)] {
         if v.is_some() && !plastic {
             warnings.push(format!(
@@ -1251,12 +1251,14 @@ fn absolute_zero(
 }
 
 /// Check `[[output.images]]` entries.
-/// `moves`: the scene's particles move, so motion fields may be drawn.
+/// `moves`: the scene's particles move, so motion fields may be drawn; `plastic`: a material
+/// is plastic under `[mechanics]`, so `plastic_strain` may be.
 fn images(
     ck: &Checker,
     specs: &[ImageSpec],
     end_time: f64,
     moves: bool,
+    plastic: bool,
 ) -> Result<Vec<ImageRequest>> {
     use images::{MAX_SIZE, MIN_SIZE};
     let mut out: Vec<ImageRequest> = Vec::new();
@@ -1406,6 +1408,14 @@ fn images(
                         format!("unknown field \"{f}\" (allowed: {})", FieldName::NAMES),
                     )
                 })?;
+                if field.needs_plasticity() && !plastic {
+                    return Err(ck.err(
+                        &key("field"),
+                        format!(
+                            "\"{f}\" needs a plastic material (materials.NAME.plasticity) in a [mechanics] scene"
+                        ),
+                    ));
+                }
                 if field.needs_motion() && !moves {
                     return Err(ck.err(
                         &key("field"),
