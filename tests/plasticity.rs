@@ -291,18 +291,9 @@ fn rel(a: f64, b: f64) -> f64 {
 
 const BILINEAR: &str = r#"{ model = "bilinear", yield_stress = 0.4e9, tangent_modulus = 0.1e9 }"#;
 
-/// OFHC copper (Johnson & Cook 1983), as the issue's `taylor-bar-jc`.
+/// OFHC copper (Johnson & Cook 1983), as the issue's `taylor-bar-jc`; [`OFHC`] is its TOML.
 fn ofhc() -> JohnsonCook {
-    JohnsonCook {
-        a: 90e6,
-        b: 292e6,
-        n: 0.31,
-        c: 0.025,
-        m: 1.09,
-        t_melt: 1356.0,
-        t_room: 295.0,
-        rate0: 1.0,
-    }
+    JohnsonCook::OFHC_COPPER
 }
 
 const OFHC: &str = r#"{ model = "johnson_cook", a = 90e6, b = 292e6, n = 0.31, c = 0.025, m = 1.09, t_melt = 1356.0, t_room = 295.0, strain_rate0 = 1.0 }"#;

@@ -25,6 +25,19 @@ pub struct JohnsonCook {
 }
 
 impl JohnsonCook {
+    /// OFHC copper (Johnson & Cook 1983; the issue's `taylor-bar-jc`): A 90 MPa, B 292 MPa,
+    /// n 0.31, C 0.025, m 1.09, T_melt 1356 K, T_room 295 K, ep_rate0 1/s.
+    pub const OFHC_COPPER: JohnsonCook = JohnsonCook {
+        a: 90e6,
+        b: 292e6,
+        n: 0.31,
+        c: 0.025,
+        m: 1.09,
+        t_melt: 1356.0,
+        t_room: 295.0,
+        rate0: 1.0,
+    };
+
     /// `T* = (T - T_room) / (T_melt - T_room)` clipped to [0, 1].
     pub fn homologous(&self, t: f64) -> f64 {
         ((t - self.t_room) / (self.t_melt - self.t_room)).clamp(0.0, 1.0)
@@ -233,18 +246,9 @@ mod tests {
         (a - b).abs() <= rel * a.abs().max(b.abs())
     }
 
-    /// OFHC copper (Johnson & Cook 1983), values computed independently (Python, f64).
+    /// OFHC copper; the yield stresses below were computed independently (Python, f64).
     fn ofhc() -> JohnsonCook {
-        JohnsonCook {
-            a: 90e6,
-            b: 292e6,
-            n: 0.31,
-            c: 0.025,
-            m: 1.09,
-            t_melt: 1356.0,
-            t_room: 295.0,
-            rate0: 1.0,
-        }
+        JohnsonCook::OFHC_COPPER
     }
 
     #[test]

@@ -311,21 +311,26 @@ fn blank(c: &Card, k: usize, name: &str, why: &str, p: &Params) -> Result<()> {
     Ok(())
 }
 
-/// RO (> 0) and PR (in (-1, 0.5)) of a material card.
-fn density_and_poisson(c: &Card, ro: usize, pr: usize, p: &Params) -> Result<(f64, f64)> {
-    let rho = c.real(ro, "RO", 0.0, p)?;
-    if rho.is_nan() || rho <= 0.0 {
-        return Err(c.bad(ro, "RO", format!("the density must be > 0, got {rho}")));
+/// Field `k` of a material card, which must be > 0 (`what` names it in the message).
+fn positive(c: &Card, k: usize, name: &str, what: &str, p: &Params) -> Result<f64> {
+    let v = c.real(k, name, 0.0, p)?;
+    if v.is_nan() || v <= 0.0 {
+        return Err(c.bad(k, name, format!("{what} must be > 0, got {v}")));
     }
-    let nu = c.real(pr, "PR", 0.0, p)?;
+    Ok(v)
+}
+
+/// PR of a material card, in (-1, 0.5).
+fn poisson(c: &Card, k: usize, p: &Params) -> Result<f64> {
+    let nu = c.real(k, "PR", 0.0, p)?;
     if !(nu > -1.0 && nu < 0.5) {
         return Err(c.bad(
-            pr,
+            k,
             "PR",
             format!("Poisson's ratio must be in (-1, 0.5), got {nu}"),
         ));
     }
-    Ok((rho, nu))
+    Ok(nu)
 }
 
 /// `*MAT_PLASTIC_KINEMATIC` (`*MAT_003`) with BETA = 1: MID, RO, E, PR, SIGY, ETAN, BETA;
@@ -333,19 +338,10 @@ fn density_and_poisson(c: &Card, ro: usize, pr: usize, p: &Params) -> Result<(f6
 fn plastic_kinematic(r: &mut Reader, p: &Params) -> Result<(Card, ElasticMat)> {
     let c = r.need(Layout::Standard, "MID")?;
     c.id(0, "MID", p)?;
-    let (ro, pr) = density_and_poisson(&c, 1, 3, p)?;
-    let e = c.real(2, "E", 0.0, p)?;
-    if e.is_nan() || e <= 0.0 {
-        return Err(c.bad(2, "E", format!("Young's modulus must be > 0, got {e}")));
-    }
-    let sigy = c.real(4, "SIGY", 0.0, p)?;
-    if sigy.is_nan() || sigy <= 0.0 {
-        return Err(c.bad(
-            4,
-            "SIGY",
-            format!("the yield stress must be > 0, got {sigy}"),
-        ));
-    }
+    let ro = positive(&c, 1, "RO", "the density", p)?;
+    let e = positive(&c, 2, "E", "Young's modulus", p)?;
+    let pr = poisson(&c, 3, p)?;
+    let sigy = positive(&c, 4, "SIGY", "the yield stress", p)?;
     let etan = c.real(5, "ETAN", 0.0, p)?;
     if !(0.0..e).contains(&etan) {
         return Err(c.bad(
@@ -409,11 +405,9 @@ fn plastic_kinematic(r: &mut Reader, p: &Params) -> Result<(Card, ElasticMat)> {
 fn johnson_cook(r: &mut Reader, p: &Params) -> Result<(Card, ElasticMat)> {
     let c = r.need(Layout::Standard, "MID")?;
     c.id(0, "MID", p)?;
-    let (ro, pr) = density_and_poisson(&c, 1, 4, p)?;
-    let g = c.real(2, "G", 0.0, p)?;
-    if g.is_nan() || g <= 0.0 {
-        return Err(c.bad(2, "G", format!("the shear modulus must be > 0, got {g}")));
-    }
+    let ro = positive(&c, 1, "RO", "the density", p)?;
+    let g = positive(&c, 2, "G", "the shear modulus", p)?;
+    let pr = poisson(&c, 4, p)?;
     let e = 2.0 * g * (1.0 + pr);
     let e_card = c.real(3, "E", 0.0, p)?;
     if e_card != 0.0 && (e_card - e).abs() > 1e-3 * e {
@@ -815,22 +809,9 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                 };
                 let c = r.need(Layout::Standard, "MID")?;
                 let mid = c.id(0, "MID", p)?;
-                let ro = c.real(1, "RO", 0.0, p)?;
-                if ro.is_nan() || ro <= 0.0 {
-                    return Err(c.bad(1, "RO", format!("the density must be > 0, got {ro}")));
-                }
-                let e = c.real(2, "E", 0.0, p)?;
-                if e.is_nan() || e <= 0.0 {
-                    return Err(c.bad(2, "E", format!("Young's modulus must be > 0, got {e}")));
-                }
-                let pr = c.real(3, "PR", 0.0, p)?;
-                if !(pr > -1.0 && pr < 0.5) {
-                    return Err(c.bad(
-                        3,
-                        "PR",
-                        format!("Poisson's ratio must be in (-1, 0.5), got {pr}"),
-                    ));
-                }
+                let ro = positive(&c, 1, "RO", "the density", p)?;
+                let e = positive(&c, 2, "E", "Young's modulus", p)?;
+                let pr = poisson(&c, 3, p)?;
                 for (k, name) in [(4, "DA"), (5, "DB")] {
                     if c.real(k, name, 0.0, p)? != 0.0 {
                         return Err(c.bad(
