@@ -112,11 +112,12 @@ enum Command {
         #[arg(long, allow_hyphen_values = true)]
         contours: Option<String>,
         /// The field drawn: temperature, or for a moving scene's file velocity (speed),
-        /// displacement (its length), density, pressure or von_mises.
+        /// displacement (its length), density, pressure or von_mises; for a plastic scene's
+        /// file plastic_strain.
         #[arg(long, default_value = "temperature")]
         field: String,
         /// Unit shown in the caption "<field> [UNIT]" [default: the field's dimension: T, L/t,
-        /// L, M/L^3, F/L^2].
+        /// L, M/L^3, F/L^2, 1].
         #[arg(long)]
         unit: Option<String>,
         /// Simulated time shown [default: the .vtu's time, or summary.json's next to the file];
@@ -418,7 +419,25 @@ fn run(cli: Cli) -> calor::Result<bool> {
             let mut backend_choice = None;
             let ctx = match backend {
                 BackendArg::Cpu => None,
+                BackendArg::Gpu if scene.plastic() => {
+                    return Err(calor::Error::Input {
+                        file: scene.file.clone(),
+                        message: format!(
+                            "the GPU backend cannot run this scene: its pass `{}` (a material has materials.NAME.plasticity) has no GPU twin yet (issue 9); run it with --backend cpu (or auto)",
+                            calor::effects::plasticity::NAME
+                        ),
+                    });
+                }
                 BackendArg::Gpu => Some(calor::gpu::GpuContext::new(adapter.as_deref())?),
+                BackendArg::Auto if scene.plastic() => {
+                    let why = format!(
+                        "a material is plastic: the `{}` pass has no GPU twin yet, so the CPU runs the scene",
+                        calor::effects::plasticity::NAME
+                    );
+                    eprintln!("backend auto: {why}");
+                    backend_choice = Some(why);
+                    None
+                }
                 BackendArg::Auto => {
                     let (ctx, why) = calor::device::auto_choice(adapter.as_deref());
                     eprintln!("backend auto: {why}");

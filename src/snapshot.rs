@@ -22,19 +22,22 @@ pub enum FieldName {
     Density,
     Pressure,
     VonMises,
+    /// Effective plastic strain (a scene with a plastic material).
+    PlasticStrain,
 }
 
 impl FieldName {
-    pub const ALL: [FieldName; 6] = [
+    pub const ALL: [FieldName; 7] = [
         FieldName::Temperature,
         FieldName::Velocity,
         FieldName::Displacement,
         FieldName::Density,
         FieldName::Pressure,
         FieldName::VonMises,
+        FieldName::PlasticStrain,
     ];
     pub const NAMES: &'static str =
-        "temperature, velocity, displacement, density, pressure, von_mises";
+        "temperature, velocity, displacement, density, pressure, von_mises, plastic_strain";
 
     pub fn from_name(name: &str) -> Option<FieldName> {
         FieldName::ALL.into_iter().find(|f| f.name() == name)
@@ -49,7 +52,13 @@ impl FieldName {
             FieldName::Density => "density",
             FieldName::Pressure => "pressure",
             FieldName::VonMises => "von_mises",
+            FieldName::PlasticStrain => "plastic_strain",
         }
+    }
+
+    /// Whether only a scene with a plastic material has this field.
+    pub fn needs_plasticity(self) -> bool {
+        self == FieldName::PlasticStrain
     }
 
     /// Whether only a scene whose particles move has this field.
@@ -66,6 +75,7 @@ impl FieldName {
             FieldName::Density => "density",
             FieldName::Pressure => "pressure",
             FieldName::VonMises => "von Mises stress",
+            FieldName::PlasticStrain => "effective plastic strain",
         }
     }
 
@@ -78,6 +88,7 @@ impl FieldName {
             FieldName::Displacement => "L",
             FieldName::Density => "M/L^3",
             FieldName::Pressure | FieldName::VonMises => "F/L^2",
+            FieldName::PlasticStrain => "1",
         }
     }
 }
@@ -94,6 +105,16 @@ pub struct Motion {
     pub pressure: Vec<f64>,
     /// `sqrt(3/2 S:S)` of the deviatoric stress.
     pub von_mises: Vec<f64>,
+    /// A scene with plasticity: effective plastic strain and its rate over the last step.
+    pub plastic: Option<Plastic>,
+}
+
+/// The plastic fields of a scene with a plastic material (issue 9), scene order; 0 on the
+/// particles of an elastic material.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Plastic {
+    pub plastic_strain: Vec<f64>,
+    pub plastic_strain_rate: Vec<f64>,
 }
 
 /// What a mechanics backend keeps per particle (scene order), from which [`Motion`] derives
@@ -130,6 +151,7 @@ impl Motion {
             density: s.density.to_vec(),
             pressure: Vec::with_capacity(n),
             von_mises: Vec::with_capacity(n),
+            plastic: None,
         };
         for i in 0..n {
             let (x, x0) = (s.position[i], s.reference[i]);
@@ -154,7 +176,17 @@ impl Motion {
             FieldName::Density => Cow::Borrowed(&self.density),
             FieldName::Pressure => Cow::Borrowed(&self.pressure),
             FieldName::VonMises => Cow::Borrowed(&self.von_mises),
+            FieldName::PlasticStrain => Cow::Borrowed(&self.plastic.as_ref()?.plastic_strain),
         })
+    }
+
+    /// With the plastic fields of the CPU backend.
+    pub fn with_plastic(mut self, p: &crate::effects::plasticity::cpu::PlasticFields) -> Motion {
+        self.plastic = Some(Plastic {
+            plastic_strain: p.plastic_strain.clone(),
+            plastic_strain_rate: p.plastic_strain_rate.clone(),
+        });
+        self
     }
 
     /// The output fields of the CPU backend's motion state (`cpu::motion`).
