@@ -85,7 +85,7 @@ temperature = [
 
 
 def oscillating_plate():
-    length, clamp, h, width, dx = 0.2, 0.05, 0.02, 0.015, 0.005
+    length, clamp, h, width, dx = 0.2, 0.05, 0.02, 0.03, 0.005
     rho, e, nu = 1000.0, 2.0e6, 0.3975
     k_bulk = e / (3 * (1 - 2 * nu))
     g = e / (2 * (1 + nu))
@@ -118,7 +118,9 @@ select = {{ block = "plate", min = [{i * dx!r}, -1.0, -1.0], max = [{(i + 1) * d
     text = f"""# oscillating-plate: Gray, Monaghan & Swift 2001's oscillating plate (issue 8), as SPH codes
 # set it up. Written by scripts/motion-scenes.py. A plate of free length L = {length}, thickness
 # H = {h} (z), rho = {rho:g}, E = {e:g}, nu = {nu}, clamped over L/4 = {clamp} at x = 0 (every
-# particle with x < {clamp} held), in plane strain (3 particles across y, all held in y), is set
+# particle with x < {clamp} held), in plane strain: its width {width} ({round(width / dx)} particles) is one
+# period of a plate infinite along y (mechanics.domain periodic in y, the smallest lattice
+# period above twice the support 2h = {2.6 * dx:.4g}; symmetry keeps u_y = 0). It is set
 # moving in its first clamped-free bending mode: v_z = 0.01 c f(x) / f(L) with x from the
 # clamp's edge, f the mode shape with kL = 1.875 and c = sqrt((K + 4G/3) / rho) = {c:.4f}
 # (tip speed {tip:.5f}). Plate theory gives the period 2 pi / sqrt(E H^2 k^4 / (12 rho (1 - nu^2)))
@@ -148,17 +150,12 @@ dx = {dx}
 [mechanics]
 artificial_stress = 0.3
 artificial_stress_n = 4
+domain = {{ min = [-0.05, 0.0, -0.1], max = [0.3, {width}, 0.12], periodic = ["y"] }}
 
 [[velocity]]
 name = "clamp"
 kind = "fixed"
 select = {{ block = "plate", min = [-1.0, -1.0, -1.0], max = [{clamp}, 1.0, 1.0] }}
-
-[[velocity]]
-name = "plane strain"
-kind = "fixed"
-axes = ["y"]
-select = {{ block = "plate" }}
 
 """ + "\n".join(entries)
     (root / "oscillating-plate.toml").write_text(text)

@@ -5,6 +5,7 @@ use rand::{Rng, SeedableRng};
 
 use crate::error::{Error, Result};
 use crate::physics::heat::{MirrorPlanes, MirrorViews};
+use crate::physics::periodic::Periodic;
 use crate::scene::{InitialKind, Material, Selector, ValidScene};
 
 /// Per-particle state, structure of arrays, in scene order (blocks in order; within a block
@@ -25,6 +26,9 @@ pub struct State {
     pub spacing: Vec<f64>,
     /// Block index; particle list `c` is `blocks.len() + c`.
     pub block: Vec<u32>,
+    /// The periodic axes of `mechanics.domain` (none by default): every pair vector is
+    /// `periodic.min_image(x_i, x_j)`.
+    pub periodic: Periodic,
 }
 
 impl State {
@@ -179,6 +183,10 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
         h: Vec::with_capacity(n),
         spacing: Vec::with_capacity(n),
         block: Vec::with_capacity(n),
+        periodic: scene
+            .mechanics
+            .as_ref()
+            .map_or(Periodic::NONE, |m| m.periodic()),
     };
     for (bi, b) in scene.blocks.iter().enumerate() {
         let mat = &scene.materials[b.material];
@@ -371,9 +379,12 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
         velocity_sets.push(ParticleSet { indices, area });
     }
     if let Some((lo, hi)) = scene.mechanics.as_ref().and_then(|m| m.domain) {
+        // Along a periodic axis max is min again: the box is half-open there.
         let outside = (0..n).find(|&i| {
             let p = s.position[i];
-            (0..3).any(|a| p[a] < lo[a] || p[a] > hi[a])
+            (0..3).any(|a| {
+                p[a] < lo[a] || p[a] > hi[a] || (s.periodic.is_periodic(a) && p[a] >= hi[a])
+            })
         });
         if let Some(i) = outside {
             let p = s.position[i];
@@ -387,6 +398,8 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
             ));
         }
     }
+
+    check_periods(scene, &s)?;
 
     let mut probe_particles = Vec::with_capacity(scene.probes.len());
     for (k, p) in scene.probes.iter().enumerate() {
@@ -426,6 +439,27 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
         mirrors,
         mirror_views,
     })
+}
+
+/// `mechanics.domain.periodic`: each period must exceed twice the largest support `2h`, so
+/// that a pair has exactly one image within the support (docs/physics.md, "Periodic axes").
+fn check_periods(scene: &ValidScene, s: &State) -> Result<()> {
+    let support = crate::physics::Kernel::SUPPORT * s.h.iter().cloned().fold(0.0, f64::max);
+    let smallest = Periodic::smallest_period(support);
+    for a in (0..3).filter(|&a| s.periodic.is_periodic(a)) {
+        let p = s.periodic.period[a];
+        if p <= smallest {
+            return Err(Error::scene(
+                &scene.file,
+                "mechanics.domain.periodic",
+                format!(
+                    "the period along {} is {p:.6e} (domain.max - domain.min), but it must be more than twice the largest kernel support 2h = {support:.6e}: the smallest allowed period is > {smallest:.6e}",
+                    ["x", "y", "z"][a]
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 pub fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {

@@ -168,6 +168,7 @@ fn state_of(input: &MotionInput) -> State {
         h: input.h.clone(),
         spacing: input.spacing.clone(),
         block: vec![0; n],
+        ..Default::default()
     }
 }
 

@@ -272,8 +272,10 @@ fn front(f: &Final, n: [usize; 3], dx: f64, pulse: f64) -> f64 {
     panic!("no front in {v:?} (dx {dx})")
 }
 
+/// The bar's cross-section is one period (y and z periodic): before periodic axes a bar 3
+/// particles across, with free lateral faces cutting the support, ran at 4909 m/s (9 x 9:
+/// 5518 m/s in the centre column), measured 2026-12-14.
 #[test]
-#[ignore = "fails today: in a bar 3 particles across the lateral kernel support is cut off, the uncorrected force sum under-counts the stress gradient and the front runs at about 4900 m/s instead of 5856 (measured 2026-12-14); needs a wider bar or lateral mirrors"]
 fn elastic_wave_front_moves_at_the_longitudinal_speed() {
     let (el, rho) = elastic("elastic-wave");
     let c = el.sound_speed(rho);
@@ -300,8 +302,8 @@ fn elastic_wave_front_moves_at_the_longitudinal_speed() {
     assert!((speed - c).abs() < 0.02 * c, "{speed} vs {c}");
 }
 
+/// Periodic cross-section as for the wave (before: 18% above rho c v0 with 3 x 3 free faces).
 #[test]
-#[ignore = "fails today: the same cut-off lateral support makes the front slow (4900 m/s) and the stress behind it 18% above rho c v0 (7.5% in the centre column of a 7 x 7 bar), measured 2026-12-14"]
 fn rod_impact_stress_is_rho_c_v0_behind_the_front() {
     let (el, rho) = elastic("rod-impact");
     let c = el.sound_speed(rho);
@@ -331,7 +333,7 @@ fn rod_impact_stress_is_rho_c_v0_behind_the_front() {
 }
 
 #[test]
-#[ignore = "fails today (measured 2026-12-14, CPU): at 0.475 of the plate-theory period the tip is still at uz = +0.035 moving back at 0.24 m/s, and KE + SE is 26% above the initial KE (mechanical_energy_error 0.21); two half-period runs, about 40 s each here"]
+#[ignore = "fails today (measured 2026-12-14, CPU, width periodic in y): the period is about 35% long, the first kinetic-energy minimum at 0.345 periods instead of 0.25 (0.335 with gradient = standard); KE + SE peaks 10% above KE0 with the corrected gradient (1% with standard); a 0.525-period run takes about 2 min here"]
 fn oscillating_plate_period_and_bounded_energy() {
     let scene = common::load("oscillating-plate", &[]);
     let m = &scene.materials[0];

@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use super::neighbours::Neighbours;
 use crate::physics::kernel::pair_h;
 use crate::physics::Kernel;
-use crate::setup::{dist2, State};
+use crate::setup::State;
 
 pub fn density_summation(state: &State, nb: &Neighbours, kernel: Kernel) -> Vec<f64> {
     (0..state.len())
@@ -15,7 +15,10 @@ pub fn density_summation(state: &State, nb: &Neighbours, kernel: Kernel) -> Vec<
             let mut rho = state.mass[i] * kernel.w(0.0, state.h[i]);
             for &j in nb.of(i) {
                 let j = j as usize;
-                let r = dist2(state.position[i], state.position[j]).sqrt();
+                let r = state
+                    .periodic
+                    .dist2(state.position[i], state.position[j])
+                    .sqrt();
                 rho += state.mass[j] * kernel.w(r, pair_h(state.h[i], state.h[j]));
             }
             rho

@@ -10,9 +10,10 @@ use crate::physics::heat::{
     PairSide, ShapeConstants,
 };
 use crate::physics::kernel::pair_h;
+use crate::physics::periodic::Periodic;
 use crate::physics::Kernel;
 use crate::scene::Material;
-use crate::setup::{dist2, State};
+use crate::setup::State;
 
 fn side(state: &State, materials: &[Material], i: usize) -> PairSide {
     PairSide {
@@ -31,7 +32,7 @@ pub fn conductance(
     j: usize,
 ) -> f64 {
     let (lo, hi) = if i < j { (i, j) } else { (j, i) };
-    let r2 = dist2(state.position[lo], state.position[hi]);
+    let r2 = state.periodic.dist2(state.position[lo], state.position[hi]);
     pair_conductance(
         p,
         &side(state, materials, lo),
@@ -48,6 +49,8 @@ pub fn conductance(
 struct PairWeights<'a> {
     p: HeatParams,
     position: &'a [[f64; 3]],
+    /// Pair vectors by the minimum image (`State::periodic`).
+    periodic: Periodic,
     h: &'a [f64],
     volume: Vec<f64>,
     conductivity: Vec<f64>,
@@ -86,6 +89,7 @@ impl<'a> PairWeights<'a> {
         PairWeights {
             p: *p,
             position: &state.position,
+            periodic: state.periodic,
             h: &state.h,
             volume,
             conductivity,
@@ -98,7 +102,7 @@ impl<'a> PairWeights<'a> {
     #[inline]
     fn general(&self, i: usize, j: usize) -> f64 {
         let (lo, hi) = if i < j { (i, j) } else { (j, i) };
-        let r2 = dist2(self.position[lo], self.position[hi]);
+        let r2 = self.periodic.dist2(self.position[lo], self.position[hi]);
         let s = |k: usize| PairSide {
             volume: self.volume[k],
             conductivity: self.conductivity[k],
@@ -156,6 +160,7 @@ impl<'a> PairWeights<'a> {
     ) {
         const BATCH: usize = 8;
         let (x, v, k) = (self.position, &self.volume[..], &self.conductivity[..]);
+        let pd = self.periodic;
         let pair_k = |i: usize, j: usize| {
             if !PAIR_K {
                 (0.0, 0.0)
@@ -177,7 +182,7 @@ impl<'a> PairWeights<'a> {
                 for (m, &j) in b.iter().enumerate() {
                     let j = j as usize;
                     vv[m] = vi * v[j];
-                    r2[m] = dist2(xi, x[j]);
+                    r2[m] = pd.dist2(xi, x[j]);
                     dt[m] = temperature[j] - ti;
                     kk[m] = pair_k(i, j);
                 }
@@ -194,7 +199,7 @@ impl<'a> PairWeights<'a> {
             }
             for &j in batches.remainder() {
                 let j = j as usize;
-                sum += w.g(vi * v[j], pair_k(i, j), dist2(xi, x[j])) * (temperature[j] - ti);
+                sum += w.g(vi * v[j], pair_k(i, j), pd.dist2(xi, x[j])) * (temperature[j] - ti);
             }
             *out = sum;
         });
@@ -204,7 +209,7 @@ impl<'a> PairWeights<'a> {
     #[inline]
     fn g(&self, i: usize, j: usize) -> f64 {
         let vv = self.volume[i] * self.volume[j];
-        let r2 = dist2(self.position[i], self.position[j]);
+        let r2 = self.periodic.dist2(self.position[i], self.position[j]);
         let (lo, hi) = if i < j { (i, j) } else { (j, i) };
         let kk = (self.conductivity[lo], self.conductivity[hi]);
         match (self.shape, self.k) {

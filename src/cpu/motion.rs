@@ -207,7 +207,10 @@ impl CpuMotion {
                 });
             }
             if let Some((lo, hi)) = self.domain {
-                if (0..3).any(|a| x[a] < lo[a] || x[a] > hi[a]) {
+                // A periodic axis has no wall: the particle re-enters the period.
+                let out =
+                    |a: usize| !state.periodic.is_periodic(a) && (x[a] < lo[a] || x[a] > hi[a]);
+                if (0..3).any(out) {
                     return Err(MotionBreach {
                         particle: i,
                         message: format!(

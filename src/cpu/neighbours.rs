@@ -6,6 +6,7 @@
 use rayon::prelude::*;
 
 use crate::physics::kernel::pair_h;
+use crate::physics::periodic::Periodic;
 use crate::physics::Kernel;
 use crate::setup::State;
 
@@ -24,7 +25,13 @@ pub struct CellList {
 impl CellList {
     /// Counting sort by cell index: count, exclusive prefix sum, stable scatter.
     pub fn build(position: &[[f64; 3]], support: f64) -> CellList {
-        let grid = CellGrid::new(position, support);
+        CellList::build_periodic(position, support, &Periodic::NONE)
+    }
+
+    /// The same with periodic axes: `position` already wrapped into the period
+    /// (`Periodic::wrap`), the grid spanning it (`CellGrid::with_periodic`).
+    pub fn build_periodic(position: &[[f64; 3]], support: f64, periodic: &Periodic) -> CellList {
+        let grid = CellGrid::with_periodic(position, support, periodic);
         let cell_of: Vec<u32> = position
             .par_iter()
             .map(|&p| grid.index(grid.coord(p)))
@@ -88,13 +95,20 @@ impl Neighbours {
         const REACH: u32 = 2;
         let n = state.len();
         let h_max = state.h.iter().cloned().fold(0.0, f64::max);
-        let cells = CellList::build(&state.position, 0.5 * Kernel::SUPPORT * h_max);
+        // Along periodic axes particles are binned (and compared) at their coordinate wrapped
+        // into the period; pair distances are minimum images (`State::periodic`).
+        let pd = state.periodic;
+        let wrapped: Vec<[f64; 3]>;
+        let position: &[[f64; 3]] = if pd.any() {
+            wrapped = state.position.par_iter().map(|&p| pd.wrap(p)).collect();
+            &wrapped
+        } else {
+            &state.position
+        };
+        let cells = CellList::build_periodic(position, 0.5 * Kernel::SUPPORT * h_max, &pd);
         let g = &cells.grid;
-        let sorted_position: Vec<[f64; 3]> = cells
-            .sorted
-            .iter()
-            .map(|&j| state.position[j as usize])
-            .collect();
+        let sorted_position: Vec<[f64; 3]> =
+            cells.sorted.iter().map(|&j| position[j as usize]).collect();
         let sorted_h: Vec<f64> = cells.sorted.iter().map(|&j| state.h[j as usize]).collect();
         // One h: the squared pair support is one number (the same bits as per pair).
         let one_h = state
@@ -105,33 +119,65 @@ impl Neighbours {
                 let s = Kernel::SUPPORT * pair_h(h0, h0);
                 s * s
             });
-        // Distance from a coordinate to a cell's slab along an axis, less a margin for a
-        // particle binned a rounding across the cell's face.
+        // Distance from a coordinate to a cell's slab along an axis (along a periodic axis to
+        // the slab's nearest image), less a margin for a particle binned a rounding across the
+        // cell's face.
         let scale = (0..3).fold(0.0f64, |m, a| {
             m.max(g.origin[a].abs())
                 .max((g.origin[a] + g.dims[a] as f64 * g.cell).abs())
         });
         let margin = 1e-9 * (g.cell + scale);
         let gap = |a: usize, p: f64, c: u32| {
-            let lo = g.origin[a] + c as f64 * g.cell;
-            ((lo - p).max(p - (lo + g.cell)) - margin).max(0.0)
+            let (lo, hi) = g.slab(a, c, &pd);
+            let to = |q: f64| (lo - q).max(q - hi);
+            let d = if pd.is_periodic(a) {
+                let period = pd.period[a];
+                to(p).min(to(p - period)).min(to(p + period))
+            } else {
+                to(p)
+            };
+            (d - margin).max(0.0)
         };
-        let window = |c: u32, dim: u32| c.saturating_sub(REACH)..=(c + REACH).min(dim - 1);
+        // The cells within REACH of cell c along an axis, as at most two runs of consecutive
+        // cells: clipped to the grid, or wrapped along a periodic axis (each cell at most once,
+        // however few cells the period holds).
+        let window = |a: usize, c: u32| -> ([(u32, u32); 2], usize) {
+            let dim = g.dims[a];
+            if !pd.is_periodic(a) {
+                return (
+                    [(c.saturating_sub(REACH), (c + REACH).min(dim - 1)), (0, 0)],
+                    1,
+                );
+            }
+            if dim <= 2 * REACH + 1 {
+                return ([(0, dim - 1), (0, 0)], 1);
+            }
+            if c < REACH {
+                ([(0, c + REACH), (dim + c - REACH, dim - 1)], 2)
+            } else if c + REACH >= dim {
+                ([(c - REACH, dim - 1), (0, c + REACH - dim)], 2)
+            } else {
+                ([(c - REACH, c + REACH), (0, 0)], 1)
+            }
+        };
         let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
             .into_par_iter()
             .map(|b| {
                 let mut lens = Vec::with_capacity(BLOCK);
                 let mut index = Vec::new();
                 let mut buf: Vec<u32> = Vec::new();
-                for i in b * BLOCK..((b + 1) * BLOCK).min(n) {
-                    let (pi, hi) = (state.position[i], state.h[i]);
+                for (i, &pi) in (b * BLOCK..).zip(&position[b * BLOCK..((b + 1) * BLOCK).min(n)]) {
+                    let hi = state.h[i];
                     let reach = Kernel::SUPPORT * pair_h(hi, h_max);
                     let reach2 = reach * reach;
                     let c = g.coord(pi);
                     let mut len = 0;
-                    for z in window(c[2], g.dims[2]) {
+                    let (wz, nz) = window(2, c[2]);
+                    let (wy, ny) = window(1, c[1]);
+                    let (wx, nx) = window(0, c[0]);
+                    for z in wz[..nz].iter().flat_map(|&(a, e)| a..=e) {
                         let gz = gap(2, pi[2], z);
-                        for y in window(c[1], g.dims[1]) {
+                        for y in wy[..ny].iter().flat_map(|&(a, e)| a..=e) {
                             let gy = gap(1, pi[1], y);
                             let gyz = gy * gy + gz * gz;
                             if gyz >= reach2 {
@@ -141,30 +187,33 @@ impl Neighbours {
                                 let gx = gap(0, pi[0], x);
                                 gx * gx + gyz < reach2
                             };
-                            let (mut x0, mut x1) = (
-                                c[0].saturating_sub(REACH),
-                                (c[0] + REACH).min(g.dims[0] - 1),
-                            );
-                            while x0 < c[0] && !near_x(x0) {
-                                x0 += 1;
-                            }
-                            while x1 > c[0] && !near_x(x1) {
-                                x1 -= 1;
-                            }
-                            let a = cells.cell_start[g.index([x0, y, z]) as usize] as usize;
-                            let e = cells.cell_start[g.index([x1, y, z]) as usize + 1] as usize;
-                            if buf.len() < len + (e - a) {
-                                buf.resize(len + (e - a), 0);
-                            }
-                            for k in a..e {
-                                let j = cells.sorted[k];
-                                let s2 = one_h.unwrap_or_else(|| {
-                                    let s = Kernel::SUPPORT * pair_h(hi, sorted_h[k]);
-                                    s * s
-                                });
-                                let near = crate::setup::dist2(pi, sorted_position[k]) < s2;
-                                buf[len] = j;
-                                len += (near && j as usize != i) as usize;
+                            for &(mut x0, mut x1) in &wx[..nx] {
+                                // A row's cells are one contiguous run of the sort; its ends
+                                // beyond the support are dropped.
+                                while x0 < x1 && !near_x(x0) {
+                                    x0 += 1;
+                                }
+                                while x1 > x0 && !near_x(x1) {
+                                    x1 -= 1;
+                                }
+                                if !near_x(x0) {
+                                    continue;
+                                }
+                                let a = cells.cell_start[g.index([x0, y, z]) as usize] as usize;
+                                let e = cells.cell_start[g.index([x1, y, z]) as usize + 1] as usize;
+                                if buf.len() < len + (e - a) {
+                                    buf.resize(len + (e - a), 0);
+                                }
+                                for k in a..e {
+                                    let j = cells.sorted[k];
+                                    let s2 = one_h.unwrap_or_else(|| {
+                                        let s = Kernel::SUPPORT * pair_h(hi, sorted_h[k]);
+                                        s * s
+                                    });
+                                    let near = pd.dist2(pi, sorted_position[k]) < s2;
+                                    buf[len] = j;
+                                    len += (near && j as usize != i) as usize;
+                                }
                             }
                         }
                     }

@@ -8,6 +8,7 @@ pub mod heat;
 pub mod kernel;
 pub mod material;
 pub mod mechanics;
+pub mod periodic;
 pub mod timestep;
 
 pub use curve::Curve;

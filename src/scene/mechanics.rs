@@ -10,6 +10,7 @@ use super::schema::{CurveSpec, MaterialSpec, MechanicsSpec, MotionSpec, SelectSp
 use super::valid::{Checker, Selector};
 use crate::error::Result;
 use crate::physics::material::{Elastic, ThermalExpansion};
+use crate::physics::periodic::Periodic;
 use crate::physics::Curve;
 
 /// How a moving particle's density evolves.
@@ -49,6 +50,19 @@ pub struct MechanicsSettings {
     pub c_force: f64,
     /// A fixed neighbour-grid box (min, max); `None`: the grid follows the particles.
     pub domain: Option<([f64; 3], [f64; 3])>,
+    /// `domain.periodic`: the axes along which the domain is one period (all false without
+    /// a domain).
+    pub periodic: [bool; 3],
+}
+
+impl MechanicsSettings {
+    /// The periodic description the pair passes use (`State::periodic`).
+    pub fn periodic(&self) -> Periodic {
+        match self.domain {
+            Some((min, max)) => Periodic::new(min, max, self.periodic),
+            None => Periodic::NONE,
+        }
+    }
 }
 
 /// One `[[velocity]]` condition.
@@ -247,6 +261,16 @@ pub(super) fn settings(ck: &Checker, s: &MechanicsSpec) -> Result<MechanicsSetti
             Some((min, max))
         }
     };
+    let mut periodic = [false; 3];
+    for (j, name) in s.domain.iter().flat_map(|d| d.periodic.iter()).enumerate() {
+        let at = format!("mechanics.domain.periodic.{j}");
+        let a = axis_index(name)
+            .ok_or_else(|| ck.err(&at, format!("must be \"x\", \"y\" or \"z\", got {name:?}")))?;
+        if periodic[a] {
+            return Err(ck.err(&at, format!("axis \"{name}\" is listed twice")));
+        }
+        periodic[a] = true;
+    }
     Ok(MechanicsSettings {
         density: s.density,
         gradient: s.gradient,
@@ -265,6 +289,7 @@ pub(super) fn settings(ck: &Checker, s: &MechanicsSpec) -> Result<MechanicsSetti
         c_cfl: ck.within(&key("c_cfl"), s.c_cfl, 0.0, 1.0, true)?,
         c_force: ck.within(&key("c_force"), s.c_force, 0.0, 1.0, true)?,
         domain,
+        periodic,
     })
 }
 

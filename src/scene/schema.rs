@@ -95,6 +95,9 @@ fn default_c_force() -> f64 {
 pub struct DomainSpec {
     pub min: [f64; 3],
     pub max: [f64; 3],
+    /// Periodic axes: `["y", "z"]`.
+    #[serde(default)]
+    pub periodic: Vec<String>,
 }
 
 /// One `[[velocity]]` entry; which keys apply depends on `kind`.

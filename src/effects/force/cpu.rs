@@ -58,13 +58,16 @@ pub fn particle(
     params: &MotionParams,
     i: usize,
 ) -> ([f64; 3], f64) {
-    let xi = DVec3::from_array(state.position[i]);
     let vi = DVec3::from_array(velocity[i]);
     let mut a = DVec3::ZERO;
     let mut dissipation = 0.0;
     for &j in nb.of(i) {
         let j = j as usize;
-        let x_ij = xi - DVec3::from_array(state.position[j]);
+        let x_ij = DVec3::from_array(
+            state
+                .periodic
+                .min_image(state.position[i], state.position[j]),
+        );
         let v_ij = vi - DVec3::from_array(velocity[j]);
         let h = pair_h(state.h[i], state.h[j]);
         let g = grad_w(params.kernel, x_ij, h);

@@ -8,7 +8,7 @@ use crate::effects::motion_fields::{MotionDensity, MotionFields, MotionParams};
 use crate::physics::kernel::pair_h;
 use crate::physics::mechanics::xsph_pair;
 use crate::scene::VelocityKind;
-use crate::setup::{dist2, State};
+use crate::setup::State;
 
 /// The velocity conditions of a scene, each with its particles (stable ids, scene order).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -137,7 +137,7 @@ pub fn integrate_motion(
                 let mut corr = DVec3::ZERO;
                 for &j in nb.of(i) {
                     let j = j as usize;
-                    let r = dist2(st.position[i], st.position[j]).sqrt();
+                    let r = st.periodic.dist2(st.position[i], st.position[j]).sqrt();
                     let w = params.kernel.w(r, pair_h(st.h[i], st.h[j]));
                     let rho_ij = 0.5 * (st.density[i] + st.density[j]);
                     corr += xsph_pair(st.mass[j], rho_ij, DVec3::from_array(velocity[j]) - vi, w);

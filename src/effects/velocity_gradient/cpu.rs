@@ -51,14 +51,17 @@ pub fn particle(
     threshold: f64,
     i: usize,
 ) -> ([f64; 9], f64) {
-    let xi = DVec3::from_array(state.position[i]);
     let vi = DVec3::from_array(velocity[i]);
     let mut l = DMat3::ZERO;
     let mut moment = DMat3::ZERO;
     let mut drho = 0.0;
     for &j in nb.of(i) {
         let j = j as usize;
-        let x_ji = DVec3::from_array(state.position[j]) - xi;
+        let x_ji = DVec3::from_array(
+            state
+                .periodic
+                .min_image(state.position[j], state.position[i]),
+        );
         let v_ji = DVec3::from_array(velocity[j]) - vi;
         let g = grad_w(params.kernel, -x_ji, pair_h(state.h[i], state.h[j]));
         l += velocity_gradient_pair(state.mass[j], state.density[j], v_ji, g);
