@@ -26,8 +26,13 @@ struct SortGrid {
     n: u32,
     // 1: ties in a cell go by ids[i] (a re-sort), 0: by the input index i.
     tie_by_id: u32,
+    // Periods of the periodic axes (0: not periodic): positions are binned wrapped into them.
+    period_x: f32,
+    period_y: f32,
+    period_z: f32,
     _pad1: u32,
     _pad2: u32,
+    _pad3: u32,
 }
 
 @group(0) @binding(1) var<uniform> grid: SortGrid;
@@ -61,7 +66,11 @@ struct SortGrid {
 // CellGrid::coord; Rust's f32 twin: gpu::params::SortGrid::cell_of, same operations).
 fn grid_cell(p: vec3<f32>) -> u32 {
     let lo = vec3<f32>(grid.lo_x, grid.lo_y, grid.lo_z);
-    let q = floor(max((p - lo) * grid.inv_cell, vec3<f32>(0.0)));
+    let period = vec3<f32>(grid.period_x, grid.period_y, grid.period_z);
+    let on = period > vec3<f32>(0.0);
+    let r = p - lo;
+    let w = select(r, r - period * floor(r / select(vec3<f32>(1.0), period, on)), on);
+    let q = floor(max(w * grid.inv_cell, vec3<f32>(0.0)));
     let dims = vec3<u32>(grid.dims_x, grid.dims_y, grid.dims_z);
     let c = min(vec3<u32>(q), dims - vec3<u32>(1u));
     return c.x + grid.dims_x * (c.y + grid.dims_y * c.z);

@@ -33,10 +33,13 @@ struct Globals {
     lo_x: f32,
     lo_y: f32,
     lo_z: f32,
+    // The period along each periodic axis of mechanics.domain, 0 along the others
+    // (physics::periodic::Periodic): pair vectors are minimum images (min_image below) and
+    // the grid bins positions wrapped into the period.
+    period_x: f32,
+    period_y: f32,
+    period_z: f32,
     _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
-    _pad3: u32,
 }
 
 // What one dispatch of a step needs (Rust: gpu::params::Step); bound with a dynamic offset,
@@ -69,11 +72,35 @@ fn thread_index(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
     return group_index(wid, nwg) * WG + lid;
 }
 
+fn periods() -> vec3<f32> {
+    return vec3<f32>(globals.period_x, globals.period_y, globals.period_z);
+}
+
+// physics::periodic::Periodic::min_image: the pair vector d = x_i - x_j less the nearest
+// whole number of periods along the periodic axes (the plain difference along the others).
+// Every pair shader takes x_ij through this.
+fn min_image(d: vec3<f32>) -> vec3<f32> {
+    let p = periods();
+    let on = p > vec3<f32>(0.0);
+    let safe = select(vec3<f32>(1.0), p, on);
+    return select(d, d - p * round(d / safe), on);
+}
+
+// A position relative to the grid's corner, wrapped into [0, P) along the periodic axes
+// (physics::periodic::Periodic::wrap; the grid's corner is the domain's there).
+fn wrap_in_grid(q: vec3<f32>) -> vec3<f32> {
+    let p = periods();
+    let on = p > vec3<f32>(0.0);
+    let safe = select(vec3<f32>(1.0), p, on);
+    return select(q, q - p * floor(q / safe), on);
+}
+
 // Integer cell coordinates of a position, clamped into the grid (mirrors
-// cpu::neighbours::CellGrid::coord; Rust's f32 twin: gpu::params::SortGrid::cell_of).
+// cpu::neighbours::CellGrid::coord; Rust's f32 twin: gpu::params::SortGrid::cell_of). Along a
+// periodic axis the last cell takes the rest of the period (grid::CellGrid::with_periodic).
 fn cell_coord(p: vec3<f32>) -> vec3<u32> {
     let lo = vec3<f32>(globals.lo_x, globals.lo_y, globals.lo_z);
-    let q = floor(max((p - lo) * globals.inv_cell, vec3<f32>(0.0)));
+    let q = floor(max(wrap_in_grid(p - lo) * globals.inv_cell, vec3<f32>(0.0)));
     let dims = vec3<u32>(globals.dims_x, globals.dims_y, globals.dims_z);
     return min(vec3<u32>(q), dims - vec3<u32>(1u));
 }
@@ -83,18 +110,64 @@ fn cell_index(c: vec3<u32>) -> u32 {
     return c.x + globals.dims_x * (c.y + globals.dims_y * c.z);
 }
 
-// Row q (0..9) of the 27 cells around cell c: the cells (x - 1 ..= x + 1, y + dy, z + dz)
-// clipped to the grid, as (first, last) cell index, or 0xffffffff outside the grid. A row's
-// cells are consecutive in the sort, so its particles are one contiguous range
-// cells[first].x .. cells[last].y, visited in the same order as cell by cell.
-fn neighbour_row(c: vec3<u32>, q: u32) -> vec2<u32> {
-    let y = i32(c.y) + i32(q % 3u) - 1;
-    let z = i32(c.z) + i32(q / 3u) - 1;
-    if (y < 0 || z < 0 || y >= i32(globals.dims_y) || z >= i32(globals.dims_z)) {
-        return vec2<u32>(0xffffffffu);
+// The cell c + d (d in -1..=1) along an axis of `dim` cells, or -1: outside the grid, or
+// along a periodic axis wrapped around, skipping an offset that reaches a cell already
+// visited (a period of one or two cells), as the CPU's windows do.
+fn walk_axis(c: u32, d: i32, dim: u32, periodic: bool) -> i32 {
+    let n = i32(dim);
+    let v = i32(c) + d;
+    if (!periodic) {
+        return select(v, -1, v < 0 || v >= n);
     }
-    let x0 = max(i32(c.x) - 1, 0);
-    let x1 = min(i32(c.x) + 1, i32(globals.dims_x) - 1);
+    if ((n == 1 && d != 0) || (n == 2 && d == 1)) {
+        return -1;
+    }
+    return (v + n) % n;
+}
+
+// Row q (0..18) of the 27 cells around cell c: for (dy, dz) = row q / 2, the cells
+// (x - 1 ..= x + 1, y + dy, z + dz) clipped to the grid (or wrapped along a periodic axis),
+// as (first, last) cell index, or 0xffffffff outside the grid. A row's cells are consecutive
+// in the sort, so its particles are one contiguous range cells[first].x .. cells[last].y,
+// visited in the same order as cell by cell. A row that wraps around a periodic x is two
+// runs: q % 2 picks the run (q % 2 = 1 is empty otherwise).
+fn neighbour_row(c: vec3<u32>, q: u32) -> vec2<u32> {
+    let none = vec2<u32>(0xffffffffu);
+    let r = q / 2u;
+    let run = q % 2u;
+    let y = walk_axis(c.y, i32(r % 3u) - 1, globals.dims_y, globals.period_y > 0.0);
+    let z = walk_axis(c.z, i32(r / 3u) - 1, globals.dims_z, globals.period_z > 0.0);
+    if (y < 0 || z < 0) {
+        return none;
+    }
+    let nx = i32(globals.dims_x);
+    var x0 = i32(c.x) - 1;
+    var x1 = i32(c.x) + 1;
+    if (globals.period_x > 0.0 && nx >= 3 && (x0 < 0 || x1 >= nx)) {
+        // Wrapped: the run inside the grid, then the cell across the period's end.
+        if (x0 < 0) {
+            if (run == 0u) {
+                x0 = 0;
+            } else {
+                x0 = nx - 1;
+                x1 = nx - 1;
+            }
+        } else {
+            if (run == 0u) {
+                x1 = nx - 1;
+            } else {
+                x0 = 0;
+                x1 = 0;
+            }
+        }
+    } else {
+        // Clipped (a periodic x of one or two cells: all of them, once).
+        if (run == 1u) {
+            return none;
+        }
+        x0 = max(x0, 0);
+        x1 = min(x1, nx - 1);
+    }
     let base = globals.dims_x * (u32(y) + globals.dims_y * u32(z));
     return vec2<u32>(base + u32(x0), base + u32(x1));
 }
@@ -120,7 +193,7 @@ fn neighbours_of(p: vec3<f32>) -> NeighbourWalk {
 }
 
 fn next_neighbour(w: ptr<function, NeighbourWalk>) -> bool {
-    while ((*w).next >= (*w).end && (*w).q < 9u) {
+    while ((*w).next >= (*w).end && (*w).q < 18u) {
         let row = neighbour_row((*w).c, (*w).q);
         (*w).q += 1u;
         if (row.x != 0xffffffffu) {

@@ -22,7 +22,7 @@ fn density(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
             continue;
         }
         let pj = pos[j];
-        let d = pi.xyz - pj.xyz;
+        let d = min_image(pi.xyz - pj.xyz);
         let r2 = d.x * d.x + d.y * d.y + d.z * d.z;
         let h = pair_h(pi.w, pj.w);
         if (r2 < 4.0 * h * h) {

@@ -35,7 +35,7 @@ fn mean_k(ka: f32, kb: f32) -> f32 {
 // cpu::neighbours). Symmetric to the bit: (a - b)^2 == (b - a)^2 and pair_h commutes, so
 // the cheap test needs no scene-index ordering and rejects most of the 27 cells' candidates.
 fn pair_r2(a: vec4<f32>, b: vec4<f32>) -> f32 {
-    let d = a.xyz - b.xyz;
+    let d = min_image(a.xyz - b.xyz);
     let r2 = d.x * d.x + d.y * d.y + d.z * d.z;
     let h = pair_h(a.w, b.w);
     return select(-1.0, r2, r2 < 4.0 * h * h);

@@ -129,7 +129,7 @@ fn drift(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
     while (next_neighbour(&walk)) {
         let j = walk.j;
         let pj = pos[j];
-        let x_ij = pi.xyz - pj.xyz;
+        let x_ij = min_image(pi.xyz - pj.xyz);
         let r2 = dot(x_ij, x_ij);
         let h = pair_h(pi.w, pj.w);
         if (j == i || r2 >= 4.0 * h * h) {
@@ -164,7 +164,9 @@ fn confine(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: 
     } else if (motion.domain != 0u) {
         let lo = vec3<f32>(motion.dom_lo_x, motion.dom_lo_y, motion.dom_lo_z);
         let hi = vec3<f32>(motion.dom_hi_x, motion.dom_hi_y, motion.dom_hi_z);
-        if (any(p < lo) || any(p > hi)) {
+        // A periodic axis has no wall (the particle re-enters the period).
+        let open = periods() > vec3<f32>(0.0);
+        if (any(((p < lo) | (p > hi)) & !open)) {
             why = 1u;
         }
     }

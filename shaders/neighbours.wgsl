@@ -38,8 +38,12 @@ struct SortGrid {
     cells: u32,
     n: u32,
     tie_by_id: u32,
+    period_x: f32,
+    period_y: f32,
+    period_z: f32,
     _pad1: u32,
     _pad2: u32,
+    _pad3: u32,
 }
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
@@ -137,7 +141,7 @@ fn fit_grid(@builtin(local_invocation_index) lid: u32) {
     gl.cells = dims.x * dims.y * dims.z;
     fitted_globals = gl;
     fitted_sort = SortGrid(lo.x, lo.y, lo.z, 1.0 / cell, dims.x, dims.y, dims.z, gl.cells,
-                           globals.n, 1u, 0u, 0u);
+                           globals.n, 1u, 0.0, 0.0, 0.0, 0u, 0u, 0u);
 }
 
 // sorted_of[scene id] = cell-order index, after the permute of orig.

@@ -68,6 +68,7 @@ fn settings(artificial: f64, xsph: f64, corrected: bool) -> MotionSettings {
         xsph,
         gravity: [0.0, 0.0, -9.81],
         domain: None,
+        periodic: [false; 3],
     }
 }
 

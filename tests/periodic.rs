@@ -332,3 +332,125 @@ fn a_period_within_twice_the_support_is_refused_naming_the_key_and_the_smallest_
         assert!(!dir.path().join("out").exists(), "nothing written");
     }
 }
+
+/// `calor run` of a slab periodic in x, y and z whose particle list starts at
+/// `T0 + A sin(k x)`, every particle held (`[[velocity]] kind = "fixed"`): final.csv's
+/// `(x, temperature)` at `time.end`. The material is compliant (E = 1e-4 Pa) so the acoustic
+/// step limit stays above the thermal one: only conduction runs.
+fn periodic_slab(backend: &str, t_end: f64, dx: f64, n: [usize; 3], amp: f64) -> Vec<(f64, f64)> {
+    let dir = tempfile::tempdir().unwrap();
+    let period = n.map(|k| k as f64 * dx);
+    let k = 2.0 * PI / period[0];
+    let mut csv = String::from("x,y,z,volume,temperature\n");
+    for z in 0..n[2] {
+        for y in 0..n[1] {
+            for x in 0..n[0] {
+                let p = [x, y, z].map(|i| (i as f64 + 0.5) * dx);
+                let t = 300.0 + amp * (k * p[0]).sin();
+                csv += &format!(
+                    "{:?},{:?},{:?},{:?},{t:?}\n",
+                    p[0],
+                    p[1],
+                    p[2],
+                    dx * dx * dx
+                );
+            }
+        }
+    }
+    std::fs::write(dir.path().join("slab.csv"), csv).unwrap();
+    let scene = format!(
+        r#"name = "periodic-slab"
+[time]
+end = {t_end:?}
+[materials.m]
+density = 1000.0
+specific_heat = 1000.0
+conductivity = 1.0
+youngs_modulus = 1.0e-4
+poisson_ratio = 0.3
+[[particles]]
+name = "slab"
+file = "slab.csv"
+material = "m"
+[mechanics]
+domain = {{ min = [0.0, 0.0, 0.0], max = [{:?}, {:?}, {:?}], periodic = ["x", "y", "z"] }}
+[[velocity]]
+kind = "fixed"
+select = {{ part = "slab" }}
+"#,
+        period[0], period[1], period[2]
+    );
+    std::fs::write(dir.path().join("slab.toml"), scene).unwrap();
+    let args = ["run", "slab.toml", "--backend", backend, "--out", "out"];
+    let (code, _, err) = common::calor_in(dir.path(), &args);
+    assert_eq!(code, 0, "{backend}: {err}");
+    let text = std::fs::read_to_string(dir.path().join("out/final.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (cx, ct) = (col("x"), col("temperature"));
+    lines
+        .map(|l| {
+            let v: Vec<f64> = l
+                .split(',')
+                .map(|c| c.parse().unwrap_or(f64::NAN))
+                .collect();
+            (v[cx], v[ct])
+        })
+        .collect()
+}
+
+/// The periodic slab through the whole run on `backend` against the closed form
+/// `T0 + A exp(-k^2 D c_inf t) sin(k x)` (c_inf as in the pass test above).
+fn periodic_slab_decays(backend: &str) -> Vec<(f64, f64)> {
+    let (dx, n, amp) = (0.01, [40, 6, 6], 10.0);
+    let d = 1.0 / (1000.0 * 1000.0);
+    let k = 2.0 * PI / (n[0] as f64 * dx);
+    let params = HeatParams {
+        kernel: Kernel::Cubic,
+        mean: ConductivityMean::Harmonic,
+        eta_over_h: 0.1,
+    };
+    let rate = -k * k * d * lattice_constant(&params, H_OVER_DX);
+    let t_end = std::f64::consts::LN_2 / -rate;
+    let out = periodic_slab(backend, t_end, dx, n, amp);
+    let decay = (rate * t_end).exp();
+    let err = out
+        .iter()
+        .map(|&(x, t)| (t - 300.0 - amp * decay * (k * x).sin()).abs())
+        .fold(0.0f64, f64::max);
+    eprintln!(
+        "{backend}: periodic slab at t = {t_end:.4e}: worst |T - closed form| {err:.3e} K of amplitude {:.3} K ({:.2e})",
+        amp * decay,
+        err / (amp * decay)
+    );
+    // The operator's (kh)^2 dispersion (0.32% of the rate) and forward Euler's step error
+    // (about 0.15% here): both under 0.5% of the amplitude.
+    assert!(err < 0.005 * amp * decay, "{backend}: {err:e}");
+    out
+}
+
+#[test]
+fn a_periodic_slab_run_decays_at_the_closed_form_cpu() {
+    periodic_slab_decays("cpu");
+}
+
+#[test]
+fn a_periodic_slab_run_decays_at_the_closed_form_gpu_as_on_the_cpu() {
+    if common::gpu().is_none() {
+        return;
+    }
+    let g = periodic_slab_decays("gpu");
+    let c = periodic_slab_decays("cpu");
+    let worst = g
+        .iter()
+        .zip(&c)
+        .map(|(a, b)| {
+            assert!((a.0 - b.0).abs() < 1e-6, "final.csv rows in the same order");
+            (a.1 - b.1).abs()
+        })
+        .fold(0.0f64, f64::max);
+    eprintln!("periodic slab: GPU vs CPU temperatures differ by at most {worst:.3e} K");
+    // f32 conductances with two-float temperatures: 1e-4 of the 10 K amplitude.
+    assert!(worst < 1e-3, "{worst:e}");
+}

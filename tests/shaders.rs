@@ -40,7 +40,7 @@ fn rust_structs() -> Vec<(&'static str, Layout)> {
             "Globals",
             rust_layout!(
                 Globals, n, cells, kernel, dims_x, dims_y, dims_z, mean, inv_cell, eta_over_h, one,
-                inv_c_inf, lo_x, lo_y, lo_z, _pad0, _pad1, _pad2, _pad3
+                inv_c_inf, lo_x, lo_y, lo_z, period_x, period_y, period_z, _pad0
             ),
         ),
         (
@@ -51,7 +51,7 @@ fn rust_structs() -> Vec<(&'static str, Layout)> {
             "SortGrid",
             rust_layout!(
                 SortGrid, lo_x, lo_y, lo_z, inv_cell, dims_x, dims_y, dims_z, cells, n, tie_by_id,
-                _pad1, _pad2
+                period_x, period_y, period_z, _pad1, _pad2, _pad3
             ),
         ),
         ("Entry", rust_layout!(Entry, particle, holder, area, id)),

@@ -46,6 +46,8 @@ pub struct MotionSettings {
     pub xsph: f64,
     pub gravity: [f64; 3],
     pub domain: Option<([f64; 3], [f64; 3])>,
+    /// `domain.periodic`: the axes along which the domain is one period.
+    pub periodic: [bool; 3],
 }
 
 /// A velocity condition on a set of scene ids (contract `VelocityKind`).
@@ -141,6 +143,7 @@ impl MotionInput {
                     xsph: m.xsph,
                     gravity: m.gravity,
                     domain: m.domain,
+                    periodic: m.periodic,
                 },
                 None,
             ),
@@ -155,6 +158,7 @@ impl MotionInput {
                     xsph: 0.0,
                     gravity: [0.0; 3],
                     domain: None,
+                    periodic: [false; 3],
                 },
                 Some(Rigid {
                     velocity: r.velocity,
@@ -300,12 +304,26 @@ pub struct Escape {
 }
 
 /// Cells of at least `support` over the box, grown by 1.25 until at most `max_cells`
-/// (the CPU grid's rule, `grid::CellGrid::new`).
-pub fn grid_for_box(lo: [f64; 3], hi: [f64; 3], support: f64, max_cells: u64) -> CellGrid {
+/// (the CPU grid's rule, `grid::CellGrid::new`). Along a periodic axis the box is the period,
+/// in `floor(P / cell)` cells, the last one taking the rest (`CellGrid::with_periodic`).
+pub fn grid_for_box(
+    lo: [f64; 3],
+    hi: [f64; 3],
+    support: f64,
+    max_cells: u64,
+    periodic: [bool; 3],
+) -> CellGrid {
     let extent = [0, 1, 2].map(|a| (hi[a] - lo[a]).max(0.0));
+    let along = |a: usize, cell: f64| {
+        if periodic[a] {
+            (extent[a] / cell).floor().max(1.0)
+        } else {
+            (extent[a] / cell).floor() + 1.0
+        }
+    };
     let mut cell = support.max(f64::MIN_POSITIVE);
     loop {
-        let n: f64 = extent.iter().map(|e| (e / cell).floor() + 1.0).product();
+        let n: f64 = (0..3).map(|a| along(a, cell)).product();
         if n <= max_cells as f64 {
             break;
         }
@@ -314,7 +332,7 @@ pub fn grid_for_box(lo: [f64; 3], hi: [f64; 3], support: f64, max_cells: u64) ->
     CellGrid {
         origin: lo,
         cell,
-        dims: extent.map(|e| ((e / cell).floor() as u32 + 1).max(1)),
+        dims: [0, 1, 2].map(|a| (along(a, cell) as u32).max(1)),
     }
 }
 
@@ -506,13 +524,18 @@ impl<'a> GpuMotion<'a> {
         };
         let (grid, capacity) = match s.domain {
             Some((lo, hi)) => {
-                let g = grid_for_box(lo, hi, support, (8 * nb).max(27));
+                let g = grid_for_box(lo, hi, support, (8 * nb).max(27), s.periodic);
                 let c = g.cells() as u64;
                 (g, c)
             }
             None => (initial.clone(), (4 * initial.cells() as u64).max(27)),
         };
         let grid_lo = [0, 1, 2].map(|a| (grid.origin[a] - origin[a]) as f32);
+        // Periods of the periodic axes (a periodic axis needs the domain), in the device frame.
+        let period = [0, 1, 2].map(|a| match s.domain {
+            Some((lo, hi)) if s.periodic[a] => (hi[a] - lo[a]) as f32,
+            _ => 0.0,
+        });
         let globals = Globals {
             n: n as u32,
             cells: grid.cells() as u32,
@@ -531,6 +554,9 @@ impl<'a> GpuMotion<'a> {
             mean: heat.map_or(0, |h| h.mean),
             eta_over_h: heat.map_or(0.0, |h| h.eta_over_h),
             inv_c_inf: heat.map_or(1.0, |h| h.inv_c_inf),
+            period_x: period[0],
+            period_y: period[1],
+            period_z: period[2],
             ..Default::default()
         };
         let sort_grid = super::params::SortGrid {
@@ -543,6 +569,9 @@ impl<'a> GpuMotion<'a> {
             dims_z: grid.dims[2],
             cells: globals.cells,
             n: n as u32,
+            period_x: period[0],
+            period_y: period[1],
+            period_z: period[2],
             ..Default::default()
         };
 

@@ -26,10 +26,12 @@ pub struct Globals {
     pub lo_x: f32,
     pub lo_y: f32,
     pub lo_z: f32,
+    /// The period along each periodic axis of `mechanics.domain`, 0 along the others
+    /// (`physics::periodic::Periodic`; WGSL `min_image`).
+    pub period_x: f32,
+    pub period_y: f32,
+    pub period_z: f32,
     pub _pad0: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
-    pub _pad3: u32,
 }
 
 /// One dispatch of a step (WGSL `Step`, `common.wgsl`), bound with a dynamic offset.
@@ -74,8 +76,14 @@ pub struct SortGrid {
     /// 1: ties in a cell go by the stable ids the sort is given, 0: by input index
     /// (`CellSort::new` sets it).
     pub tie_by_id: u32,
+    /// The periods of the periodic axes (0: not periodic): positions are binned wrapped
+    /// into the period.
+    pub period_x: f32,
+    pub period_y: f32,
+    pub period_z: f32,
     pub _pad1: u32,
     pub _pad2: u32,
+    pub _pad3: u32,
 }
 
 impl SortGrid {
@@ -84,8 +92,14 @@ impl SortGrid {
     pub fn cell_of(&self, p: [f32; 3]) -> u32 {
         let lo = [self.lo_x, self.lo_y, self.lo_z];
         let dims = [self.dims_x, self.dims_y, self.dims_z];
-        let c: [u32; 3] = [0, 1, 2]
-            .map(|a| (((p[a] - lo[a]) * self.inv_cell).max(0.0).floor() as u32).min(dims[a] - 1));
+        let period = [self.period_x, self.period_y, self.period_z];
+        let c: [u32; 3] = [0, 1, 2].map(|a| {
+            let mut q = p[a] - lo[a];
+            if period[a] > 0.0 {
+                q -= period[a] * (q / period[a]).floor();
+            }
+            ((q * self.inv_cell).max(0.0).floor() as u32).min(dims[a] - 1)
+        });
         c[0] + self.dims_x * (c[1] + self.dims_y * c[2])
     }
 }
