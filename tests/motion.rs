@@ -287,15 +287,27 @@ fn front(f: &Final, n: [usize; 3], dx: f64, pulse: f64) -> f64 {
 /// 5518 m/s in the centre column), measured 2026-12-14.
 #[test]
 fn elastic_wave_front_moves_at_the_longitudinal_speed() {
+    elastic_wave("cpu", &[6.0e-5, 1.0e-4, 1.4e-4]);
+}
+
+/// The GPU backend (f32): the same proof from two front times (lavapipe runs it at about the
+/// CPU's pace; two runs keep the test under a minute there).
+#[test]
+fn elastic_wave_front_moves_at_the_longitudinal_speed_gpu() {
+    if common::gpu().is_some() {
+        elastic_wave("gpu", &[6.0e-5, 1.0e-4]);
+    }
+}
+
+fn elastic_wave(backend: &str, times: &[f64]) {
     let (el, rho) = elastic("elastic-wave");
     let c = el.sound_speed(rho);
     let scene = common::load("elastic-wave", &[]);
     let b = &scene.blocks[0];
-    let times = [6.0e-5, 1.0e-4, 1.4e-4];
     let fronts: Vec<f64> = times
         .iter()
         .map(|t| {
-            let r = run("elastic-wave", "cpu", &[format!("time.end={t}")]);
+            let r = run("elastic-wave", backend, &[format!("time.end={t}")]);
             front(&r.final_csv, b.counts, b.dx, 1.0)
         })
         .collect();
@@ -306,7 +318,7 @@ fn elastic_wave_front_moves_at_the_longitudinal_speed() {
     let stx = times.iter().zip(&fronts).map(|(t, x)| t * x).sum::<f64>();
     let speed = (k * stx - st * sx) / (k * stt - st * st);
     eprintln!(
-        "fronts {fronts:?} at {times:?}: speed {speed:.1} vs sqrt((K + 4G/3)/rho) = {c:.1} ({:.2e})",
+        "{backend}: fronts {fronts:?} at {times:?}: speed {speed:.1} vs sqrt((K + 4G/3)/rho) = {c:.1} ({:.2e})",
         (speed - c) / c
     );
     assert!((speed - c).abs() < 0.02 * c, "{speed} vs {c}");
@@ -315,11 +327,22 @@ fn elastic_wave_front_moves_at_the_longitudinal_speed() {
 /// Periodic cross-section as for the wave (before: 18% above rho c v0 with 3 x 3 free faces).
 #[test]
 fn rod_impact_stress_is_rho_c_v0_behind_the_front() {
+    rod_impact("cpu");
+}
+
+#[test]
+fn rod_impact_stress_is_rho_c_v0_behind_the_front_gpu() {
+    if common::gpu().is_some() {
+        rod_impact("gpu");
+    }
+}
+
+fn rod_impact(backend: &str) {
     let (el, rho) = elastic("rod-impact");
     let c = el.sound_speed(rho);
     let v0 = 1.0;
     let want = -rho * c * v0;
-    let r = run("rod-impact", "cpu", &[]);
+    let r = run("rod-impact", backend, &[]);
     let f = &r.final_csv;
     // Behind the front (at c t = 0.59) and clear of the held face: x in [0.1, 0.45].
     let behind = |row: usize| (0.1..=0.45).contains(&f.col("x")[row]);
@@ -329,7 +352,7 @@ fn rod_impact_stress_is_rho_c_v0_behind_the_front() {
     // One-dimensional strain: sigma_xx = -p - 2/3 von Mises.
     let sigma = -p - 2.0 / 3.0 * vm;
     eprintln!(
-        "sigma_xx {sigma:.5e} vs -rho c v0 {want:.5e} ({:.2e}); vx behind {vx:.3e}",
+        "{backend}: sigma_xx {sigma:.5e} vs -rho c v0 {want:.5e} ({:.2e}); vx behind {vx:.3e}",
         (sigma - want) / want
     );
     assert!(

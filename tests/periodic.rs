@@ -454,3 +454,130 @@ fn a_periodic_slab_run_decays_at_the_closed_form_gpu_as_on_the_cpu() {
     // f32 conductances with two-float temperatures: 1e-4 of the 10 K amplitude.
     assert!(worst < 1e-3, "{worst:e}");
 }
+
+/// A jittered cloud periodic in x, y and z, spinning (so every pair across a period's end sees
+/// a jump in velocity), through the `Backend` trait: `GpuBackend` (f32, wrapped walk and
+/// `min_image` in WGSL) against `CpuBackend` (f64) over the same 40 steps, with the f32
+/// tolerances of tests/conformance_motion.rs `built_in_moving_scenes_agree_cpu_vs_gpu`.
+#[test]
+fn a_periodic_jittered_cloud_moves_the_same_on_gpu_and_cpu() {
+    use calor::backend::{Backend, Guard};
+    let Some(ctx) = common::gpu() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cloud.toml");
+    std::fs::write(
+        &path,
+        r#"name = "periodic-cloud"
+[time]
+end = 1.0
+[heat]
+conduction = false
+[materials.soft]
+density = 1000.0
+youngs_modulus = 1.0e6
+poisson_ratio = 0.3
+[[blocks]]
+name = "cloud"
+material = "soft"
+origin = [0.0, 0.0, 0.0]
+size = [0.08, 0.07, 0.06]
+dx = 0.01
+jitter = 0.3
+seed = 11
+[mechanics]
+artificial_stress = 0.3
+domain = { min = [0.0, 0.0, 0.0], max = [0.08, 0.07, 0.06], periodic = ["x", "y", "z"] }
+[[initial]]
+kind = "velocity"
+velocity = [0.1, -0.05, 0.02]
+angular_velocity = [3.0, -5.0, 20.0]
+center = [0.04, 0.035, 0.03]
+"#,
+    )
+    .unwrap();
+    let scene = calor::load_scene(path.to_str().unwrap(), &[]).unwrap();
+    let setup = calor::setup::build(&scene).unwrap();
+    let schedule = calor::schedule::Schedule::build(&scene);
+    let guard = Guard { bounds: None };
+    let mut c = calor::cpu::CpuBackend::new(&scene, setup.clone(), &schedule);
+    let mut g = calor::gpu::GpuBackend::new(
+        ctx,
+        &scene,
+        &setup,
+        &schedule,
+        &calor::gpu::GpuOptions::default(),
+    )
+    .unwrap();
+    let dt = 0.5 * c.stable_dt(scene.c_th).unwrap();
+    let steps = 40;
+    assert!(c.advance(0.0, dt, steps, &guard).unwrap().is_none());
+    assert!(g.advance(0.0, dt, steps, &guard).unwrap().is_none());
+    let (sc, sg) = (c.snapshot().unwrap(), g.snapshot().unwrap());
+    let (mc, mg) = (sc.motion.as_ref().unwrap(), sg.motion.as_ref().unwrap());
+    let diff = |a: &[f64], b: &[f64]| {
+        let d = a
+            .iter()
+            .zip(b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        (d, b.iter().fold(0.0f64, |m, y| m.max(y.abs())))
+    };
+    let flat = |v: &[[f64; 3]]| v.iter().flatten().copied().collect::<Vec<f64>>();
+    let el = scene.materials[0].elastic.unwrap();
+    let modulus = el.bulk + 4.0 * el.shear / 3.0;
+    let eps32 = f32::EPSILON as f64 * 0.5;
+    let sound = (modulus / 1000.0).sqrt();
+    let checks = [
+        (
+            "position",
+            diff(&flat(&sg.position), &flat(&sc.position)),
+            steps as f64 * eps32,
+            0.0,
+        ),
+        (
+            "velocity",
+            diff(&flat(&mg.velocity), &flat(&mc.velocity)),
+            2e-3,
+            8.0 * sound * eps32,
+        ),
+        (
+            "pressure",
+            diff(&mg.pressure, &mc.pressure),
+            2e-3,
+            8.0 * modulus * eps32,
+        ),
+        (
+            "von_mises",
+            diff(&mg.von_mises, &mc.von_mises),
+            2e-3,
+            8.0 * modulus * eps32,
+        ),
+        ("density", diff(&mg.density, &mc.density), 1e-5, 0.0),
+    ];
+    for (name, (d, s), rel, floor) in checks {
+        // Positions against the cloud's extent (0.08), the rest against their own scale.
+        let scale = if name == "position" { 0.08 } else { s };
+        eprintln!(
+            "periodic cloud {name:>9}: GPU - CPU {d:.3e} of scale {scale:.3e} ({:.2e})",
+            d / scale
+        );
+        assert!(d <= rel * scale + floor, "{name}: {d:e} vs {scale:e}");
+    }
+    // The period matters: the same cloud without periodic axes moves differently.
+    let open = calor::load_scene(
+        path.to_str().unwrap(),
+        &[
+            "mechanics.domain.periodic=[]".to_string(),
+            "mechanics.domain.min=[-1.0, -1.0, -1.0]".to_string(),
+            "mechanics.domain.max=[1.0, 1.0, 1.0]".to_string(),
+        ],
+    )
+    .unwrap();
+    let open_setup = calor::setup::build(&open).unwrap();
+    let mut o =
+        calor::cpu::CpuBackend::new(&open, open_setup, &calor::schedule::Schedule::build(&open));
+    assert!(o.advance(0.0, dt, steps, &guard).unwrap().is_none());
+    let so = o.snapshot().unwrap();
+    let (dp, sp) = diff(&so.motion.as_ref().unwrap().pressure, &mc.pressure);
+    eprintln!("without the periodic axes the pressure differs by {dp:.3e} of {sp:.3e}");
+    assert!(dp > 0.1 * sp, "{dp:e} vs {sp:e}");
+}
