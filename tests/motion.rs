@@ -365,8 +365,12 @@ fn rod_impact(backend: &str) {
     );
 }
 
+/// A quarter-period measurement: the mode starts at full speed from the flat plate, so its
+/// kinetic energy `KE0 cos^2(2 pi t / T)` has its first minimum at `T / 4`, read from
+/// `summary.json`'s `energy_history` (every `T / 100`, the minimum refined by a parabola
+/// through its neighbours). One run to 0.3 T instead of two half-period runs.
 #[test]
-#[ignore = "fails today (measured 2026-12-14, CPU, width periodic in y): the period is about 35% long, the first kinetic-energy minimum at 0.345 periods instead of 0.25 (0.335 with gradient = standard); KE + SE peaks 10% above KE0 with the corrected gradient (1% with standard); a 0.525-period run takes about 2 min here"]
+#[ignore = "fails today (measured 2026-12-14, CPU, width periodic in y): the period is about 35% long, the first kinetic-energy minimum at 0.345 periods instead of 0.25 (0.335 with gradient = standard); KE + SE peaks 10% above KE0 with the corrected gradient (1% with standard); 4 particles through the thickness: the free faces cut the support of every layer"]
 fn oscillating_plate_period_and_bounded_energy() {
     let scene = common::load("oscillating-plate", &[]);
     let m = &scene.materials[0];
@@ -379,52 +383,64 @@ fn oscillating_plate_period_and_bounded_energy() {
     assert!((period - 0.2541).abs() < 1e-3, "{period}");
     let b = &scene.blocks[0];
     let nx = b.counts[0];
-    // The tip: the last particle column; it starts at z displacement 0 moving up, and is back
-    // at 0 after half a period. Bracket that crossing at 0.475 and 0.525 periods (5%).
-    let tip = |t: f64| -> (f64, Run) {
-        let r = run("oscillating-plate", "cpu", &[format!("time.end={t}")]);
-        let f = &r.final_csv;
-        let uz = mean_where(f, f.col("uz"), |row| {
-            f.col("id")[row] as usize % nx == nx - 1
-        });
-        (uz, r)
-    };
-    let (t1, t2) = (0.475 * period, 0.525 * period);
-    let (u1, _) = tip(t1);
-    let (u2, r2) = tip(t2);
-    let half = t1 + (t2 - t1) * u1 / (u1 - u2);
-    eprintln!(
-        "tip uz {u1:.4e} at {t1:.4}, {u2:.4e} at {t2:.4}: period {:.4} vs plate theory {period:.4}",
-        2.0 * half
+    let r = run(
+        "oscillating-plate",
+        "cpu",
+        &[
+            format!("time.end={}", 0.3 * period),
+            format!("output.every={}", 0.01 * period),
+        ],
     );
-    assert!(u1 > 0.0 && u2 < 0.0, "half period outside 5%: {u1}, {u2}");
+    let history = r.summary["energy_history"]
+        .as_array()
+        .expect("energy_history");
+    let row = |i: usize, key: &str| history[i][key].as_f64().unwrap();
+    let ke0 = row(0, "kinetic_energy");
+    let kmin = (1..history.len() - 1)
+        .min_by(|&a, &b| row(a, "kinetic_energy").total_cmp(&row(b, "kinetic_energy")))
+        .unwrap();
+    // The parabola through (t, KE) at kmin - 1, kmin, kmin + 1 (equal spacing).
+    let (k0, k1, k2) = (
+        row(kmin - 1, "kinetic_energy"),
+        row(kmin, "kinetic_energy"),
+        row(kmin + 1, "kinetic_energy"),
+    );
+    let dt = row(kmin + 1, "time") - row(kmin, "time");
+    let quarter = row(kmin, "time") + 0.5 * dt * (k0 - k2) / (k0 - 2.0 * k1 + k2);
+    let f = &r.final_csv;
+    let tip = mean_where(f, f.col("uz"), |row| {
+        f.col("id")[row] as usize % nx == nx - 1
+    });
+    eprintln!(
+        "first KE minimum at {quarter:.5} s: period {:.4} vs plate theory {period:.4} ({:.2e}); tip uz {tip:.4e} at 0.3 T",
+        4.0 * quarter,
+        (4.0 * quarter - period) / period
+    );
+    assert!(tip > 0.0, "the tip has risen: {tip}");
+    assert!(
+        (4.0 * quarter - period).abs() < 0.05 * period,
+        "period {} vs {period}",
+        4.0 * quarter
+    );
 
-    // Energy bounded: kinetic + strain no more than the initial kinetic energy (plus the
-    // books' own balance), and no tensile clumping (no pair closer than half a spacing).
-    let s = &r2.summary;
-    let ke = find(s, "kinetic_energy").expect("kinetic_energy");
-    let se = find(s, "strain_energy").expect("strain_energy");
-    let err = find(s, "mechanical_energy_error").expect("mechanical_energy_error");
-    let setup = calor::setup::build(&scene).unwrap();
-    let ke0: f64 = (0..setup.state.len())
-        .map(|i| {
-            let v = setup.state.velocity[i];
-            0.5 * setup.state.mass[i] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-        })
-        .sum();
-    eprintln!("KE0 {ke0:.4e}; at {t2:.4}: KE {ke:.4e} SE {se:.4e}, balance error {err:.2e}");
-    assert!(ke + se <= 1.01 * ke0, "energy grew: {} vs {ke0}", ke + se);
-    assert!(ke + se >= 0.5 * ke0, "energy lost: {} vs {ke0}", ke + se);
-    let f = &r2.final_csv;
+    // Energy bounded at every output: kinetic + strain no more than the initial kinetic
+    // energy (1% for the books' own balance) and not lost, and no tensile clumping (no pair
+    // closer than half a spacing).
+    let worst = (0..history.len())
+        .map(|i| (row(i, "kinetic_energy") + row(i, "strain_energy")) / ke0)
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), x| {
+            (lo.min(x), hi.max(x))
+        });
+    eprintln!("KE + SE over KE0 in [{:.4}, {:.4}]", worst.0, worst.1);
+    assert!(worst.1 <= 1.01, "energy grew: {}", worst.1);
+    assert!(worst.0 >= 0.5, "energy lost: {}", worst.0);
+    // Pairs across the periodic width by their minimum image.
+    let periodic = scene.mechanics.as_ref().unwrap().periodic();
+    let at = |i: usize| [f.col("x")[i], f.col("y")[i], f.col("z")[i]];
     let mut closest = f64::INFINITY;
     for i in 0..f.len() {
         for j in 0..i {
-            let d: f64 = ["x", "y", "z"]
-                .iter()
-                .map(|c| (f.col(c)[i] - f.col(c)[j]).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            closest = closest.min(d);
+            closest = closest.min(periodic.dist2(at(i), at(j)).sqrt());
         }
     }
     eprintln!("closest pair {closest:.3e} (dx {})", b.dx);
