@@ -156,6 +156,7 @@ fn cloud(n: usize, seed: u64, s: MotionParams) -> MotionInput {
         materials: mats,
         params: s,
         domain: None,
+        periodic: [false; 3],
         velocity_conditions: Vec::new(),
         rigid: None,
     }
@@ -173,6 +174,7 @@ fn state_of(input: &MotionInput) -> State {
         h: input.h.clone(),
         spacing: input.spacing.clone(),
         block: vec![0; n],
+        ..Default::default()
     }
 }
 
@@ -946,11 +948,18 @@ mod backends {
     fn gpu_memory_estimate_covers_a_moving_scene() {
         let Some(ctx) = common::gpu() else { return };
         for (name, sets) in [
-            ("rod-impact", &["blocks.0.size=[3.0, 0.06, 0.06]"][..]),
             (
                 "rod-impact",
                 &[
                     "blocks.0.size=[3.0, 0.06, 0.06]",
+                    "mechanics.domain.max=[3.1, 0.06, 0.06]",
+                ][..],
+            ),
+            (
+                "rod-impact",
+                &[
+                    "blocks.0.size=[3.0, 0.06, 0.06]",
+                    "mechanics.domain.max=[3.1, 0.06, 0.06]",
                     "mechanics.artificial_stress=0.3",
                 ][..],
             ),

@@ -79,6 +79,8 @@ pub struct MotionInput {
     pub params: MotionParams,
     /// `mechanics.domain`: a fixed grid box, leaving it is an escape.
     pub domain: Option<([f64; 3], [f64; 3])>,
+    /// `mechanics.domain.periodic`: the axes along which the domain is one period.
+    pub periodic: [bool; 3],
     pub velocity_conditions: Vec<(Vec<u32>, VelocityKind)>,
     pub rigid: Option<RigidMotion>,
 }
@@ -148,6 +150,10 @@ impl MotionInput {
                 .collect(),
             params,
             domain: scene.mechanics.as_ref().and_then(|m| m.domain),
+            periodic: scene
+                .mechanics
+                .as_ref()
+                .map_or([false; 3], |m| m.periodic),
             velocity_conditions: scene
                 .velocity_conditions
                 .iter()
@@ -230,12 +236,26 @@ pub struct Escape {
 }
 
 /// Cells of at least `support` over the box, grown by 1.25 until at most `max_cells`
-/// (the CPU grid's rule, `grid::CellGrid::new`).
-pub fn grid_for_box(lo: [f64; 3], hi: [f64; 3], support: f64, max_cells: u64) -> CellGrid {
+/// (the CPU grid's rule, `grid::CellGrid::new`). Along a periodic axis the box is the period,
+/// in `floor(P / cell)` cells, the last one taking the rest (`CellGrid::with_periodic`).
+pub fn grid_for_box(
+    lo: [f64; 3],
+    hi: [f64; 3],
+    support: f64,
+    max_cells: u64,
+    periodic: [bool; 3],
+) -> CellGrid {
     let extent = [0, 1, 2].map(|a| (hi[a] - lo[a]).max(0.0));
+    let along = |a: usize, cell: f64| {
+        if periodic[a] {
+            (extent[a] / cell).floor().max(1.0)
+        } else {
+            (extent[a] / cell).floor() + 1.0
+        }
+    };
     let mut cell = support.max(f64::MIN_POSITIVE);
     loop {
-        let n: f64 = extent.iter().map(|e| (e / cell).floor() + 1.0).product();
+        let n: f64 = (0..3).map(|a| along(a, cell)).product();
         if n <= max_cells as f64 {
             break;
         }
@@ -244,7 +264,7 @@ pub fn grid_for_box(lo: [f64; 3], hi: [f64; 3], support: f64, max_cells: u64) ->
     CellGrid {
         origin: lo,
         cell,
-        dims: extent.map(|e| ((e / cell).floor() as u32 + 1).max(1)),
+        dims: [0, 1, 2].map(|a| (along(a, cell) as u32).max(1)),
     }
 }
 
@@ -440,13 +460,18 @@ impl<'a> GpuMotion<'a> {
         };
         let (grid, capacity) = match input.domain {
             Some((lo, hi)) => {
-                let g = grid_for_box(lo, hi, support, (8 * nb).max(27));
+                let g = grid_for_box(lo, hi, support, (8 * nb).max(27), input.periodic);
                 let c = g.cells() as u64;
                 (g, c)
             }
             None => (initial.clone(), (4 * initial.cells() as u64).max(27)),
         };
         let grid_lo = [0, 1, 2].map(|a| (grid.origin[a] - origin[a]) as f32);
+        // Periods of the periodic axes (a periodic axis needs the domain), in the device frame.
+        let period = [0, 1, 2].map(|a| match input.domain {
+            Some((lo, hi)) if input.periodic[a] => (hi[a] - lo[a]) as f32,
+            _ => 0.0,
+        });
         let globals = Globals {
             n: n as u32,
             cells: grid.cells() as u32,
@@ -465,6 +490,9 @@ impl<'a> GpuMotion<'a> {
             mean: heat.map_or(0, |h| h.mean),
             eta_over_h: heat.map_or(0.0, |h| h.eta_over_h),
             inv_c_inf: heat.map_or(1.0, |h| h.inv_c_inf),
+            period_x: period[0],
+            period_y: period[1],
+            period_z: period[2],
             ..Default::default()
         };
         let sort_grid = super::params::SortGrid {
@@ -477,6 +505,9 @@ impl<'a> GpuMotion<'a> {
             dims_z: grid.dims[2],
             cells: globals.cells,
             n: n as u32,
+            period_x: period[0],
+            period_y: period[1],
+            period_z: period[2],
             ..Default::default()
         };
 
