@@ -123,19 +123,82 @@ fn whole_step(be: &mut dyn Backend, n: usize) -> calor::Result<f64> {
     }
 }
 
+/// The CPU rows: the whole step through the `Backend` with the scene's skin and with skin 0
+/// (a rebuild every step), then each pass on the state the steps left: the rebuild from a
+/// cell sort (skin 0 and with the skin), the skin's per-step list filter, the on-the-fly heat
+/// pass a conducting scene would add (to set the rebuild against), and the motion passes.
 fn cpu_rows(scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
+    use calor::cpu::heat;
+    use calor::cpu::neighbours::{NeighbourSearch, Neighbours};
     let setup = calor::setup::build(scene)?;
     let n = setup.state.len();
-    let mut be = CpuBackend::new(scene, setup, &Schedule::build(scene));
-    let t = whole_step(&mut be, n)?;
     let est = calor::resources::MemoryEstimate::new(scene, false);
-    Ok(vec![Row {
+    let host = est.host() as f64 / n as f64;
+    let mut zero_skin = scene.clone();
+    if let Some(m) = &mut zero_skin.mechanics {
+        m.neighbour_skin = 0.0;
+    }
+    let mut every = CpuBackend::new(&zero_skin, setup.clone(), &Schedule::build(&zero_skin));
+    let t_every = whole_step(&mut every, n)?;
+    drop(every);
+    let mut be = CpuBackend::new(scene, setup, &Schedule::build(scene));
+    let before = be.neighbour_rebuilds().unwrap_or(0);
+    let t = whole_step(&mut be, n)?;
+    let rebuilds = be.neighbour_rebuilds().unwrap_or(0) - before;
+    let skin = be.world.search.skin;
+    let skin_bytes = be.world.search.bytes() as f64 / n as f64;
+    let reps = if n > 500_000 { 2 } else { 5 };
+    let w = &mut be.world;
+    let st = &w.state;
+    let mut nb = Neighbours::default();
+    let t_rebuild = time(reps, || nb = Neighbours::build(st));
+    let mut search = NeighbourSearch::new(skin);
+    let t_rebuild_skin = time(1, || search.update(st, &mut nb));
+    // The positions have not moved: each update only takes the lists from the candidates.
+    let t_filter = time(reps, || search.update(st, &mut nb));
+    let p = calor::physics::heat::HeatParams {
+        kernel: scene.kernel,
+        mean: scene.conductivity_mean,
+        eta_over_h: scene.eta_over_h,
+    };
+    let mut power = vec![0.0; n];
+    let t_heat = time(reps, || {
+        heat::heat_exchange(st, &w.materials, &nb, &p, &mut power)
+    });
+    let motion = w.motion.as_mut().expect("a moving scene");
+    let mut state = w.state.clone();
+    let t_gradient = time(reps, || motion.velocity_gradient(&state, &nb));
+    let t_stress = time(reps, || motion.stress_rate(&state));
+    let t_force = time(reps, || motion.force(&mut state, &nb));
+    let t_integrate = time(reps, || {
+        let _ = motion.integrate_motion(&mut state, &nb, 1e-12);
+    });
+    let row = |pass: String, seconds_per_step: f64, bytes: Option<f64>| Row {
         backend: "cpu",
-        pass: "whole step".into(),
+        pass,
         n,
-        seconds_per_step: t,
-        bytes_per_particle: Some(est.host() as f64 / n as f64),
-    }])
+        seconds_per_step,
+        bytes_per_particle: bytes,
+    };
+    println!(
+        "cpu: skin {skin:.3e} ({} dx): {rebuilds} rebuilds in {} timed steps; the rebuild costs {:.2}x the on-the-fly heat pass, the skin's per-step filter {:.2}x",
+        scene.mechanics.as_ref().map_or(0.0, |m| m.neighbour_skin),
+        1 + 2 * steps_for(n),
+        t_rebuild / t_heat,
+        t_filter / t_heat
+    );
+    Ok(vec![
+        row("whole step".into(), t, Some(host + skin_bytes)),
+        row("whole step, skin 0".into(), t_every, Some(host)),
+        row("neighbours rebuild".into(), t_rebuild, None),
+        row("neighbours rebuild+skin".into(), t_rebuild_skin, None),
+        row("neighbours skin filter".into(), t_filter, None),
+        row("heat_exchange (fly)".into(), t_heat, None),
+        row("velocity_gradient".into(), t_gradient, None),
+        row("stress_rate".into(), t_stress, None),
+        row("force".into(), t_force, None),
+        row("integrate_motion".into(), t_integrate, None),
+    ])
 }
 
 fn gpu_rows(ctx: &GpuContext, scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {

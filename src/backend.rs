@@ -115,6 +115,11 @@ pub trait Backend {
     }
     /// Mean neighbours per particle (diagnostic).
     fn mean_neighbours(&self) -> f64;
+    /// How many times this run built the neighbour lists from a cell sort (moving particles
+    /// with a skin rebuild only past `skin / 2` of displacement); `None` where not counted.
+    fn neighbour_rebuilds(&self) -> Option<u64> {
+        None
+    }
     /// Relative round-off of the backend's arithmetic (f64 or f32 epsilon).
     fn epsilon(&self) -> f64;
     /// Most steps the driver hands over in one advance: the GPU records up to

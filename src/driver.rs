@@ -539,6 +539,7 @@ pub fn run_long(
             * (steps - resume.map_or(0, |c| c.steps)) as f64
             / wall.max(1e-9),
         mean_neighbours: backend.mean_neighbours(),
+        neighbour_rebuilds: backend.neighbour_rebuilds(),
         kernel: scene.kernel.name().into(),
         h_over_dx: scene.h_over_dx,
         conductivity_mean: scene.conductivity_mean.name().into(),

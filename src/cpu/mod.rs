@@ -98,6 +98,7 @@ impl CpuBackend {
             state: setup.state,
             materials: setup.materials,
             neighbours: Neighbours::default(),
+            search: Default::default(),
             thermal: Thermal {
                 params: HeatParams {
                     kernel: scene.kernel,
@@ -474,5 +475,9 @@ impl Backend for CpuBackend {
 
     fn epsilon(&self) -> f64 {
         f64::EPSILON
+    }
+
+    fn neighbour_rebuilds(&self) -> Option<u64> {
+        Some(self.world.search.rebuilds)
     }
 }

@@ -84,11 +84,16 @@ impl Neighbours {
     /// scanned without a branch on the distance test, in parallel over fixed blocks of
     /// particles (the lists do not depend on the thread count), each list sorted ascending.
     pub fn build(state: &State) -> Neighbours {
-        const BLOCK: usize = 256;
+        Neighbours::build_within(state, 0.0)
+    }
+
+    /// `build` with every pair support widened by `extra` (a Verlet skin, `NeighbourSearch`):
+    /// the particles within `2 h_ij + extra`. `extra = 0` is `build`, bit for bit.
+    pub fn build_within(state: &State, extra: f64) -> Neighbours {
         const REACH: u32 = 2;
         let n = state.len();
         let h_max = state.h.iter().cloned().fold(0.0, f64::max);
-        let cells = CellList::build(&state.position, 0.5 * Kernel::SUPPORT * h_max);
+        let cells = CellList::build(&state.position, 0.5 * (Kernel::SUPPORT * h_max + extra));
         let g = &cells.grid;
         let sorted_position: Vec<[f64; 3]> = cells
             .sorted
@@ -97,14 +102,10 @@ impl Neighbours {
             .collect();
         let sorted_h: Vec<f64> = cells.sorted.iter().map(|&j| state.h[j as usize]).collect();
         // One h: the squared pair support is one number (the same bits as per pair).
-        let one_h = state
-            .h
-            .first()
-            .filter(|&&h0| state.h.iter().all(|h| h.to_bits() == h0.to_bits()))
-            .map(|&h0| {
-                let s = Kernel::SUPPORT * pair_h(h0, h0);
-                s * s
-            });
+        let one_h = uniform_support2(state).map(|_| {
+            let s = Kernel::SUPPORT * pair_h(state.h[0], state.h[0]) + extra;
+            s * s
+        });
         // Distance from a coordinate to a cell's slab along an axis, less a margin for a
         // particle binned a rounding across the cell's face.
         let scale = (0..3).fold(0.0f64, |m, a| {
@@ -125,7 +126,7 @@ impl Neighbours {
                 let mut buf: Vec<u32> = Vec::new();
                 for i in b * BLOCK..((b + 1) * BLOCK).min(n) {
                     let (pi, hi) = (state.position[i], state.h[i]);
-                    let reach = Kernel::SUPPORT * pair_h(hi, h_max);
+                    let reach = Kernel::SUPPORT * pair_h(hi, h_max) + extra;
                     let reach2 = reach * reach;
                     let c = g.coord(pi);
                     let mut len = 0;
@@ -159,7 +160,7 @@ impl Neighbours {
                             for k in a..e {
                                 let j = cells.sorted[k];
                                 let s2 = one_h.unwrap_or_else(|| {
-                                    let s = Kernel::SUPPORT * pair_h(hi, sorted_h[k]);
+                                    let s = Kernel::SUPPORT * pair_h(hi, sorted_h[k]) + extra;
                                     s * s
                                 });
                                 let near = crate::setup::dist2(pi, sorted_position[k]) < s2;
@@ -176,18 +177,173 @@ impl Neighbours {
                 (lens, index)
             })
             .collect();
-        let total: usize = blocks.iter().map(|(_, idx)| idx.len()).sum();
-        let mut start = Vec::with_capacity(n + 1);
-        let mut index = Vec::with_capacity(total);
-        start.push(0u64);
+        let mut nb = Neighbours::default();
+        nb.concatenate(&blocks);
+        nb
+    }
+
+    /// These lists from the per-block lists (`BLOCK` particles each, in order), reusing the
+    /// allocations; the blocks are copied in parallel.
+    fn concatenate(&mut self, blocks: &[(Vec<u32>, Vec<u32>)]) {
+        self.start.clear();
+        self.start.push(0);
         let mut at = 0u64;
-        for (lens, idx) in blocks {
-            for l in lens {
+        for (lens, _) in blocks {
+            for &l in lens {
                 at += l as u64;
-                start.push(at);
+                self.start.push(at);
             }
-            index.extend(idx);
         }
-        Neighbours { start, index }
+        self.index.resize(at as usize, 0);
+        let mut rest = &mut self.index[..];
+        let mut parts = Vec::with_capacity(blocks.len());
+        for (_, idx) in blocks {
+            let (part, tail) = rest.split_at_mut(idx.len());
+            parts.push(part);
+            rest = tail;
+        }
+        parts
+            .into_par_iter()
+            .zip(blocks)
+            .for_each(|(part, (_, idx))| part.copy_from_slice(idx));
+    }
+
+    /// The entries of these lists (built wider than the support, `build_within`) within the
+    /// pair support `2 h_ij` of the current positions, into `out`: the same test, on the same
+    /// operands, as `build`, and the lists stay ascending, so `out` equals `build(state)` bit
+    /// for bit whenever these lists hold every pair within the support.
+    pub fn within_support(
+        &self,
+        state: &State,
+        out: &mut Neighbours,
+        blocks: &mut Vec<(Vec<u32>, Vec<u32>)>,
+    ) {
+        let n = state.len();
+        blocks.resize_with(n.div_ceil(BLOCK), Default::default);
+        let one_h = uniform_support2(state);
+        let (x, h) = (&state.position, &state.h);
+        blocks
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(b, (lens, index))| {
+                lens.clear();
+                index.clear();
+                for i in b * BLOCK..((b + 1) * BLOCK).min(n) {
+                    let (xi, hi) = (x[i], h[i]);
+                    let before = index.len();
+                    for &j in self.of(i) {
+                        let s2 = one_h.unwrap_or_else(|| {
+                            let s = Kernel::SUPPORT * pair_h(hi, h[j as usize]);
+                            s * s
+                        });
+                        if crate::setup::dist2(xi, x[j as usize]) < s2 {
+                            index.push(j);
+                        }
+                    }
+                    lens.push((index.len() - before) as u32);
+                }
+            });
+        out.concatenate(blocks);
+    }
+}
+
+/// Particles per parallel block of the list builds (the lists do not depend on the thread
+/// count).
+const BLOCK: usize = 256;
+
+/// The squared pair support `(2 h)^2` when every particle has the same h (the same bits as
+/// per pair).
+fn uniform_support2(state: &State) -> Option<f64> {
+    state
+        .h
+        .first()
+        .filter(|&&h0| state.h.iter().all(|h| h.to_bits() == h0.to_bits()))
+        .map(|&h0| {
+            let s = Kernel::SUPPORT * pair_h(h0, h0);
+            s * s
+        })
+}
+
+/// The neighbour search of moving particles with a Verlet skin: candidate lists of every pair
+/// within `2 h_ij + skin` are built (cell sort and gather) only when some particle has moved
+/// more than `skin / 2` since they were built; every step the lists within the support are
+/// taken from them (`Neighbours::within_support`). While no particle has moved `skin / 2`, no
+/// pair can have come closer by more than `skin`, so the candidates hold every pair within
+/// the support and the lists equal a rebuild's bit for bit (ascending order either way):
+/// every pass gives the same bits with any skin. `skin = 0` rebuilds every step.
+#[derive(Clone, Debug, Default)]
+pub struct NeighbourSearch {
+    /// The skin distance (a length).
+    pub skin: f64,
+    candidates: Neighbours,
+    /// The positions the candidates were built from.
+    reference: Vec<[f64; 3]>,
+    /// Widening beyond `skin` against rounding in the distances (relative 1e-9 of the
+    /// coordinates' scale).
+    margin: f64,
+    /// How many times the lists were built from a cell sort (the first build included).
+    pub rebuilds: u64,
+    blocks: Vec<(Vec<u32>, Vec<u32>)>,
+}
+
+impl NeighbourSearch {
+    pub fn new(skin: f64) -> NeighbourSearch {
+        NeighbourSearch {
+            skin,
+            ..Default::default()
+        }
+    }
+
+    /// Brings `nb` to the lists within the support of the current positions, rebuilding the
+    /// candidates first when they may miss a pair.
+    pub fn update(&mut self, state: &State, nb: &mut Neighbours) {
+        if self.skin <= 0.0 {
+            *nb = Neighbours::build(state);
+            self.rebuilds += 1;
+            return;
+        }
+        if self.stale(state) {
+            let scale = state
+                .position
+                .iter()
+                .flatten()
+                .fold(0.0f64, |m, c| m.max(c.abs()));
+            self.margin = 1e-9 * (self.skin + scale);
+            self.candidates = Neighbours::build_within(state, self.skin + self.margin);
+            self.reference.clone_from(&state.position);
+            self.rebuilds += 1;
+        }
+        self.candidates.within_support(state, nb, &mut self.blocks);
+    }
+
+    /// Whether a particle has moved more than `skin / 2` since the candidates were built (or
+    /// there are none for these particles).
+    fn stale(&self, state: &State) -> bool {
+        if self.reference.len() != state.len() || self.rebuilds == 0 {
+            return true;
+        }
+        let half = 0.5 * self.skin;
+        let moved2 = state
+            .position
+            .par_iter()
+            .zip(&self.reference)
+            // A NaN position counts as moved (`f64::max` would skip it).
+            .map(|(&x, &x0)| {
+                let d2 = crate::setup::dist2(x, x0);
+                if d2.is_nan() {
+                    f64::INFINITY
+                } else {
+                    d2
+                }
+            })
+            .reduce(|| 0.0, f64::max);
+        moved2 > half * half
+    }
+
+    /// Bytes the candidate lists and the reference positions hold.
+    pub fn bytes(&self) -> usize {
+        self.candidates.index.len() * 4
+            + self.candidates.start.len() * 8
+            + self.reference.len() * 24
     }
 }

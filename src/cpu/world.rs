@@ -3,7 +3,7 @@
 //! none of them by name.
 
 use super::heat::Conductances;
-use super::neighbours::Neighbours;
+use super::neighbours::{NeighbourSearch, Neighbours};
 use crate::physics::heat::{HeatParams, MirrorViews};
 use crate::scene::{BoundaryKind, Material};
 use crate::setup::{ParticleSet, State};
@@ -63,7 +63,10 @@ pub struct Thermal {
 pub struct CpuWorld {
     pub state: State,
     pub materials: Vec<Material>,
+    /// The lists within the support of the current positions (what every pair pass reads).
     pub neighbours: Neighbours,
+    /// How `neighbours` is kept up to date when particles move (the skin's candidates).
+    pub search: NeighbourSearch,
     pub thermal: Thermal,
     pub conditions: Conditions,
     /// The motion of a scene whose particles move (`[mechanics]` or `[motion]`).

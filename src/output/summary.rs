@@ -71,6 +71,9 @@ pub struct Summary {
     pub wall_seconds: f64,
     pub particle_steps_per_second: f64,
     pub mean_neighbours: f64,
+    /// Neighbour-list builds from a cell sort in this run (`mechanics.neighbour_skin`); `null`
+    /// where the backend does not count them.
+    pub neighbour_rebuilds: Option<u64>,
     pub kernel: String,
     pub h_over_dx: f64,
     pub conductivity_mean: String,

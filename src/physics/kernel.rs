@@ -92,8 +92,8 @@ impl Kernel {
 
     /// `psi(q) = -r^2 F(r, h) / sigma(h) >= 0` with `q = r / h`: the heat exchange's pair
     /// weight needs `r^2 F` only, and in this form it costs no division (the branches of `f`
-    /// multiplied by `-r^2 = -q^2 h^2`). Zero for `q >= 2`; branch-free, so the pair loop
-    /// does not mispredict on the `q < 1` boundary.
+    /// multiplied by `-r^2 = -q^2 h^2`). Zero for `q >= 2`; branch-free (`select`), so a
+    /// loop of them vectorises and does not mispredict on the `q < 1` boundary.
     #[inline(always)]
     pub fn minus_r2_f_over_norm(self, q: f64) -> f64 {
         match self {
@@ -102,11 +102,7 @@ impl Kernel {
                 let inner = q * q * (3.0 - 2.25 * q);
                 let t = (2.0 - q).max(0.0);
                 let outer = 0.75 * t * t * q;
-                if q < 1.0 {
-                    inner
-                } else {
-                    outer
-                }
+                select(q < 1.0, inner, outer)
             }
             Kernel::Wendland => {
                 // 5 q^2 (1 - q/2)^3.
@@ -122,6 +118,15 @@ impl Kernel {
         let f = self.f(r, h);
         [xij[0] * f, xij[1] * f, xij[2] * f]
     }
+}
+
+/// `if c { a } else { b }` written with bit masks: the same value, but it stays a select for
+/// the optimiser (LLVM turns a float `if` whose arms are used once into a branch, which stops
+/// a batch of pair weights from vectorising: measured 1.6x slower heat pass).
+#[inline(always)]
+pub fn select(c: bool, a: f64, b: f64) -> f64 {
+    let mask = (c as u64).wrapping_neg();
+    f64::from_bits((a.to_bits() & mask) | (b.to_bits() & !mask))
 }
 
 /// Smoothing length of a pair: the mean, so that the pair's kernel is symmetric.

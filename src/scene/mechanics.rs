@@ -49,7 +49,21 @@ pub struct MechanicsSettings {
     pub c_force: f64,
     /// A fixed neighbour-grid box (min, max); `None`: the grid follows the particles.
     pub domain: Option<([f64; 3], [f64; 3])>,
+    /// The CPU neighbour lists' Verlet skin in units of the smallest particle spacing
+    /// (`cpu::neighbours::NeighbourSearch`); 0 rebuilds them every step.
+    pub neighbour_skin: f64,
 }
+
+/// `mechanics.neighbour_skin`'s default, in units of dx (also the skin of rigid `[motion]`
+/// scenes). A quarter spacing widens the lists by about a third at h = 1.3 dx (support
+/// 2.6 dx: (2.85 / 2.6)^3 = 1.32 candidates per neighbour), and a rebuild is due only after
+/// a particle has moved an eighth of a spacing: about every 30 steps at the CFL step
+/// (`0.3 h / c`) for particles moving at 1% of the sound speed.
+pub const DEFAULT_NEIGHBOUR_SKIN: f64 = 0.25;
+
+/// `mechanics.neighbour_skin`'s upper bound (in dx): wider lists than this cost more to
+/// filter every step than the rebuilds they save.
+pub const MAX_NEIGHBOUR_SKIN: f64 = 4.0;
 
 /// One `[[velocity]]` condition.
 #[derive(Clone, Debug)]
@@ -265,6 +279,13 @@ pub(super) fn settings(ck: &Checker, s: &MechanicsSpec) -> Result<MechanicsSetti
         c_cfl: ck.within(&key("c_cfl"), s.c_cfl, 0.0, 1.0, true)?,
         c_force: ck.within(&key("c_force"), s.c_force, 0.0, 1.0, true)?,
         domain,
+        neighbour_skin: ck.within(
+            &key("neighbour_skin"),
+            s.neighbour_skin,
+            0.0,
+            MAX_NEIGHBOUR_SKIN,
+            false,
+        )?,
     })
 }
 

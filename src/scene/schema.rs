@@ -68,6 +68,9 @@ pub struct MechanicsSpec {
     #[serde(default = "default_c_force")]
     pub c_force: f64,
     pub domain: Option<DomainSpec>,
+    /// Verlet skin of the CPU neighbour lists, in units of the smallest particle spacing.
+    #[serde(default = "default_neighbour_skin")]
+    pub neighbour_skin: f64,
 }
 
 fn default_motion_density() -> super::mechanics::MotionDensity {
@@ -87,6 +90,9 @@ fn default_c_cfl() -> f64 {
 }
 fn default_c_force() -> f64 {
     0.25
+}
+fn default_neighbour_skin() -> f64 {
+    super::mechanics::DEFAULT_NEIGHBOUR_SKIN
 }
 
 /// A fixed box for the neighbour grid.

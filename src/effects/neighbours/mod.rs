@@ -22,14 +22,36 @@ pub static NEIGHBOURS: Effect = Effect {
     gpu: None,
 };
 
+/// The neighbour lists' skin in units of the smallest particle spacing:
+/// `mechanics.neighbour_skin` (rigid `[motion]`: its default); 0 when nothing moves.
+pub fn skin_in_dx(scene: &ValidScene) -> f64 {
+    if !scene.moves() {
+        return 0.0;
+    }
+    scene
+        .mechanics
+        .as_ref()
+        .map_or(crate::scene::mechanics::DEFAULT_NEIGHBOUR_SKIN, |m| {
+            m.neighbour_skin
+        })
+}
+
 fn rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
     if scene.moves() {
+        let every = if skin_in_dx(scene) > 0.0 {
+            format!(
+                "particles move: lists within the support taken every step from candidates within support + a skin of {} dx; the candidates rebuilt (cell sort over where the particles are) when a particle has moved more than half the skin",
+                skin_in_dx(scene)
+            )
+        } else {
+            "particles move: cells (over where the particles are) and lists rebuilt from the current positions (neighbour_skin = 0)".into()
+        };
         return vec![
-            (When::Setup, "cells and neighbour lists of the initial positions".into()),
             (
-                When::EveryStep,
-                "particles move: cells (over where the particles are) and lists rebuilt from the current positions".into(),
+                When::Setup,
+                "cells and neighbour lists of the initial positions".into(),
             ),
+            (When::EveryStep, every),
         ];
     }
     vec![(

@@ -1,0 +1,122 @@
+//! The CPU neighbour lists' Verlet skin (`mechanics.neighbour_skin`, issue 8 §1): a moving
+//! run with a skin gives the same bits as one that rebuilds the lists every step (skin 0),
+//! while rebuilding far less often, and `summary.json` reports the rebuilds.
+
+use calor::backend::{Backend, Guard};
+use calor::cpu::{CpuBackend, Neighbours};
+use calor::schedule::Schedule;
+
+mod common;
+
+/// A spinning elastic body that also conducts heat (noisy temperatures): two blocks of
+/// different spacing (so different h: the per-pair support test), spinning at `omega` about
+/// the centre.
+fn spinning(skin: f64, omega: f64) -> calor::scene::ValidScene {
+    let text = format!(
+        "[time]\nend = 1.0\n\
+         [materials.m]\ndensity = 1000.0\nspecific_heat = 1.0\nconductivity = 1.0\n\
+         youngs_modulus = 1.0e7\npoisson_ratio = 0.3\n\
+         [[blocks]]\nname = \"low\"\nmaterial = \"m\"\norigin = [0.0, 0.0, 0.0]\nsize = [1.0, 1.0, 0.5]\ndx = 0.125\n\
+         [[blocks]]\nname = \"high\"\nmaterial = \"m\"\norigin = [0.0, 0.0, 0.5]\nsize = [1.0, 1.0, 0.5]\ndx = 0.1\n\
+         [[initial]]\nkind = \"noise\"\namplitude = 1.0\n\
+         [[initial]]\nkind = \"velocity\"\nvelocity = [0.0, 0.0, 0.0]\n\
+         angular_velocity = [0.0, 0.0, {omega}]\ncenter = [0.5, 0.5, 0.5]\n\
+         [mechanics]\nartificial_stress = 0.3\nneighbour_skin = {skin}\n"
+    );
+    common::scene_from("spinning", &text)
+}
+
+/// `steps` steps, each at the step limit of the state it starts from (as the driver runs
+/// a moving scene); the backend after them.
+fn run(skin: f64, omega: f64, steps: u64) -> CpuBackend {
+    let scene = spinning(skin, omega);
+    let setup = calor::setup::build(&scene).unwrap();
+    let mut be = CpuBackend::new(&scene, setup, &Schedule::build(&scene));
+    let guard = Guard { bounds: None };
+    let mut t = 0.0;
+    for _ in 0..steps {
+        let dt = be.stable_dt(0.1).unwrap();
+        assert!(be.advance(t, dt, 1, &guard).unwrap().is_none());
+        t += dt;
+    }
+    be
+}
+
+#[test]
+fn a_skin_gives_the_bits_of_a_rebuild_every_step_with_fewer_rebuilds() {
+    let steps = 120;
+    let mut every = run(0.0, 5.0, steps);
+    let reference = every.save_state().unwrap();
+    for skin in [0.1, 0.25, 1.0] {
+        let mut be = run(skin, 5.0, steps);
+        let rebuilds = be.neighbour_rebuilds().unwrap();
+        println!("skin {skin} dx: {rebuilds} rebuilds in {steps} steps");
+        // Positions, velocities, densities, stresses, temperatures and books, bit for bit.
+        assert!(
+            be.save_state().unwrap() == reference,
+            "skin {skin}: the state differs from the rebuild-every-step run"
+        );
+        // The lists the passes read are exactly a fresh build of the current positions.
+        let fresh = Neighbours::build(be.state());
+        assert_eq!(be.neighbours().start, fresh.start);
+        assert_eq!(be.neighbours().index, fresh.index);
+        // The particles did move past half the skin (so the rebuild path ran), but not every
+        // step.
+        assert!(rebuilds > 1, "skin {skin}: never rebuilt");
+        assert!(rebuilds < steps / 2, "skin {skin}: {rebuilds} rebuilds");
+    }
+    // Skin 0: the setup build and one per step.
+    assert_eq!(every.neighbour_rebuilds(), Some(steps + 1));
+}
+
+#[test]
+fn summary_reports_the_rebuilds_and_a_bad_skin_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("spin.toml");
+    let text = |skin: &str| {
+        format!(
+            "[time]\nend = 2e-2\n\
+             [materials.m]\ndensity = 1000.0\nspecific_heat = 1.0\nconductivity = 1.0\n\
+             youngs_modulus = 1.0e7\npoisson_ratio = 0.3\n\
+             [[blocks]]\nname = \"b\"\nmaterial = \"m\"\norigin = [0.0, 0.0, 0.0]\nsize = [1.0, 1.0, 1.0]\ndx = 0.125\n\
+             [[initial]]\nkind = \"velocity\"\nvelocity = [0.0, 0.0, 0.0]\n\
+             angular_velocity = [0.0, 0.0, 5.0]\ncenter = [0.5, 0.5, 0.5]\n\
+             [heat]\nconduction = false\n\
+             [mechanics]\nneighbour_skin = {skin}\n\
+             [output]\nimages = []\n"
+        )
+    };
+    let summary = |out: &str| -> serde_json::Value {
+        let s = std::fs::read_to_string(dir.path().join(out).join("summary.json")).unwrap();
+        serde_json::from_str(&s).unwrap()
+    };
+    let mut rebuilds = Vec::new();
+    for (skin, out) in [("0.0", "zero"), ("0.25", "skin")] {
+        std::fs::write(&scene, text(skin)).unwrap();
+        let (code, _, err) = common::calor_in(
+            dir.path(),
+            &["run", "spin.toml", "--backend", "cpu", "--out", out],
+        );
+        assert_eq!(code, 0, "{err}");
+        let s = summary(out);
+        let steps = s["steps"].as_u64().unwrap();
+        let n = s["neighbour_rebuilds"].as_u64().unwrap();
+        println!("skin {skin}: {n} rebuilds in {steps} steps");
+        rebuilds.push((steps, n));
+    }
+    assert_eq!(rebuilds[0].1, rebuilds[0].0 + 1);
+    assert_eq!(rebuilds[1].0, rebuilds[0].0);
+    assert!(rebuilds[1].1 < rebuilds[0].1 / 2);
+    let final_csv = |out: &str| std::fs::read(dir.path().join(out).join("final.csv")).unwrap();
+    assert_eq!(final_csv("zero"), final_csv("skin"));
+    for bad in ["-0.5", "5.0"] {
+        std::fs::write(&scene, text(bad)).unwrap();
+        let (code, _, err) = common::calor_in(
+            dir.path(),
+            &["run", "spin.toml", "--backend", "cpu", "--out", "bad"],
+        );
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("mechanics.neighbour_skin"), "{err}");
+        assert!(err.contains("[0, 4]"), "{err}");
+    }
+}
