@@ -1,16 +1,17 @@
-//! A moving elastic step (issue 8 §4): particle-steps/s of the whole step and of each pass
-//! (the neighbour re-sort and every motion pass), and bytes per particle, on the CPU and the
-//! GPU, at N = 1e4, 1e5, 1e6 (cubic lattices, cubic spline, h = 1.3 dx). The scene is an
-//! isothermal elastic cube (`[heat] conduction = false`) spinning about its centre, so every
-//! step re-sorts the particles and runs `velocity_gradient`, `stress_rate`, `force` and
-//! `integrate_motion`.
+//! A moving thermo-elastic step (issue 8 §4): particle-steps/s of the whole step and of each
+//! pass (the neighbour re-sort, the on-the-fly heat pass, every motion pass), and bytes per
+//! particle, on the CPU and the GPU, at N = 1e4, 1e5, 1e6 (cubic lattices, cubic spline,
+//! h = 1.3 dx). The scene is an elastic cube with noisy temperatures spinning about its
+//! centre, so every step re-sorts the particles (the CPU past half its neighbour skin), runs
+//! the heat passes on the moving particles (`heat_exchange` on the fly) and
+//! `velocity_gradient`, `stress_rate`, `force` and `integrate_motion`. The CPU rows also time
+//! the rebuild against the heat pass (issue 8: a re-sort must not cost more than the heat
+//! pass at 1e6) and the whole step with skin 0; the GPU's come from its timestamp profile.
 //!
 //! Prints a table and writes `target/bench-motion.csv`. `CALOR_BENCH_SIZES=10000,100000`
 //! picks the particle counts (default 1e4, 1e5, 1e6), `CALOR_BENCH_BACKENDS=cpu,gpu` the
 //! backends (default both, GPU when an adapter exists); `--quick` (or `CALOR_BENCH_QUICK=1`)
-//! runs 1e4 only, for CI to check the bench builds and runs. Per-pass GPU times come from
-//! timestamp queries (`--profile`'s); the CPU's per-pass figures from its pass profile where
-//! the backend keeps one.
+//! runs 1e4 only, for CI to check the bench builds and runs.
 
 use std::io::Write;
 use std::time::Instant;
@@ -26,10 +27,10 @@ fn spinning_cube(side: usize) -> calor::Result<calor::scene::ValidScene> {
     let dx = 1.0 / side as f64;
     let text = format!(
         "[time]\nend = 1.0\n\
-         [heat]\nconduction = false\n\
          [materials.m]\ndensity = 1000.0\nspecific_heat = 1.0\nconductivity = 1.0\n\
          youngs_modulus = 1.0e7\npoisson_ratio = 0.3\n\
          [[blocks]]\nname = \"cube\"\nmaterial = \"m\"\norigin = [0.0, 0.0, 0.0]\nsize = [1.0, 1.0, 1.0]\ndx = {dx}\n\
+         [[initial]]\nkind = \"noise\"\namplitude = 1.0\n\
          [[initial]]\nkind = \"velocity\"\nvelocity = [0.0, 0.0, 0.0]\n\
          angular_velocity = [0.0, 0.0, 1.0]\ncenter = [0.5, 0.5, 0.5]\n\
          [mechanics]\nartificial_stress = 0.3\n"
