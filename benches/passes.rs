@@ -279,6 +279,15 @@ fn seed_bar_rows() -> Vec<String> {
     let t_general = time(reps, || {
         heat::heat_exchange_general(st, &setup.materials, &nb, &p, &mut power)
     });
+    // Linked lists (what a conducting run builds): each pair's conductance once.
+    let mut linked = nb.clone();
+    let t_link = time(reps, || {
+        linked = nb.clone();
+        linked.link();
+    });
+    let t_linked = time(reps, || {
+        heat::heat_exchange(st, &setup.materials, &linked, &p, &mut power)
+    });
     let t_nb = time(reps, || nb = Neighbours::build(st));
     let schedule = Schedule::build(&scene);
     let mut be = CpuBackend::new(&scene, setup.clone(), &schedule);
@@ -296,8 +305,10 @@ fn seed_bar_rows() -> Vec<String> {
     );
     let mut rows = Vec::new();
     for (pass, t) in [
-        ("seed bar heat_exchange", t_heat),
+        ("seed bar heat_exchange", t_linked),
+        ("seed bar heat (unlinked)", t_heat),
         ("seed bar heat (general)", t_general),
+        ("seed bar link lists", t_link),
         ("seed bar neighbours", t_nb),
         ("seed bar whole step", t_step),
         ("seed bar step + rebuild", t_step + t_nb),
@@ -315,10 +326,11 @@ fn seed_bar_rows() -> Vec<String> {
         rows.push(format!("cpu,{pass},{np},{t:e},{ps:e},{:e},", pairs / t));
     }
     println!(
-        "{case}: {:.2e} particle-steps/s = {:.2}x PySPH's 3.05e6; whole static step {:.2e}, \
+        "{case}: {:.2e} particle-steps/s = {:.2}x PySPH's 3.05e6 (unlinked lists {:.2e}); whole static step {:.2e}, \
          with the neighbour rebuild of a moving step {:.2e}",
+        np as f64 / t_linked,
+        np as f64 / t_linked / 3.05e6,
         np as f64 / t_heat,
-        np as f64 / t_heat / 3.05e6,
         np as f64 / t_step,
         np as f64 / (t_step + t_nb)
     );

@@ -1,43 +1,60 @@
 #!/usr/bin/env bash
 # Runs the PySPH peer baseline (../shared/peers/pysph/bar_conduction.py, the same operator)
-# and calor on the seed bar at dx = 0.01 back to back on this machine, and prints
-# particle-steps per second for each and the ratio (calor in its default heat form and in
-# the on-the-fly form moving particles use). Needs PySPH in $PYSPH_VENV
-# (default /tmp/pysph-venv; install: ../shared/peers/pysph/INSTALL.md).
+# and calor on the seed bar back to back on this machine, on the same lattice (dx, h = 1.3 dx,
+# 0.1 x 0.1 x 1.0) and the same step (dt = 0.1 rho c h^2 / k: PySPH's --dt-fac 0.1, calor's
+# time.c_th 0.1), and prints particle-steps per second for each and the ratios: calor in its
+# default heat form (precomputed weights) and in the on-the-fly form moving particles use
+# (issue 8 asks for at least 2x PySPH, measured in one run).
+#
+# Usage: scripts/pysph-compare.sh [DX [T_END]]     (default 0.01 and 0.1, the seed bar;
+#        scripts/pysph-compare.sh 0.02 0.01 is a quick check of the script itself)
+# Needs PySPH in $PYSPH_VENV (default /work/pysph-venv; install:
+# ../shared/peers/pysph/INSTALL.md). Run it on a quiet machine: both codes use every core.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-venv="${PYSPH_VENV:-/tmp/pysph-venv}"
+dx="${1:-0.01}"
+tf="${2:-0.1}"
+venv="${PYSPH_VENV:-/work/pysph-venv}"
 peer="$(cd ..; pwd)/shared/peers/pysph/bar_conduction.py"
+[ -f "$peer" ] || peer="/work/shared/peers/pysph/bar_conduction.py"
 work="$(mktemp -d)"
 cargo build --release --quiet
+calor="${CARGO_TARGET_DIR:-target}/release/calor"
 export HOME="$work/home"   # PySPH's compiled-equation cache stays in the scratch folder
 mkdir -p "$HOME"
 # Warm-up run compiles PySPH's extension; the timed run reports solve() time only.
-"$venv/bin/python" "$peer" --dx 0.01 --tf 0.001 -q --disable-output -d "$work/warm" --openmp --cache-nnps >/dev/null 2>&1 || true
-"$venv/bin/python" "$peer" --dx 0.01 -q --disable-output -d "$work/pysph" --openmp --cache-nnps > "$work/pysph.log" 2>&1
-pysph_json="$(find "$work/pysph" -name '*.json*' | head -1)"
-pysph_rate="$(python3 - "$work/pysph.log" "$pysph_json" <<'PY'
-import json, re, sys
-text = open(sys.argv[1]).read()
-try:
-    text += open(sys.argv[2]).read()
-except Exception:
-    pass
-m = re.findall(r'"particle_steps_per_s(?:ec)?"\s*:\s*([0-9.eE+-]+)', text) or re.findall(r'particle-steps/s[^0-9]*([0-9.eE+-]+)', text)
-print(m[-1] if m else "nan")
-PY
-)"
-./target/release/calor run bar-dirichlet --out "$work/calor" --set 'output.images=[]' > "$work/calor.log"
-calor_rate="$(python3 -c "import json,sys; print(json.load(open('$work/calor/summary.json'))['particle_steps_per_second'])")"
-# The on-the-fly form (what moving particles use; issue 8 asks for at least 2x PySPH).
-./target/release/calor run bar-dirichlet --out "$work/calor-fly" --set 'output.images=[]' --set heat.form=on_the_fly > "$work/calor-fly.log"
-fly_rate="$(python3 -c "import json,sys; print(json.load(open('$work/calor-fly/summary.json'))['particle_steps_per_second'])")"
-python3 - "$pysph_rate" "$calor_rate" "$fly_rate" <<'PY'
-import sys
-p, c, f = float(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3])
-print(f"PySPH (OpenMP, cached NNPS): {p:.3e} particle-steps/s")
-print(f"calor cpu:                   {c:.3e} particle-steps/s")
-print(f"ratio calor/PySPH:           {c / p:.1f}x")
-print(f"calor cpu on_the_fly:        {f:.3e} particle-steps/s ({f / p:.1f}x PySPH)")
+"$venv/bin/python" "$peer" --dx "$dx" --tf 0.0005 -q --disable-output -d "$work/warm" --openmp --cache-nnps >/dev/null 2>&1 || true
+"$venv/bin/python" "$peer" --dx "$dx" --tf "$tf" -q --disable-output -d "$work/pysph" --openmp --cache-nnps > "$work/pysph.log" 2>&1
+result="$(grep '^RESULT ' "$work/pysph.log" | tail -1 | cut -c8-)"
+if [ -z "$result" ]; then
+  echo "PySPH gave no RESULT line; its log:" >&2
+  cat "$work/pysph.log" >&2
+  exit 1
+fi
+echo "$result" > "$work/pysph.json"
+run_calor() {
+  "$calor" run bar-dirichlet --backend cpu --out "$work/$1" --set 'output.images=[]' \
+    --set "blocks.0.dx=$dx" --set "time.end=$tf" "${@:2}" > "$work/$1.log"
+}
+run_calor calor
+# The on-the-fly form (what moving particles use).
+run_calor calor-fly --set heat.form=on_the_fly
+python3 - "$work" <<'PY'
+import json, sys
+w = sys.argv[1]
+p = json.load(open(f"{w}/pysph.json"))
+c = json.load(open(f"{w}/calor/summary.json"))
+f = json.load(open(f"{w}/calor-fly/summary.json"))
+pr = p["particle_steps_per_s"]
+print(f"lattice dx {p['dx']}, PySPH N {p['N']} steps {p['steps']} dt {p['dt']:.6e}; "
+      f"calor N {c['particles']} steps {c['steps']} dt {c['dt']:.6e}")
+if c["particles"] != p["N"] or abs(c["dt"] / p["dt"] - 1) > 1e-12:
+    print("WARNING: not the same lattice or step")
+print(f"PySPH {p['pysph']} (OpenMP, cached NNPS): {pr:.3e} particle-steps/s  L-inf {p['Linf']:.4e}")
+for name, s in [("calor cpu (" + c["heat_form"] + ")", c), ("calor cpu (" + f["heat_form"] + ")", f)]:
+    r = s["particle_steps_per_second"]
+    print(f"{name:32s} {r:.3e} particle-steps/s  {r / pr:.2f}x PySPH")
+fr = f["particle_steps_per_second"] / pr
+print(f"on-the-fly form / PySPH: {fr:.2f}x ({'meets' if fr >= 2 else 'short of'} issue 8's 2x)")
 PY
 echo "logs: $work"

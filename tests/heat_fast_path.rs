@@ -1,8 +1,9 @@
 //! The CPU heat pass's fast paths (one h: the pair weight's constants hoisted out of the pair
 //! loop; one conductivity: `K_ij` one number) against its general path (per-pair h and
 //! `K_ij`), and the division-free pair weight against eq 11 written with `Kernel::f` as it
-//! stood before, on jittered two-material clouds. The stored-weight form must keep giving the
-//! same bits as the on-the-fly form.
+//! stood before, on jittered two-material clouds. The stored-weight form and the once-per-pair
+//! form on linked lists (`Neighbours::link`) must keep giving the same bits as the on-the-fly
+//! form.
 
 use calor::cpu::heat::{
     heat_exchange, heat_exchange_general, heat_exchange_precomputed, Conductances,
@@ -92,6 +93,13 @@ fn powers(s: &Setup, p: &HeatParams) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)
     heat_exchange(st, &s.materials, &nb, p, &mut fast);
     let mut general = vec![0.0; st.len()];
     heat_exchange_general(st, &s.materials, &nb, p, &mut general);
+    // Linked lists: each pair's conductance once, read from both sides; the same bits.
+    let mut linked_nb = nb.clone();
+    linked_nb.link();
+    assert!(linked_nb.linked());
+    let mut linked = vec![0.0; st.len()];
+    heat_exchange(st, &s.materials, &linked_nb, p, &mut linked);
+    assert_eq!(fast, linked, "the linked lists give other bits");
     let c = Conductances::build(st, &s.materials, &nb, p);
     let mut stored = vec![0.0; st.len()];
     heat_exchange_precomputed(st, &nb, &c, &mut stored);
@@ -143,7 +151,8 @@ fn mixed_smoothing_lengths_take_the_general_path_with_the_same_result() {
 fn heat_pass_is_bit_identical_across_thread_counts() {
     let s = cloud(1.0, 20.0, 3);
     let p = params(Kernel::Cubic, ConductivityMean::Harmonic);
-    let nb = Neighbours::build(&s.state);
+    let mut nb = Neighbours::build(&s.state);
+    nb.link();
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

@@ -143,9 +143,8 @@ impl<'a> PairWeights<'a> {
     /// The gather loop of the one-h paths; `w.g(V_i V_j, (k_lo, k_hi), r^2)` is the
     /// conductance (`V_i V_j` and `r^2` are symmetric in i and j bit for bit; the
     /// conductivities, lower index first, only when `PAIR_K`). The entries go in batches of
-    /// `BATCH`: their operands gathered into small arrays, the weights computed in one
-    /// straight loop the compiler vectorises (packed square roots and divisions, SSE2 on any
-    /// x86-64), the terms then summed in list order: the bits of the one-pair loop.
+    /// `BATCH` (`batch`), the terms then summed in list order: the bits of the one-pair loop.
+    /// Linked lists (`Neighbours::link`) take `gather_linked`: each pair once, the same bits.
     #[inline(always)]
     fn gather<const PAIR_K: bool, W: PairWeight>(
         &self,
@@ -154,47 +153,115 @@ impl<'a> PairWeights<'a> {
         power: &mut [f64],
         w: &W,
     ) {
-        const BATCH: usize = 8;
+        if nb.linked() {
+            return PAIR_SCRATCH.with_borrow_mut(|scratch| {
+                self.gather_linked::<PAIR_K, W>(nb, temperature, power, w, scratch)
+            });
+        }
         let (x, v, k) = (self.position, &self.volume[..], &self.conductivity[..]);
-        let pair_k = |i: usize, j: usize| {
-            if !PAIR_K {
-                (0.0, 0.0)
-            } else if i < j {
-                (k[i], k[j])
-            } else {
-                (k[j], k[i])
-            }
-        };
+        let pair_k = |i: usize, j: usize| pair_k::<PAIR_K>(k, i, j);
         power.par_iter_mut().enumerate().for_each(|(i, out)| {
             let (xi, vi, ti) = (x[i], v[i], temperature[i]);
             let mut batches = nb.of(i).chunks_exact(BATCH);
             let mut sum = 0.0;
             for b in &mut batches {
-                let mut vv = [0.0; BATCH];
-                let mut r2 = [0.0; BATCH];
                 let mut dt = [0.0; BATCH];
-                let mut kk = [(0.0, 0.0); BATCH];
                 for (m, &j) in b.iter().enumerate() {
-                    let j = j as usize;
-                    vv[m] = vi * v[j];
-                    r2[m] = dist2(xi, x[j]);
-                    dt[m] = temperature[j] - ti;
-                    kk[m] = pair_k(i, j);
+                    dt[m] = temperature[j as usize] - ti;
                 }
-                let mut term = [0.0; BATCH];
-                for (t, ((&vv, &kk), (&r2, &dt))) in term
-                    .iter_mut()
-                    .zip(vv.iter().zip(&kk).zip(r2.iter().zip(&dt)))
-                {
-                    *t = w.g(vv, kk, r2) * dt;
-                }
-                for t in term {
-                    sum += t;
+                let g = self.batch::<PAIR_K, W>(w, i, b);
+                for (g, dt) in g.iter().zip(dt) {
+                    sum += g * dt;
                 }
             }
             for &j in batches.remainder() {
                 let j = j as usize;
                 sum += w.g(vi * v[j], pair_k(i, j), dist2(xi, x[j])) * (temperature[j] - ti);
+            }
+            *out = sum;
+        });
+    }
+
+    /// The conductances of particle `i` with the `BATCH` particles `b`: their operands
+    /// gathered into small arrays, the weights computed in one straight loop the compiler
+    /// vectorises (packed square roots and divisions).
+    #[inline(always)]
+    fn batch<const PAIR_K: bool, W: PairWeight>(&self, w: &W, i: usize, b: &[u32]) -> [f64; BATCH] {
+        let (x, v, k) = (self.position, &self.volume[..], &self.conductivity[..]);
+        let (xi, vi) = (x[i], v[i]);
+        let mut vv = [0.0; BATCH];
+        let mut r2 = [0.0; BATCH];
+        let mut kk = [(0.0, 0.0); BATCH];
+        for (m, &j) in b.iter().enumerate() {
+            let j = j as usize;
+            vv[m] = vi * v[j];
+            r2[m] = dist2(xi, x[j]);
+            kk[m] = pair_k::<PAIR_K>(k, i, j);
+        }
+        let mut g = [0.0; BATCH];
+        for (g, ((&vv, &kk), &r2)) in g.iter_mut().zip(vv.iter().zip(&kk).zip(&r2)) {
+            *g = w.g(vv, kk, r2);
+        }
+        g
+    }
+
+    /// `gather` on linked lists (`Neighbours::link`): each pair's conductance computed once,
+    /// by its lower particle, into `scratch` (half the square roots and divisions), then each
+    /// particle's sum taken in its list order, reading the pairs below it through the links.
+    /// The conductance is symmetric bit for bit (lower index first), and the sums run in the
+    /// same order, so the bits are the unlinked gather's.
+    fn gather_linked<const PAIR_K: bool, W: PairWeight>(
+        &self,
+        nb: &Neighbours,
+        temperature: &[f64],
+        power: &mut [f64],
+        w: &W,
+        scratch: &mut Vec<f64>,
+    ) {
+        const BLOCK: usize = 256;
+        let n = power.len();
+        let up = &nb.upper;
+        scratch.resize(up[n] as usize, 0.0);
+        // The pairs of each block of lower particles are one contiguous run of `scratch`.
+        let mut rest = &mut scratch[..];
+        let mut runs = Vec::with_capacity(n.div_ceil(BLOCK));
+        for b in 0..n.div_ceil(BLOCK) {
+            let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+            let (run, tail) = rest.split_at_mut((up[hi] - up[lo]) as usize);
+            runs.push((lo..hi, run));
+            rest = tail;
+        }
+        runs.into_par_iter().for_each(|(particles, run)| {
+            let base = up[particles.start];
+            for i in particles {
+                let end = nb.start[i + 1] as usize;
+                let above = &nb.index[end - (up[i + 1] - up[i]) as usize..end];
+                let out = &mut run[(up[i] - base) as usize..(up[i + 1] - base) as usize];
+                let mut batches = above.chunks_exact(BATCH);
+                let mut outs = out.chunks_exact_mut(BATCH);
+                for (b, o) in (&mut batches).zip(&mut outs) {
+                    o.copy_from_slice(&self.batch::<PAIR_K, W>(w, i, b));
+                }
+                let (x, v, k) = (self.position, &self.volume[..], &self.conductivity[..]);
+                for (&j, o) in batches.remainder().iter().zip(outs.into_remainder()) {
+                    let j = j as usize;
+                    *o = w.g(v[i] * v[j], pair_k::<PAIR_K>(k, i, j), dist2(x[i], x[j]));
+                }
+            }
+        });
+        let g = &scratch[..];
+        power.par_iter_mut().enumerate().for_each(|(i, out)| {
+            let (start, end) = (nb.start[i] as usize, nb.start[i + 1] as usize);
+            let split = end - (up[i + 1] - up[i]) as usize;
+            let ti = temperature[i];
+            let mut sum = 0.0;
+            let below = &nb.mirror[start - up[i] as usize..split - up[i] as usize];
+            for (&j, &pair) in nb.index[start..split].iter().zip(below) {
+                sum += g[pair as usize] * (temperature[j as usize] - ti);
+            }
+            let above = &g[up[i] as usize..up[i + 1] as usize];
+            for (&j, &g) in nb.index[split..end].iter().zip(above) {
+                sum += g * (temperature[j as usize] - ti);
             }
             *out = sum;
         });
@@ -219,6 +286,27 @@ impl<'a> PairWeights<'a> {
             .g(vv, kk, r2),
             _ => self.general(i, j),
         }
+    }
+}
+
+/// Pair entries per vectorised batch of conductances.
+const BATCH: usize = 8;
+
+thread_local! {
+    /// The once-per-pair conductances of `gather_linked`, kept between passes on the thread
+    /// that runs them (no allocation per step; the workers fill disjoint runs of it).
+    static PAIR_SCRATCH: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// The pair's conductivities, lower index first (zeros when `K_ij` is one number).
+#[inline(always)]
+fn pair_k<const PAIR_K: bool>(k: &[f64], i: usize, j: usize) -> (f64, f64) {
+    if !PAIR_K {
+        (0.0, 0.0)
+    } else if i < j {
+        (k[i], k[j])
+    } else {
+        (k[j], k[i])
     }
 }
 

@@ -65,6 +65,13 @@ pub fn counting_sort(cell_of: &[u32], cells: usize) -> (Vec<u32>, Vec<u32>) {
 pub struct Neighbours {
     pub start: Vec<u64>,
     pub index: Vec<u32>,
+    /// Pair links (`link`), empty until linked: particle `i`'s entries above it (`j > i`, the
+    /// tail of its ascending list) are the pairs `upper[i]..upper[i + 1]` in the numbering of
+    /// every pair once, by its lower particle.
+    pub upper: Vec<u64>,
+    /// For each entry below its particle (`j < i`, numbered `k - upper[i]` for list entry
+    /// `k` of particle `i`), the number of the same pair (`upper`'s numbering) as `j` lists it.
+    pub mirror: Vec<u32>,
 }
 
 impl Neighbours {
@@ -74,6 +81,55 @@ impl Neighbours {
 
     pub fn pairs(&self) -> usize {
         self.index.len()
+    }
+
+    /// Whether `link` has numbered the pairs of these lists.
+    pub fn linked(&self) -> bool {
+        self.upper.len() == self.start.len() && !self.start.is_empty()
+    }
+
+    /// Numbers every pair once, by its lower particle (`upper`), and links each entry
+    /// `j < i` of particle `i` to that number (`mirror`), so that a pair pass can compute a
+    /// symmetric pair quantity once per pair and read it from both sides. Every list must be
+    /// ascending and the lists symmetric (`j` in `i`'s list exactly when `i` is in `j`'s), as
+    /// every build makes them; lists that are not are left unlinked. One serial pass over the
+    /// entries: walking the lower particles `i` in ascending order meets the entries below
+    /// each `j` in the order `j` lists them.
+    pub fn link(&mut self) {
+        self.upper.clear();
+        self.mirror.clear();
+        let n = self.start.len().saturating_sub(1);
+        let mut upper = Vec::with_capacity(n + 1);
+        upper.push(0u64);
+        for i in 0..n {
+            let list = self.of(i);
+            let below = list.partition_point(|&j| (j as usize) < i);
+            upper.push(upper[i] + (list.len() - below) as u64);
+        }
+        let pairs = upper[n];
+        if 2 * pairs != self.index.len() as u64 || pairs > u32::MAX as u64 {
+            return;
+        }
+        // The next entry below j still to link, in the lower numbering (`k - upper[j]`).
+        let mut next: Vec<u64> = (0..n).map(|j| self.start[j] - upper[j]).collect();
+        let mut mirror = vec![0u32; pairs as usize];
+        for i in 0..n {
+            let end = self.start[i + 1] as usize;
+            let first_above = end - (upper[i + 1] - upper[i]) as usize;
+            for (u, &j) in self.index[first_above..end].iter().enumerate() {
+                let j = j as usize;
+                let lower = next[j];
+                // The entry it links must be i itself, below j.
+                let k = (lower + upper[j]) as usize;
+                if k >= self.start[j + 1] as usize || self.index[k] as usize != i || i >= j {
+                    return;
+                }
+                mirror[lower as usize] = (upper[i] + u as u64) as u32;
+                next[j] += 1;
+            }
+        }
+        self.upper = upper;
+        self.mirror = mirror;
     }
 
     /// Every particle's neighbours. Cells of half the largest support: the 5 x 5 x 5 cells
@@ -185,6 +241,8 @@ impl Neighbours {
     /// These lists from the per-block lists (`BLOCK` particles each, in order), reusing the
     /// allocations; the blocks are copied in parallel.
     fn concatenate(&mut self, blocks: &[(Vec<u32>, Vec<u32>)]) {
+        self.upper.clear();
+        self.mirror.clear();
         self.start.clear();
         self.start.push(0);
         let mut at = 0u64;
@@ -230,17 +288,21 @@ impl Neighbours {
                 index.clear();
                 for i in b * BLOCK..((b + 1) * BLOCK).min(n) {
                     let (xi, hi) = (x[i], h[i]);
-                    let before = index.len();
-                    for &j in self.of(i) {
+                    let candidates = self.of(i);
+                    let base = index.len();
+                    index.resize(base + candidates.len(), 0);
+                    // Without a branch on the test (a quarter of the candidates fail it).
+                    let mut len = 0;
+                    for &j in candidates {
                         let s2 = one_h.unwrap_or_else(|| {
                             let s = Kernel::SUPPORT * pair_h(hi, h[j as usize]);
                             s * s
                         });
-                        if crate::setup::dist2(xi, x[j as usize]) < s2 {
-                            index.push(j);
-                        }
+                        index[base + len] = j;
+                        len += (crate::setup::dist2(xi, x[j as usize]) < s2) as usize;
                     }
-                    lens.push((index.len() - before) as u32);
+                    index.truncate(base + len);
+                    lens.push(len as u32);
                 }
             });
         out.concatenate(blocks);
@@ -283,7 +345,12 @@ pub struct NeighbourSearch {
     margin: f64,
     /// How many times the lists were built from a cell sort (the first build included).
     pub rebuilds: u64,
+    /// Whether the lists are linked (`Neighbours::link`) after every update, for the heat
+    /// pass's once-per-pair weights.
+    pub link: bool,
     blocks: Vec<(Vec<u32>, Vec<u32>)>,
+    /// The lists of the update before the last (their allocations are reused).
+    spare: Neighbours,
 }
 
 impl NeighbourSearch {
@@ -297,6 +364,22 @@ impl NeighbourSearch {
     /// Brings `nb` to the lists within the support of the current positions, rebuilding the
     /// candidates first when they may miss a pair.
     pub fn update(&mut self, state: &State, nb: &mut Neighbours) {
+        let mut fresh = std::mem::take(&mut self.spare);
+        self.lists(state, &mut fresh);
+        // Lists that did not change keep their links (an elastic solid's lists change only
+        // when a pair crosses the support); otherwise they are linked again.
+        let same = nb.linked() && fresh.start == nb.start && fresh.index == nb.index;
+        if !same {
+            std::mem::swap(nb, &mut fresh);
+            if self.link {
+                nb.link();
+            }
+        }
+        // The older lists' allocations serve the next update.
+        self.spare = fresh;
+    }
+
+    fn lists(&mut self, state: &State, nb: &mut Neighbours) {
         if self.skin <= 0.0 {
             *nb = Neighbours::build(state);
             self.rebuilds += 1;
@@ -340,10 +423,9 @@ impl NeighbourSearch {
         moved2 > half * half
     }
 
-    /// Bytes the candidate lists and the reference positions hold.
+    /// Bytes the candidate lists, the spare lists and the reference positions hold.
     pub fn bytes(&self) -> usize {
-        self.candidates.index.len() * 4
-            + self.candidates.start.len() * 8
-            + self.reference.len() * 24
+        let lists = |l: &Neighbours| l.index.len() * 4 + l.start.len() * 8;
+        lists(&self.candidates) + lists(&self.spare) + self.reference.len() * 24
     }
 }

@@ -10,6 +10,8 @@ struct Build {
     /// The skin in units of the smallest spacing (0 for particles that never move: one
     /// exact build).
     skin_in_dx: f64,
+    /// Link the lists for the heat pass (`Neighbours::link`): the scene conducts.
+    link: bool,
 }
 
 impl CpuPass for Build {
@@ -25,6 +27,7 @@ impl CpuPass for Build {
         } else {
             0.0
         });
+        w.search.link = self.link;
         w.search.update(&w.state, &mut w.neighbours);
     }
 
@@ -37,5 +40,6 @@ impl CpuPass for Build {
 pub fn build(scene: &ValidScene, _when: When) -> Box<dyn CpuPass> {
     Box::new(Build {
         skin_in_dx: super::skin_in_dx(scene),
+        link: scene.conduction,
     })
 }
