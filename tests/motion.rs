@@ -118,7 +118,6 @@ fn expansion_cube_follows_the_exact_stretch_stress_free_cpu() {
 }
 
 #[test]
-#[ignore = "needs the GPU motion passes (branch mech-gpu): today the GPU has no twin for the moving neighbours pass"]
 fn expansion_cube_follows_the_exact_stretch_stress_free_gpu() {
     if common::gpu().is_some() {
         expansion_cube("gpu");
@@ -224,13 +223,24 @@ fn expansion_cube(backend: &str) {
 
 #[test]
 fn constrained_expansion_carries_minus_e_alpha_dt() {
+    constrained_expansion("cpu");
+}
+
+#[test]
+fn constrained_expansion_carries_minus_e_alpha_dt_gpu() {
+    if common::gpu().is_some() {
+        constrained_expansion("gpu");
+    }
+}
+
+fn constrained_expansion(backend: &str) {
     let scene = common::load("constrained-expansion", &[]);
     let m = &scene.materials[0];
     let e = m.elastic.unwrap().youngs();
     let alpha_dt = m.expansion.as_ref().unwrap().log_stretch(0.0, 10.0);
     let want = -e * alpha_dt;
     let b = &scene.blocks[0];
-    let r = run("constrained-expansion", "cpu", &[]);
+    let r = run("constrained-expansion", backend, &[]);
     let f = &r.final_csv;
     // The middle cross-section: lattice columns n/2 - 1 and n/2. Uniaxial stress, so
     // sigma_xx = -3 p (sigma_yy = sigma_zz = 0).
@@ -243,7 +253,7 @@ fn constrained_expansion_carries_minus_e_alpha_dt() {
     let vm = mean_where(f, f.col("von_mises"), mid);
     let sigma = -3.0 * p;
     eprintln!(
-        "sigma_xx = -3p = {sigma:.5e} vs -E alpha dT = {want:.5e} ({:.2e}); von Mises {vm:.5e}",
+        "{backend}: sigma_xx = -3p = {sigma:.5e} vs -E alpha dT = {want:.5e} ({:.2e}); von Mises {vm:.5e}",
         (sigma - want) / want
     );
     assert!(
@@ -272,8 +282,10 @@ fn front(f: &Final, n: [usize; 3], dx: f64, pulse: f64) -> f64 {
     panic!("no front in {v:?} (dx {dx})")
 }
 
+/// The bar's cross-section is one period (y and z periodic): before periodic axes a bar 3
+/// particles across, with free lateral faces cutting the support, ran at 4909 m/s (9 x 9:
+/// 5518 m/s in the centre column), measured 2026-12-14.
 #[test]
-#[ignore = "fails today: in a bar 3 particles across the lateral kernel support is cut off, the uncorrected force sum under-counts the stress gradient and the front runs at about 4900 m/s instead of 5856 (measured 2026-12-14); needs a wider bar or lateral mirrors"]
 fn elastic_wave_front_moves_at_the_longitudinal_speed() {
     let (el, rho) = elastic("elastic-wave");
     let c = el.sound_speed(rho);
@@ -300,8 +312,8 @@ fn elastic_wave_front_moves_at_the_longitudinal_speed() {
     assert!((speed - c).abs() < 0.02 * c, "{speed} vs {c}");
 }
 
+/// Periodic cross-section as for the wave (before: 18% above rho c v0 with 3 x 3 free faces).
 #[test]
-#[ignore = "fails today: the same cut-off lateral support makes the front slow (4900 m/s) and the stress behind it 18% above rho c v0 (7.5% in the centre column of a 7 x 7 bar), measured 2026-12-14"]
 fn rod_impact_stress_is_rho_c_v0_behind_the_front() {
     let (el, rho) = elastic("rod-impact");
     let c = el.sound_speed(rho);
@@ -331,7 +343,7 @@ fn rod_impact_stress_is_rho_c_v0_behind_the_front() {
 }
 
 #[test]
-#[ignore = "fails today (measured 2026-12-14, CPU): at 0.475 of the plate-theory period the tip is still at uz = +0.035 moving back at 0.24 m/s, and KE + SE is 26% above the initial KE (mechanical_energy_error 0.21); two half-period runs, about 40 s each here"]
+#[ignore = "fails today (measured 2026-12-14, CPU, width periodic in y): the period is about 35% long, the first kinetic-energy minimum at 0.345 periods instead of 0.25 (0.335 with gradient = standard); KE + SE peaks 10% above KE0 with the corrected gradient (1% with standard); a 0.525-period run takes about 2 min here"]
 fn oscillating_plate_period_and_bounded_energy() {
     let scene = common::load("oscillating-plate", &[]);
     let m = &scene.materials[0];
@@ -396,8 +408,10 @@ fn oscillating_plate_period_and_bounded_energy() {
     assert!(closest > 0.5 * b.dx, "clumping: {closest}");
 }
 
-/// The moving bar's temperatures against the static bar's, coarsened and shortened.
-fn moving_bar(backend: &str, extra: &[&str], tol: f64) {
+/// The moving bar's temperatures against the static bar's, coarsened and shortened; `tol`
+/// bounds the temperatures, `pos_tol` the positions against the rigid map and `books` the
+/// kinetic energy and the mechanical energy error (relative).
+fn moving_bar(backend: &str, extra: &[&str], tol: f64, pos_tol: f64, books: f64) {
     let mut sets: Vec<String> = ["blocks.0.dx=0.02", "time.end=0.01", "output.times=[]"]
         .iter()
         .map(|s| s.to_string())
@@ -442,7 +456,7 @@ fn moving_bar(backend: &str, extra: &[&str], tol: f64) {
             moving.final_csv.col("z")[row],
         ];
         assert!(
-            (0..3).all(|k| (got[k] - want[k]).abs() < 1e-9),
+            (0..3).all(|k| (got[k] - want[k]).abs() < pos_tol),
             "particle {id}: {got:?} vs {want:?}"
         );
     }
@@ -456,26 +470,43 @@ fn moving_bar(backend: &str, extra: &[&str], tol: f64) {
     let ke = find(&moving.summary, "kinetic_energy").unwrap();
     let err = find(&moving.summary, "mechanical_energy_error").unwrap();
     assert!(
-        ke0 > 0.0 && (ke - ke0).abs() <= 1e-9 * ke0,
+        ke0 > 0.0 && (ke - ke0).abs() <= books * ke0,
         "{backend} {extra:?}: KE {ke} vs {ke0}"
     );
     assert!(
-        err <= 1e-9,
+        err <= books,
         "{backend} {extra:?}: mechanical energy error {err}"
     );
 }
 
 #[test]
 fn moving_bar_has_the_static_bar_temperatures_cpu() {
-    moving_bar("cpu", &[], 1e-12);
-    moving_bar("cpu", &["motion.angular_velocity=[0.0, 0.0, 10.0]"], 1e-12);
+    moving_bar("cpu", &[], 1e-12, 1e-9, 1e-9);
+    moving_bar(
+        "cpu",
+        &["motion.angular_velocity=[0.0, 0.0, 10.0]"],
+        1e-12,
+        1e-9,
+        1e-9,
+    );
 }
 
+/// f32 tolerances: the heat pass is the static bar's on positions that differ from it only by
+/// the rigid map, evaluated in f32 (pair vectors change by ~ EPS32 |x| ~ 6e-8 m on a 1 m bar,
+/// kernel weights by ~1e-7 relative), so T, which rises to ~1, differs by about 1e-7 per
+/// unit, well within 2e-6. Positions: the rotation and shift are f32 (|x| <= 1.1 m: ~8 ulps,
+/// 1e-6). Books: f32 velocities squared and summed, 1e-6 relative.
 #[test]
-#[ignore = "needs the GPU motion passes (branch mech-gpu): today the GPU has no twin for the moving neighbours pass"]
 fn moving_bar_has_the_static_bar_temperatures_gpu() {
     if common::gpu().is_none() {
         return;
     }
-    moving_bar("gpu", &["motion.angular_velocity=[0.0, 0.0, 10.0]"], 2e-6);
+    moving_bar("gpu", &[], 2e-6, 1e-6, 1e-6);
+    moving_bar(
+        "gpu",
+        &["motion.angular_velocity=[0.0, 0.0, 10.0]"],
+        2e-6,
+        1e-6,
+        1e-6,
+    );
 }

@@ -10,6 +10,7 @@ use super::schema::{CurveSpec, MaterialSpec, MechanicsSpec, MotionSpec, SelectSp
 use super::valid::{Checker, Selector};
 use crate::error::Result;
 use crate::physics::material::{Elastic, ThermalExpansion};
+use crate::physics::periodic::Periodic;
 use crate::physics::Curve;
 
 /// How a moving particle's density evolves.
@@ -52,6 +53,19 @@ pub struct MechanicsSettings {
     /// The CPU neighbour lists' Verlet skin in units of the smallest particle spacing
     /// (`cpu::neighbours::NeighbourSearch`); 0 rebuilds them every step.
     pub neighbour_skin: f64,
+    /// `domain.periodic`: the axes along which the domain is one period (all false without
+    /// a domain).
+    pub periodic: [bool; 3],
+}
+
+impl MechanicsSettings {
+    /// The periodic description the pair passes use (`State::periodic`).
+    pub fn periodic(&self) -> Periodic {
+        match self.domain {
+            Some((min, max)) => Periodic::new(min, max, self.periodic),
+            None => Periodic::NONE,
+        }
+    }
 }
 
 /// `mechanics.neighbour_skin`'s default, in units of dx (also the skin of rigid `[motion]`
@@ -261,6 +275,16 @@ pub(super) fn settings(ck: &Checker, s: &MechanicsSpec) -> Result<MechanicsSetti
             Some((min, max))
         }
     };
+    let mut periodic = [false; 3];
+    for (j, name) in s.domain.iter().flat_map(|d| d.periodic.iter()).enumerate() {
+        let at = format!("mechanics.domain.periodic.{j}");
+        let a = axis_index(name)
+            .ok_or_else(|| ck.err(&at, format!("must be \"x\", \"y\" or \"z\", got {name:?}")))?;
+        if periodic[a] {
+            return Err(ck.err(&at, format!("axis \"{name}\" is listed twice")));
+        }
+        periodic[a] = true;
+    }
     Ok(MechanicsSettings {
         density: s.density,
         gradient: s.gradient,
@@ -286,6 +310,7 @@ pub(super) fn settings(ck: &Checker, s: &MechanicsSpec) -> Result<MechanicsSetti
             MAX_NEIGHBOUR_SKIN,
             false,
         )?,
+        periodic,
     })
 }
 

@@ -101,6 +101,9 @@ fn default_neighbour_skin() -> f64 {
 pub struct DomainSpec {
     pub min: [f64; 3],
     pub max: [f64; 3],
+    /// Periodic axes: `["y", "z"]`.
+    #[serde(default)]
+    pub periodic: Vec<String>,
 }
 
 /// One `[[velocity]]` entry; which keys apply depends on `kind`.
