@@ -26,10 +26,30 @@ fn spinning(skin: f64, omega: f64) -> calor::scene::ValidScene {
     common::scene_from("spinning", &text)
 }
 
+/// A spinning slab that is periodic along y and also moves along it (particles cross the
+/// period), conducting heat.
+fn periodic_slab(skin: f64) -> calor::scene::ValidScene {
+    let text = format!(
+        "[time]\nend = 1.0\n\
+         [materials.m]\ndensity = 1000.0\nspecific_heat = 1.0\nconductivity = 1.0\n\
+         youngs_modulus = 1.0e7\npoisson_ratio = 0.3\n\
+         [[blocks]]\nname = \"slab\"\nmaterial = \"m\"\norigin = [0.0, 0.0, 0.0]\nsize = [1.0, 1.0, 0.5]\ndx = 0.125\n\
+         [[initial]]\nkind = \"noise\"\namplitude = 1.0\n\
+         [[initial]]\nkind = \"velocity\"\nvelocity = [0.0, 20.0, 0.0]\n\
+         angular_velocity = [0.0, 5.0, 0.0]\ncenter = [0.5, 0.5, 0.25]\n\
+         [mechanics]\nneighbour_skin = {skin}\n\
+         domain = {{ min = [-1.0, 0.0, -1.0], max = [2.0, 1.0, 1.5], periodic = [\"y\"] }}\n"
+    );
+    common::scene_from("periodic-slab", &text)
+}
+
 /// `steps` steps, each at the step limit of the state it starts from (as the driver runs
 /// a moving scene); the backend after them.
 fn run(skin: f64, omega: f64, steps: u64) -> CpuBackend {
-    let scene = spinning(skin, omega);
+    run_scene(spinning(skin, omega), steps)
+}
+
+fn run_scene(scene: calor::scene::ValidScene, steps: u64) -> CpuBackend {
     let setup = calor::setup::build(&scene).unwrap();
     let mut be = CpuBackend::new(&scene, setup, &Schedule::build(&scene));
     let guard = Guard { bounds: None };
@@ -119,4 +139,20 @@ fn summary_reports_the_rebuilds_and_a_bad_skin_is_refused() {
         assert!(err.contains("mechanics.neighbour_skin"), "{err}");
         assert!(err.contains("[0, 4]"), "{err}");
     }
+}
+
+#[test]
+fn a_skin_gives_the_bits_of_a_rebuild_every_step_across_a_periodic_axis() {
+    let steps = 80;
+    let mut every = run_scene(periodic_slab(0.0), steps);
+    let mut be = run_scene(periodic_slab(0.25), steps);
+    let rebuilds = be.neighbour_rebuilds().unwrap();
+    let y: Vec<f64> = be.state().position.iter().map(|p| p[1]).collect();
+    let crossed = y.iter().filter(|&&y| !(0.0..1.0).contains(&y)).count();
+    println!("periodic: {rebuilds} rebuilds in {steps} steps, {crossed} particles past the period");
+    assert!(crossed > 0, "no particle crossed the period");
+    assert!(be.save_state().unwrap() == every.save_state().unwrap());
+    let fresh = Neighbours::build(be.state());
+    assert_eq!(be.neighbours().index, fresh.index);
+    assert!(rebuilds > 1 && rebuilds < steps / 2, "{rebuilds} rebuilds");
 }
