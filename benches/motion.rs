@@ -8,8 +8,9 @@
 //! the rebuild against the heat pass (issue 8: a re-sort must not cost more than the heat
 //! pass at 1e6) and the whole step with skin 0; the GPU's come from its timestamp profile.
 //!
-//! Prints a table and writes `target/bench-motion.csv`. `CALOR_BENCH_SIZES=10000,100000`
-//! picks the particle counts (default 1e4, 1e5, 1e6), `CALOR_BENCH_BACKENDS=cpu,gpu` the
+//! Prints a table and writes `target/bench-motion.csv`. `CALOR_BENCH_SIZES=1000000` picks
+//! the particle counts (default 1e4 and 1e5; 1e6 times one step per row, several minutes on
+//! two cores), `CALOR_BENCH_BACKENDS=cpu,gpu` the
 //! backends (default both, GPU when an adapter exists); `--quick` (or `CALOR_BENCH_QUICK=1`)
 //! runs 1e4 only, for CI to check the bench builds and runs.
 
@@ -58,7 +59,7 @@ fn time(reps: usize, mut f: impl FnMut()) -> f64 {
 
 fn steps_for(n: usize) -> u64 {
     if n > 500_000 {
-        3
+        1
     } else if n > 50_000 {
         10
     } else {
@@ -253,7 +254,7 @@ fn main() {
         std::env::var("CALOR_BENCH_SIZES")
             .ok()
             .map(|s| s.split(',').filter_map(|v| v.trim().parse().ok()).collect())
-            .unwrap_or_else(|| vec![10_000, 100_000, 1_000_000])
+            .unwrap_or_else(|| vec![10_000, 100_000])
     };
     let backends = std::env::var("CALOR_BENCH_BACKENDS").unwrap_or_else(|_| "cpu,gpu".into());
     let ctx = if backends.contains("gpu") {
