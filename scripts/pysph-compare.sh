@@ -34,7 +34,7 @@ fi
 echo "$result" > "$work/pysph.json"
 run_calor() {
   "$calor" run bar-dirichlet --backend cpu --out "$work/$1" --set 'output.images=[]' \
-    --set "blocks.0.dx=$dx" --set "time.end=$tf" "${@:2}" > "$work/$1.log"
+    --set "blocks.0.dx=$dx" --set "time.end=$tf" "${@:2}" > "$work/$1.log" 2>&1
 }
 run_calor calor
 # The on-the-fly form (what moving particles use).
