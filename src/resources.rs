@@ -35,6 +35,12 @@ const WEIGHTS_PER_PAIR: f64 = 14.0;
 /// What stays of the neighbour lists once built: CSR offsets 8 B per particle, 4 B per pair.
 const CSR_PER_PARTICLE: f64 = 8.0;
 const CSR_PER_PAIR: f64 = 4.0;
+/// The on-the-fly heat pass on linked lists (`cpu::neighbours::Neighbours::link`), per
+/// directed pair: the link 4 B and the once-per-pair conductance 8 B, each over half the
+/// pairs; per particle the pair numbering and the link's cursor, 8 B each. (A moving scene
+/// also keeps the skin's candidate and spare lists, about the lists' size again: not counted.)
+const LINK_PER_PAIR: f64 = 6.0;
+const LINK_PER_PARTICLE: f64 = 16.0;
 
 /// The estimated peak memory of a run.
 #[derive(Clone, Debug, PartialEq)]
@@ -48,6 +54,9 @@ pub struct MemoryEstimate {
     pub csr: u64,
     /// Stored pair weights at their build peak (0 when the heat step recomputes them).
     pub weights: u64,
+    /// The recomputing heat step's pair links and once-per-pair conductances (0 when it
+    /// reads stored weights or the scene does not conduct).
+    pub linked: u64,
     /// GPU runs: the device buffers, in all and the largest one.
     pub gpu: Option<GpuEstimate>,
 }
@@ -78,6 +87,11 @@ impl MemoryEstimate {
                 } else {
                     0
                 },
+                linked: if precomputed || !scene.conduction {
+                    0
+                } else {
+                    (nf * LINK_PER_PARTICLE + pairs * LINK_PER_PAIR) as u64
+                },
                 gpu: None,
             };
         }
@@ -103,6 +117,7 @@ impl MemoryEstimate {
             neighbours: 0,
             csr: 0,
             weights: 0,
+            linked: 0,
             gpu: Some(GpuEstimate {
                 total: total as u64,
                 largest_label: largest_label.into(),
@@ -112,14 +127,16 @@ impl MemoryEstimate {
     }
 
     /// Host bytes at the peak: the state, and then the larger of the neighbour build and the
-    /// weights' build beside the finished lists (the build's scratch is freed by then).
+    /// weights' build beside the finished lists (the build's scratch is freed by then). The
+    /// linked heat step's arrays come on top of the build's peak (measured: the peak rose by
+    /// them, 2.5e5 particles; the allocator keeps what the build freed).
     pub fn host(&self) -> u64 {
         let weights_phase = if self.weights > 0 {
             self.csr + self.weights
         } else {
             0
         };
-        self.state + self.neighbours.max(weights_phase)
+        self.state + (self.neighbours + self.linked).max(weights_phase)
     }
 
     /// One line per part, for `--explain` and the refusal.
@@ -140,6 +157,13 @@ impl MemoryEstimate {
             );
             if self.weights > 0 {
                 let _ = write!(s, ", pair weights {} while built", bytes(self.weights));
+            }
+            if self.linked > 0 {
+                let _ = write!(
+                    s,
+                    ", pair links and once-per-pair weights {}",
+                    bytes(self.linked)
+                );
             }
         }
         if let Some(g) = &self.gpu {

@@ -110,7 +110,8 @@ fn a_fixed_dt_above_the_stable_limit_is_warned_up_front_and_the_advice_is_a_dt()
 #[test]
 fn a_scene_too_large_for_the_machine_is_refused_before_allocating() {
     let dir = tempfile::tempdir().unwrap();
-    // The seed bar at dx = 0.00022: 9.4e8 particles, about a terabyte.
+    // The seed bar at dx = 0.00022: 9.4e8 particles, about 1.3 TiB (with the linked heat
+    // pass's arrays).
     let t0 = std::time::Instant::now();
     let (code, _, stderr) = calor(
         dir.path(),
@@ -135,7 +136,7 @@ fn a_scene_too_large_for_the_machine_is_refused_before_allocating() {
         "{e}"
     );
     assert!(
-        e.contains("GiB of host memory") && e.contains("is available (MemAvailable"),
+        e.contains("iB of host memory") && e.contains("is available (MemAvailable"),
         "{e}"
     );
     assert!(!dir.path().join("o").exists(), "nothing written");
