@@ -155,8 +155,11 @@ fn cpu_rows(scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
     let mut nb = Neighbours::default();
     let t_rebuild = time(reps, || nb = Neighbours::build(st));
     let mut search = NeighbourSearch::new(skin);
+    // Linked, as a conducting run's lists are (the heat pass then computes each pair once).
+    search.link = true;
     let t_rebuild_skin = time(1, || search.update(st, &mut nb));
-    // The positions have not moved: each update only takes the lists from the candidates.
+    // The positions have not moved: each update only takes the lists from the candidates
+    // (the same lists: their links are kept).
     let t_filter = time(reps, || search.update(st, &mut nb));
     let p = calor::physics::heat::HeatParams {
         kernel: scene.kernel,
