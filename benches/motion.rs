@@ -1,16 +1,18 @@
-//! A moving elastic step (issue 8 §4): particle-steps/s of the whole step and of each pass
-//! (the neighbour re-sort and every motion pass), and bytes per particle, on the CPU and the
-//! GPU, at N = 1e4, 1e5, 1e6 (cubic lattices, cubic spline, h = 1.3 dx). The scene is an
-//! isothermal elastic cube (`[heat] conduction = false`) spinning about its centre, so every
-//! step re-sorts the particles and runs `velocity_gradient`, `stress_rate`, `force` and
-//! `integrate_motion`.
+//! A moving thermo-elastic step (issue 8 §4): particle-steps/s of the whole step and of each
+//! pass (the neighbour re-sort, the on-the-fly heat pass, every motion pass), and bytes per
+//! particle, on the CPU and the GPU, at N = 1e4, 1e5, 1e6 (cubic lattices, cubic spline,
+//! h = 1.3 dx). The scene is an elastic cube with noisy temperatures spinning about its
+//! centre, so every step re-sorts the particles (the CPU past half its neighbour skin), runs
+//! the heat passes on the moving particles (`heat_exchange` on the fly) and
+//! `velocity_gradient`, `stress_rate`, `force` and `integrate_motion`. The CPU rows also time
+//! the rebuild against the heat pass (issue 8: a re-sort must not cost more than the heat
+//! pass at 1e6) and the whole step with skin 0; the GPU's come from its timestamp profile.
 //!
-//! Prints a table and writes `target/bench-motion.csv`. `CALOR_BENCH_SIZES=10000,100000`
-//! picks the particle counts (default 1e4, 1e5, 1e6), `CALOR_BENCH_BACKENDS=cpu,gpu` the
+//! Prints a table and writes `target/bench-motion.csv`. `CALOR_BENCH_SIZES=1000000` picks
+//! the particle counts (default 1e4 and 1e5; 1e6 times one step per row, several minutes on
+//! two cores), `CALOR_BENCH_BACKENDS=cpu,gpu` the
 //! backends (default both, GPU when an adapter exists); `--quick` (or `CALOR_BENCH_QUICK=1`)
-//! runs 1e4 only, for CI to check the bench builds and runs. Per-pass GPU times come from
-//! timestamp queries (`--profile`'s); the CPU's per-pass figures from its pass profile where
-//! the backend keeps one.
+//! runs 1e4 only, for CI to check the bench builds and runs.
 
 use std::io::Write;
 use std::time::Instant;
@@ -26,10 +28,10 @@ fn spinning_cube(side: usize) -> calor::Result<calor::scene::ValidScene> {
     let dx = 1.0 / side as f64;
     let text = format!(
         "[time]\nend = 1.0\n\
-         [heat]\nconduction = false\n\
          [materials.m]\ndensity = 1000.0\nspecific_heat = 1.0\nconductivity = 1.0\n\
          youngs_modulus = 1.0e7\npoisson_ratio = 0.3\n\
          [[blocks]]\nname = \"cube\"\nmaterial = \"m\"\norigin = [0.0, 0.0, 0.0]\nsize = [1.0, 1.0, 1.0]\ndx = {dx}\n\
+         [[initial]]\nkind = \"noise\"\namplitude = 1.0\n\
          [[initial]]\nkind = \"velocity\"\nvelocity = [0.0, 0.0, 0.0]\n\
          angular_velocity = [0.0, 0.0, 1.0]\ncenter = [0.5, 0.5, 0.5]\n\
          [mechanics]\nartificial_stress = 0.3\n"
@@ -57,7 +59,7 @@ fn time(reps: usize, mut f: impl FnMut()) -> f64 {
 
 fn steps_for(n: usize) -> u64 {
     if n > 500_000 {
-        3
+        1
     } else if n > 50_000 {
         10
     } else {
@@ -123,19 +125,85 @@ fn whole_step(be: &mut dyn Backend, n: usize) -> calor::Result<f64> {
     }
 }
 
+/// The CPU rows: the whole step through the `Backend` with the scene's skin and with skin 0
+/// (a rebuild every step), then each pass on the state the steps left: the rebuild from a
+/// cell sort (skin 0 and with the skin), the skin's per-step list filter, the on-the-fly heat
+/// pass a conducting scene would add (to set the rebuild against), and the motion passes.
 fn cpu_rows(scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
+    use calor::cpu::heat;
+    use calor::cpu::neighbours::{NeighbourSearch, Neighbours};
     let setup = calor::setup::build(scene)?;
     let n = setup.state.len();
-    let mut be = CpuBackend::new(scene, setup, &Schedule::build(scene));
-    let t = whole_step(&mut be, n)?;
     let est = calor::resources::MemoryEstimate::new(scene, false);
-    Ok(vec![Row {
+    let host = est.host() as f64 / n as f64;
+    let mut zero_skin = scene.clone();
+    if let Some(m) = &mut zero_skin.mechanics {
+        m.neighbour_skin = 0.0;
+    }
+    let mut every = CpuBackend::new(&zero_skin, setup.clone(), &Schedule::build(&zero_skin));
+    let t_every = whole_step(&mut every, n)?;
+    drop(every);
+    let mut be = CpuBackend::new(scene, setup, &Schedule::build(scene));
+    let before = be.neighbour_rebuilds().unwrap_or(0);
+    let t = whole_step(&mut be, n)?;
+    let rebuilds = be.neighbour_rebuilds().unwrap_or(0) - before;
+    let skin = be.world.search.skin;
+    let skin_bytes = be.world.search.bytes() as f64 / n as f64;
+    let reps = if n > 500_000 { 2 } else { 5 };
+    let w = &mut be.world;
+    let st = &w.state;
+    let mut nb = Neighbours::default();
+    let t_rebuild = time(reps, || nb = Neighbours::build(st));
+    let mut search = NeighbourSearch::new(skin);
+    // Linked, as a conducting run's lists are (the heat pass then computes each pair once).
+    search.link = true;
+    let t_rebuild_skin = time(1, || search.update(st, &mut nb));
+    // The positions have not moved: each update only takes the lists from the candidates
+    // (the same lists: their links are kept).
+    let t_filter = time(reps, || search.update(st, &mut nb));
+    let p = calor::physics::heat::HeatParams {
+        kernel: scene.kernel,
+        mean: scene.conductivity_mean,
+        eta_over_h: scene.eta_over_h,
+    };
+    let mut power = vec![0.0; n];
+    let t_heat = time(reps, || {
+        heat::heat_exchange(st, &w.materials, &nb, &p, &mut power)
+    });
+    let motion = w.motion.as_mut().expect("a moving scene");
+    let mut state = w.state.clone();
+    let t_gradient = time(reps, || motion.velocity_gradient(&state, &nb));
+    let t_stress = time(reps, || motion.stress_rate(&state));
+    let t_force = time(reps, || motion.force(&mut state, &nb));
+    let t_integrate = time(reps, || {
+        let _ = motion.integrate_motion(&mut state, &nb, 1e-12);
+    });
+    let row = |pass: String, seconds_per_step: f64, bytes: Option<f64>| Row {
         backend: "cpu",
-        pass: "whole step".into(),
+        pass,
         n,
-        seconds_per_step: t,
-        bytes_per_particle: Some(est.host() as f64 / n as f64),
-    }])
+        seconds_per_step,
+        bytes_per_particle: bytes,
+    };
+    println!(
+        "cpu: skin {skin:.3e} ({} dx): {rebuilds} rebuilds in {} timed steps; the rebuild costs {:.2}x the on-the-fly heat pass, the skin's per-step filter {:.2}x",
+        scene.mechanics.as_ref().map_or(0.0, |m| m.neighbour_skin),
+        1 + 2 * steps_for(n),
+        t_rebuild / t_heat,
+        t_filter / t_heat
+    );
+    Ok(vec![
+        row("whole step".into(), t, Some(host + skin_bytes)),
+        row("whole step, skin 0".into(), t_every, Some(host)),
+        row("neighbours rebuild".into(), t_rebuild, None),
+        row("neighbours rebuild+skin".into(), t_rebuild_skin, None),
+        row("neighbours skin filter".into(), t_filter, None),
+        row("heat_exchange (fly)".into(), t_heat, None),
+        row("velocity_gradient".into(), t_gradient, None),
+        row("stress_rate".into(), t_stress, None),
+        row("force".into(), t_force, None),
+        row("integrate_motion".into(), t_integrate, None),
+    ])
 }
 
 fn gpu_rows(ctx: &GpuContext, scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
@@ -189,7 +257,7 @@ fn main() {
         std::env::var("CALOR_BENCH_SIZES")
             .ok()
             .map(|s| s.split(',').filter_map(|v| v.trim().parse().ok()).collect())
-            .unwrap_or_else(|| vec![10_000, 100_000, 1_000_000])
+            .unwrap_or_else(|| vec![10_000, 100_000])
     };
     let backends = std::env::var("CALOR_BENCH_BACKENDS").unwrap_or_else(|_| "cpu,gpu".into());
     let ctx = if backends.contains("gpu") {

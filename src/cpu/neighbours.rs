@@ -72,6 +72,13 @@ pub fn counting_sort(cell_of: &[u32], cells: usize) -> (Vec<u32>, Vec<u32>) {
 pub struct Neighbours {
     pub start: Vec<u64>,
     pub index: Vec<u32>,
+    /// Pair links (`link`), empty until linked: particle `i`'s entries above it (`j > i`, the
+    /// tail of its ascending list) are the pairs `upper[i]..upper[i + 1]` in the numbering of
+    /// every pair once, by its lower particle.
+    pub upper: Vec<u64>,
+    /// For each entry below its particle (`j < i`, numbered `k - upper[i]` for list entry
+    /// `k` of particle `i`), the number of the same pair (`upper`'s numbering) as `j` lists it.
+    pub mirror: Vec<u32>,
 }
 
 impl Neighbours {
@@ -83,6 +90,55 @@ impl Neighbours {
         self.index.len()
     }
 
+    /// Whether `link` has numbered the pairs of these lists.
+    pub fn linked(&self) -> bool {
+        self.upper.len() == self.start.len() && !self.start.is_empty()
+    }
+
+    /// Numbers every pair once, by its lower particle (`upper`), and links each entry
+    /// `j < i` of particle `i` to that number (`mirror`), so that a pair pass can compute a
+    /// symmetric pair quantity once per pair and read it from both sides. Every list must be
+    /// ascending and the lists symmetric (`j` in `i`'s list exactly when `i` is in `j`'s), as
+    /// every build makes them; lists that are not are left unlinked. One serial pass over the
+    /// entries: walking the lower particles `i` in ascending order meets the entries below
+    /// each `j` in the order `j` lists them.
+    pub fn link(&mut self) {
+        self.upper.clear();
+        self.mirror.clear();
+        let n = self.start.len().saturating_sub(1);
+        let mut upper = Vec::with_capacity(n + 1);
+        upper.push(0u64);
+        for i in 0..n {
+            let list = self.of(i);
+            let below = list.partition_point(|&j| (j as usize) < i);
+            upper.push(upper[i] + (list.len() - below) as u64);
+        }
+        let pairs = upper[n];
+        if 2 * pairs != self.index.len() as u64 || pairs > u32::MAX as u64 {
+            return;
+        }
+        // The next entry below j still to link, in the lower numbering (`k - upper[j]`).
+        let mut next: Vec<u64> = (0..n).map(|j| self.start[j] - upper[j]).collect();
+        let mut mirror = vec![0u32; pairs as usize];
+        for i in 0..n {
+            let end = self.start[i + 1] as usize;
+            let first_above = end - (upper[i + 1] - upper[i]) as usize;
+            for (u, &j) in self.index[first_above..end].iter().enumerate() {
+                let j = j as usize;
+                let lower = next[j];
+                // The entry it links must be i itself, below j.
+                let k = (lower + upper[j]) as usize;
+                if k >= self.start[j + 1] as usize || self.index[k] as usize != i || i >= j {
+                    return;
+                }
+                mirror[lower as usize] = (upper[i] + u as u64) as u32;
+                next[j] += 1;
+            }
+        }
+        self.upper = upper;
+        self.mirror = mirror;
+    }
+
     /// Every particle's neighbours. Cells of half the largest support: the 5 x 5 x 5 cells
     /// around a particle cover its support with about half the candidates of 3 x 3 x 3 cells of
     /// the full support, and the cells of a row (x fastest) are one contiguous run of the
@@ -91,7 +147,12 @@ impl Neighbours {
     /// scanned without a branch on the distance test, in parallel over fixed blocks of
     /// particles (the lists do not depend on the thread count), each list sorted ascending.
     pub fn build(state: &State) -> Neighbours {
-        const BLOCK: usize = 256;
+        Neighbours::build_within(state, 0.0)
+    }
+
+    /// `build` with every pair support widened by `extra` (a Verlet skin, `NeighbourSearch`):
+    /// the particles within `2 h_ij + extra`. `extra = 0` is `build`, bit for bit.
+    pub fn build_within(state: &State, extra: f64) -> Neighbours {
         const REACH: u32 = 2;
         let n = state.len();
         let h_max = state.h.iter().cloned().fold(0.0, f64::max);
@@ -105,20 +166,17 @@ impl Neighbours {
         } else {
             &state.position
         };
-        let cells = CellList::build_periodic(position, 0.5 * Kernel::SUPPORT * h_max, &pd);
+        let cells =
+            CellList::build_periodic(position, 0.5 * (Kernel::SUPPORT * h_max + extra), &pd);
         let g = &cells.grid;
         let sorted_position: Vec<[f64; 3]> =
             cells.sorted.iter().map(|&j| position[j as usize]).collect();
         let sorted_h: Vec<f64> = cells.sorted.iter().map(|&j| state.h[j as usize]).collect();
         // One h: the squared pair support is one number (the same bits as per pair).
-        let one_h = state
-            .h
-            .first()
-            .filter(|&&h0| state.h.iter().all(|h| h.to_bits() == h0.to_bits()))
-            .map(|&h0| {
-                let s = Kernel::SUPPORT * pair_h(h0, h0);
-                s * s
-            });
+        let one_h = uniform_support2(state).map(|_| {
+            let s = Kernel::SUPPORT * pair_h(state.h[0], state.h[0]) + extra;
+            s * s
+        });
         // Distance from a coordinate to a cell's slab along an axis (along a periodic axis to
         // the slab's nearest image), less a margin for a particle binned a rounding across the
         // cell's face.
@@ -168,7 +226,7 @@ impl Neighbours {
                 let mut buf: Vec<u32> = Vec::new();
                 for (i, &pi) in (b * BLOCK..).zip(&position[b * BLOCK..((b + 1) * BLOCK).min(n)]) {
                     let hi = state.h[i];
-                    let reach = Kernel::SUPPORT * pair_h(hi, h_max);
+                    let reach = Kernel::SUPPORT * pair_h(hi, h_max) + extra;
                     let reach2 = reach * reach;
                     let c = g.coord(pi);
                     let mut len = 0;
@@ -207,7 +265,7 @@ impl Neighbours {
                                 for k in a..e {
                                     let j = cells.sorted[k];
                                     let s2 = one_h.unwrap_or_else(|| {
-                                        let s = Kernel::SUPPORT * pair_h(hi, sorted_h[k]);
+                                        let s = Kernel::SUPPORT * pair_h(hi, sorted_h[k]) + extra;
                                         s * s
                                     });
                                     let near = pd.dist2(pi, sorted_position[k]) < s2;
@@ -225,18 +283,208 @@ impl Neighbours {
                 (lens, index)
             })
             .collect();
-        let total: usize = blocks.iter().map(|(_, idx)| idx.len()).sum();
-        let mut start = Vec::with_capacity(n + 1);
-        let mut index = Vec::with_capacity(total);
-        start.push(0u64);
+        let mut nb = Neighbours::default();
+        nb.concatenate(&blocks);
+        nb
+    }
+
+    /// These lists from the per-block lists (`BLOCK` particles each, in order), reusing the
+    /// allocations; the blocks are copied in parallel.
+    fn concatenate(&mut self, blocks: &[(Vec<u32>, Vec<u32>)]) {
+        self.upper.clear();
+        self.mirror.clear();
+        self.start.clear();
+        self.start.push(0);
         let mut at = 0u64;
-        for (lens, idx) in blocks {
-            for l in lens {
+        for (lens, _) in blocks {
+            for &l in lens {
                 at += l as u64;
-                start.push(at);
+                self.start.push(at);
             }
-            index.extend(idx);
         }
-        Neighbours { start, index }
+        self.index.resize(at as usize, 0);
+        let mut rest = &mut self.index[..];
+        let mut parts = Vec::with_capacity(blocks.len());
+        for (_, idx) in blocks {
+            let (part, tail) = rest.split_at_mut(idx.len());
+            parts.push(part);
+            rest = tail;
+        }
+        parts
+            .into_par_iter()
+            .zip(blocks)
+            .for_each(|(part, (_, idx))| part.copy_from_slice(idx));
+    }
+
+    /// The entries of these lists (built wider than the support, `build_within`) within the
+    /// pair support `2 h_ij` of the current positions, into `out`: the same test, on the same
+    /// operands, as `build`, and the lists stay ascending, so `out` equals `build(state)` bit
+    /// for bit whenever these lists hold every pair within the support.
+    pub fn within_support(
+        &self,
+        state: &State,
+        out: &mut Neighbours,
+        blocks: &mut Vec<(Vec<u32>, Vec<u32>)>,
+    ) {
+        let n = state.len();
+        blocks.resize_with(n.div_ceil(BLOCK), Default::default);
+        let one_h = uniform_support2(state);
+        // The operands of `build`'s test: wrapped coordinates, minimum-image distances.
+        let pd = state.periodic;
+        let wrapped: Vec<[f64; 3]>;
+        let x: &[[f64; 3]] = if pd.any() {
+            wrapped = state.position.par_iter().map(|&p| pd.wrap(p)).collect();
+            &wrapped
+        } else {
+            &state.position
+        };
+        let h = &state.h;
+        blocks
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(b, (lens, index))| {
+                lens.clear();
+                index.clear();
+                for i in b * BLOCK..((b + 1) * BLOCK).min(n) {
+                    let (xi, hi) = (x[i], h[i]);
+                    let candidates = self.of(i);
+                    let base = index.len();
+                    index.resize(base + candidates.len(), 0);
+                    // Without a branch on the test (a quarter of the candidates fail it).
+                    let mut len = 0;
+                    for &j in candidates {
+                        let s2 = one_h.unwrap_or_else(|| {
+                            let s = Kernel::SUPPORT * pair_h(hi, h[j as usize]);
+                            s * s
+                        });
+                        index[base + len] = j;
+                        len += (pd.dist2(xi, x[j as usize]) < s2) as usize;
+                    }
+                    index.truncate(base + len);
+                    lens.push(len as u32);
+                }
+            });
+        out.concatenate(blocks);
+    }
+}
+
+/// Particles per parallel block of the list builds (the lists do not depend on the thread
+/// count).
+const BLOCK: usize = 256;
+
+/// The squared pair support `(2 h)^2` when every particle has the same h (the same bits as
+/// per pair).
+fn uniform_support2(state: &State) -> Option<f64> {
+    state
+        .h
+        .first()
+        .filter(|&&h0| state.h.iter().all(|h| h.to_bits() == h0.to_bits()))
+        .map(|&h0| {
+            let s = Kernel::SUPPORT * pair_h(h0, h0);
+            s * s
+        })
+}
+
+/// The neighbour search of moving particles with a Verlet skin: candidate lists of every pair
+/// within `2 h_ij + skin` are built (cell sort and gather) only when some particle has moved
+/// more than `skin / 2` since they were built; every step the lists within the support are
+/// taken from them (`Neighbours::within_support`). While no particle has moved `skin / 2`, no
+/// pair can have come closer by more than `skin`, so the candidates hold every pair within
+/// the support and the lists equal a rebuild's bit for bit (ascending order either way):
+/// every pass gives the same bits with any skin. `skin = 0` rebuilds every step.
+#[derive(Clone, Debug, Default)]
+pub struct NeighbourSearch {
+    /// The skin distance (a length).
+    pub skin: f64,
+    candidates: Neighbours,
+    /// The positions the candidates were built from.
+    reference: Vec<[f64; 3]>,
+    /// Widening beyond `skin` against rounding in the distances (relative 1e-9 of the
+    /// coordinates' scale).
+    margin: f64,
+    /// How many times the lists were built from a cell sort (the first build included).
+    pub rebuilds: u64,
+    /// Whether the lists are linked (`Neighbours::link`) after every update, for the heat
+    /// pass's once-per-pair weights.
+    pub link: bool,
+    blocks: Vec<(Vec<u32>, Vec<u32>)>,
+    /// The lists of the update before the last (their allocations are reused).
+    spare: Neighbours,
+}
+
+impl NeighbourSearch {
+    pub fn new(skin: f64) -> NeighbourSearch {
+        NeighbourSearch {
+            skin,
+            ..Default::default()
+        }
+    }
+
+    /// Brings `nb` to the lists within the support of the current positions, rebuilding the
+    /// candidates first when they may miss a pair.
+    pub fn update(&mut self, state: &State, nb: &mut Neighbours) {
+        let mut fresh = std::mem::take(&mut self.spare);
+        self.lists(state, &mut fresh);
+        // Lists that did not change keep their links (an elastic solid's lists change only
+        // when a pair crosses the support); otherwise they are linked again.
+        let same = nb.linked() && fresh.start == nb.start && fresh.index == nb.index;
+        if !same {
+            std::mem::swap(nb, &mut fresh);
+            if self.link {
+                nb.link();
+            }
+        }
+        // The older lists' allocations serve the next update.
+        self.spare = fresh;
+    }
+
+    fn lists(&mut self, state: &State, nb: &mut Neighbours) {
+        if self.skin <= 0.0 {
+            *nb = Neighbours::build(state);
+            self.rebuilds += 1;
+            return;
+        }
+        if self.stale(state) {
+            let scale = state
+                .position
+                .iter()
+                .flatten()
+                .fold(0.0f64, |m, c| m.max(c.abs()));
+            self.margin = 1e-9 * (self.skin + scale);
+            self.candidates = Neighbours::build_within(state, self.skin + self.margin);
+            self.reference.clone_from(&state.position);
+            self.rebuilds += 1;
+        }
+        self.candidates.within_support(state, nb, &mut self.blocks);
+    }
+
+    /// Whether a particle has moved more than `skin / 2` since the candidates were built (or
+    /// there are none for these particles).
+    fn stale(&self, state: &State) -> bool {
+        if self.reference.len() != state.len() || self.rebuilds == 0 {
+            return true;
+        }
+        let half = 0.5 * self.skin;
+        let moved2 = state
+            .position
+            .par_iter()
+            .zip(&self.reference)
+            // A NaN position counts as moved (`f64::max` would skip it).
+            .map(|(&x, &x0)| {
+                let d2 = crate::setup::dist2(x, x0);
+                if d2.is_nan() {
+                    f64::INFINITY
+                } else {
+                    d2
+                }
+            })
+            .reduce(|| 0.0, f64::max);
+        moved2 > half * half
+    }
+
+    /// Bytes the candidate lists, the spare lists and the reference positions hold.
+    pub fn bytes(&self) -> usize {
+        let lists = |l: &Neighbours| l.index.len() * 4 + l.start.len() * 8;
+        lists(&self.candidates) + lists(&self.spare) + self.reference.len() * 24
     }
 }
