@@ -11,7 +11,9 @@ use calor::effects::motion_fields::{MotionFields, MotionMaterial, MotionParams, 
 use calor::effects::rigid_motion::cpu::rigid_motion;
 use calor::effects::stress_rate::cpu::stress_rate;
 use calor::effects::thermal_expansion::cpu::thermal_expansion;
-use calor::effects::velocity_gradient::cpu::{velocity_gradient, CorrectionThresholds};
+use calor::effects::velocity_gradient::cpu::{
+    gradient_correction, velocity_gradient, CorrectionThresholds,
+};
 use calor::physics::material::{double_dot, Elastic, ThermalExpansion};
 use calor::physics::mechanics::{mat_from_rows, strain_rate_and_spin, sym_from6, sym_to6};
 use calor::physics::{Curve, Kernel};
@@ -86,15 +88,7 @@ fn max_abs(m: DMat3) -> f64 {
 
 /// Particles at least `2h` from every face of an `n^3` block of spacing `dx`.
 fn interior(state: &State, n: usize, dx: f64) -> Vec<usize> {
-    let margin = 2.0 * H_OVER_DX * dx;
-    let size = n as f64 * dx;
-    (0..state.len())
-        .filter(|&i| {
-            state.position[i]
-                .iter()
-                .all(|&x| x > margin && x < size - margin)
-        })
-        .collect()
+    deep_inside(state, n, dx, 2.0 * H_OVER_DX * dx)
 }
 
 fn gradients(state: &State, v: Vec<[f64; 3]>, rule: VelocityGradient) -> MotionFields {
@@ -102,13 +96,14 @@ fn gradients(state: &State, v: Vec<[f64; 3]>, rule: VelocityGradient) -> MotionF
     params.gradient = rule;
     let nb = Neighbours::build(state);
     let mut f = MotionFields::new(state, v);
-    velocity_gradient(
+    gradient_correction(
         state,
         &mut f,
         &nb,
         &params,
         &CorrectionThresholds::new(state, Kernel::Cubic),
     );
+    velocity_gradient(state, &mut f, &nb, &params);
     f
 }
 
@@ -219,41 +214,55 @@ fn random_state(state: &mut State, seed: u64) -> MotionFields {
     f
 }
 
+/// The gradient correction of the current positions and the forces (what `CpuMotion`'s
+/// force pass does), over the steel/aluminium pair of materials.
 fn forces(state: &State, f: &mut MotionFields, params: &MotionParams) {
     let nb = Neighbours::build(state);
+    gradient_correction(
+        state,
+        f,
+        &nb,
+        params,
+        &CorrectionThresholds::new(state, params.kernel),
+    );
     force(state, f, &[steel(), aluminium()], &nb, params);
 }
 
 #[test]
 fn force_conserves_momentum_on_a_jittered_two_material_cloud() {
-    let mut state = two_materials(0.3);
-    let mut f = random_state(&mut state, 11);
-    let mut params = MotionParams::elastic(Kernel::Wendland);
-    params.artificial_stress = 0.3;
-    forces(&state, &mut f, &params);
-    let mut total = DVec3::ZERO;
-    let mut scale = 0.0;
-    for i in 0..state.len() {
-        let ma = DVec3::from_array(f.acceleration[i]) * state.mass[i];
-        total += ma;
-        scale += ma.length();
+    for gradient in [VelocityGradient::Standard, VelocityGradient::Corrected] {
+        let mut state = two_materials(0.3);
+        let mut f = random_state(&mut state, 11);
+        let mut params = MotionParams::elastic(Kernel::Wendland);
+        params.artificial_stress = 0.3;
+        params.gradient = gradient;
+        forces(&state, &mut f, &params);
+        let mut total = DVec3::ZERO;
+        let mut scale = 0.0;
+        for i in 0..state.len() {
+            let ma = DVec3::from_array(f.acceleration[i]) * state.mass[i];
+            total += ma;
+            scale += ma.length();
+        }
+        assert!(scale > 0.0);
+        eprintln!(
+            "{gradient:?}: sum m a = {:e} of sum |m a|",
+            total.length() / scale
+        );
+        // Measured 3.0e-17 (standard) and 1.0e-17 (corrected) of sum |m a|: the pair terms
+        // cancel but for the mass products' rounding.
+        assert!(
+            total.length() <= 1e-14 * scale,
+            "{gradient:?}: {total:?} of {scale:e}"
+        );
+        // The viscous dissipation is never negative.
+        assert!(f.dissipation.iter().all(|&d| d >= 0.0));
+        assert!(f.dissipation.iter().any(|&d| d > 0.0));
     }
-    assert!(scale > 0.0);
-    // Measured 3e-17 of sum |m a|: the pair terms cancel but for the mass products' rounding.
-    assert!(total.length() <= 1e-14 * scale, "{total:?} of {scale:e}");
-    // The viscous dissipation is never negative.
-    assert!(f.dissipation.iter().all(|&d| d >= 0.0));
-    assert!(f.dissipation.iter().any(|&d| d > 0.0));
 }
 
-#[test]
-fn pressure_forces_conserve_angular_momentum() {
-    let mut state = two_materials(0.3);
-    let mut f = random_state(&mut state, 12);
-    f.stress.iter_mut().for_each(|s| *s = [0.0; 6]);
-    // Viscosity is central too (along x_ij); keep it on.
-    let params = MotionParams::elastic(Kernel::Cubic);
-    forces(&state, &mut f, &params);
+/// `sum_i x_i x (m_i a_i)` and its scale `sum_i |x_i| |m_i a_i|`.
+fn torque(state: &State, f: &MotionFields) -> (DVec3, f64) {
     let mut torque = DVec3::ZERO;
     let mut scale = 0.0;
     for i in 0..state.len() {
@@ -262,37 +271,199 @@ fn pressure_forces_conserve_angular_momentum() {
         torque += x.cross(ma);
         scale += x.length() * ma.length();
     }
-    assert!(torque.length() <= 1e-14 * scale, "{torque:?} of {scale:e}");
+    (torque, scale)
+}
+
+/// The corrected force is the dual of the corrected velocity gradient, which is exact for a
+/// rigid rotation (`L = W`, antisymmetric), so the internal power of a rotation,
+/// `-sum V sigma : W`, is zero for every symmetric stress: the torque vanishes with the full
+/// (pressure and deviatoric) stress, not only with pressure as for eq 7.
+#[test]
+fn the_corrected_force_conserves_angular_momentum_with_any_stress() {
+    let mut state = two_materials(0.3);
+    let mut f = random_state(&mut state, 12);
+    let params = MotionParams::elastic(Kernel::Cubic);
+    assert_eq!(params.gradient, VelocityGradient::Corrected);
+    forces(&state, &mut f, &params);
+    // No particle fell back to the plain gradient (that would break the identity).
+    let identity = calor::physics::mechanics::mat_to_rows(DMat3::IDENTITY);
+    assert!(f.correction.iter().all(|c| *c != identity));
+    let (t, scale) = torque(&state, &f);
+    eprintln!(
+        "corrected, full stress: torque {:e} of its scale",
+        t.length() / scale
+    );
+    // Measured 2.6e-18.
+    assert!(t.length() <= 1e-13 * scale, "{t:?} of {scale:e}");
+    // Eq 7 with the same deviatoric stresses is not torque-free on this cloud.
+    let mut standard = params.clone();
+    standard.gradient = VelocityGradient::Standard;
+    forces(&state, &mut f, &standard);
+    let (t, scale) = torque(&state, &f);
+    assert!(t.length() > 1e-6 * scale, "{t:?} of {scale:e}");
+}
+
+/// Semi-discrete energy consistency (contract s3): for any velocities, the power of the
+/// corrected force equals minus the stress power the strain-energy book integrates,
+/// `sum_i m_i v_i . a_i = -sum_i V_i sigma_i : L_i`, with `L_i` the corrected velocity
+/// gradient of the same velocities and correction (viscosity off: it is booked apart).
+#[test]
+fn the_corrected_force_is_the_dual_of_the_corrected_velocity_gradient() {
+    let mut state = two_materials(0.3);
+    let mut f = random_state(&mut state, 13);
+    let mut params = MotionParams::elastic(Kernel::Wendland);
+    (params.viscosity_alpha, params.viscosity_beta) = (0.0, 0.0);
+    forces(&state, &mut f, &params);
+    let nb = Neighbours::build(&state);
+    velocity_gradient(&state, &mut f, &nb, &params);
+    let materials = [steel(), aluminium()];
+    let (mut power, mut stress_power, mut scale) = (0.0, 0.0, 0.0);
+    for i in 0..state.len() {
+        let v = DVec3::from_array(f.velocity[i]);
+        let p = state.mass[i] * v.dot(DVec3::from_array(f.acceleration[i]));
+        let sp = state.volume(i)
+            * double_dot(
+                f.sigma(&state, &materials, i),
+                mat_from_rows(f.velocity_gradient[i]),
+            );
+        power += p;
+        stress_power += sp;
+        scale += p.abs();
+    }
+    let err = (power + stress_power).abs() / scale;
+    eprintln!(
+        "sum v.f = {power:e}, -sum V sigma:L = {:e}, error {err:e}",
+        -stress_power
+    );
+    // Measured 1.1e-16 of sum |m v . a|.
+    assert!(err <= 1e-12, "{power:e} vs {:e}", -stress_power);
+    // Eq 7 is not the dual of the corrected gradient: off by far more than round-off.
+    params.gradient = VelocityGradient::Standard;
+    forces(&state, &mut f, &params);
+    let power: f64 = (0..state.len())
+        .map(|i| {
+            state.mass[i]
+                * DVec3::from_array(f.velocity[i]).dot(DVec3::from_array(f.acceleration[i]))
+        })
+        .sum();
+    assert!((power + stress_power).abs() > 1e-3 * scale);
 }
 
 #[test]
-fn uniform_stress_gives_no_interior_acceleration() {
-    let n = 10;
-    let mut state = block([n; 3], 0.01, 0.0, 7850.0, 0, 0);
+fn pressure_forces_conserve_angular_momentum() {
+    let mut state = two_materials(0.3);
+    let mut f = random_state(&mut state, 12);
+    f.stress.iter_mut().for_each(|s| *s = [0.0; 6]);
+    // Viscosity is central too (along x_ij); keep it on.
+    let mut params = MotionParams::elastic(Kernel::Cubic);
+    params.gradient = VelocityGradient::Standard;
+    forces(&state, &mut f, &params);
+    let (t, scale) = torque(&state, &f);
+    assert!(t.length() <= 1e-14 * scale, "{t:?} of {scale:e}");
+}
+
+/// A uniform stress in a block of `n^3` lattice particles (compressed and sheared).
+fn uniformly_stressed(n: usize, jitter: f64) -> (State, MotionFields, DMat3) {
+    let mut state = block([n; 3], 0.01, jitter, 7850.0, 0, 5);
     let mut f = MotionFields::new(&state, vec![[0.0; 3]; state.len()]);
-    // A uniform stress: compressed (rho above rest) and sheared.
     state.density.iter_mut().for_each(|r| *r *= 1.001);
     let s = sym_to6(calor::physics::material::deviator(DMat3::from_cols_array(
         &[3e8, 1e8, 0.0, 1e8, -1e8, 5e7, 0.0, 5e7, 2e8],
     )));
     f.stress.iter_mut().for_each(|x| *x = s);
-    let nb = Neighbours::build(&state);
-    force(
-        &state,
-        &mut f,
-        &[steel()],
-        &nb,
-        &MotionParams::elastic(Kernel::Cubic),
-    );
-    let a_max = f
-        .acceleration
-        .iter()
-        .map(|a| DVec3::from_array(*a).length())
-        .fold(0.0, f64::max);
-    assert!(a_max > 0.0, "the faces are pushed");
-    for i in interior(&state, n, 0.01) {
-        let a = DVec3::from_array(f.acceleration[i]).length();
-        assert!(a <= 1e-12 * a_max, "particle {i}: {a:e} of {a_max:e}");
+    let sigma = f.sigma(&state, &[steel()], 0);
+    (state, f, sigma)
+}
+
+/// Particles at least `margin` from every face of an `n^3` block of spacing `dx`.
+fn deep_inside(state: &State, n: usize, dx: f64, margin: f64) -> Vec<usize> {
+    let size = n as f64 * dx;
+    (0..state.len())
+        .filter(|&i| {
+            state.position[i]
+                .iter()
+                .all(|&x| x > margin && x < size - margin)
+        })
+        .collect()
+}
+
+/// Uniform stress, no motion. What holds, for each gradient rule:
+/// - eq 7 (standard): zero acceleration at every particle whose own support is full
+///   (`2h` from the faces), as `sum_j m_j grad_i W_ij = 0` there;
+/// - corrected: zero wherever the particle's neighbours' supports are full too (`4h`: the
+///   pair term has `C_i + C_j`), and not zero near the faces: there the force is the discrete
+///   traction `-sigma . n dA` of the free surface (a uniform stress is no equilibrium of a
+///   free body), exactly so in the virial `sum_i f_i (x) x_i = -sum_i V_i sigma` (the
+///   discrete Gauss theorem of the corrected gradient), on a lattice and a jittered cloud.
+#[test]
+fn uniform_stress_gives_no_interior_acceleration() {
+    let n = 14;
+    let h = H_OVER_DX * 0.01;
+    for (gradient, margin) in [
+        (VelocityGradient::Standard, 2.0 * h),
+        (VelocityGradient::Corrected, 4.0 * h),
+    ] {
+        let (state, mut f, _) = uniformly_stressed(n, 0.0);
+        let mut params = MotionParams::elastic(Kernel::Cubic);
+        params.gradient = gradient;
+        let nb = Neighbours::build(&state);
+        gradient_correction(
+            &state,
+            &mut f,
+            &nb,
+            &params,
+            &CorrectionThresholds::new(&state, Kernel::Cubic),
+        );
+        force(&state, &mut f, &[steel()], &nb, &params);
+        let a_max = f
+            .acceleration
+            .iter()
+            .map(|a| DVec3::from_array(*a).length())
+            .fold(0.0, f64::max);
+        assert!(a_max > 0.0, "the faces are pushed");
+        let inside = deep_inside(&state, n, 0.01, margin);
+        assert!(!inside.is_empty());
+        let worst = inside
+            .iter()
+            .map(|&i| DVec3::from_array(f.acceleration[i]).length())
+            .fold(0.0, f64::max);
+        eprintln!("{gradient:?}: interior |a| {:e} of max", worst / a_max);
+        // Measured 1.7e-15 (standard) and 8.1e-16 (corrected) of the largest |a|.
+        assert!(
+            worst <= 1e-12 * a_max,
+            "{gradient:?}: {worst:e} of {a_max:e}"
+        );
+    }
+    for jitter in [0.0, 0.3] {
+        let (state, mut f, sigma) = uniformly_stressed(8, jitter);
+        let params = MotionParams::elastic(Kernel::Cubic);
+        let nb = Neighbours::build(&state);
+        gradient_correction(
+            &state,
+            &mut f,
+            &nb,
+            &params,
+            &CorrectionThresholds::new(&state, Kernel::Cubic),
+        );
+        force(&state, &mut f, &[steel()], &nb, &params);
+        let mut virial = DMat3::ZERO;
+        let mut volume = 0.0;
+        let mut scale = 0.0;
+        for i in 0..state.len() {
+            let fi = DVec3::from_array(f.acceleration[i]) * state.mass[i];
+            let x = DVec3::from_array(state.position[i]);
+            virial += calor::physics::mechanics::outer(fi, x);
+            volume += state.volume(i);
+            scale += fi.length() * x.length();
+        }
+        let err = max_abs(virial + sigma * volume) / scale;
+        eprintln!("jitter {jitter}: virial error {err:e} of sum |f| |x|");
+        // Measured 2.1e-15 (lattice) and 2.0e-15 (jittered).
+        assert!(
+            err <= 1e-12,
+            "jitter {jitter}: {virial:?} vs {:?}",
+            -sigma * volume
+        );
     }
 }
 
@@ -381,9 +552,10 @@ fn fixed_axes_never_move_and_prescribed_ones_follow_their_curve() {
     for k in 0..100 {
         let t = k as f64 * dt;
         let nb = Neighbours::build(&state);
+        gradient_correction(&state, &mut f, &nb, &params, &thresholds);
         force(&state, &mut f, &[steel()], &nb, &params);
         integrate_velocity(&state, &mut f, &conditions, &params, t + dt, dt);
-        velocity_gradient(&state, &mut f, &nb, &params, &thresholds);
+        velocity_gradient(&state, &mut f, &nb, &params);
         stress_rate(&state, &mut f, &[steel()]);
         integrate_motion(&mut state, &mut f, &conditions, &nb, &params, dt);
         shift += dt * curve.eval(t + dt);
@@ -465,10 +637,14 @@ fn a_free_elastic_cube_keeps_its_energy_to_the_time_step_order() {
     assert!(coarse < 0.04, "coarse error {coarse}");
     // First order (symplectic Euler): half the step, about half the error.
     assert!(fine < 0.6 * coarse, "fine {fine} vs coarse {coarse}");
-    // The corrected gradient is not the dual of the (uncorrected) momentum operator: the
-    // strain energy it books at the faces is not the work the forces do there, an error
-    // of the particle arrangement, not of the step (measured 0.124 at dt, 0.113 at dt/2).
-    assert!(corrected > coarse && corrected_fine > 0.8 * corrected);
+    // The corrected force is the dual of the corrected gradient (contract s3): the same
+    // first order in the step (measured 3.4e-2 at dt, 1.6e-2 at dt/2; with eq 7's force it
+    // was 0.124 and 0.113).
+    assert!(corrected < 0.04, "corrected error {corrected}");
+    assert!(
+        corrected_fine < 0.6 * corrected,
+        "fine {corrected_fine} vs coarse {corrected}"
+    );
 }
 
 /// A free cube heated uniformly by a load-curve ramp (every particle held at `T(t)`, as the

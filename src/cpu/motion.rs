@@ -17,7 +17,9 @@ use crate::effects::motion_fields::{
 use crate::effects::rigid_motion::cpu::rigid_motion;
 use crate::effects::stress_rate::cpu::stress_rate;
 use crate::effects::thermal_expansion::cpu::thermal_expansion;
-use crate::effects::velocity_gradient::cpu::{velocity_gradient, CorrectionThresholds};
+use crate::effects::velocity_gradient::cpu::{
+    gradient_correction, velocity_gradient, CorrectionThresholds,
+};
 use crate::scene::RigidMotion;
 use crate::setup::State;
 
@@ -115,7 +117,9 @@ impl CpuMotion {
         self.materials.iter().any(|m| m.expansion.is_some())
     }
 
-    /// Summation density (when chosen) and `force`: the accelerations of the current state.
+    /// Summation density (when chosen), the gradient correction of the step's positions
+    /// (read again by `velocity_gradient`) and `force`: the accelerations of the current
+    /// state.
     pub fn force(&mut self, state: &mut State, nb: &Neighbours) {
         let Kinematics::Mechanics(p) = &self.kinematics else {
             return;
@@ -123,6 +127,7 @@ impl CpuMotion {
         if p.density == MotionDensity::Summation {
             state.density = super::density::density_summation(state, nb, p.kernel);
         }
+        gradient_correction(state, &mut self.fields, nb, p, &self.thresholds);
         force(state, &mut self.fields, &self.materials, nb, p);
     }
 
@@ -142,7 +147,7 @@ impl CpuMotion {
     /// `velocity_gradient` of the current velocities at the current positions.
     pub fn velocity_gradient(&mut self, state: &State, nb: &Neighbours) {
         if let Kinematics::Mechanics(p) = &self.kinematics {
-            velocity_gradient(state, &mut self.fields, nb, p, &self.thresholds);
+            velocity_gradient(state, &mut self.fields, nb, p);
         }
     }
 

@@ -101,6 +101,10 @@ pub struct MotionFields {
     /// Rates of the step in progress, from the state at its start.
     /// `L[a][b] = d v_a / d x_b`, row-major.
     pub velocity_gradient: Vec<[f64; 9]>,
+    /// The gradient correction `M_i^-1` (row-major; `I` where `M_i` is too ill-conditioned,
+    /// and for `gradient = "standard"`), computed once per step at the step's positions
+    /// before `force` and read by both `force` and `velocity_gradient` (contract s3).
+    pub correction: Vec<[f64; 9]>,
     pub drho_dt: Vec<f64>,
     pub acceleration: Vec<[f64; 3]>,
     pub ds_dt: Vec<[f64; 6]>,
@@ -123,6 +127,7 @@ impl MotionFields {
             theta: vec![0.0; n],
             expansion_temperature: state.temperature.clone(),
             velocity_gradient: vec![[0.0; 9]; n],
+            correction: vec![mechanics::mat_to_rows(DMat3::IDENTITY); n],
             drho_dt: vec![0.0; n],
             acceleration: vec![[0.0; 3]; n],
             ds_dt: vec![[0.0; 6]; n],

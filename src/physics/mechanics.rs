@@ -216,15 +216,68 @@ pub fn lattice_moment(kernel: Kernel, h_over_dx: f64) -> DMat3 {
     m
 }
 
-/// The corrected velocity gradient `L M^-1` when `|det M| >= threshold`, else `L` itself
-/// (`threshold` = [`CORRECTION_DET_FRACTION`] times the full lattice's `|det M|`).
-pub fn corrected_gradient(l: DMat3, moment: DMat3, threshold: f64) -> DMat3 {
+/// A particle's gradient correction (contract s3 "Energy-consistent corrected force", field
+/// `correction`): `M^-1` when `|det M| >= threshold`, else `I` (the plain gradient;
+/// `threshold` = [`CORRECTION_DET_FRACTION`] times the full lattice's `|det M|`).
+pub fn correction(moment: DMat3, threshold: f64) -> DMat3 {
     let det = moment.determinant();
     if det.abs() >= threshold && det.is_finite() {
-        l * moment.inverse()
+        moment.inverse()
     } else {
-        l
+        DMat3::IDENTITY
     }
+}
+
+/// The corrected velocity gradient `L M^-1` when `|det M| >= threshold`, else `L` itself:
+/// `L` times [`correction`].
+pub fn corrected_gradient(l: DMat3, moment: DMat3, threshold: f64) -> DMat3 {
+    l * correction(moment, threshold)
+}
+
+/// One particle's side of the energy-consistent corrected momentum pair
+/// ([`consistent_momentum_pair`]): `sigma_i C_i` with `C_i = (M_i^-1)^T`, the matrix that
+/// turns `grad_i W_ij` into the corrected gradient `g_i = C_i grad_i W_ij` the velocity
+/// gradient sums (`L_i = sum_j V_j (v_j - v_i) (x) g_i = (sum ...) M_i^-1`), its density and
+/// its artificial stress.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CorrectedSide {
+    pub sigma_correction: DMat3,
+    pub rho: f64,
+    pub artificial: DMat3,
+}
+
+impl CorrectedSide {
+    /// `correction` is the particle's `M^-1` (or `I`), as [`correction`] returns it.
+    pub fn new(sigma: DMat3, rho: f64, correction: DMat3, artificial: DMat3) -> CorrectedSide {
+        CorrectedSide {
+            sigma_correction: sigma * correction.transpose(),
+            rho,
+            artificial,
+        }
+    }
+}
+
+/// The energy-consistent corrected momentum pair (Bonet & Lok 1999; docs/physics.md
+/// "Energy-consistent corrected force"), neighbour j's term of
+/// `a_i = f_i / m_i`, `f_i = sum_j V_i V_j (sigma_i C_i + sigma_j C_j) grad_i W_ij`, plus the
+/// same artificial viscosity and artificial stress terms as eq 7
+/// (`m_j (-Pi_ij I + R_ij f_ij^n) . grad_i W_ij`). It is the dual of the corrected velocity
+/// gradient: summed over every pair, `sum_i v_i . f_i = -sum_i V_i sigma_i : L_i` for any
+/// velocities, so the stress power the strain energy books is exactly the work the forces
+/// take out of the kinetic energy. The bracket is symmetric in i and j to the bit and
+/// `grad_j W_ji = -grad_i W_ij`, so momentum is conserved pair by pair.
+pub fn consistent_momentum_pair(
+    m_j: f64,
+    i: &CorrectedSide,
+    j: &CorrectedSide,
+    pi_ij: f64,
+    f_n: f64,
+    grad_i: DVec3,
+) -> DVec3 {
+    let bracket = (i.sigma_correction + j.sigma_correction) * (1.0 / (i.rho * j.rho))
+        - DMat3::from_diagonal(DVec3::splat(pi_ij))
+        + (i.artificial + j.artificial) * f_n;
+    (bracket * grad_i) * m_j
 }
 
 /// A symmetric tensor from its six components `(xx, yy, zz, xy, yz, zx)` (the storage of

@@ -1,7 +1,8 @@
-//! The f64 twin of `force`: per-particle sides first (stress over rho^2, artificial stress,
-//! sound speed), then a gather per particle over its neighbours in ascending index. Each
-//! pair's bracket is evaluated from the same bits on both sides (`momentum_pair`), so
-//! `sum_i m_i a_i` is zero up to the rounding of the mass products.
+//! The f64 twin of `force`: per-particle sides first (stress over rho^2, or stress times the
+//! stored gradient correction for `gradient = "corrected"`; artificial stress; sound speed),
+//! then a gather per particle over its neighbours in ascending index. Each pair's bracket is
+//! evaluated from the same bits on both sides (`momentum_pair`, `consistent_momentum_pair`),
+//! so `sum_i m_i a_i` is zero up to the rounding of the mass products.
 
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
@@ -10,19 +11,23 @@ use crate::cpu::Neighbours;
 use crate::effects::motion_fields::{MotionFields, MotionMaterial, MotionParams};
 use crate::physics::kernel::pair_h;
 use crate::physics::mechanics::{
-    artificial_stress, artificial_stress_factor, artificial_viscosity, grad_w, momentum_pair,
-    viscous_dissipation_pair, MomentumSide,
+    artificial_stress, artificial_stress_factor, artificial_viscosity, consistent_momentum_pair,
+    grad_w, mat_from_rows, momentum_pair, viscous_dissipation_pair, CorrectedSide, MomentumSide,
 };
+use crate::scene::VelocityGradient;
 use crate::setup::State;
 
-/// What a particle brings to each of its pairs.
+/// What a particle brings to each of its pairs: its stress side for eq 7
+/// (`gradient = "standard"`) and for the energy-consistent corrected force (`"corrected"`).
 #[derive(Clone, Copy, Debug)]
 pub struct ForceSide {
     pub momentum: MomentumSide,
+    pub corrected: CorrectedSide,
     pub sound_speed: f64,
 }
 
-/// Every particle's side, from the state at the start of the step.
+/// Every particle's side, from the state at the start of the step (and, for the corrected
+/// force, `fields.correction` of the same positions).
 pub fn sides(
     state: &State,
     fields: &MotionFields,
@@ -41,6 +46,12 @@ pub fn sides(
             };
             ForceSide {
                 momentum: MomentumSide::new(sigma, rho, artificial),
+                corrected: CorrectedSide::new(
+                    sigma,
+                    rho,
+                    mat_from_rows(fields.correction[i]),
+                    artificial,
+                ),
                 sound_speed: materials[state.material[i] as usize]
                     .elastic
                     .sound_speed(rho),
@@ -88,14 +99,15 @@ pub fn particle(
         } else {
             0.0
         };
-        a += momentum_pair(
-            state.mass[j],
-            &sides[i].momentum,
-            &sides[j].momentum,
-            pi_ij,
-            f_n,
-            g,
-        );
+        let (si, sj) = (&sides[i], &sides[j]);
+        a += match params.gradient {
+            VelocityGradient::Standard => {
+                momentum_pair(state.mass[j], &si.momentum, &sj.momentum, pi_ij, f_n, g)
+            }
+            VelocityGradient::Corrected => {
+                consistent_momentum_pair(state.mass[j], &si.corrected, &sj.corrected, pi_ij, f_n, g)
+            }
+        };
         dissipation += viscous_dissipation_pair(state.mass[j], pi_ij, v_ij, g);
     }
     let a = a + DVec3::from_array(params.gravity);

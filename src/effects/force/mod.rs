@@ -10,6 +10,12 @@
 //! the pair's mean initial spacing, when `artificial_stress > 0`. The dissipation rate is
 //! `m_i sum_j 1/2 m_j Pi_ij v_ij . grad_i W_ij` (`viscous_dissipation_pair`).
 //!
+//! With `gradient = "corrected"` the stress term is the energy-consistent corrected one
+//! (contract s3, `physics::mechanics::consistent_momentum_pair`):
+//! `f_i = sum_j V_i V_j (sigma_i C_i + sigma_j C_j) grad_i W_ij`, `C_i = (M_i^-1)^T` from
+//! the correction `M_i^-1` the pass stores first (`velocity_gradient::cpu::gradient_correction`,
+//! read again by `velocity_gradient`), the dual of the corrected velocity gradient.
+//!
 //! f32 tolerance 1e-3 of `max_i |a_i|`: the same position rounding as the velocity gradient
 //! (`x_ij` to ~1e-5 relative on a large body) in pair sums whose terms nearly cancel in a
 //! uniformly stressed interior (the acceleration there is a small difference of terms of the
@@ -26,9 +32,9 @@ pub const NAME: &str = "force";
 
 pub static FORCE: Effect = Effect {
     name: NAME,
-    computes: "a_i = sum_j m_j (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I + R_ij f^n) . grad W_ij + g (eq 7)",
+    computes: "a_i = sum_j m_j (sigma_i/rho_i^2 + sigma_j/rho_j^2 - Pi_ij I + R_ij f^n) . grad W_ij + g (eq 7); corrected: sigma C terms, C = M^-T (Bonet-Lok dual of L)",
     reads: &["position", "velocity", "mass", "density", "rest_density", "theta", "stress", "h", "spacing", "material"],
-    writes: &["acceleration", "dissipation"],
+    writes: &["correction", "acceleration", "dissipation"],
     tolerance: Some(|_| 1e-3),
     rule: force_rule,
     cpu: cpu::build,

@@ -8,7 +8,7 @@ use crate::cpu::Neighbours;
 use crate::effects::motion_fields::{MotionDensity, MotionFields, MotionParams, VelocityGradient};
 use crate::physics::kernel::{pair_h, Kernel};
 use crate::physics::mechanics::{
-    continuity_pair, corrected_gradient, correction_moment_pair, grad_w, lattice_moment,
+    continuity_pair, correction, correction_moment_pair, grad_w, lattice_moment, mat_from_rows,
     mat_to_rows, velocity_gradient_pair, CORRECTION_DET_FRACTION,
 };
 use crate::setup::State;
@@ -42,19 +42,63 @@ impl CorrectionThresholds {
     }
 }
 
-/// One particle's `L_i` (row-major) and `drho_dt_i`.
+/// One particle's gradient correction `M_i^-1` (row-major; `I` below the determinant
+/// cut-off), `M_i = sum_j V_j (x_j - x_i) (x) grad_i W_ij` at the current positions.
+pub fn particle_correction(
+    state: &State,
+    nb: &Neighbours,
+    kernel: Kernel,
+    threshold: f64,
+    i: usize,
+) -> [f64; 9] {
+    let xi = DVec3::from_array(state.position[i]);
+    let mut moment = DMat3::ZERO;
+    for &j in nb.of(i) {
+        let j = j as usize;
+        let x_ji = DVec3::from_array(state.position[j]) - xi;
+        let g = grad_w(kernel, -x_ji, pair_h(state.h[i], state.h[j]));
+        moment += correction_moment_pair(state.mass[j], state.density[j], x_ji, g);
+    }
+    mat_to_rows(correction(moment, threshold))
+}
+
+/// Writes `fields.correction` at the current positions and densities (once per step, before
+/// `force`; contract s3): `M_i^-1` for `gradient = "corrected"`, `I` for `"standard"`.
+pub fn gradient_correction(
+    state: &State,
+    fields: &mut MotionFields,
+    nb: &Neighbours,
+    params: &MotionParams,
+    thresholds: &CorrectionThresholds,
+) {
+    let identity = mat_to_rows(DMat3::IDENTITY);
+    fields
+        .correction
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(i, c)| {
+            *c = match params.gradient {
+                VelocityGradient::Corrected => {
+                    particle_correction(state, nb, params.kernel, thresholds.per_particle[i], i)
+                }
+                VelocityGradient::Standard => identity,
+            };
+        });
+}
+
+/// One particle's `L_i` (row-major) and `drho_dt_i`, with its stored correction
+/// (`fields.correction`, from [`gradient_correction`] at the same positions).
 pub fn particle(
     state: &State,
     velocity: &[[f64; 3]],
+    correction: &[f64; 9],
     nb: &Neighbours,
     params: &MotionParams,
-    threshold: f64,
     i: usize,
 ) -> ([f64; 9], f64) {
     let xi = DVec3::from_array(state.position[i]);
     let vi = DVec3::from_array(velocity[i]);
     let mut l = DMat3::ZERO;
-    let mut moment = DMat3::ZERO;
     let mut drho = 0.0;
     for &j in nb.of(i) {
         let j = j as usize;
@@ -62,15 +106,12 @@ pub fn particle(
         let v_ji = DVec3::from_array(velocity[j]) - vi;
         let g = grad_w(params.kernel, -x_ji, pair_h(state.h[i], state.h[j]));
         l += velocity_gradient_pair(state.mass[j], state.density[j], v_ji, g);
-        match params.gradient {
-            VelocityGradient::Corrected => {
-                moment += correction_moment_pair(state.mass[j], state.density[j], x_ji, g)
-            }
-            VelocityGradient::Standard => drho += continuity_pair(state.mass[j], -v_ji, g),
+        if params.gradient == VelocityGradient::Standard {
+            drho += continuity_pair(state.mass[j], -v_ji, g);
         }
     }
     if params.gradient == VelocityGradient::Corrected {
-        l = corrected_gradient(l, moment, threshold);
+        l *= mat_from_rows(*correction);
         drho = -state.density[i] * (l.x_axis.x + l.y_axis.y + l.z_axis.z);
     }
     if params.density == MotionDensity::Summation {
@@ -79,23 +120,23 @@ pub fn particle(
     (mat_to_rows(l), drho)
 }
 
-/// Writes `fields.velocity_gradient` and `fields.drho_dt` from the state at the start of
-/// the step.
+/// Writes `fields.velocity_gradient` and `fields.drho_dt` from the current velocities at
+/// the step's starting positions, with the correction [`gradient_correction`] stored there.
 pub fn velocity_gradient(
     state: &State,
     fields: &mut MotionFields,
     nb: &Neighbours,
     params: &MotionParams,
-    thresholds: &CorrectionThresholds,
 ) {
     let velocity = &fields.velocity;
+    let correction = &fields.correction;
     fields
         .velocity_gradient
         .par_iter_mut()
         .zip(fields.drho_dt.par_iter_mut())
         .enumerate()
         .for_each(|(i, (l, drho))| {
-            (*l, *drho) = particle(state, velocity, nb, params, thresholds.per_particle[i], i);
+            (*l, *drho) = particle(state, velocity, &correction[i], nb, params, i);
         });
 }
 

@@ -6,7 +6,9 @@
 //!   (`physics::mechanics::velocity_gradient_pair`), times `M_i^-1`,
 //!   `M_i = sum_j V_j (x_j - x_i) (x) grad_i W_ij` (`correction_moment_pair`) when
 //!   `gradient = "corrected"`; a particle whose `|det M_i|` is below
-//!   `CORRECTION_DET_FRACTION` of the full lattice's keeps the plain `L_i`.
+//!   `CORRECTION_DET_FRACTION` of the full lattice's keeps the plain `L_i`. `M_i^-1` is the
+//!   field `correction`, which `force` stores at the same positions earlier in the step
+//!   (`cpu::gradient_correction`), so the force and the gradient use the same bits.
 //! - Continuity: `drho_dt_i = sum_j m_j v_ij . grad_i W_ij` (seed eq 6,
 //!   `continuity_pair`) with the standard gradient, `-rho_i tr(L_i)` with the corrected one
 //!   (exact for a uniform expansion). Summation density has no rate (zero).
@@ -31,7 +33,7 @@ pub const NAME: &str = "velocity_gradient";
 pub static VELOCITY_GRADIENT: Effect = Effect {
     name: NAME,
     computes: "L_i = sum_j V_j (v_j - v_i) (x) grad W_ij (times M_i^-1 when corrected) and drho/dt",
-    reads: &["position", "velocity", "mass", "density", "h"],
+    reads: &["position", "velocity", "mass", "density", "h", "correction"],
     writes: &["velocity_gradient", "drho_dt"],
     tolerance: Some(|_| 1e-3),
     rule: velocity_gradient_rule,
