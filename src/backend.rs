@@ -24,8 +24,8 @@ pub struct Breach {
 
 /// The mechanical energy books of a moving scene (contract "Energy books"): kinetic
 /// `sum 1/2 m |v|^2`, strain `sum V (S:S/(4G) + p^2/(2K))`, and accumulated over the
-/// steps the artificial viscosity's dissipation, the work of gravity and of the velocity
-/// conditions.
+/// steps the artificial viscosity's dissipation, the work of gravity, of the velocity
+/// conditions and of the thermal strain (`sum dt V p 3 dtheta/dt`, contract s3).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MechanicalBooks {
     pub kinetic_energy: f64,
@@ -33,10 +33,12 @@ pub struct MechanicalBooks {
     pub viscous_dissipation: f64,
     pub work_gravity: f64,
     pub work_velocity_conditions: f64,
+    pub work_thermal_expansion: f64,
     /// `KE0 + SE0`.
     pub initial_mechanical_energy: f64,
-    /// `|KE + SE + dissipation - work - (KE0 + SE0)|` over the largest of `|work|`,
-    /// `KE + SE`, `KE0 + SE0` and the dissipation (0 when all are 0).
+    /// `|KE + SE + dissipation - work - (KE0 + SE0)|` (work: gravity, velocity conditions,
+    /// thermal expansion) over the largest of `sum |work|`, `KE + SE`, `KE0 + SE0` and the
+    /// dissipation (0 when all are 0).
     pub mechanical_energy_error: f64,
 }
 
@@ -47,23 +49,26 @@ impl MechanicalBooks {
         viscous_dissipation: f64,
         work_gravity: f64,
         work_velocity_conditions: f64,
+        work_thermal_expansion: f64,
         initial_mechanical_energy: f64,
     ) -> MechanicalBooks {
-        let work = work_gravity + work_velocity_conditions;
+        let work = work_gravity + work_velocity_conditions + work_thermal_expansion;
         let imbalance = (kinetic_energy + strain_energy + viscous_dissipation
             - work
             - initial_mechanical_energy)
             .abs();
-        let scale = (work_gravity.abs() + work_velocity_conditions.abs())
-            .max(kinetic_energy + strain_energy)
-            .max(initial_mechanical_energy)
-            .max(viscous_dissipation);
+        let scale =
+            (work_gravity.abs() + work_velocity_conditions.abs() + work_thermal_expansion.abs())
+                .max(kinetic_energy + strain_energy)
+                .max(initial_mechanical_energy)
+                .max(viscous_dissipation);
         MechanicalBooks {
             kinetic_energy,
             strain_energy,
             viscous_dissipation,
             work_gravity,
             work_velocity_conditions,
+            work_thermal_expansion,
             initial_mechanical_energy,
             mechanical_energy_error: if scale > 0.0 { imbalance / scale } else { 0.0 },
         }

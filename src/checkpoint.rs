@@ -33,7 +33,7 @@ use crate::scene::{builtin, SceneSource, ValidScene};
 /// The checkpoint's file name inside the output folder.
 pub const FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 8] = b"CALORCKP";
-const FORMAT: u32 = 3;
+const FORMAT: u32 = 4;
 
 /// FNV-1a, 64 bits: stable across platforms and Rust versions (unlike `DefaultHasher`).
 pub fn fnv1a64(bytes: &[u8]) -> u64 {
@@ -162,7 +162,7 @@ struct Header {
     energy_rows: Vec<(u64, u64, Vec<u64>, Vec<u64>)>,
     /// Per energy row, the mechanical books of a scene whose particles move
     /// (`MechanicalBooks` fields in declaration order, as bits).
-    energy_mechanical: Vec<Option<[u64; 7]>>,
+    energy_mechanical: Vec<Option<[u64; 8]>>,
     probe_rows: Vec<(u64, Vec<u64>)>,
     probe_next: u64,
     frames: Vec<(u64, String)>,
@@ -180,20 +180,21 @@ fn floats(v: &[u64]) -> Vec<f64> {
     v.iter().map(|&x| f64::from_bits(x)).collect()
 }
 
-fn mechanical_bits(m: &MechanicalBooks) -> [u64; 7] {
+fn mechanical_bits(m: &MechanicalBooks) -> [u64; 8] {
     [
         m.kinetic_energy,
         m.strain_energy,
         m.viscous_dissipation,
         m.work_gravity,
         m.work_velocity_conditions,
+        m.work_thermal_expansion,
         m.initial_mechanical_energy,
         m.mechanical_energy_error,
     ]
     .map(f64::to_bits)
 }
 
-fn mechanical_from_bits(b: [u64; 7]) -> MechanicalBooks {
+fn mechanical_from_bits(b: [u64; 8]) -> MechanicalBooks {
     let v = b.map(f64::from_bits);
     MechanicalBooks {
         kinetic_energy: v[0],
@@ -201,8 +202,9 @@ fn mechanical_from_bits(b: [u64; 7]) -> MechanicalBooks {
         viscous_dissipation: v[2],
         work_gravity: v[3],
         work_velocity_conditions: v[4],
-        initial_mechanical_energy: v[5],
-        mechanical_energy_error: v[6],
+        work_thermal_expansion: v[5],
+        initial_mechanical_energy: v[6],
+        mechanical_energy_error: v[7],
     }
 }
 
@@ -605,7 +607,15 @@ mod tests {
                     thermal_energy: 1.0 / 3.0,
                     heat_in: vec![-0.0, 1e-310],
                     heat_rate: vec![2.0 / 3.0, f64::MAX],
-                    mechanical: Some(MechanicalBooks::new(1.0 / 3.0, 1e-300, 0.1, -0.0, 7.0, 0.7)),
+                    mechanical: Some(MechanicalBooks::new(
+                        1.0 / 3.0,
+                        1e-300,
+                        0.1,
+                        -0.0,
+                        7.0,
+                        -2.5e-9,
+                        0.7,
+                    )),
                 },
                 EnergyRow {
                     time: 0.2,

@@ -133,6 +133,7 @@ fn energy_csv_row(r: &EnergyRow) -> (f64, Vec<f64>) {
             m.viscous_dissipation,
             m.work_gravity,
             m.work_velocity_conditions,
+            m.work_thermal_expansion,
             m.mechanical_energy_error,
         ]);
     }

@@ -254,6 +254,42 @@ fn constrained_expansion_carries_minus_e_alpha_dt() {
     );
 }
 
+/// The thermal expansion's work book closes the mechanical balance (contract s3 "Books"):
+/// on `expansion-cube` (free, stress-free at the end: the work of the thermal strain is
+/// what the breathing excited, dissipated or kept) and `constrained-expansion` (held: it
+/// becomes the strain energy `E (alpha dT)^2 / 2` per volume), `mechanical_energy_error`
+/// is small and shrinks when the step does (`mechanics.c_cfl` halved).
+#[test]
+fn thermal_expansion_work_closes_the_mechanical_energy_balance() {
+    let error = |name: &str, c_cfl: &str| {
+        let r = run(name, "cpu", &[format!("mechanics.c_cfl={c_cfl}")]);
+        let work = find(&r.summary, "work_thermal_expansion").expect("work_thermal_expansion");
+        let se = find(&r.summary, "strain_energy").unwrap();
+        let e = find(&r.summary, "mechanical_energy_error").unwrap();
+        eprintln!(
+            "{name} c_cfl {c_cfl}: work_thermal_expansion {work:e}, strain {se:e}, error {e:e}"
+        );
+        (work, se, e)
+    };
+    // Held: the work is the strain energy stored, E (alpha dT)^2 / 2 per volume of the free
+    // part (V = 1.0 x 0.2 x 0.2; the held ends carry the same uniaxial stress).
+    let (work, se, coarse) = error("constrained-expansion", "0.3");
+    let want = 2e11 * 1e-8 / 2.0 * 0.04;
+    assert!(
+        (se - want).abs() < 1e-3 * want,
+        "strain energy {se} vs {want}"
+    );
+    assert!((work - se).abs() < 1e-3 * se, "work {work} vs strain {se}");
+    let (.., fine) = error("constrained-expansion", "0.15");
+    // Measured 5.4e-4 at c_cfl 0.3, 2.6e-4 at 0.15.
+    assert!(coarse < 1e-3 && fine < 0.6 * coarse, "{coarse} then {fine}");
+    // Free: measured 1.04e-2 at 0.3, 8.4e-3 at 0.15 (without the book the error was 1.08).
+    let (work, _, coarse) = error("expansion-cube", "0.3");
+    assert!(work > 0.0);
+    let (.., fine) = error("expansion-cube", "0.15");
+    assert!(coarse < 2e-2 && fine < 0.9 * coarse, "{coarse} then {fine}");
+}
+
 /// Front position: where the mean `vx` of the particle columns, scanned from the far end,
 /// first reaches half of `pulse`; linear between columns.
 fn front(f: &Final, n: [usize; 3], dx: f64, pulse: f64) -> f64 {

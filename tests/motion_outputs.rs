@@ -179,7 +179,7 @@ impl Backend for Sheared {
         // The kinetic energy of the known velocity field, with its (constant) value as the
         // initial energy: the books balance.
         let ke = kinetic_energy(&self.x0, &self.mass);
-        Ok(Some(MechanicalBooks::new(ke, 0.0, 0.0, 0.0, 0.0, ke)))
+        Ok(Some(MechanicalBooks::new(ke, 0.0, 0.0, 0.0, 0.0, 0.0, ke)))
     }
 }
 

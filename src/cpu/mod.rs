@@ -400,6 +400,7 @@ impl Backend for CpuBackend {
                 m.books.viscous_dissipation,
                 m.books.work_gravity,
                 m.books.work_velocity_conditions,
+                m.books.work_thermal_expansion,
             ];
             parts.extend([
                 bytemuck::cast_slice::<[f64; 3], f64>(&w.state.position),
@@ -437,7 +438,7 @@ impl Backend for CpuBackend {
                 (n, "expansion temperatures"),
                 (3 * n, "accelerations"),
                 (n, "dissipation rates"),
-                (3, "mechanical energy books"),
+                (4, "mechanical energy books"),
             ]);
         }
         let mut parts = crate::checkpoint::unpack::<f64>(bytes, &sizes)?.into_iter();
@@ -460,6 +461,7 @@ impl Backend for CpuBackend {
             m.books.viscous_dissipation = books[0];
             m.books.work_gravity = books[1];
             m.books.work_velocity_conditions = books[2];
+            m.books.work_thermal_expansion = books[3];
         }
         Ok(())
     }

@@ -45,6 +45,8 @@ pub struct Accumulated {
     pub viscous_dissipation: f64,
     pub work_gravity: f64,
     pub work_velocity_conditions: f64,
+    /// `sum dt V p 3 dtheta/dt` (contract s3 "Books").
+    pub work_thermal_expansion: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -107,9 +109,11 @@ impl CpuMotion {
         }
     }
 
-    /// `thermal_expansion`: brings `theta` up to the temperatures of `state`.
+    /// `thermal_expansion`: brings `theta` up to the temperatures of `state` and books the
+    /// work of the thermal strain.
     pub fn thermal_expansion(&mut self, state: &State) {
-        thermal_expansion(state, &mut self.fields, &self.materials);
+        self.books.work_thermal_expansion +=
+            thermal_expansion(state, &mut self.fields, &self.materials);
     }
 
     /// Whether any material expands with temperature.
@@ -242,6 +246,7 @@ impl CpuMotion {
             self.books.viscous_dissipation,
             self.books.work_gravity,
             self.books.work_velocity_conditions,
+            self.books.work_thermal_expansion,
             self.initial_energy,
         )
     }

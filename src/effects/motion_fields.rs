@@ -176,13 +176,22 @@ impl MotionFields {
             .sum()
     }
 
-    /// `sum_i V_i (S:S / (4G) + p^2 / (2K))`, `V_i = m_i / rho_i`.
+    /// `V_T = m / rho_T`, `rho_T = rho0 exp(-3 theta)`: the particle's volume at rest at its
+    /// thermal strain.
+    pub fn rest_volume(&self, state: &State, i: usize) -> f64 {
+        state.mass[i]
+            / crate::physics::material::thermal_rest_density(self.rest_density[i], self.theta[i])
+    }
+
+    /// `sum_i V_T,i (S:S / (4G) + K (J - 1 - ln J))`, `J = rho_T / rho`
+    /// (`physics::mechanics::elastic_potential`; `sum V (S:S/(4G) + p^2/(2K))` to second order
+    /// in the strain).
     pub fn strain_energy(&self, state: &State, materials: &[MotionMaterial]) -> f64 {
         (0..self.len())
             .map(|i| {
                 let el = &materials[state.material[i] as usize].elastic;
-                state.volume(i)
-                    * mechanics::strain_energy_density(
+                self.rest_volume(state, i)
+                    * mechanics::elastic_potential(
                         sym_from6(self.stress[i]),
                         self.pressure(state, materials, i),
                         el.bulk,

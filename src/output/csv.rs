@@ -77,12 +77,13 @@ pub fn write_energy(
 }
 
 /// The mechanical books' `energy.csv` columns, after the thermal ones.
-pub const MECHANICAL_COLUMNS: [&str; 6] = [
+pub const MECHANICAL_COLUMNS: [&str; 7] = [
     "kinetic_energy",
     "strain_energy",
     "viscous_dissipation",
     "work_gravity",
     "work_velocity_conditions",
+    "work_thermal_expansion",
     "mechanical_energy_error",
 ];
 

@@ -33,7 +33,8 @@ pub struct EnergyRow {
     pub heat_rate: Vec<f64>,
     /// A scene whose particles move: its mechanical books at that time (`kinetic_energy`,
     /// `strain_energy`, `viscous_dissipation`, `work_gravity`, `work_velocity_conditions`,
-    /// `initial_mechanical_energy`, `mechanical_energy_error`); absent otherwise.
+    /// `work_thermal_expansion`, `initial_mechanical_energy`, `mechanical_energy_error`);
+    /// absent otherwise.
     #[serde(flatten)]
     pub mechanical: Option<MechanicalBooks>,
 }

@@ -324,20 +324,67 @@ pub fn viscous_dissipation_pair(m_j: f64, pi_ij: f64, v_ij: DVec3, grad_i: DVec3
     0.5 * m_j * pi_ij * v_ij.dot(grad_i)
 }
 
-/// The strain energy per volume of an elastic state, `S:S / (4G) + p^2 / (2K)` (contract
-/// "Energy books"; zero for a modulus that is zero, a material that carries no stress).
-pub fn strain_energy_density(s: DMat3, pressure: f64, bulk: f64, shear: f64) -> f64 {
+/// `J - 1 - ln J` of the mechanical volume ratio `J = V / V_T = K / (K + p)` (the EOS
+/// `p = K (1/J - 1)`), as `ln(1 + q) - q / (1 + q)`, `q = p / K`; by its series where the
+/// two terms would cancel.
+fn volumetric_potential(q: f64) -> f64 {
+    if q.abs() < 1e-3 {
+        // q^2/2 - 2q^3/3 + 3q^4/4 - 4q^5/5 + 5q^6/6: the next term is below 1e-18 q^2.
+        q * q * (0.5 + q * (-2.0 / 3.0 + q * (0.75 + q * (-0.8 + q * (5.0 / 6.0)))))
+    } else {
+        q.ln_1p() - q / (1.0 + q)
+    }
+}
+
+/// The elastic potential per thermal rest volume `V_T = m / rho_T` (docs/physics.md "Energy
+/// books"): `psi = S:S / (4G) + K (J - 1 - ln J)`, `J = V / V_T = rho_T / rho`. Its volumetric
+/// part is the exact potential of the EOS `p = K (rho / rho_T - 1)`:
+/// `d(V_T psi_vol) = -p dV` at fixed `theta`, so the strain energy changes by exactly the
+/// stress power the forces take from the kinetic energy (`p^2 / (2K)` per current volume, the
+/// contract's form, is its small-strain limit and books an error `tr(L) SE` per unit time,
+/// which a large thermal expansion accumulates). Zero for a modulus that is zero (a material
+/// that carries no stress).
+pub fn elastic_potential(s: DMat3, pressure: f64, bulk: f64, shear: f64) -> f64 {
     let dev = if shear > 0.0 {
         super::material::double_dot(s, s) / (4.0 * shear)
     } else {
         0.0
     };
     let vol = if bulk > 0.0 {
-        pressure * pressure / (2.0 * bulk)
+        bulk * volumetric_potential(pressure / bulk)
     } else {
         0.0
     };
     dev + vol
+}
+
+/// One particle's `work_thermal_expansion` over a step that raises its thermal strain by
+/// `dtheta` (contract s3 "Books"): the change of its strain energy `V_T psi` that the thermal
+/// strain alone makes, `dtheta d(V_T psi)/dtheta` at fixed density and stress
+/// (`dV_T = 3 V_T dtheta`): `3 dtheta V_T (K ln(1 + p/K) + S:S / (4G))`, whose small-strain
+/// limit is the contract's `3 dtheta V p`. Evaluated at the pressure `force` reads in the
+/// same step (`rho_n`, `theta_{n+1}`): the kick-drift-consistent point (docs/physics.md
+/// "Energy books"). Positive when heating a compressed particle: the heat then stores
+/// strain energy that no force put in.
+pub fn thermal_expansion_work(
+    rest_volume: f64,
+    dtheta: f64,
+    s: DMat3,
+    pressure: f64,
+    bulk: f64,
+    shear: f64,
+) -> f64 {
+    let dev = if shear > 0.0 {
+        super::material::double_dot(s, s) / (4.0 * shear)
+    } else {
+        0.0
+    };
+    let vol = if bulk > 0.0 {
+        bulk * (pressure / bulk).ln_1p()
+    } else {
+        0.0
+    };
+    3.0 * dtheta * rest_volume * (vol + dev)
 }
 
 #[cfg(test)]
@@ -617,9 +664,33 @@ mod tests {
         assert_eq!(mat_to_rows(mat_from_rows(r)), r);
         // L[0][1] = r[1]: d v_x / d y is column y's x component.
         assert_eq!(mat_from_rows(r).y_axis.x, 2.0);
-        // Strain energy: S:S/(4G) + p^2/(2K); none without the modulus.
+        // Elastic potential: S:S/(4G) + K (J - 1 - ln J), J = K / (K + p); none without the
+        // modulus; p^2 / (2K) in the small-strain limit, on both sides of the series' switch.
         let dev = sym_from6([1.0, -1.0, 0.0, 0.5, 0.0, 0.0]);
-        assert_eq!(strain_energy_density(dev, 2.0, 4.0, 0.25), 2.5 + 0.5);
-        assert_eq!(strain_energy_density(dev, 0.0, 0.0, 0.0), 0.0);
+        let (k, p) = (4.0, 2.0);
+        let j: f64 = k / (k + p);
+        assert!(
+            rel(
+                elastic_potential(dev, p, k, 0.25),
+                2.5 + k * (j - 1.0 - j.ln())
+            ) < 1e-15
+        );
+        assert_eq!(elastic_potential(dev, 0.0, 0.0, 0.0), 0.0);
+        for q in [-0.5, -2e-3, -9.9e-4, 1e-6, 9.9e-4, 2e-3, 3.0] {
+            let j: f64 = 1.0 / (1.0 + q);
+            let want = j - 1.0 - j.ln();
+            assert!(
+                rel(elastic_potential(DMat3::ZERO, q, 1.0, 0.0), want) < 1e-9,
+                "{q}"
+            );
+        }
+        let small = elastic_potential(DMat3::ZERO, 1e-5, 1.0, 0.0);
+        assert!(rel(small, 0.5e-10) < 2e-5);
+        // d(V_T psi_vol)/dV at fixed V_T is -p: the potential of the EOS.
+        let (vt, dv) = (2.0, 1e-7);
+        let energy = |v: f64| vt * elastic_potential(DMat3::ZERO, k * (vt / v - 1.0), k, 0.0);
+        let v = 1.9;
+        let p = k * (vt / v - 1.0);
+        assert!(rel((energy(v + dv) - energy(v - dv)) / (2.0 * dv), -p) < 1e-6);
     }
 }
