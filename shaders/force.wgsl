@@ -9,6 +9,11 @@
 // physics::material::Elastic::pressure), the sound speed c = sqrt((K + 4G/3) / rho) (in
 // side_diag.w), and the artificial stress R of Gray, Monaghan & Swift 2001 when it is on
 // (physics::mechanics::artificial_stress); then `force`, the pair sum.
+// With gradient = "corrected" (motion.corrected) the stress term is the energy-consistent one
+// (contract s3, physics::mechanics::consistent_momentum_pair): `gradient_correction` first
+// stores each particle's M_i^-1 (physics::mechanics::correction; I below det_min), the sides
+// then hold sigma itself, and the pair term is (sigma_i C_i + sigma_j C_j) / (rho_i rho_j)
+// with C = (M^-1)^T, the dual of the corrected velocity gradient, which reads the same rows.
 // CPU twin: effects::force::cpu. Rust owner: src/effects/force/gpu.rs.
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
@@ -27,6 +32,66 @@
 @group(0) @binding(19) var<storage, read_write> acc: array<vec4<f32>>;
 @group(0) @binding(22) var<uniform> motion: MotionParams;
 @group(0) @binding(23) var<storage, read> materials: array<MotionMaterial>;
+@group(0) @binding(31) var<storage, read_write> corr0: array<vec4<f32>>;
+@group(0) @binding(32) var<storage, read_write> corr1: array<vec4<f32>>;
+@group(0) @binding(33) var<storage, read_write> corr2: array<vec4<f32>>;
+
+// M^-1 by the adjugate (WGSL has no inverse).
+fn inverse3(m: mat3x3<f32>, det: f32) -> mat3x3<f32> {
+    let a = m[0];
+    let b = m[1];
+    let c = m[2];
+    // Rows of the inverse are the cross products of the columns, over det.
+    let r0 = cross(b, c);
+    let r1 = cross(c, a);
+    let r2 = cross(a, b);
+    return transpose(mat3x3<f32>(r0, r1, r2)) * (1.0 / det);
+}
+
+// physics::mechanics::correction_moment_pair summed, M_i = sum_j V_j (x_j - x_i) (x) grad_i W_ij,
+// and its inverse, as rows (effects::velocity_gradient::cpu::gradient_correction).
+@compute @workgroup_size(WG)
+fn gradient_correction(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                       @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i >= globals.n) {
+        return;
+    }
+    let pi = pos[i];
+    var m = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    var walk = neighbours_of(pi.xyz);
+    while (next_neighbour(&walk)) {
+        let j = walk.j;
+        let pj = pos[j];
+        let x_ij = pi.xyz - pj.xyz;
+        let r2 = dot(x_ij, x_ij);
+        let h = pair_h(pi.w, pj.w);
+        if (j == i || r2 >= 4.0 * h * h) {
+            continue;
+        }
+        let g = x_ij * kernel_f(sqrt(r2), h);
+        let mj = mat[j];
+        let d = -x_ij * (mj.x / mj.w);
+        m += mat3x3<f32>(d * g.x, d * g.y, d * g.z);
+    }
+    var inv = mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
+    let det = determinant(m);
+    if (abs(det) >= motion.det_min) {
+        inv = inverse3(m, det);
+    }
+    // Row a of M^-1 is (inv[0][a], inv[1][a], inv[2][a]).
+    let t = transpose(inv);
+    corr0[i] = vec4<f32>(t[0], 0.0);
+    corr1[i] = vec4<f32>(t[1], 0.0);
+    corr2[i] = vec4<f32>(t[2], 0.0);
+}
+
+// sigma_k C_k = sigma_k (M_k^-1)^T for the corrected force: the side holds sigma_k itself,
+// the correction rows of M_k^-1 are the columns of (M_k^-1)^T.
+fn stress_correction(k: u32) -> mat3x3<f32> {
+    let sigma = sym_to_mat(side_diag[k].xyz, side_off[k].xyz);
+    return sigma * mat3x3<f32>(corr0[k].xyz, corr1[k].xyz, corr2[k].xyz);
+}
 
 // physics::mechanics::symmetric_eigen in f32: cyclic Jacobi rotations on a (rows), the
 // eigenvectors as the columns of v. Returns the eigenvalues; v is written through the pointer.
@@ -88,8 +153,10 @@ fn force_sides(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) n
     let p = pressure_of(mm, rho, expansion[i].x);
     let inv_rho2 = 1.0 / (rho * rho);
     let sig_d = sd - vec3<f32>(p);
-    side_diag[i] = vec4<f32>(sig_d * inv_rho2, sound_speed_of(mm, rho));
-    side_off[i] = vec4<f32>(so * inv_rho2, 0.0);
+    // Eq 7 reads sigma / rho^2; the corrected force sigma itself (stress_correction).
+    let side_scale = select(inv_rho2, 1.0, motion.corrected != 0u);
+    side_diag[i] = vec4<f32>(sig_d * side_scale, sound_speed_of(mm, rho));
+    side_off[i] = vec4<f32>(so * side_scale, 0.0);
     if (motion.artificial_stress > 0.0) {
         var q: array<vec3<f32>, 3>;
         let lam = symmetric_eigen(sig_d, so, &q);
@@ -147,6 +214,11 @@ fn force(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
         rd_i = art_diag[i].xyz;
         ro_i = art_off[i].xyz;
     }
+    let corrected = motion.corrected != 0u;
+    var sc_i = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    if (corrected) {
+        sc_i = stress_correction(i);
+    }
     var a = vec3<f32>(0.0);
     var dissipation = 0.0;
     var walk = neighbours_of(pi.xyz);
@@ -165,14 +237,21 @@ fn force(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
         let sd_j = side_diag[j];
         let v_ij = vi - vel[j].xyz;
         let pi_ij = artificial_viscosity(h, v_ij, x_ij, 0.5 * (sd_i.w + sd_j.w), 0.5 * (rho_i + mj.w));
-        var d = sd_i.xyz + sd_j.xyz - vec3<f32>(pi_ij);
-        var o = so_i + side_off[j].xyz;
+        var d = -vec3<f32>(pi_ij);
+        var o = vec3<f32>(0.0);
+        var stress_term = vec3<f32>(0.0);
+        if (corrected) {
+            stress_term = ((sc_i + stress_correction(j)) * g) * (1.0 / (rho_i * mj.w));
+        } else {
+            d += sd_i.xyz + sd_j.xyz;
+            o += so_i + side_off[j].xyz;
+        }
         if (artificial) {
             let f = artificial_stress_factor(r, h, 0.5 * (x0[i].w + x0[j].w));
             d += (rd_i + art_diag[j].xyz) * f;
             o += (ro_i + art_off[j].xyz) * f;
         }
-        a += sym_mul(d, o, g) * mj.x;
+        a += (sym_mul(d, o, g) + stress_term) * mj.x;
         dissipation += 0.5 * mj.x * pi_ij * dot(v_ij, g);
     }
     acc[i] = vec4<f32>(a + vec3<f32>(motion.gravity_x, motion.gravity_y, motion.gravity_z), dissipation);

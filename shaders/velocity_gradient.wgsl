@@ -1,7 +1,7 @@
 // velocity_gradient (contract "Passes" 4; PHYSICS.md "Density and motion", seed eq 6):
 //   L_i = sum_j V_j (v_j - v_i) (x) grad_i W_ij            (physics::mechanics::velocity_gradient_pair)
-//   corrected: L_i M_i^-1, M_i = sum_j V_j (x_j - x_i) (x) grad_i W_ij (Bonet & Lok), unless
-//     |det M_i| < det_min (then the standard L)
+//   corrected: L_i M_i^-1, M_i^-1 the correction `force` stored at the same positions
+//     (force.wgsl gradient_correction; I below the determinant cut-off)
 //   continuity: drho_i/dt = sum_j m_j v_ij . grad_i W_ij   (standard; physics::mechanics::continuity_pair)
 //               drho_i/dt = -rho_i tr(L_i)                  (corrected)
 // with V_j = m_j / rho_j, grad_i W_ij = x_ij F(r_ij, h_ij) (physics::mechanics::grad_w).
@@ -15,18 +15,9 @@
 @group(0) @binding(10) var<storage, read_write> grad1: array<vec4<f32>>;
 @group(0) @binding(11) var<storage, read_write> grad2: array<vec4<f32>>;
 @group(0) @binding(22) var<uniform> motion: MotionParams;
-
-// M^-1 by the adjugate (WGSL has no inverse).
-fn inverse3(m: mat3x3<f32>, det: f32) -> mat3x3<f32> {
-    let a = m[0];
-    let b = m[1];
-    let c = m[2];
-    // Rows of the inverse are the cross products of the columns, over det.
-    let r0 = cross(b, c);
-    let r1 = cross(c, a);
-    let r2 = cross(a, b);
-    return transpose(mat3x3<f32>(r0, r1, r2)) * (1.0 / det);
-}
+@group(0) @binding(31) var<storage, read> corr0: array<vec4<f32>>;
+@group(0) @binding(32) var<storage, read> corr1: array<vec4<f32>>;
+@group(0) @binding(33) var<storage, read> corr2: array<vec4<f32>>;
 
 @compute @workgroup_size(WG)
 fn velocity_gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
@@ -39,7 +30,6 @@ fn velocity_gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgro
     let vi = vel[i].xyz;
     let rho_i = mat[i].w;
     var l = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
-    var m = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
     var drho = 0.0;
     var walk = neighbours_of(pi.xyz);
     while (next_neighbour(&walk)) {
@@ -58,15 +48,11 @@ fn velocity_gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgro
         // outer(a, b) as columns a * b_b, as glam's (physics::mechanics::outer).
         let a = v_ji * vol;
         l += mat3x3<f32>(a * g.x, a * g.y, a * g.z);
-        let d = -x_ij * vol;
-        m += mat3x3<f32>(d * g.x, d * g.y, d * g.z);
         drho += mj.x * dot(-v_ji, g);
     }
     if (motion.corrected != 0u) {
-        let det = determinant(m);
-        if (abs(det) >= motion.det_min) {
-            l = l * inverse3(m, det);
-        }
+        // The stored rows of M^-1 (physics::mechanics::correction).
+        l = l * transpose(mat3x3<f32>(corr0[i].xyz, corr1[i].xyz, corr2[i].xyz));
         drho = -rho_i * (l[0].x + l[1].y + l[2].z);
     }
     if (motion.continuity == 0u) {

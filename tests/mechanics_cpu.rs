@@ -651,22 +651,22 @@ fn a_free_elastic_cube_keeps_its_energy_to_the_time_step_order() {
 /// heat passes leave it): `thermal_expansion` and the motion passes grow it by
 /// `exp(integral MULT alpha dT)` and keep it stress-free. Returns the stretch error and the
 /// largest von Mises stress over the thermal stress `E theta` a held body would carry.
-fn free_expansion(log_stretch: f64) -> (f64, f64) {
+fn free_expansion(log_stretch: f64, mult: f64) -> (f64, f64) {
     use calor::cpu::motion::{CpuMotion, Kinematics};
     let n = 6;
     let dx = 0.01;
     let mut state = block([n; 3], dx, 0.0, 7850.0, 0, 0);
     let el = Elastic::from_youngs(2e11, 0.3);
-    // alpha(T) linear from 1e-5 at 0 to 3e-5 at 1000, MULT 0.5: integral over 20..T_end.
+    // alpha(T) linear from 1e-5 at 0 to 3e-5 at 1000, times MULT: integral over 20..T_end.
     let exp = ThermalExpansion {
         alpha: Curve::Linear(vec![(0.0, 1e-5), (1000.0, 3e-5)]),
-        mult: 0.5,
+        mult,
     };
     // The end temperature giving `log_stretch`, by bisection on the exact integral.
     let (mut lo, mut hi) = (20.0, 1000.0);
     for _ in 0..100 {
         let mid = 0.5 * (lo + hi);
-        if exp.log_stretch(20.0, mid) < log_stretch {
+        if exp.log_stretch(20.0, mid).abs() < log_stretch.abs() {
             lo = mid;
         } else {
             hi = mid;
@@ -712,18 +712,28 @@ fn free_expansion(log_stretch: f64) -> (f64, f64) {
     let stretch = corner(&state, a, b) / d0;
     (
         (stretch - want).abs() / want,
-        worst_vm / (el.youngs() * log_stretch),
+        worst_vm / (el.youngs() * log_stretch.abs()),
     )
 }
 
 #[test]
 fn a_free_cube_heated_uniformly_grows_by_the_exact_stretch_stress_free() {
     // The seed's example 2: top-face diagonal 1.414 to 2.015-2.017, log stretch 0.355.
-    let (err, vm) = free_expansion(0.355);
+    let (err, vm) = free_expansion(0.355, 0.5);
     eprintln!("stretch error {err:e}, von Mises / (E theta) {vm:e}");
     // The issue asks 0.2%; measured 1.3e-7 (stretch) and 1.8e-4 (von Mises of E theta).
     assert!(err < 1e-5, "stretch error {err}");
     assert!(vm < 1e-3, "von Mises {vm} of E theta");
+}
+
+/// `expansion_scale < 0` is accepted (docs/scenes.md): a negative-expansion material
+/// (MULT = -0.5) heated shrinks by the exact `exp(theta)`, `theta < 0`, stress-free.
+#[test]
+fn a_negative_expansion_scale_shrinks_the_heated_cube_by_the_exact_factor() {
+    let (err, vm) = free_expansion(-0.1, -0.5);
+    eprintln!("negative MULT: stretch error {err:e}, von Mises / (E |theta|) {vm:e}");
+    assert!(err < 1e-5, "stretch error {err}");
+    assert!(vm < 1e-3, "von Mises {vm} of E |theta|");
 }
 
 #[test]

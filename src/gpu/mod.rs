@@ -1162,6 +1162,9 @@ impl Backend for GpuBackend<'_> {
             e.viscous_dissipation,
             e.work_gravity,
             e.work_velocity_conditions,
+            // The GPU has no thermal-expansion work book yet (CPU only: docs/physics.md
+            // "Energy books"); its balance is meaningful only without expansion.
+            0.0,
             m.initial_energy,
         )))
     }

@@ -261,6 +261,10 @@ pub struct MotionFields {
     pub stress: [wgpu::Buffer; 2],
     pub expansion: wgpu::Buffer,
     pub grad: [wgpu::Buffer; 3],
+    /// Rows of the gradient correction `M^-1` (`I` below the cut-off), computed at the
+    /// start of `force` and read by `force` and `velocity_gradient` (contract s3); a dummy
+    /// for `gradient = "standard"`.
+    pub correction: [wgpu::Buffer; 3],
     pub ds_dt: [wgpu::Buffer; 2],
     pub side: [wgpu::Buffer; 2],
     pub art: [wgpu::Buffer; 2],
@@ -317,6 +321,9 @@ impl MotionFields {
             28 => &self.p.orig,
             29 => &self.partials,
             30 => &self.gravity_books,
+            31 => &self.correction[0],
+            32 => &self.correction[1],
+            33 => &self.correction[2],
             _ => unreachable!("no motion field is bound at {binding}"),
         }
     }
@@ -649,6 +656,11 @@ impl<'a> GpuMotion<'a> {
                 z4(&mut alloc, "velocity gradient row 0, drho/dt", true)?,
                 z4(&mut alloc, "velocity gradient row 1", true)?,
                 z4(&mut alloc, "velocity gradient row 2", true)?,
+            ],
+            correction: [
+                z4(&mut alloc, "gradient correction row 0", corrected)?,
+                z4(&mut alloc, "gradient correction row 1", corrected)?,
+                z4(&mut alloc, "gradient correction row 2", corrected)?,
             ],
             ds_dt: [
                 z4(&mut alloc, "stress rate (diagonal)", true)?,
@@ -1210,6 +1222,15 @@ impl<'a> GpuMotion<'a> {
             scene(r4(&f.grad[1])?),
             scene(r4(&f.grad[2])?),
         ];
+        let corr = if f.settings.corrected != 0 {
+            Some([
+                scene(r4(&f.correction[0])?),
+                scene(r4(&f.correction[1])?),
+                scene(r4(&f.correction[2])?),
+            ])
+        } else {
+            None
+        };
         let dd = scene(r4(&f.ds_dt[0])?);
         let doff = scene(r4(&f.ds_dt[1])?);
         let acc = scene(r4(&f.acc)?);
@@ -1238,6 +1259,16 @@ impl<'a> GpuMotion<'a> {
                         g[2][i][0], g[2][i][1], g[2][i][2],
                     ]
                     .map(d)
+                })
+                .collect(),
+            correction: (0..n)
+                .map(|i| match &corr {
+                    Some(c) => [
+                        c[0][i][0], c[0][i][1], c[0][i][2], c[1][i][0], c[1][i][1], c[1][i][2],
+                        c[2][i][0], c[2][i][1], c[2][i][2],
+                    ]
+                    .map(d),
+                    None => [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
                 })
                 .collect(),
             drho_dt: g[0].iter().map(|r| d(r[3])).collect(),

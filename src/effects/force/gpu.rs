@@ -1,4 +1,6 @@
-//! GPU twin of `force` (`shaders/force.wgsl`): `force_sides` per particle (sigma/rho^2,
+//! GPU twin of `force` (`shaders/force.wgsl`): for `gradient = "corrected"` first
+//! `gradient_correction` (each particle's `M^-1`, stored for `velocity_gradient` too), then
+//! `force_sides` per particle (sigma/rho^2, or sigma for the corrected force;
 //! sound speed, artificial stress from S, rho, theta and the material table), then `force`,
 //! one thread per particle over its 27 cells, writing the acceleration and the viscous
 //! dissipation rate.
@@ -14,6 +16,7 @@ use crate::gpu::GpuContext;
 pub use super::NAME;
 
 pub struct Force {
+    correction: Option<MotionPipe>,
     sides: MotionPipe,
     pipe: MotionPipe,
     n: u64,
@@ -23,6 +26,24 @@ impl Force {
     pub fn new(ctx: &GpuContext, f: &MotionFields) -> Result<Force> {
         let m = module(ctx, "force.wgsl", &crate::gpu::source(NAME))?;
         use Bind::*;
+        let correction = (f.settings.corrected != 0).then(|| {
+            f.pipe(
+                ctx,
+                &m,
+                "gradient_correction",
+                &[
+                    (0, Uniform),
+                    (16, Read),
+                    (1, Read),
+                    (2, Read),
+                    (22, Uniform),
+                    (31, ReadWrite),
+                    (32, ReadWrite),
+                    (33, ReadWrite),
+                ],
+                None,
+            )
+        });
         let sides = f.pipe(
             ctx,
             &m,
@@ -60,10 +81,14 @@ impl Force {
                 (18, ReadWrite),
                 (19, ReadWrite),
                 (22, Uniform),
+                (31, ReadWrite),
+                (32, ReadWrite),
+                (33, ReadWrite),
             ],
             None,
         );
         Ok(Force {
+            correction,
             sides,
             pipe,
             n: f.p.n as u64,
@@ -71,6 +96,9 @@ impl Force {
     }
 
     pub fn record(&self, plan: &mut Plan) {
+        if let Some(c) = &self.correction {
+            c.record(plan, NAME, self.n, 0);
+        }
         self.sides.record(plan, NAME, self.n, 0);
         self.pipe.record(plan, NAME, self.n, 0);
     }

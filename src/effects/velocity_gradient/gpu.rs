@@ -1,6 +1,6 @@
 //! GPU twin of `velocity_gradient` (`shaders/velocity_gradient.wgsl`): one thread per
-//! particle over its 27 cells; reads positions, masses, densities, velocities; writes the
-//! rows of `L` and `drho/dt`.
+//! particle over its 27 cells; reads positions, masses, densities, velocities and the
+//! gradient correction `force` stored; writes the rows of `L` and `drho/dt`.
 
 use std::rc::Rc;
 
@@ -35,6 +35,9 @@ impl VelocityGradient {
                 (10, ReadWrite),
                 (11, ReadWrite),
                 (22, Uniform),
+                (31, Read),
+                (32, Read),
+                (33, Read),
             ],
             None,
         );
