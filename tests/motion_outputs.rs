@@ -494,7 +494,7 @@ fn energy_csv_and_summary_carry_the_mechanical_books() {
     );
     for r in &rows {
         assert_eq!(r[2], ke, "kinetic_energy at t = {}", r[0]);
-        assert_eq!(r[3..], [0.0; 5]);
+        assert_eq!(r[3..], [0.0; 6]);
     }
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
