@@ -24,8 +24,8 @@ pub struct Breach {
 
 /// The mechanical energy books of a moving scene (contract "Energy books"): kinetic
 /// `sum 1/2 m |v|^2`, strain `sum V (S:S/(4G) + p^2/(2K))`, and accumulated over the
-/// steps the artificial viscosity's dissipation, the work of gravity and of the velocity
-/// conditions.
+/// steps the artificial viscosity's dissipation, the work of gravity, of the velocity
+/// conditions and of the thermal strain (`sum dt V p 3 dtheta/dt`, contract s3).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MechanicalBooks {
     pub kinetic_energy: f64,
@@ -33,11 +33,12 @@ pub struct MechanicalBooks {
     pub viscous_dissipation: f64,
     pub work_gravity: f64,
     pub work_velocity_conditions: f64,
+    pub work_thermal_expansion: f64,
     /// `KE0 + SE0`.
     pub initial_mechanical_energy: f64,
-    /// `|KE + SE + dissipation + plastic work - work - (KE0 + SE0)|` over the largest of
-    /// `|work|`, `KE + SE`, `KE0 + SE0`, the dissipation and the plastic work (0 when all
-    /// are 0).
+    /// `|KE + SE + dissipation + plastic work - work - (KE0 + SE0)|` (work: gravity, velocity
+    /// conditions, thermal expansion) over the largest of `sum |work|`, `KE + SE`,
+    /// `KE0 + SE0`, the dissipation and the plastic work (0 when all are 0).
     pub mechanical_energy_error: f64,
     /// A scene with plasticity (issue 9): the plastic work `sum_steps sum_i V_i sigma_y d ep`
     /// so far, and the heat it gave the particles (`fwork eqheat` of it where the material
@@ -55,6 +56,7 @@ impl MechanicalBooks {
         viscous_dissipation: f64,
         work_gravity: f64,
         work_velocity_conditions: f64,
+        work_thermal_expansion: f64,
         initial_mechanical_energy: f64,
     ) -> MechanicalBooks {
         let mut b = MechanicalBooks {
@@ -63,6 +65,7 @@ impl MechanicalBooks {
             viscous_dissipation,
             work_gravity,
             work_velocity_conditions,
+            work_thermal_expansion,
             initial_mechanical_energy,
             mechanical_energy_error: 0.0,
             plastic_work: None,
@@ -82,14 +85,17 @@ impl MechanicalBooks {
 
     fn error(&self) -> f64 {
         let plastic = self.plastic_work.unwrap_or(0.0);
-        let work = self.work_gravity + self.work_velocity_conditions;
+        let work =
+            self.work_gravity + self.work_velocity_conditions + self.work_thermal_expansion;
         let imbalance =
             (self.kinetic_energy + self.strain_energy + self.viscous_dissipation + plastic
                 - work
                 - self.initial_mechanical_energy)
                 .abs();
-        let scale = (self.work_gravity.abs() + self.work_velocity_conditions.abs())
-            .max(self.kinetic_energy + self.strain_energy)
+        let scale = (self.work_gravity.abs()
+            + self.work_velocity_conditions.abs()
+            + self.work_thermal_expansion.abs())
+        .max(self.kinetic_energy + self.strain_energy)
             .max(self.initial_mechanical_energy)
             .max(self.viscous_dissipation)
             .max(plastic);

@@ -149,7 +149,7 @@ fn expansion_cube(backend: &str) {
         assert!(err < 2e-3, "{backend}: diagonal {diagonal} vs {want}");
 
         // Stress near zero: von Mises against the stress the same strain would carry if it
-        // were mechanical, E x (log strain). Measured 1.35e-3 (von Mises) and 5.9e-4 (|p|) on
+        // were mechanical, E x (log strain). Measured 6.8e-4 (von Mises) and 7.9e-4 (|p|) on
         // the CPU, at the corners; the bound 2e-3 means a residual mechanical strain below
         // 2e-3 x 0.3545 = 7e-4, under the 0.2% the diagonal is held to.
         let e = m.elastic.unwrap().youngs();
@@ -256,10 +256,48 @@ fn constrained_expansion(backend: &str) {
         "{backend}: sigma_xx = -3p = {sigma:.5e} vs -E alpha dT = {want:.5e} ({:.2e}); von Mises {vm:.5e}",
         (sigma - want) / want
     );
+    // The issue asks 2%; measured 2.7e-6 with the ends held over the corrected force's
+    // reach (5 layers).
     assert!(
-        (sigma - want).abs() < 0.02 * want.abs(),
+        (sigma - want).abs() < 1e-3 * want.abs(),
         "{sigma} vs {want}"
     );
+}
+
+/// The thermal expansion's work book closes the mechanical balance (contract s3 "Books"):
+/// on `expansion-cube` (free, stress-free at the end: the work of the thermal strain is
+/// what the breathing excited, dissipated or kept) and `constrained-expansion` (held: it
+/// becomes the strain energy `E (alpha dT)^2 / 2` per volume), `mechanical_energy_error`
+/// is small and shrinks when the step does (`mechanics.c_cfl` halved).
+#[test]
+fn thermal_expansion_work_closes_the_mechanical_energy_balance() {
+    let error = |name: &str, c_cfl: &str| {
+        let r = run(name, "cpu", &[format!("mechanics.c_cfl={c_cfl}")]);
+        let work = find(&r.summary, "work_thermal_expansion").expect("work_thermal_expansion");
+        let se = find(&r.summary, "strain_energy").unwrap();
+        let e = find(&r.summary, "mechanical_energy_error").unwrap();
+        eprintln!(
+            "{name} c_cfl {c_cfl}: work_thermal_expansion {work:e}, strain {se:e}, error {e:e}"
+        );
+        (work, se, e)
+    };
+    // Held: the work is the strain energy stored, E (alpha dT)^2 / 2 per volume of the free
+    // part (V = 1.0 x 0.2 x 0.2; the held ends carry the same uniaxial stress).
+    let (work, se, coarse) = error("constrained-expansion", "0.3");
+    let want = 2e11 * 1e-8 / 2.0 * 0.04;
+    assert!(
+        (se - want).abs() < 1e-3 * want,
+        "strain energy {se} vs {want}"
+    );
+    assert!((work - se).abs() < 1e-3 * se, "work {work} vs strain {se}");
+    let (.., fine) = error("constrained-expansion", "0.15");
+    // Measured 5.4e-4 at c_cfl 0.3, 2.6e-4 at 0.15.
+    assert!(coarse < 1e-3 && fine < 0.6 * coarse, "{coarse} then {fine}");
+    // Free: measured 1.04e-2 at 0.3, 8.4e-3 at 0.15 (without the book the error was 1.08).
+    let (work, _, coarse) = error("expansion-cube", "0.3");
+    assert!(work > 0.0);
+    let (.., fine) = error("expansion-cube", "0.15");
+    assert!(coarse < 2e-2 && fine < 0.9 * coarse, "{coarse} then {fine}");
 }
 
 /// Front position: where the mean `vx` of the particle columns, scanned from the far end,
@@ -355,8 +393,10 @@ fn rod_impact(backend: &str) {
         "{backend}: sigma_xx {sigma:.5e} vs -rho c v0 {want:.5e} ({:.2e}); vx behind {vx:.3e}",
         (sigma - want) / want
     );
+    // The issue asks 2%; measured 2.7e-6 with the ends held over the corrected force's
+    // reach (5 layers).
     assert!(
-        (sigma - want).abs() < 0.02 * want.abs(),
+        (sigma - want).abs() < 1e-3 * want.abs(),
         "{sigma} vs {want}"
     );
     assert!(

@@ -101,6 +101,10 @@ pub struct MotionFields {
     /// Rates of the step in progress, from the state at its start.
     /// `L[a][b] = d v_a / d x_b`, row-major.
     pub velocity_gradient: Vec<[f64; 9]>,
+    /// The gradient correction `M_i^-1` (row-major; `I` where `M_i` is too ill-conditioned,
+    /// and for `gradient = "standard"`), computed once per step at the step's positions
+    /// before `force` and read by both `force` and `velocity_gradient` (contract s3).
+    pub correction: Vec<[f64; 9]>,
     pub drho_dt: Vec<f64>,
     pub acceleration: Vec<[f64; 3]>,
     pub ds_dt: Vec<[f64; 6]>,
@@ -123,6 +127,7 @@ impl MotionFields {
             theta: vec![0.0; n],
             expansion_temperature: state.temperature.clone(),
             velocity_gradient: vec![[0.0; 9]; n],
+            correction: vec![mechanics::mat_to_rows(DMat3::IDENTITY); n],
             drho_dt: vec![0.0; n],
             acceleration: vec![[0.0; 3]; n],
             ds_dt: vec![[0.0; 6]; n],
@@ -171,13 +176,22 @@ impl MotionFields {
             .sum()
     }
 
-    /// `sum_i V_i (S:S / (4G) + p^2 / (2K))`, `V_i = m_i / rho_i`.
+    /// `V_T = m / rho_T`, `rho_T = rho0 exp(-3 theta)`: the particle's volume at rest at its
+    /// thermal strain.
+    pub fn rest_volume(&self, state: &State, i: usize) -> f64 {
+        state.mass[i]
+            / crate::physics::material::thermal_rest_density(self.rest_density[i], self.theta[i])
+    }
+
+    /// `sum_i V_T,i (S:S / (4G) + K (J - 1 - ln J))`, `J = rho_T / rho`
+    /// (`physics::mechanics::elastic_potential`; `sum V (S:S/(4G) + p^2/(2K))` to second order
+    /// in the strain).
     pub fn strain_energy(&self, state: &State, materials: &[MotionMaterial]) -> f64 {
         (0..self.len())
             .map(|i| {
                 let el = &materials[state.material[i] as usize].elastic;
-                state.volume(i)
-                    * mechanics::strain_energy_density(
+                self.rest_volume(state, i)
+                    * mechanics::elastic_potential(
                         sym_from6(self.stress[i]),
                         self.pressure(state, materials, i),
                         el.bulk,
