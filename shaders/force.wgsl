@@ -63,7 +63,7 @@ fn gradient_correction(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workg
     while (next_neighbour(&walk)) {
         let j = walk.j;
         let pj = pos[j];
-        let x_ij = pi.xyz - pj.xyz;
+        let x_ij = min_image(pi.xyz - pj.xyz);
         let r2 = dot(x_ij, x_ij);
         let h = pair_h(pi.w, pj.w);
         if (j == i || r2 >= 4.0 * h * h) {

@@ -85,8 +85,7 @@ impl MechanicalBooks {
 
     fn error(&self) -> f64 {
         let plastic = self.plastic_work.unwrap_or(0.0);
-        let work =
-            self.work_gravity + self.work_velocity_conditions + self.work_thermal_expansion;
+        let work = self.work_gravity + self.work_velocity_conditions + self.work_thermal_expansion;
         let imbalance =
             (self.kinetic_energy + self.strain_energy + self.viscous_dissipation + plastic
                 - work
@@ -96,9 +95,9 @@ impl MechanicalBooks {
             + self.work_velocity_conditions.abs()
             + self.work_thermal_expansion.abs())
         .max(self.kinetic_energy + self.strain_energy)
-            .max(self.initial_mechanical_energy)
-            .max(self.viscous_dissipation)
-            .max(plastic);
+        .max(self.initial_mechanical_energy)
+        .max(self.viscous_dissipation)
+        .max(plastic);
         if scale > 0.0 {
             imbalance / scale
         } else {

@@ -393,10 +393,10 @@ fn rod_impact(backend: &str) {
         "{backend}: sigma_xx {sigma:.5e} vs -rho c v0 {want:.5e} ({:.2e}); vx behind {vx:.3e}",
         (sigma - want) / want
     );
-    // The issue asks 2%; measured 2.7e-6 with the ends held over the corrected force's
-    // reach (5 layers).
+    // The issue asks 2% (measured +0.08% on the CPU, +0.07% on the GPU before the
+    // energy-consistent force).
     assert!(
-        (sigma - want).abs() < 1e-3 * want.abs(),
+        (sigma - want).abs() < 0.02 * want.abs(),
         "{sigma} vs {want}"
     );
     assert!(

@@ -150,10 +150,7 @@ impl MotionInput {
                 .collect(),
             params,
             domain: scene.mechanics.as_ref().and_then(|m| m.domain),
-            periodic: scene
-                .mechanics
-                .as_ref()
-                .map_or([false; 3], |m| m.periodic),
+            periodic: scene.mechanics.as_ref().map_or([false; 3], |m| m.periodic),
             velocity_conditions: scene
                 .velocity_conditions
                 .iter()

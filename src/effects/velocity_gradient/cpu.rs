@@ -51,11 +51,14 @@ pub fn particle_correction(
     threshold: f64,
     i: usize,
 ) -> [f64; 9] {
-    let xi = DVec3::from_array(state.position[i]);
     let mut moment = DMat3::ZERO;
     for &j in nb.of(i) {
         let j = j as usize;
-        let x_ji = DVec3::from_array(state.position[j]) - xi;
+        let x_ji = DVec3::from_array(
+            state
+                .periodic
+                .min_image(state.position[j], state.position[i]),
+        );
         let g = grad_w(kernel, -x_ji, pair_h(state.h[i], state.h[j]));
         moment += correction_moment_pair(state.mass[j], state.density[j], x_ji, g);
     }
