@@ -104,6 +104,11 @@ impl Reference {
         };
         let axis = axis_index(spec.axis);
         let bad = |m: &str| Error::scene(&scene.file, "analytic.kind", m.to_string());
+        if scene.blocks.iter().any(|b| b.cylinder.is_some()) {
+            return Err(bad(
+                "the analytic references are for box blocks (slabs and layers); this scene has a cylinder",
+            ));
+        }
         let on_lower_face = |sel: &Selector| matches!(sel, Selector::Face { block: 0, face } if *face == lower_face(axis));
         let st = &setup.state;
         let b0 = &scene.blocks[0];

@@ -68,14 +68,6 @@ pub struct Setup {
     pub mirror_views: MirrorViews,
 }
 
-fn lattice_index(i: usize, counts: [usize; 3]) -> [usize; 3] {
-    [
-        i % counts[0],
-        (i / counts[0]) % counts[1],
-        i / (counts[0] * counts[1]),
-    ]
-}
-
 /// Each block's particle index range `[start, end)`, in scene order.
 pub fn block_ranges(scene: &ValidScene) -> Vec<(usize, usize)> {
     let mut start = 0usize;
@@ -104,27 +96,28 @@ pub fn cloud_ranges(scene: &ValidScene) -> Vec<(usize, usize)> {
         .collect()
 }
 
-/// Whether the `k`-th particle of block `b` lies in the outermost layer of `face`.
+/// Whether the `k`-th particle of block `b` lies on `face` (`Block::on_face`).
 fn on_face(scene: &ValidScene, b: usize, k: usize, face: crate::scene::Face) -> bool {
-    let (axis, upper) = face.axis_side();
-    let counts = scene.blocks[b].counts;
-    let want = if upper { counts[axis] - 1 } else { 0 };
-    lattice_index(k, counts)[axis] == want
+    scene.blocks[b].on_face(k, face)
 }
 
-/// Shares of surface particle `i` has in a selection: one per selected face it lies on (an
-/// edge particle of `face = ["xmin", "ymax"]` counts for both faces, as two conditions
-/// would count it), one for any other selector.
-fn face_shares(scene: &ValidScene, sel: &Selector, i: usize) -> usize {
+/// Surface area particle `i` has in a selection: its share of each selected face it lies on
+/// (an edge particle of `face = ["xmin", "ymax"]` counts for both faces, as two conditions
+/// would count it; `dx^2` on a plane, the side share on a cylinder's curved side), `dx^2`
+/// for any other selector.
+fn face_area(scene: &ValidScene, state: &State, sel: &Selector, i: usize) -> f64 {
+    let lo = |b: usize| block_ranges(scene)[b].0;
     match sel {
+        Selector::Face { block, face } => scene.blocks[*block].face_area(*face),
         Selector::Faces { block, faces } => {
-            let lo = block_ranges(scene)[*block].0;
+            let k = i - lo(*block);
             faces
                 .iter()
-                .filter(|&&f| on_face(scene, *block, i - lo, f))
-                .count()
+                .filter(|&&f| on_face(scene, *block, k, f))
+                .map(|&f| scene.blocks[*block].face_area(f))
+                .sum()
         }
-        _ => 1,
+        _ => state.spacing[i].powi(2),
     }
 }
 
@@ -185,7 +178,7 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
         let mass = mat.density * b.dx * b.dx * b.dx;
         let mut rng = rand_pcg::Pcg64::seed_from_u64(b.seed);
         for i in 0..b.particles() {
-            let l = lattice_index(i, b.counts);
+            let l = b.lattice(i);
             let mut p = [0, 1, 2].map(|a| b.origin[a] + (l[a] as f64 + 0.5) * b.dx);
             if b.jitter > 0.0 {
                 for c in &mut p {
@@ -323,9 +316,7 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
         }
         let area = indices
             .iter()
-            .map(|&i| {
-                s.spacing[i as usize].powi(2) * face_shares(scene, &b.select, i as usize) as f64
-            })
+            .map(|&i| face_area(scene, &s, &b.select, i as usize))
             .collect();
         sets.push(ParticleSet { indices, area });
     }
@@ -470,10 +461,14 @@ pub fn mirror_planes(scene: &ValidScene, state: &State, sets: &[ParticleSet]) ->
         .map(|(bi, b)| {
             let (lo, hi) = b.bounds();
             let mut planes = MirrorPlanes::default();
+            // A cylinder has no mirror planes (the corrected Laplacian refuses it).
+            if b.cylinder.is_some() {
+                return planes;
+            }
             for a in 0..3 {
                 for (side, plane) in [(0usize, lo[a]), (1, hi[a])] {
                     let layer = if side == 0 { 0 } else { b.counts[a] - 1 };
-                    let on_layer = |i: usize| lattice_index(i - ranges[bi].0, b.counts)[a] == layer;
+                    let on_layer = |i: usize| b.lattice(i - ranges[bi].0)[a] == layer;
                     // A face is a Dirichlet wall when temperature conditions hold most of its
                     // layer; a held edge row of a neighbouring face does not count.
                     let layer_particles = b.particles() / b.counts[a];

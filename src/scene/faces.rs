@@ -1,5 +1,6 @@
 //! Face selectors: `face = "xmin"`, `face = ["xmin", "ymax"]` and `faces = "all"` (every free
-//! face of a block: a face another block lies against is not free).
+//! face of a block: a face another block lies against is not free). A cylinder block has the
+//! faces `end_min`, `end_max` (its end planes) and `side` (the curved surface).
 
 use super::schema::Face;
 use super::valid::Block;
@@ -13,7 +14,11 @@ pub const ALL_FACES: [Face; 6] = [
     Face::Zmax,
 ];
 
+pub const CYLINDER_FACES: [Face; 3] = [Face::EndMin, Face::EndMax, Face::Side];
+
 pub const FACE_NAMES: &str = "xmin, xmax, ymin, ymax, zmin, zmax";
+
+pub const CYLINDER_FACE_NAMES: &str = "end_min, end_max, side";
 
 impl Face {
     pub fn name(self) -> &'static str {
@@ -24,11 +29,17 @@ impl Face {
             Face::Ymax => "ymax",
             Face::Zmin => "zmin",
             Face::Zmax => "zmax",
+            Face::EndMin => "end_min",
+            Face::EndMax => "end_max",
+            Face::Side => "side",
         }
     }
 
     pub fn from_name(name: &str) -> Option<Face> {
-        ALL_FACES.into_iter().find(|f| f.name() == name)
+        ALL_FACES
+            .into_iter()
+            .chain(CYLINDER_FACES)
+            .find(|f| f.name() == name)
     }
 }
 
@@ -36,10 +47,14 @@ impl Face {
 /// allowed (the caller adds the key).
 pub fn parse_faces(v: &toml::Value) -> Result<Vec<Face>, String> {
     let one = |v: &toml::Value| -> Result<Face, String> {
-        let s = v
-            .as_str()
-            .ok_or_else(|| format!("expected a face name ({FACE_NAMES}), got {v}"))?;
-        Face::from_name(s).ok_or_else(|| format!("unknown face {s:?} (faces: {FACE_NAMES})"))
+        let s = v.as_str().ok_or_else(|| {
+            format!(
+                "expected a face name ({FACE_NAMES}; cylinders: {CYLINDER_FACE_NAMES}), got {v}"
+            )
+        })?;
+        Face::from_name(s).ok_or_else(|| {
+            format!("unknown face {s:?} (faces: {FACE_NAMES}; cylinders: {CYLINDER_FACE_NAMES})")
+        })
     };
     let faces = match v {
         toml::Value::Array(a) => a.iter().map(one).collect::<Result<Vec<_>, _>>()?,
@@ -86,14 +101,42 @@ pub fn face_covered(
     })
 }
 
-/// The free faces of block `bi`: those no other block's lattice lies against.
+/// The free faces of block `bi`: those no other block's lattice lies against. A cylinder's
+/// end is tested as the face of its lattice box; its curved side is always free (a block
+/// touching it would overlap the cylinder's box, which validation refuses).
 pub fn free_faces(blocks: &[Block], bi: usize) -> Vec<Face> {
     let depth = 0.5 * blocks[bi].dx;
-    ALL_FACES
-        .into_iter()
-        .filter(|f| {
-            let (a, upper) = f.axis_side();
-            !face_covered(blocks, bi, a, upper, depth, 1e-9 * depth)
-        })
-        .collect()
+    let covered = |a: usize, upper: bool| face_covered(blocks, bi, a, upper, depth, 1e-9 * depth);
+    match &blocks[bi].cylinder {
+        Some(c) => CYLINDER_FACES
+            .into_iter()
+            .filter(|f| match f {
+                Face::EndMin => !covered(c.axis, false),
+                Face::EndMax => !covered(c.axis, true),
+                _ => true,
+            })
+            .collect(),
+        None => ALL_FACES
+            .into_iter()
+            .filter(|f| f.axis_side().is_some_and(|(a, upper)| !covered(a, upper)))
+            .collect(),
+    }
+}
+
+/// Whether `face` belongs to block `b`'s kind (box faces on boxes, cylinder faces on
+/// cylinders); otherwise the message naming the allowed faces.
+pub fn check_face_kind(block: &Block, face: Face) -> Result<(), String> {
+    match (&block.cylinder, face.axis_side()) {
+        (None, None) => Err(format!(
+            "{} is a cylinder face but block \"{}\" is a box (faces: {FACE_NAMES})",
+            face.name(),
+            block.name
+        )),
+        (Some(_), Some(_)) => Err(format!(
+            "{} is a box face but block \"{}\" is a cylinder (faces: {CYLINDER_FACE_NAMES})",
+            face.name(),
+            block.name
+        )),
+        _ => Ok(()),
+    }
 }

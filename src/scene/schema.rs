@@ -305,8 +305,17 @@ pub struct PlasticitySpec {
 pub struct BlockSpec {
     pub name: Option<String>,
     pub material: String,
-    pub origin: [f64; 3],
-    pub size: [f64; 3],
+    /// `"box"` (default: `origin` + `size`) or `"cylinder"` (`axis`, `radius`, `length`,
+    /// `base`), cut from the same lattice.
+    pub shape: Option<String>,
+    pub origin: Option<[f64; 3]>,
+    pub size: Option<[f64; 3]>,
+    /// Cylinder: the coordinate axis it lies along (`"x"`, `"y"`, `"z"`).
+    pub axis: Option<String>,
+    pub radius: Option<f64>,
+    pub length: Option<f64>,
+    /// Cylinder: the centre of its lower end face (the end at the smaller axis coordinate).
+    pub base: Option<[f64; 3]>,
     pub dx: f64,
     #[serde(default)]
     pub temperature: f64,
@@ -331,18 +340,26 @@ pub enum Face {
     Ymax,
     Zmin,
     Zmax,
+    /// A cylinder's end at the smaller axis coordinate.
+    EndMin,
+    /// A cylinder's end at the larger axis coordinate.
+    EndMax,
+    /// A cylinder's curved side.
+    Side,
 }
 
 impl Face {
-    /// Axis (0, 1, 2) and whether it is the upper face.
-    pub fn axis_side(self) -> (usize, bool) {
+    /// Axis (0, 1, 2) and whether it is the upper face, for a box face; `None` for a
+    /// cylinder's faces.
+    pub fn axis_side(self) -> Option<(usize, bool)> {
         match self {
-            Face::Xmin => (0, false),
-            Face::Xmax => (0, true),
-            Face::Ymin => (1, false),
-            Face::Ymax => (1, true),
-            Face::Zmin => (2, false),
-            Face::Zmax => (2, true),
+            Face::Xmin => Some((0, false)),
+            Face::Xmax => Some((0, true)),
+            Face::Ymin => Some((1, false)),
+            Face::Ymax => Some((1, true)),
+            Face::Zmin => Some((2, false)),
+            Face::Zmax => Some((2, true)),
+            Face::EndMin | Face::EndMax | Face::Side => None,
         }
     }
 }

@@ -44,9 +44,85 @@ pub struct Block {
     /// Displacement amplitude as a fraction of dx, and its seed.
     pub jitter: f64,
     pub seed: u64,
+    /// `shape = "cylinder"`: the lattice points of the box above that lie inside it.
+    pub cylinder: Option<Cylinder>,
+}
+
+/// A cylinder cut from a block's lattice: the box lattice spans its bounding box (the axis
+/// along a coordinate axis, so its ends are exact lattice layers); its particles are the
+/// lattice points within `radius` of the axis.
+#[derive(Clone, Debug)]
+pub struct Cylinder {
+    pub axis: usize,
+    /// Centre of the lower end face (the scene's `base`).
+    pub base: [f64; 3],
+    pub radius: f64,
+    pub length: f64,
+    /// Lattice indices (x fastest, then y, then z) of the points inside, ascending.
+    pub members: Vec<u32>,
+    /// Each `side` particle's share of the curved surface: `2 pi r_eff dx / n_side`, where
+    /// `r_eff = dx sqrt(n_layer / pi)` is the radius of a disc of the discrete cross-section's
+    /// area and `n_side` the side particles of one layer, so that the shares add up to the
+    /// discrete body's curved area `2 pi r_eff L` exactly.
+    pub side_area: f64,
+}
+
+impl Cylinder {
+    /// Whether lattice point `l` of the block's box (`origin`, `dx`) lies inside.
+    pub fn contains(&self, origin: [f64; 3], dx: f64, l: [i64; 3]) -> bool {
+        let r2: f64 = (0..3)
+            .filter(|&a| a != self.axis)
+            .map(|a| (origin[a] + (l[a] as f64 + 0.5) * dx - self.base[a]).powi(2))
+            .sum();
+        r2 <= self.radius * self.radius * (1.0 + 1e-9)
+    }
 }
 
 impl Block {
+    /// Lattice point of the block's `k`-th particle.
+    pub fn lattice(&self, k: usize) -> [usize; 3] {
+        let i = match &self.cylinder {
+            Some(c) => c.members[k] as usize,
+            None => k,
+        };
+        let n = self.counts;
+        [i % n[0], (i / n[0]) % n[1], i / (n[0] * n[1])]
+    }
+
+    /// Whether the block's `k`-th particle lies on `face` (its outermost lattice layer; for a
+    /// cylinder's side, a particle with a transverse lattice neighbour outside).
+    pub fn on_face(&self, k: usize, face: Face) -> bool {
+        let l = self.lattice(k);
+        let n = self.counts;
+        match (face.axis_side(), &self.cylinder) {
+            (Some((a, upper)), None) => l[a] == if upper { n[a] - 1 } else { 0 },
+            (None, Some(c)) => match face {
+                Face::EndMin => l[c.axis] == 0,
+                Face::EndMax => l[c.axis] == n[c.axis] - 1,
+                _ => {
+                    let li = l.map(|v| v as i64);
+                    (0..3).filter(|&a| a != c.axis).any(|a| {
+                        [-1i64, 1].into_iter().any(|d| {
+                            let mut m = li;
+                            m[a] += d;
+                            !c.contains(self.origin, self.dx, m)
+                        })
+                    })
+                }
+            },
+            // Validation refuses a face of the other kind.
+            _ => false,
+        }
+    }
+
+    /// One particle's share of `face`'s area: `dx^2`, or the cylinder's side share.
+    pub fn face_area(&self, face: Face) -> f64 {
+        match (&self.cylinder, face) {
+            (Some(c), Face::Side) => c.side_area,
+            _ => self.dx * self.dx,
+        }
+    }
+
     /// The lattice box: `origin` to `origin + counts dx`.
     pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
         (
@@ -56,7 +132,10 @@ impl Block {
     }
 
     pub fn particles(&self) -> usize {
-        self.counts.iter().product()
+        match &self.cylinder {
+            Some(c) => c.members.len(),
+            None => self.counts.iter().product(),
+        }
     }
 }
 
@@ -519,37 +598,10 @@ pub fn validate(
             )
         })?;
         let dx = ck.positive(&format!("{base}.dx"), b.dx)?;
-        let origin = ck.vec3(&format!("{base}.origin"), b.origin)?;
-        let mut counts = [0usize; 3];
-        for (a, count) in counts.iter_mut().enumerate() {
-            let key = format!("{base}.size.{a}");
-            let s = ck.positive(&key, b.size[a])?;
-            let n = (s / dx).round();
-            if n < 1.0 {
-                return Err(ck.err(
-                    &key,
-                    format!("block holds no particle: size {s} is less than half of dx = {dx}"),
-                ));
-            }
-            // A block smaller than its spacing would silently grow to one particle's span.
-            if dx > s * (1.0 + 1e-9) {
-                return Err(ck.err(
-                    &format!("{base}.dx"),
-                    format!(
-                        "dx = {dx} is larger than the block's size along {} ({s}): allowed (0, {s}]",
-                        ["x", "y", "z"][a]
-                    ),
-                ));
-            }
-            if ((n * dx - s) / s).abs() > 1e-6 {
-                warnings.push(format!("{base}.size.{a} = {s} is not a multiple of dx = {dx}: the lattice has {n} particles spanning {}", n * dx));
-            }
-            if n > MAX_PARTICLES as f64 {
-                return Err(ck.err(&key, format!("too many particles along this axis ({n})")));
-            }
-            *count = n as usize;
-        }
-        let count: usize = counts.iter().product();
+        let (origin, counts, cylinder) = block_geometry(&ck, &base, b, dx, &mut warnings)?;
+        let count = cylinder
+            .as_ref()
+            .map_or(counts.iter().product(), |c| c.members.len());
         total = total.saturating_add(count);
         if total > MAX_PARTICLES {
             return Err(ck.err(
@@ -569,7 +621,7 @@ pub fn validate(
             let overlap = (0..3).all(|a| origin[a] < ohi[a] - tol && hi[a] > olo[a] + tol);
             if overlap {
                 return Err(ck.err(
-                    &format!("{base}.origin"),
+                    &format!("{base}.{}", if cylinder.is_some() { "base" } else { "origin" }),
                     format!(
                         "block \"{name}\" [{:?} to {:?}] overlaps blocks.{j} (\"{}\") [{:?} to {:?}]: blocks may touch but not overlap",
                         origin, hi, o.name, olo, ohi
@@ -587,6 +639,7 @@ pub fn validate(
             temperature,
             jitter,
             seed: b.seed,
+            cylinder,
         });
     }
 
@@ -599,6 +652,14 @@ pub fn validate(
             "particles",
             format!("the scene would hold {total} particles, more than the limit {MAX_PARTICLES}"),
         ));
+    }
+    if let Some(c) = blocks.iter().position(|b| b.cylinder.is_some()) {
+        if scene.heat.laplacian == Laplacian::Corrected {
+            return Err(ck.err(
+                "heat.laplacian",
+                format!("\"corrected\" needs the planar faces of box blocks; blocks.{c} is a cylinder: use \"standard\""),
+            ));
+        }
     }
     if !clouds.is_empty() && scene.heat.laplacian == Laplacian::Corrected {
         return Err(ck.err(
@@ -719,17 +780,23 @@ pub fn validate(
                 key,
                 format!("give either `{face_key}` or `min`/`max`, not both"),
             )),
-            (Some(faces), None, None) => Ok(if faces.len() == 1 {
-                Selector::Face {
-                    block: block.unwrap(),
-                    face: faces[0],
+            (Some(faces), None, None) => {
+                for &f in &faces {
+                    super::faces::check_face_kind(&blocks[block.unwrap()], f)
+                        .map_err(|m| ck.err(&format!("{key}.{face_key}"), m))?;
                 }
-            } else {
-                Selector::Faces {
-                    block: block.unwrap(),
-                    faces,
-                }
-            }),
+                Ok(if faces.len() == 1 {
+                    Selector::Face {
+                        block: block.unwrap(),
+                        face: faces[0],
+                    }
+                } else {
+                    Selector::Faces {
+                        block: block.unwrap(),
+                        faces,
+                    }
+                })
+            }
             (None, Some(min), Some(max)) => {
                 let min = ck.vec3(&format!("{key}.min"), min)?;
                 let max = ck.vec3(&format!("{key}.max"), max)?;
@@ -1471,4 +1538,179 @@ fn images(
         });
     }
     Ok(out)
+}
+
+/// A block's lattice box (`origin`, particles per axis) and, for `shape = "cylinder"`, the
+/// cylinder cut from it (`docs/scenes.md`, `[[blocks]]`).
+fn block_geometry(
+    ck: &Checker,
+    base: &str,
+    b: &BlockSpec,
+    dx: f64,
+    warnings: &mut Vec<String>,
+) -> Result<([f64; 3], [usize; 3], Option<Cylinder>)> {
+    // Layers of spacing dx along `key` spanning `s`: the same rules for a box's size and a
+    // cylinder's length.
+    let layers = |key: &str, what: &str, s: f64, warnings: &mut Vec<String>| -> Result<usize> {
+        let s = ck.positive(key, s)?;
+        let n = (s / dx).round();
+        if n < 1.0 {
+            return Err(ck.err(
+                key,
+                format!("block holds no particle: size {s} is less than half of dx = {dx}"),
+            ));
+        }
+        // A block smaller than its spacing would silently grow to one particle's span.
+        if dx > s * (1.0 + 1e-9) {
+            return Err(ck.err(
+                &format!("{base}.dx"),
+                format!("dx = {dx} is larger than the block's {what} ({s}): allowed (0, {s}]"),
+            ));
+        }
+        if ((n * dx - s) / s).abs() > 1e-6 {
+            warnings.push(format!(
+                "{key} = {s} is not a multiple of dx = {dx}: the lattice has {n} particles spanning {}",
+                n * dx
+            ));
+        }
+        if n > MAX_PARTICLES as f64 {
+            return Err(ck.err(key, format!("too many particles along this axis ({n})")));
+        }
+        Ok(n as usize)
+    };
+    let shape = b.shape.as_deref().unwrap_or("box");
+    match shape {
+        "box" => {
+            for (k, present) in [
+                ("axis", b.axis.is_some()),
+                ("radius", b.radius.is_some()),
+                ("length", b.length.is_some()),
+                ("base", b.base.is_some()),
+            ] {
+                if present {
+                    return Err(ck.err(
+                        &format!("{base}.{k}"),
+                        format!("only a cylinder has `{k}`: this block is a box (set shape = \"cylinder\", or give origin and size)"),
+                    ));
+                }
+            }
+            let need = |k: &str| {
+                ck.err(
+                    &format!("{base}.{k}"),
+                    "a box block needs `origin` and `size` (or shape = \"cylinder\")",
+                )
+            };
+            let origin = ck.vec3(
+                &format!("{base}.origin"),
+                b.origin.ok_or_else(|| need("origin"))?,
+            )?;
+            let size = b.size.ok_or_else(|| need("size"))?;
+            let mut counts = [0usize; 3];
+            for (a, count) in counts.iter_mut().enumerate() {
+                let what = format!("size along {}", ["x", "y", "z"][a]);
+                *count = layers(&format!("{base}.size.{a}"), &what, size[a], warnings)?;
+            }
+            Ok((origin, counts, None))
+        }
+        "cylinder" => {
+            for (k, present) in [("origin", b.origin.is_some()), ("size", b.size.is_some())] {
+                if present {
+                    return Err(ck.err(
+                        &format!("{base}.{k}"),
+                        "a cylinder is placed by `base`, `axis`, `radius` and `length`, not `origin`/`size`",
+                    ));
+                }
+            }
+            let need = |k: &str| {
+                ck.err(
+                    &format!("{base}.{k}"),
+                    "a cylinder block needs `axis`, `radius`, `length` and `base`",
+                )
+            };
+            let axis = match b.axis.as_deref() {
+                Some("x") => 0,
+                Some("y") => 1,
+                Some("z") => 2,
+                Some(other) => {
+                    return Err(ck.err(
+                        &format!("{base}.axis"),
+                        format!("expected \"x\", \"y\" or \"z\" (the lattice axis the cylinder lies along), got {other:?}"),
+                    ))
+                }
+                None => return Err(need("axis")),
+            };
+            let radius = ck.positive(
+                &format!("{base}.radius"),
+                b.radius.ok_or_else(|| need("radius"))?,
+            )?;
+            let length = b.length.ok_or_else(|| need("length"))?;
+            let base_pt = ck.vec3(&format!("{base}.base"), b.base.ok_or_else(|| need("base"))?)?;
+            let mut counts = [0usize; 3];
+            let mut origin = base_pt;
+            counts[axis] = layers(&format!("{base}.length"), "length", length, warnings)?;
+            // Transverse: a lattice centred on the axis covering the diameter.
+            let across = ((2.0 * radius / dx) * (1.0 - 1e-12)).ceil().max(1.0);
+            if across > MAX_PARTICLES as f64 {
+                return Err(ck.err(
+                    &format!("{base}.radius"),
+                    format!("too many particles across the cylinder ({across})"),
+                ));
+            }
+            for a in (0..3).filter(|&a| a != axis) {
+                counts[a] = across as usize;
+                origin[a] = base_pt[a] - 0.5 * across * dx;
+            }
+            let mut cyl = Cylinder {
+                axis,
+                base: base_pt,
+                radius,
+                length,
+                members: Vec::new(),
+                side_area: 0.0,
+            };
+            let total = counts.iter().product::<usize>();
+            if total > MAX_PARTICLES {
+                return Err(ck.err(&format!("{base}.dx"), format!("the cylinder's lattice box would hold {total} points, more than the limit {MAX_PARTICLES}")));
+            }
+            for i in 0..total {
+                let l = [
+                    i % counts[0],
+                    (i / counts[0]) % counts[1],
+                    i / (counts[0] * counts[1]),
+                ];
+                if cyl.contains(origin, dx, l.map(|v| v as i64)) {
+                    cyl.members.push(i as u32);
+                }
+            }
+            if cyl.members.is_empty() {
+                return Err(ck.err(
+                    &format!("{base}.radius"),
+                    format!("radius {radius} holds no lattice point at dx = {dx} (the lattice is centred on the axis): use a radius >= {} or a smaller dx", dx / std::f64::consts::SQRT_2),
+                ));
+            }
+            let probe = Block {
+                name: String::new(),
+                material: 0,
+                origin,
+                counts,
+                dx,
+                temperature: 0.0,
+                jitter: 0.0,
+                seed: 0,
+                cylinder: Some(cyl.clone()),
+            };
+            // Every layer is the same disc of lattice points.
+            let n = cyl.members.len();
+            let per_layer = n / counts[axis];
+            let side = (0..n).filter(|&k| probe.on_face(k, Face::Side)).count();
+            let r_eff = dx * (per_layer as f64 / std::f64::consts::PI).sqrt();
+            cyl.side_area =
+                2.0 * std::f64::consts::PI * r_eff * dx * counts[axis] as f64 / side as f64;
+            Ok((origin, counts, Some(cyl)))
+        }
+        other => Err(ck.err(
+            &format!("{base}.shape"),
+            format!("expected \"box\" or \"cylinder\", got {other:?}"),
+        )),
+    }
 }
