@@ -35,7 +35,8 @@ pub struct MechanicalBooks {
     pub work_velocity_conditions: f64,
     /// `KE0 + SE0`.
     pub initial_mechanical_energy: f64,
-    /// `|KE + SE + dissipation + plastic work - work - (KE0 + SE0)|` over the largest of
+    /// `|KE + SE + dissipation + plastic work - work - (KE0 + SE0)|` (work: gravity, velocity
+    /// conditions, walls) over the largest of
     /// `|work|`, `KE + SE`, `KE0 + SE0`, the dissipation and the plastic work (0 when all
     /// are 0).
     pub mechanical_energy_error: f64,
@@ -46,6 +47,12 @@ pub struct MechanicalBooks {
     pub plastic_work: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plastic_heat: Option<f64>,
+    /// A scene with `[[wall]]`: the walls' work on the body over the contacts so far
+    /// (`effects::rigid_wall`), and the momentum they gave it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_work: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_impulse: Option<[f64; 3]>,
 }
 
 impl MechanicalBooks {
@@ -67,6 +74,8 @@ impl MechanicalBooks {
             mechanical_energy_error: 0.0,
             plastic_work: None,
             plastic_heat: None,
+            wall_work: None,
+            wall_impulse: None,
         };
         b.mechanical_energy_error = b.error();
         b
@@ -80,15 +89,24 @@ impl MechanicalBooks {
         self
     }
 
+    /// The books of a scene with walls: their work joins the other works.
+    pub fn with_walls(mut self, wall_work: f64, wall_impulse: [f64; 3]) -> MechanicalBooks {
+        self.wall_work = Some(wall_work);
+        self.wall_impulse = Some(wall_impulse);
+        self.mechanical_energy_error = self.error();
+        self
+    }
+
     fn error(&self) -> f64 {
         let plastic = self.plastic_work.unwrap_or(0.0);
-        let work = self.work_gravity + self.work_velocity_conditions;
+        let wall = self.wall_work.unwrap_or(0.0);
+        let work = self.work_gravity + self.work_velocity_conditions + wall;
         let imbalance =
             (self.kinetic_energy + self.strain_energy + self.viscous_dissipation + plastic
                 - work
                 - self.initial_mechanical_energy)
                 .abs();
-        let scale = (self.work_gravity.abs() + self.work_velocity_conditions.abs())
+        let scale = (self.work_gravity.abs() + self.work_velocity_conditions.abs() + wall.abs())
             .max(self.kinetic_energy + self.strain_energy)
             .max(self.initial_mechanical_energy)
             .max(self.viscous_dissipation)

@@ -208,6 +208,8 @@ fn mechanical_from_bits(b: [u64; 7]) -> MechanicalBooks {
         mechanical_energy_error: v[6],
         plastic_work: None,
         plastic_heat: None,
+        wall_work: None,
+        wall_impulse: None,
     }
 }
 

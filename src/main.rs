@@ -428,11 +428,29 @@ fn run(cli: Cli) -> calor::Result<bool> {
                         ),
                     });
                 }
+                BackendArg::Gpu if !scene.walls.is_empty() => {
+                    return Err(calor::Error::Input {
+                        file: scene.file.clone(),
+                        message: format!(
+                            "the GPU backend cannot run this scene: its pass `{}` (the scene has [[wall]]) has no GPU twin yet (issue 9); run it with --backend cpu (or auto)",
+                            calor::effects::rigid_wall::NAME
+                        ),
+                    });
+                }
                 BackendArg::Gpu => Some(calor::gpu::GpuContext::new(adapter.as_deref())?),
                 BackendArg::Auto if scene.plastic() => {
                     let why = format!(
                         "a material is plastic: the `{}` pass has no GPU twin yet, so the CPU runs the scene",
                         calor::effects::plasticity::NAME
+                    );
+                    eprintln!("backend auto: {why}");
+                    backend_choice = Some(why);
+                    None
+                }
+                BackendArg::Auto if !scene.walls.is_empty() => {
+                    let why = format!(
+                        "the scene has [[wall]]: the `{}` pass has no GPU twin yet, so the CPU runs the scene",
+                        calor::effects::rigid_wall::NAME
                     );
                     eprintln!("backend auto: {why}");
                     backend_choice = Some(why);

@@ -379,6 +379,20 @@ pub fn build(scene: &ValidScene) -> Result<Setup> {
         }
     }
 
+    for w in &scene.walls {
+        if let Some(i) = (0..n).find(|&i| w.distance(s.position[i]) < 0.0) {
+            let p = s.position[i];
+            return Err(Error::scene(
+                &scene.file,
+                format!("{}.point", w.key),
+                format!(
+                    "particle {i} at ({:.4e}, {:.4e}, {:.4e}) starts behind the wall (distance {:.4e}; the normal points towards the body): allowed a plane with every particle on its normal's side",
+                    p[0], p[1], p[2], w.distance(p)
+                ),
+            ));
+        }
+    }
+
     let mut probe_particles = Vec::with_capacity(scene.probes.len());
     for (k, p) in scene.probes.iter().enumerate() {
         let nearest = (0..s.len())

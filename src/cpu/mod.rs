@@ -121,6 +121,7 @@ impl CpuBackend {
             },
             motion,
             plastic: crate::effects::plasticity::cpu::CpuPlasticity::of(scene, n),
+            walls: crate::effects::rigid_wall::cpu::CpuWalls::of(scene),
             breach: None,
         };
         for pass in schedule.passes.iter().filter(|p| p.when == When::Setup) {
@@ -400,6 +401,7 @@ impl Backend for CpuBackend {
         ];
         let books;
         let plastic_books;
+        let wall_books;
         if let Some(m) = &w.motion {
             let f = &m.fields;
             books = [
@@ -426,6 +428,11 @@ impl Backend for CpuBackend {
                 &p.fields.plastic_strain_rate,
                 &plastic_books,
             ]);
+        }
+        if let Some(wl) = &w.walls {
+            let j = wl.wall_impulse;
+            wall_books = [wl.wall_work, j[0], j[1], j[2]];
+            parts.push(&wall_books);
         }
         Ok(crate::checkpoint::pack::<f64>(&parts))
     }
@@ -461,6 +468,9 @@ impl Backend for CpuBackend {
                 (2, "plastic work books"),
             ]);
         }
+        if self.world.walls.is_some() {
+            sizes.push((4, "wall books"));
+        }
         let mut parts = crate::checkpoint::unpack::<f64>(bytes, &sizes)?.into_iter();
         let mut next = || parts.next().unwrap_or_default();
         let w = &mut self.world;
@@ -489,14 +499,23 @@ impl Backend for CpuBackend {
             p.plastic_work = books[0];
             p.plastic_heat = books[1];
         }
+        if let Some(wl) = &mut w.walls {
+            let books = next();
+            wl.wall_work = books[0];
+            wl.wall_impulse = [books[1], books[2], books[3]];
+        }
         Ok(())
     }
 
     fn mechanical_books(&mut self) -> Result<Option<crate::backend::MechanicalBooks>> {
         Ok(self.world.motion.as_ref().map(|m| {
             let b = m.books(&self.world.state);
-            match &self.world.plastic {
+            let b = match &self.world.plastic {
                 Some(p) => b.with_plastic(p.plastic_work, p.plastic_heat),
+                None => b,
+            };
+            match &self.world.walls {
+                Some(wl) => b.with_walls(wl.wall_work, wl.wall_impulse),
                 None => b,
             }
         }))

@@ -70,6 +70,8 @@ pub struct CpuWorld {
     pub motion: Option<super::motion::CpuMotion>,
     /// The plastic fields and books of a scene with a plastic material.
     pub plastic: Option<crate::effects::plasticity::cpu::CpuPlasticity>,
+    /// The rigid walls and their books of a scene with `[[wall]]`.
+    pub walls: Option<crate::effects::rigid_wall::cpu::CpuWalls>,
     /// Why the last failed step failed, when a pass can say it better than "would reach T"
     /// (a particle leaving the domain).
     pub breach: Option<String>,

@@ -14,6 +14,7 @@ pub mod motion_fields;
 pub mod neighbours;
 pub mod plasticity;
 pub mod rigid_motion;
+pub mod rigid_wall;
 pub mod stress_rate;
 pub mod thermal_expansion;
 pub mod velocity_gradient;
@@ -92,6 +93,7 @@ pub static REGISTRY: &[&Effect] = &[
     &thermal_expansion::THERMAL_EXPANSION,
     &force::FORCE,
     &integrate_motion::INTEGRATE_VELOCITY,
+    &rigid_wall::RIGID_WALL,
     &velocity_gradient::VELOCITY_GRADIENT,
     &stress_rate::STRESS_RATE,
     &integrate_motion::INTEGRATE_MOTION,

@@ -10,6 +10,7 @@ pub mod material;
 pub mod mechanics;
 pub mod plasticity;
 pub mod timestep;
+pub mod wall;
 
 pub use curve::Curve;
 pub use kernel::Kernel;

@@ -41,6 +41,22 @@ pub struct Scene {
     pub velocity: Vec<VelocitySpec>,
     /// Prescribed rigid motion of the whole body (`[motion]`), without mechanics.
     pub motion: Option<MotionSpec>,
+    /// Rigid planar walls (`[[wall]]`, LS-DYNA `*RIGIDWALL_PLANAR`), with `[mechanics]`.
+    #[serde(default)]
+    pub wall: Vec<WallSpec>,
+}
+
+/// `[[wall]]`: the plane through `point` with outward `normal` (towards the body); no
+/// particle crosses it.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallSpec {
+    pub name: Option<String>,
+    pub point: [f64; 3],
+    pub normal: [f64; 3],
+    /// Coulomb friction coefficient (0: frictionless).
+    #[serde(default)]
+    pub friction: f64,
 }
 
 /// `[mechanics]`: what moves the particles and how (docs/scenes.md).

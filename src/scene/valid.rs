@@ -301,6 +301,8 @@ pub struct ValidScene {
     /// `heat.fwork` and `heat.eqheat`: plastic work heats by `fwork eqheat S : ep_rate`.
     pub fwork: f64,
     pub eqheat: f64,
+    /// `[[wall]]`: rigid planar walls (only with `[mechanics]`).
+    pub walls: Vec<crate::physics::wall::RigidWall>,
 }
 
 impl ValidScene {
@@ -1067,6 +1069,7 @@ pub fn validate(
         }
     }
     let velocity_conditions = super::mechanics::velocity_conditions(&ck, &scene.velocity, &select)?;
+    let walls = validate_walls(&ck, &scene.wall, mechanics.is_some())?;
     if !velocity_conditions.is_empty() && mechanics.is_none() {
         return Err(ck.err(
             "velocity.0",
@@ -1264,6 +1267,7 @@ pub fn validate(
         mechanics,
         velocity_conditions,
         rigid_motion,
+        walls,
     })
 }
 
@@ -1713,4 +1717,46 @@ fn block_geometry(
             format!("expected \"box\" or \"cylinder\", got {other:?}"),
         )),
     }
+}
+
+/// `[[wall]]`: each plane's point, unit normal and friction (`docs/scenes.md`).
+fn validate_walls(
+    ck: &Checker,
+    specs: &[WallSpec],
+    mechanics: bool,
+) -> Result<Vec<crate::physics::wall::RigidWall>> {
+    let mut walls = Vec::with_capacity(specs.len());
+    for (i, w) in specs.iter().enumerate() {
+        let base = format!("wall.{i}");
+        if !mechanics {
+            return Err(ck.err(
+                &base,
+                "a rigid wall stops moving particles: it needs [mechanics]",
+            ));
+        }
+        let point = ck.vec3(&format!("{base}.point"), w.point)?;
+        let normal = ck.vec3(&format!("{base}.normal"), w.normal)?;
+        let len = normal.iter().map(|c| c * c).sum::<f64>().sqrt();
+        if len == 0.0 || !len.is_finite() {
+            return Err(ck.err(
+                &format!("{base}.normal"),
+                format!("{normal:?} has zero length: allowed any nonzero vector (pointing from the wall towards the body)"),
+            ));
+        }
+        let friction = ck.finite(&format!("{base}.friction"), w.friction)?;
+        if friction < 0.0 {
+            return Err(ck.err(
+                &format!("{base}.friction"),
+                format!("{friction} is negative: allowed >= 0 (0 = frictionless)"),
+            ));
+        }
+        walls.push(crate::physics::wall::RigidWall {
+            key: base,
+            name: w.name.clone().unwrap_or_else(|| format!("wall{i}")),
+            point,
+            normal: normal.map(|c| c / len),
+            friction,
+        });
+    }
+    Ok(walls)
 }

@@ -1,0 +1,283 @@
+//! Rigid planar walls (`[[wall]]`, issue 9) on the CPU, against mechanics:
+//!
+//! - an elastic bar thrown at a frictionless wall rebounds: the walls' impulse equals the
+//!   body's momentum change to round-off (the pair forces cancel), is close to `2 M v0` (an
+//!   elastic bar's impact reverses its momentum), no particle is ever behind the plane, and
+//!   the bar leaves the wall cleanly;
+//! - a bar sliding on a frictional wall under gravity decelerates at `mu g`; while it slides
+//!   the tangential impulse is exactly `mu` times the normal one.
+
+mod common;
+
+use calor::backend::{Backend, Guard};
+use calor::cpu::CpuBackend;
+use calor::schedule::Schedule;
+
+const DX: f64 = 0.01;
+const RHO: f64 = 1000.0;
+
+fn material(e: f64) -> String {
+    format!("[materials.rubber]\ndensity = {RHO}\nyoungs_modulus = {e}\npoisson_ratio = 0.25\n")
+}
+
+/// Steps `text` on the CPU to `end`, calling `each` after every step.
+fn run(text: &str, end: f64, mut each: impl FnMut(&CpuBackend, f64)) -> CpuBackend {
+    let scene = common::scene_from("wall", text);
+    let setup = calor::setup::build(&scene).expect("setup");
+    let mut b = CpuBackend::new(&scene, setup, &Schedule::build(&scene));
+    let guard = Guard { bounds: None };
+    let mut t = 0.0;
+    while t < end * (1.0 - 1e-12) {
+        let dt = b.stable_dt(scene.c_th).unwrap().min(end - t);
+        assert!(
+            b.advance(t, dt, 1, &guard).unwrap().is_none(),
+            "breach at t = {t}"
+        );
+        t += dt;
+        each(&b, t);
+    }
+    b
+}
+
+fn momentum(b: &CpuBackend) -> [f64; 3] {
+    let w = &b.world;
+    let v = &w.motion.as_ref().unwrap().fields.velocity;
+    let mut p = [0.0; 3];
+    for (m, v) in w.state.mass.iter().zip(v) {
+        (0..3).for_each(|a| p[a] += m * v[a]);
+    }
+    p
+}
+
+#[test]
+fn an_elastic_bar_rebounds_from_a_frictionless_wall() {
+    let (e, v0, gap) = (1.0e7, 1.0, 0.002);
+    let text = format!(
+        r#"
+[time]
+end = 1.0
+[heat]
+conduction = false
+{mat}
+[[blocks]]
+name = "bar"
+material = "rubber"
+origin = [{gap}, 0.0, 0.0]
+size = [0.1, 0.04, 0.04]
+dx = {DX}
+[mechanics]
+gradient = "standard"
+viscosity_alpha = 0.1
+viscosity_beta = 0.0
+[[initial]]
+kind = "velocity"
+velocity = [-{v0}, 0.0, 0.0]
+[[wall]]
+point = [0.0, 0.0, 0.0]
+normal = [2.0, 0.0, 0.0]
+"#,
+        mat = material(e)
+    );
+    let scene = common::scene_from("wall", &text);
+    let mass: f64 = calor::setup::build(&scene).unwrap().state.mass.iter().sum();
+    // 1-D bar wave speed sqrt(E / rho); contact lasts 2 L / c.
+    let c_bar = (e / RHO).sqrt();
+    // The first layer's centres are gap + dx/2 from the wall.
+    let end = (gap + 0.5 * DX) / v0 + 2.0 * 0.1 / c_bar * 4.0;
+    let mut deepest: f64 = 0.0;
+    let mut b = run(&text, end, |b, _| {
+        for p in &b.world.state.position {
+            deepest = deepest.min(p[0]);
+        }
+    });
+    // Round-off of x_n + dt (-d_n / dt) only.
+    assert!(
+        deepest >= -1e-15,
+        "a particle reached x = {deepest} behind the wall"
+    );
+    let walls = b.world.walls.clone().unwrap();
+    let p = momentum(&b);
+    let j = walls.wall_impulse;
+    let p0 = -mass * v0;
+    let balance = (p[0] - p0 - j[0]).abs() / (mass * v0);
+    assert!(
+        balance < 1e-9,
+        "momentum change vs wall impulse: {balance:e}"
+    );
+    assert!(
+        j[1].abs() + j[2].abs() < 1e-12 * mass * v0,
+        "frictionless: {j:?}"
+    );
+    let ratio = j[0] / (2.0 * mass * v0);
+    eprintln!(
+        "impulse / (2 M v0) = {ratio}, rebound p / (M v0) = {}, wall work {:e} J of KE0 {:e} J",
+        p[0] / (mass * v0),
+        walls.wall_work,
+        0.5 * mass * v0 * v0
+    );
+    let bk = b.mechanical_books().unwrap().unwrap();
+    eprintln!("books {bk:?}");
+    assert!((ratio - 1.0).abs() < 0.1, "impulse / (2 M v0) = {ratio}");
+    // Left cleanly: every particle moving away, none touching the wall.
+    let w = &b.world;
+    let v = &w.motion.as_ref().unwrap().fields.velocity;
+    assert!(
+        v.iter().all(|v| v[0] > 0.0),
+        "a particle still moves into the wall"
+    );
+    let nearest = w
+        .state
+        .position
+        .iter()
+        .map(|p| p[0])
+        .fold(f64::MAX, f64::min);
+    assert!(nearest > 0.0, "a particle still on the wall: x = {nearest}");
+    let books = b.mechanical_books().unwrap().unwrap();
+    assert_eq!(
+        books.wall_work,
+        Some(b.world.walls.as_ref().unwrap().wall_work)
+    );
+    assert!(
+        books.mechanical_energy_error < 0.01,
+        "mechanical energy error {}",
+        books.mechanical_energy_error
+    );
+}
+
+#[test]
+fn a_bar_sliding_on_a_frictional_wall_decelerates_at_mu_g() {
+    let (e, v0, mu, g) = (1.0e6, 1.0, 0.3, 9.81);
+    // The bottom layer's centres on the plane z = 0.
+    let text = format!(
+        r#"
+[time]
+end = 1.0
+[heat]
+conduction = false
+{mat}
+[[blocks]]
+name = "bar"
+material = "rubber"
+origin = [0.0, 0.0, {z0}]
+size = [0.08, 0.04, 0.03]
+dx = {DX}
+[mechanics]
+gradient = "standard"
+gravity = [0.0, 0.0, -{g}]
+[[initial]]
+kind = "velocity"
+velocity = [{v0}, 0.0, 0.0]
+[[wall]]
+name = "floor"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+friction = {mu}
+"#,
+        mat = material(e),
+        z0 = -0.5 * DX
+    );
+    let scene = common::scene_from("slide", &text);
+    let mass: f64 = calor::setup::build(&scene).unwrap().state.mass.iter().sum();
+    let end = 0.1;
+    let mut lowest: f64 = 0.0;
+    let mut samples = Vec::new();
+    let b = run(&text, end, |b, t| {
+        for p in &b.world.state.position {
+            lowest = lowest.min(p[2]);
+        }
+        samples.push((t, momentum(b)[0] / mass));
+    });
+    assert!(
+        lowest >= -1e-15,
+        "a particle reached z = {lowest} behind the wall"
+    );
+    let j = b.world.walls.as_ref().unwrap().wall_impulse;
+    // Every contact slid (v_t > mu j_n each time): the tangential impulse is mu times the
+    // normal one, along -v_t; v_t is along x but for the bar's slight spreading in y.
+    assert!(
+        (j[0] + mu * j[2]).abs() < 1e-6 * j[2],
+        "tangential {} vs -mu normal {}",
+        j[0],
+        -mu * j[2]
+    );
+    // Deceleration: the least-squares slope of the centre-of-mass velocity over the run.
+    let n = samples.len() as f64;
+    let (mt, mv) = samples
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (t, v)| (a + t / n, b + v / n));
+    let slope = samples
+        .iter()
+        .map(|(t, v)| (t - mt) * (v - mv))
+        .sum::<f64>()
+        / samples.iter().map(|(t, _)| (t - mt).powi(2)).sum::<f64>();
+    let v_end = samples.last().unwrap().1;
+    eprintln!(
+        "deceleration {} vs mu g = {}; v(end) {v_end} vs {}",
+        -slope,
+        mu * g,
+        v0 - mu * g * end
+    );
+    assert!(
+        (-slope / (mu * g) - 1.0).abs() < 0.03,
+        "deceleration {}",
+        -slope
+    );
+    assert!((v_end - (v0 - mu * g * end)).abs() < 0.03 * mu * g * end);
+}
+
+#[test]
+fn bad_walls_name_the_key() {
+    let base = format!(
+        "[time]\nend = 0.01\n[heat]\nconduction = false\n{}[[blocks]]\nname = \"bar\"\nmaterial = \"rubber\"\norigin = [0.0, 0.0, 0.0]\nsize = [0.04, 0.04, 0.04]\ndx = {DX}\n[mechanics]\n[[wall]]\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]\n",
+        material(1e6)
+    );
+    for (text, key, what) in [
+        (
+            base.replace("normal = [0.0, 0.0, 1.0]", "normal = [0.0, 0.0, 0.0]"),
+            "wall.0.normal",
+            "zero length",
+        ),
+        (
+            base.clone() + "friction = -0.1\n",
+            "wall.0.friction",
+            ">= 0",
+        ),
+        (
+            base.replace("point = [0.0, 0.0, 0.0]", "point = [0.0, 0.0, 0.02]"),
+            "wall.0.point",
+            "behind the wall",
+        ),
+        (
+            base.replace("[mechanics]\n", ""),
+            "wall.0",
+            "needs [mechanics]",
+        ),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("scene.toml"), &text).unwrap();
+        let (code, _, err) = common::calor_in(dir.path(), &["run", "scene.toml", "--out", "out"]);
+        assert_eq!(code, 2, "{key}: {err}");
+        assert!(err.contains(key) && err.contains(what), "{key}: {err}");
+        assert!(!dir.path().join("out").exists());
+    }
+    // The GPU has no twin yet: exit 2 naming the pass; auto runs it on the CPU.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.toml"), &base).unwrap();
+    let (code, _, err) = common::calor_in(
+        dir.path(),
+        &["run", "scene.toml", "--out", "out", "--backend", "gpu"],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("rigid_wall"), "{err}");
+    let (code, _, err) = common::calor_in(
+        dir.path(),
+        &["run", "scene.toml", "--out", "out", "--backend", "auto"],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("rigid_wall"), "{err}");
+    let summary = std::fs::read_to_string(dir.path().join("out/summary.json")).unwrap();
+    assert!(
+        summary.contains("wall_work") && summary.contains("wall_impulse"),
+        "{summary}"
+    );
+}
