@@ -563,8 +563,8 @@ fn bad_decks_exit_2_naming_file_line_and_column() {
             let l = line_of(&t, "*MAT_THERMAL_ISOTROPIC_TD");
             (t, format!("{deck}:{l}:1:"), "only *MAT_THERMAL_ISOTROPIC")
         },
-        // A plasticity card with its law's card missing, and the rigid wall (not yet read):
-        // refused, not ignored.
+        // A plasticity card with its law's card missing, a rigid wall with a zero normal and
+        // a rigid wall variant calor does not read: refused, not ignored.
         {
             let t = good.replace(
                 "*END",
@@ -574,12 +574,20 @@ fn bad_decks_exit_2_naming_file_line_and_column() {
             (t, format!("{deck}:{l}:"), "the A card is missing")
         },
         {
-            let t = good.replace("*END", "*RIGIDWALL_PLANAR\n         0\n*END");
-            let l = line_of(&t, "*RIGIDWALL_PLANAR");
+            let t = good.replace(
+                "*END",
+                "*RIGIDWALL_PLANAR\n         0\n       1.0       0.0       0.0       1.0\n*END",
+            );
+            let l = line_of(&t, "*RIGIDWALL_PLANAR") + 2;
+            (t, format!("{deck}:{l}:31:"), "zero length")
+        },
+        {
+            let t = good.replace("*END", "*RIGIDWALL_PLANAR_MOVING\n         0\n*END");
+            let l = line_of(&t, "*RIGIDWALL_PLANAR_MOVING");
             (
                 t,
                 format!("{deck}:{l}:1:"),
-                "needs the rigid wall (issue 9)",
+                "calor reads only *RIGIDWALL_PLANAR",
             )
         },
         // A structural analysis with no structural material.
@@ -1268,4 +1276,28 @@ fn bad_mechanics_cards_exit_2_naming_the_field() {
     let (code, err) = cli_fails(dir.path(), &t);
     assert_eq!(code, 2);
     assert!(err.contains("this variant is not supported"), "{err}");
+}
+
+#[test]
+fn a_rigidwall_planar_card_is_a_wall() {
+    use L::*;
+    let dir = tempfile::tempdir().unwrap();
+    let mut cards = mechanics_cards("0");
+    cards.push((
+        "RIGIDWALL_PLANAR",
+        vec![
+            (Std, vec!["0"]),
+            (
+                Std,
+                vec!["0.0", "0.0", "0.01", "0.0", "0.0", "2.01", "0.25"],
+            ),
+        ],
+    ));
+    let deck = write(dir.path(), "wall.k", &render(&cards, Form::Fixed));
+    let scene = keyword::load(&deck, &[]).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(scene.walls.len(), 1);
+    let w = &scene.walls[0];
+    assert_eq!(w.point, [0.0, 0.0, 0.01]);
+    assert_eq!(w.normal, [0.0, 0.0, 1.0]);
+    assert_eq!(w.friction, 0.25);
 }

@@ -589,6 +589,22 @@ pub fn build(d: Deck, label: &str, stem: &str, csv_name: &str) -> Result<Importe
     }
     table.insert("boundary".into(), Value::Array(boundary));
 
+    // Rigid walls (*RIGIDWALL_PLANAR), in deck order.
+    if !d.walls.is_empty() {
+        let walls = d
+            .walls
+            .iter()
+            .map(|(point, normal, friction)| {
+                let mut t = Table::new();
+                t.insert("point".into(), float_array(point));
+                t.insert("normal".into(), float_array(normal));
+                t.insert("friction".into(), Value::Float(*friction));
+                Value::Table(t)
+            })
+            .collect();
+        table.insert("wall".into(), Value::Array(walls));
+    }
+
     // Initial velocities, in deck order (a later card overrides an earlier one).
     let mut initial = Vec::new();
     for iv in &d.initial_velocity {

@@ -189,6 +189,8 @@ pub struct Deck {
     /// By part id.
     pub expansions: BTreeMap<i64, Expansion>,
     pub initial_velocity: Vec<InitialVelocity>,
+    /// `*RIGIDWALL_PLANAR`: (tail point, head - tail normal, FRIC), deck order.
+    pub walls: Vec<([f64; 3], [f64; 3], f64)>,
     pub spcs: Vec<Spc>,
     pub node_sets: BTreeMap<i64, (Vec<(u64, Loc)>, Loc)>,
     pub segment_sets: BTreeMap<i64, (Vec<(u64, Loc)>, Loc)>,
@@ -206,9 +208,6 @@ pub struct Deck {
     pub ignored: BTreeMap<String, Vec<String>>,
     pub warnings: Vec<String>,
 }
-
-/// Keywords that need contact (issue 9's rigid wall): refused, never ignored.
-const NEEDS_PLASTICITY: &[&str] = &["RIGIDWALL_PLANAR"];
 
 /// The mechanics keywords read here; other variants of their families are refused.
 const MECHANICS: &[&str] = &[
@@ -523,11 +522,11 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
     let mut params = Params::new();
     for b in blocks {
         let (base, title, id) = options(&b.keyword);
-        if NEEDS_PLASTICITY.contains(&base) || b.keyword.starts_with("RIGIDWALL") {
+        if b.keyword.starts_with("RIGIDWALL") && b.keyword != "RIGIDWALL_PLANAR" {
             return Err(error(
                 &b.at,
                 format!(
-                    "*{}: needs the rigid wall (issue 9), not yet implemented",
+                    "*{}: calor reads only *RIGIDWALL_PLANAR (a fixed, infinite plane acting on every node): moving, finite, forming and ordered variants and _ID are not supported",
                     b.keyword
                 ),
             ));
@@ -1317,6 +1316,61 @@ pub fn read(blocks: &[Block]) -> Result<Deck> {
                     }
                 }
                 d.solution = Some((soln, c.loc(0)));
+            }
+            "RIGIDWALL_PLANAR" => {
+                // Card 1: NSID NSIDEX BOXID OFFSET BIRTH DEATH RWKSF; card 2: XT YT ZT XH YH ZH
+                // FRIC WVEL. calor's [[wall]] acts on every particle, always.
+                let c1 = r.need(Layout::Standard, "NSID")?;
+                for (k, name) in [(0, "NSID"), (1, "NSIDEX"), (2, "BOXID")] {
+                    if c1.int(k, name, 0, p)? != 0 {
+                        return Err(c1.bad(
+                            k,
+                            name,
+                            "not supported: calor's wall acts on every node (leave blank or 0)",
+                        ));
+                    }
+                }
+                if c1.real(3, "OFFSET", 0.0, p)? != 0.0 {
+                    return Err(c1.bad(3, "OFFSET", "not supported (leave blank or 0)"));
+                }
+                if c1.real(4, "BIRTH", 0.0, p)? != 0.0 {
+                    return Err(c1.bad(
+                        4,
+                        "BIRTH",
+                        "not supported: the wall acts from t = 0 (leave blank or 0)",
+                    ));
+                }
+                let death = c1.real(5, "DEATH", 1e20, p)?;
+                if death < 1e20 {
+                    return Err(c1.bad(
+                        5,
+                        "DEATH",
+                        "not supported: the wall acts to the end (leave blank or 1e20)",
+                    ));
+                }
+                let c2 = r.need(Layout::Standard, "XT")?;
+                let tail = [
+                    c2.real(0, "XT", 0.0, p)?,
+                    c2.real(1, "YT", 0.0, p)?,
+                    c2.real(2, "ZT", 0.0, p)?,
+                ];
+                let head = [
+                    c2.real(3, "XH", 0.0, p)?,
+                    c2.real(4, "YH", 0.0, p)?,
+                    c2.real(5, "ZH", 0.0, p)?,
+                ];
+                let normal = [0, 1, 2].map(|a| head[a] - tail[a]);
+                if normal.iter().all(|&c| c == 0.0) {
+                    return Err(c2.bad(3, "XH", "the head (XH, YH, ZH) equals the tail (XT, YT, ZT): the wall normal has zero length"));
+                }
+                let fric = c2.real(6, "FRIC", 0.0, p)?;
+                if fric.is_nan() || fric < 0.0 {
+                    return Err(c2.bad(6, "FRIC", format!("must be >= 0, got {fric}")));
+                }
+                if c2.real(7, "WVEL", 0.0, p)? != 0.0 {
+                    return Err(c2.bad(7, "WVEL", "not supported (leave blank or 0)"));
+                }
+                d.walls.push((tail, normal, fric));
             }
             "CONTROL_THERMAL_SOLVER" => {
                 let c = r.need(Layout::Standard, "ATYPE")?;
