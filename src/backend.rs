@@ -37,7 +37,7 @@ pub struct MechanicalBooks {
     /// `KE0 + SE0`.
     pub initial_mechanical_energy: f64,
     /// `|KE + SE + dissipation + plastic work - work - (KE0 + SE0)|` (work: gravity, velocity
-    /// conditions, thermal expansion) over the largest of `sum |work|`, `KE + SE`,
+    /// conditions, thermal expansion, walls) over the largest of `sum |work|`, `KE + SE`,
     /// `KE0 + SE0`, the dissipation and the plastic work (0 when all are 0).
     pub mechanical_energy_error: f64,
     /// A scene with plasticity (issue 9): the plastic work `sum_steps sum_i V_i sigma_y d ep`
@@ -47,6 +47,12 @@ pub struct MechanicalBooks {
     pub plastic_work: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plastic_heat: Option<f64>,
+    /// A scene with `[[wall]]`: the walls' work on the body over the contacts so far
+    /// (`effects::rigid_wall`), and the momentum they gave it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_work: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_impulse: Option<[f64; 3]>,
 }
 
 impl MechanicalBooks {
@@ -70,6 +76,8 @@ impl MechanicalBooks {
             mechanical_energy_error: 0.0,
             plastic_work: None,
             plastic_heat: None,
+            wall_work: None,
+            wall_impulse: None,
         };
         b.mechanical_energy_error = b.error();
         b
@@ -83,9 +91,21 @@ impl MechanicalBooks {
         self
     }
 
+    /// The books of a scene with walls: their work joins the other works.
+    pub fn with_walls(mut self, wall_work: f64, wall_impulse: [f64; 3]) -> MechanicalBooks {
+        self.wall_work = Some(wall_work);
+        self.wall_impulse = Some(wall_impulse);
+        self.mechanical_energy_error = self.error();
+        self
+    }
+
     fn error(&self) -> f64 {
         let plastic = self.plastic_work.unwrap_or(0.0);
-        let work = self.work_gravity + self.work_velocity_conditions + self.work_thermal_expansion;
+        let wall = self.wall_work.unwrap_or(0.0);
+        let work = self.work_gravity
+            + self.work_velocity_conditions
+            + self.work_thermal_expansion
+            + wall;
         let imbalance =
             (self.kinetic_energy + self.strain_energy + self.viscous_dissipation + plastic
                 - work
@@ -93,7 +113,8 @@ impl MechanicalBooks {
                 .abs();
         let scale = (self.work_gravity.abs()
             + self.work_velocity_conditions.abs()
-            + self.work_thermal_expansion.abs())
+            + self.work_thermal_expansion.abs()
+            + wall.abs())
         .max(self.kinetic_energy + self.strain_energy)
         .max(self.initial_mechanical_energy)
         .max(self.viscous_dissipation)

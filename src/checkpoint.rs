@@ -210,6 +210,8 @@ fn mechanical_from_bits(b: [u64; 8]) -> MechanicalBooks {
         mechanical_energy_error: v[7],
         plastic_work: None,
         plastic_heat: None,
+        wall_work: None,
+        wall_impulse: None,
     }
 }
 

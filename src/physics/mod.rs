@@ -11,6 +11,7 @@ pub mod mechanics;
 pub mod periodic;
 pub mod plasticity;
 pub mod timestep;
+pub mod wall;
 
 pub use curve::Curve;
 pub use kernel::Kernel;
