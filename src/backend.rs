@@ -102,10 +102,8 @@ impl MechanicalBooks {
     fn error(&self) -> f64 {
         let plastic = self.plastic_work.unwrap_or(0.0);
         let wall = self.wall_work.unwrap_or(0.0);
-        let work = self.work_gravity
-            + self.work_velocity_conditions
-            + self.work_thermal_expansion
-            + wall;
+        let work =
+            self.work_gravity + self.work_velocity_conditions + self.work_thermal_expansion + wall;
         let imbalance =
             (self.kinetic_energy + self.strain_energy + self.viscous_dissipation + plastic
                 - work
