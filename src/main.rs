@@ -417,40 +417,26 @@ fn run(cli: Cli) -> calor::Result<bool> {
             }
             let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
             let mut backend_choice = None;
+            let schedule = Schedule::build(&scene);
+            let cpu_only = schedule.without_gpu_twin();
             let ctx = match backend {
                 BackendArg::Cpu => None,
-                BackendArg::Gpu if scene.plastic() => {
+                BackendArg::Gpu if cpu_only.is_some() => {
+                    let p = cpu_only.expect("checked");
                     return Err(calor::Error::Input {
                         file: scene.file.clone(),
                         message: format!(
-                            "the GPU backend cannot run this scene: its pass `{}` (a material has materials.NAME.plasticity) has no GPU twin yet (issue 9); run it with --backend cpu (or auto)",
-                            calor::effects::plasticity::NAME
-                        ),
-                    });
-                }
-                BackendArg::Gpu if !scene.walls.is_empty() => {
-                    return Err(calor::Error::Input {
-                        file: scene.file.clone(),
-                        message: format!(
-                            "the GPU backend cannot run this scene: its pass `{}` (the scene has [[wall]]) has no GPU twin yet (issue 9); run it with --backend cpu (or auto)",
-                            calor::effects::rigid_wall::NAME
+                            "the GPU backend cannot run this scene: its pass `{}` ({}) has no GPU twin yet; run it with --backend cpu (or auto)",
+                            p.name(),
+                            p.reason
                         ),
                     });
                 }
                 BackendArg::Gpu => Some(calor::gpu::GpuContext::new(adapter.as_deref())?),
-                BackendArg::Auto if scene.plastic() => {
+                BackendArg::Auto if cpu_only.is_some() => {
                     let why = format!(
-                        "a material is plastic: the `{}` pass has no GPU twin yet, so the CPU runs the scene",
-                        calor::effects::plasticity::NAME
-                    );
-                    eprintln!("backend auto: {why}");
-                    backend_choice = Some(why);
-                    None
-                }
-                BackendArg::Auto if !scene.walls.is_empty() => {
-                    let why = format!(
-                        "the scene has [[wall]]: the `{}` pass has no GPU twin yet, so the CPU runs the scene",
-                        calor::effects::rigid_wall::NAME
+                        "the `{}` pass has no GPU twin yet, so the CPU runs the scene",
+                        cpu_only.expect("checked").name()
                     );
                     eprintln!("backend auto: {why}");
                     backend_choice = Some(why);

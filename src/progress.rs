@@ -44,15 +44,16 @@ enum Mode {
 pub struct Progress {
     shared: Arc<Shared>,
     mode: Mode,
+    end_time: f64,
 }
 
 /// One progress line: `NAME: step S/N (P%), t = T of END, E s elapsed, about R s left`.
+/// The fraction done is the simulated time's (`t / END`): a moving scene's step shrinks as
+/// its limits tighten, so its planned step count `N` is only an estimate; once the run has
+/// passed it, `N` is re-estimated from the steps taken and the time reached.
 pub fn line(name: &str, steps: u64, total: u64, t: f64, end: f64, elapsed: f64) -> String {
-    let frac = if total > 0 {
-        steps as f64 / total as f64
-    } else {
-        1.0
-    };
+    let frac = fraction(steps, total, t, end);
+    let total = estimated_total(steps, total, frac);
     let left = if frac > 0.0 {
         format!("about {:.0} s left", elapsed * (1.0 - frac) / frac)
     } else {
@@ -62,6 +63,28 @@ pub fn line(name: &str, steps: u64, total: u64, t: f64, end: f64, elapsed: f64) 
         "{name}: step {steps}/{total} ({:.1}%), t = {t:.4e} of {end:.4e}, {elapsed:.0} s elapsed, {left}",
         100.0 * frac
     )
+}
+
+/// The fraction of the run done: simulated time over the end time (steps over the plan
+/// before the first step, or for a run without an end time).
+fn fraction(steps: u64, total: u64, t: f64, end: f64) -> f64 {
+    if end > 0.0 && t > 0.0 {
+        (t / end).clamp(0.0, 1.0)
+    } else if total > 0 {
+        (steps as f64 / total as f64).min(1.0)
+    } else {
+        1.0
+    }
+}
+
+/// The planned step count, or once the run has taken more steps than planned, the count the
+/// steps so far extrapolate to.
+fn estimated_total(steps: u64, total: u64, frac: f64) -> u64 {
+    if steps > total && frac > 0.0 {
+        ((steps as f64 / frac).ceil() as u64).max(steps)
+    } else {
+        total
+    }
 }
 
 impl Progress {
@@ -107,7 +130,11 @@ impl Progress {
             });
             Mode::Lines { stop, thread }
         };
-        Progress { shared, mode }
+        Progress {
+            shared,
+            mode,
+            end_time,
+        }
     }
 
     /// `steps` steps done in all, simulated time `t` reached.
@@ -115,6 +142,11 @@ impl Progress {
         self.shared.steps.store(steps, Ordering::Relaxed);
         self.shared.time.store(t.to_bits(), Ordering::Relaxed);
         if let Mode::Bar(b) = &self.mode {
+            let planned = b.length().unwrap_or(0);
+            if steps > planned {
+                let frac = fraction(steps, planned, t, self.end_time);
+                b.set_length(estimated_total(steps, planned, frac));
+            }
             b.set_position(steps);
         }
     }

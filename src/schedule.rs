@@ -134,6 +134,12 @@ impl Schedule {
         self.every_step().map(Pass::name).collect()
     }
 
+    /// The first every-step pass whose effect has no GPU twin: the GPU backend cannot run
+    /// the scene (`--backend gpu` refuses it, `auto` runs the CPU).
+    pub fn without_gpu_twin(&self) -> Option<&Pass> {
+        self.every_step().find(|p| p.effect.gpu.is_none())
+    }
+
     pub fn every_step(&self) -> impl Iterator<Item = &Pass> {
         self.passes.iter().filter(|p| p.when == When::EveryStep)
     }

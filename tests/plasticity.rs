@@ -479,7 +479,7 @@ fn cli_outputs_books_and_backends() {
     );
     assert_eq!(code, 0, "{stderr}");
     assert!(
-        stderr.contains("backend auto: a material is plastic"),
+        stderr.contains("backend auto: the `plasticity` pass has no GPU twin"),
         "{stderr}"
     );
     let out = dir.path().join("out");

@@ -247,6 +247,14 @@ fn progress_lines_without_a_terminal() {
         p,
         "bar: step 250/1000 (25.0%), t = 2.5000e-2 of 1.0000e-1, 2 s elapsed, about 6 s left"
     );
+    // A moving scene's steps shrink below the plan's: past the planned count the fraction
+    // is still the simulated time's and the count is re-estimated (it used to print
+    // "step 1477/10 (14770%), about -5 s left").
+    let p = calor::progress::line("plate", 1477, 10, 0.025, 0.1, 2.0);
+    assert_eq!(
+        p,
+        "plate: step 1477/5908 (25.0%), t = 2.5000e-2 of 1.0000e-1, 2 s elapsed, about 6 s left"
+    );
     // A run of a few seconds, stderr piped, lines every 0.2 s.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
