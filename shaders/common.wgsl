@@ -296,3 +296,24 @@ fn df_add2(a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
 fn not_finite(x: f32) -> bool {
     return (bitcast<u32>(x) & 0x7f800000u) == 0x7f800000u;
 }
+
+// One pair of a neighbour walk seen from particle i (position in .xyz, h in .w): the
+// minimum-image x_ij (physics::periodic::min_image), r_ij and h_ij. False for i itself and
+// outside the support 2 h_ij. Every motion pair loop starts here, so the pair vector is
+// written once (a copy that skipped min_image once put the periodic wave 20% fast).
+struct PairGeometry {
+    x_ij: vec3<f32>,
+    r: f32,
+    h: f32,
+}
+
+fn pair_in_support(i: u32, pi: vec4<f32>, j: u32, pj: vec4<f32>, out: ptr<function, PairGeometry>) -> bool {
+    let x_ij = min_image(pi.xyz - pj.xyz);
+    let r2 = dot(x_ij, x_ij);
+    let h = pair_h(pi.w, pj.w);
+    if (j == i || r2 >= 4.0 * h * h) {
+        return false;
+    }
+    *out = PairGeometry(x_ij, sqrt(r2), h);
+    return true;
+}

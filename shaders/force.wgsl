@@ -62,14 +62,13 @@ fn gradient_correction(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workg
     var walk = neighbours_of(pi.xyz);
     while (next_neighbour(&walk)) {
         let j = walk.j;
-        let pj = pos[j];
-        let x_ij = min_image(pi.xyz - pj.xyz);
-        let r2 = dot(x_ij, x_ij);
-        let h = pair_h(pi.w, pj.w);
-        if (j == i || r2 >= 4.0 * h * h) {
+        var p: PairGeometry;
+        if (!pair_in_support(i, pi, j, pos[j], &p)) {
             continue;
         }
-        let g = x_ij * kernel_f(sqrt(r2), h);
+        let x_ij = p.x_ij;
+        let h = p.h;
+        let g = x_ij * kernel_f(p.r, h);
         let mj = mat[j];
         let d = -x_ij * (mj.x / mj.w);
         m += mat3x3<f32>(d * g.x, d * g.y, d * g.z);
@@ -224,14 +223,13 @@ fn force(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
     var walk = neighbours_of(pi.xyz);
     while (next_neighbour(&walk)) {
         let j = walk.j;
-        let pj = pos[j];
-        let x_ij = min_image(pi.xyz - pj.xyz);
-        let r2 = dot(x_ij, x_ij);
-        let h = pair_h(pi.w, pj.w);
-        if (j == i || r2 >= 4.0 * h * h) {
+        var p: PairGeometry;
+        if (!pair_in_support(i, pi, j, pos[j], &p)) {
             continue;
         }
-        let r = sqrt(r2);
+        let x_ij = p.x_ij;
+        let h = p.h;
+        let r = p.r;
         let g = x_ij * kernel_f(r, h);
         let mj = mat[j];
         let sd_j = side_diag[j];

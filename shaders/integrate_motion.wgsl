@@ -128,15 +128,14 @@ fn drift(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: ve
     var walk = neighbours_of(pi.xyz);
     while (next_neighbour(&walk)) {
         let j = walk.j;
-        let pj = pos[j];
-        let x_ij = min_image(pi.xyz - pj.xyz);
-        let r2 = dot(x_ij, x_ij);
-        let h = pair_h(pi.w, pj.w);
-        if (j == i || r2 >= 4.0 * h * h) {
+        var p: PairGeometry;
+        if (!pair_in_support(i, pi, j, pos[j], &p)) {
             continue;
         }
+        let x_ij = p.x_ij;
+        let h = p.h;
         let mj = mat[j];
-        corr += (vel[j].xyz - vi) * (mj.x / (0.5 * (rho_i + mj.w)) * kernel_w(sqrt(r2), h));
+        corr += (vel[j].xyz - vi) * (mj.x / (0.5 * (rho_i + mj.w)) * kernel_w(p.r, h));
     }
     let code = constraint[i];
     var v = vi + motion.xsph * corr;

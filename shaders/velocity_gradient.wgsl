@@ -34,14 +34,13 @@ fn velocity_gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgro
     var walk = neighbours_of(pi.xyz);
     while (next_neighbour(&walk)) {
         let j = walk.j;
-        let pj = pos[j];
-        let x_ij = min_image(pi.xyz - pj.xyz);
-        let r2 = dot(x_ij, x_ij);
-        let h = pair_h(pi.w, pj.w);
-        if (j == i || r2 >= 4.0 * h * h) {
+        var p: PairGeometry;
+        if (!pair_in_support(i, pi, j, pos[j], &p)) {
             continue;
         }
-        let g = x_ij * kernel_f(sqrt(r2), h);
+        let x_ij = p.x_ij;
+        let h = p.h;
+        let g = x_ij * kernel_f(p.r, h);
         let mj = mat[j];
         let vol = mj.x / mj.w;
         let v_ji = vel[j].xyz - vi;
