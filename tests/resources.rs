@@ -136,7 +136,7 @@ fn a_scene_too_large_for_the_machine_is_refused_before_allocating() {
         "{e}"
     );
     assert!(
-        e.contains("iB of host memory") && e.contains("is available (MemAvailable"),
+        e.contains("TiB of host memory") && e.contains("is available (MemAvailable"),
         "{e}"
     );
     assert!(!dir.path().join("o").exists(), "nothing written");
