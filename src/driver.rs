@@ -575,6 +575,7 @@ pub fn run_long(
         energy_gross,
         energy_error_relative,
         mechanical: backend.mechanical_books()?,
+        cylinders: output::cylinders::measure(scene, &setup.state, &snap.position),
         boundaries: scene
             .boundaries
             .iter()

@@ -3,6 +3,7 @@
 //! the umask), not the temporary file's private 0600.
 
 pub mod csv;
+pub mod cylinders;
 pub mod summary;
 pub mod vtu;
 

@@ -4,6 +4,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use super::cylinders::CylinderMeasure;
 use super::write_atomic;
 use crate::backend::MechanicalBooks;
 use crate::error::Result;
@@ -97,6 +98,10 @@ pub struct Summary {
     /// balance error `mechanical_energy_error`); absent otherwise.
     #[serde(flatten)]
     pub mechanical: Option<MechanicalBooks>,
+    /// A scene with cylinder blocks: each one's length and end and largest radii on the
+    /// final state (`output::cylinders`); absent when there are none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub cylinders: Vec<CylinderMeasure>,
     pub boundaries: Vec<BoundaryEnergy>,
     /// The energy books at t = 0 and every output time (what `energy.csv` holds).
     pub energy_history: Vec<EnergyRow>,
