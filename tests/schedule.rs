@@ -98,7 +98,29 @@ fn expected() -> Vec<Expected> {
                 "rigid_motion",
             ],
         },
+        taylor_scene("taylor-bar"),
+        taylor_scene("taylor-bar-jc"),
     ]
+}
+
+/// A Taylor bar (issue 9): an adiabatic plastic impact on a rigid wall. No heat pass (the
+/// plastic heating is part of `plasticity`); the wall constrains the kick's velocities before
+/// the rates read them, and the radial return follows the elastic update.
+fn taylor_scene(name: &'static str) -> Expected {
+    Expected {
+        name,
+        setup: vec!["neighbours", "density"],
+        every_step: vec![
+            "neighbours",
+            "force",
+            "integrate_velocity",
+            "rigid_wall",
+            "velocity_gradient",
+            "stress_rate",
+            "integrate_motion",
+            "plasticity",
+        ],
+    }
 }
 
 fn names(schedule: &Schedule, when: When) -> Vec<&'static str> {

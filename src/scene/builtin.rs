@@ -69,6 +69,16 @@ pub const ALL: &[Builtin] = &[
         summary: "The seed bar translating rigidly: the same temperatures as bar-dirichlet",
         text: include_str!("../../scenes/moving-bar.toml"),
     },
+    Builtin {
+        name: "taylor-bar",
+        summary: "Wilkins & Guinan copper Taylor bar (bilinear) at 227 m/s onto a rigid wall: length 21.42-21.48 mm, impact radius 7.1-7.3 mm",
+        text: include_str!("../../scenes/taylor-bar.toml"),
+    },
+    Builtin {
+        name: "taylor-bar-jc",
+        summary: "Johnson & Cook OFHC copper Taylor test at 190 m/s, adiabatic: length 16.2 mm, largest diameter 13.56 mm",
+        text: include_str!("../../scenes/taylor-bar-jc.toml"),
+    },
 ];
 
 pub fn get(name: &str) -> Option<&'static Builtin> {
