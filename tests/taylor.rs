@@ -136,3 +136,313 @@ fn a_barrelled_cylinder_measures_its_bulge_and_the_layer_behind_each_end() {
     // The end layer alone would give rl + dx/2: the layer behind it is 4.9% wider.
     assert!(m.radius_end_min > rl + 0.5 * dx + 0.04 * rl);
 }
+
+/// `final.csv` as a header and rows of numbers.
+fn read_final(dir: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(dir.join("final.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect();
+    (head, rows)
+}
+
+fn col(head: &[String], name: &str) -> usize {
+    head.iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name} in {head:?}"))
+}
+
+/// One `calor run` of a built-in Taylor scene with `sets`: exit code, stderr, summary.json
+/// (when written) and the folder.
+fn run(scene: &str, sets: &[&str]) -> (i32, String, serde_json::Value, tempfile::TempDir) {
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = vec!["run", scene, "--out", "out"];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    let (code, _, err) = common::calor_in(dir.path(), &args);
+    let summary = std::fs::read_to_string(dir.path().join("out/summary.json"))
+        .map(|t| serde_json::from_str(&t).unwrap())
+        .unwrap_or(serde_json::Value::Null);
+    (code, err, summary, dir)
+}
+
+fn num(v: &serde_json::Value, path: &str) -> f64 {
+    let mut at = v;
+    for k in path.split('.') {
+        at = match k.parse::<usize>() {
+            Ok(i) => &at[i],
+            Err(_) => &at[k],
+        };
+    }
+    at.as_f64()
+        .unwrap_or_else(|| panic!("{path} is not a number: {at}"))
+}
+
+/// What every finished Taylor run must satisfy whatever its resolution: the mechanical
+/// books balance (KE0 = plastic work + viscous dissipation - wall work + what is left), the
+/// heat is fwork times the plastic work (adiabatic, no temperature condition), no particle
+/// is behind the wall, every value is finite, and `cylinders` matches the particles.
+fn check_books_and_wall(s: &serde_json::Value, dir: &std::path::Path, fwork: f64, rho0: f64) {
+    assert_eq!(s["status"], "ok");
+    let err = num(s, "mechanical_energy_error");
+    assert!(err < 5e-3, "mechanical energy error {err}");
+    let (w, q) = (num(s, "plastic_work"), num(s, "plastic_heat"));
+    assert!(
+        w > 0.0 && (q - fwork * w).abs() <= 1e-12 * w,
+        "{q} vs {fwork} x {w}"
+    );
+    let (head, rows) = read_final(&dir.join("out"));
+    assert!(rows.iter().flatten().all(|v| v.is_finite()));
+    let (z, t) = (col(&head, "z"), col(&head, "temperature"));
+    assert!(
+        rows.iter().all(|r| r[z] >= -1e-12),
+        "a particle behind the wall"
+    );
+    let x = col(&head, "x");
+    let y = col(&head, "y");
+    let dx = rows[0][col(&head, "dx")];
+    let lo = rows.iter().map(|r| r[z]).fold(f64::INFINITY, f64::min);
+    let hi = rows.iter().map(|r| r[z]).fold(f64::NEG_INFINITY, f64::max);
+    let rmax = rows.iter().map(|r| r[x].hypot(r[y])).fold(0.0, f64::max);
+    let c = &s["cylinders"][0];
+    assert_eq!(c["block"], 0);
+    close("cylinders.0.length", num(c, "length"), hi - lo + dx);
+    close(
+        "cylinders.0.radius_max",
+        num(c, "radius_max"),
+        rmax + 0.5 * dx,
+    );
+    // Both scenes: c = 383 J/(kg K), T0 = 295 K, mass rho0 dx^3 per particle.
+    let held: f64 = rows
+        .iter()
+        .map(|r| rho0 * dx.powi(3) * 383.0 * (r[t] - 295.0))
+        .sum();
+    assert!(
+        (held - q).abs() <= 1e-9 * q,
+        "heat held {held} J, booked {q} J"
+    );
+}
+
+/// Within `tol` (relative) of `want`.
+fn within(what: &str, got: f64, want: f64, tol: f64) {
+    assert!(
+        (got - want).abs() <= tol * want.abs(),
+        "{what}: {got:e}, expected {want:e} within {tol:e}"
+    );
+}
+
+// The coarse variants the suite runs, and what they give (docs/scenes.md, "Taylor bars":
+// the convergence tables these come from). Between the two coarsest resolutions of each
+// table the length moves by several per cent; a 1% band around the coarse value is a third
+// of that step or less, so a change in the scheme that shifts the result by as much as one
+// refinement fails, while the band still allows for the f64 summation order of another
+// rayon schedule (the run is deterministic on one machine).
+const WG_COARSE_DX: &str = "blocks.0.dx=1.35e-3";
+const WG_COARSE_LENGTH: f64 = 23.764e-3;
+const WG_COARSE_RADIUS: f64 = 5.962e-3;
+const JC_COARSE_DX: &str = "blocks.0.dx=1.27e-3";
+const JC_COARSE_LENGTH: f64 = 18.941e-3;
+const JC_COARSE_RADIUS_MAX: f64 = 6.411e-3;
+const BAND: f64 = 0.01;
+
+#[test]
+fn the_coarse_wilkins_guinan_bar_gives_its_resolutions_length_and_radius() {
+    let (code, err, s, dir) = run("taylor-bar", &[WG_COARSE_DX]);
+    assert_eq!(code, 0, "{err}");
+    check_books_and_wall(&s, dir.path(), 1.0, 8930.0);
+    let (l, r) = (
+        num(&s, "cylinders.0.length"),
+        num(&s, "cylinders.0.radius_end_min"),
+    );
+    eprintln!("taylor-bar dx 1.35 mm: length {l:e} m, impact-face radius {r:e} m");
+    within("length", l, WG_COARSE_LENGTH, BAND);
+    within("impact-face radius", r, WG_COARSE_RADIUS, BAND);
+    // The far end stays elastic: its lattice radius (r = 2.37 dx: 5 points across, the
+    // outermost at (2, 1) dx) + dx/2, up to an elastic strain, at most sigma_y / E = 3.4e-3.
+    within(
+        "radius_end_max",
+        num(&s, "cylinders.0.radius_end_max"),
+        (5f64.sqrt() + 0.5) * 1.35e-3,
+        3.4e-3,
+    );
+    for image in ["plastic_strain_00000.png", "temperature_00000.png"] {
+        assert!(
+            dir.path().join("out/images").join(image).is_file(),
+            "{image}"
+        );
+    }
+}
+
+#[test]
+fn the_coarse_johnson_cook_bar_gives_its_resolutions_length_and_diameter() {
+    let (code, err, s, dir) = run("taylor-bar-jc", &[JC_COARSE_DX]);
+    assert_eq!(code, 0, "{err}");
+    check_books_and_wall(&s, dir.path(), 0.9, 8960.0);
+    let (l, r) = (
+        num(&s, "cylinders.0.length"),
+        num(&s, "cylinders.0.radius_max"),
+    );
+    eprintln!(
+        "taylor-bar-jc dx 1.27 mm: length {l:e} m, largest diameter {:e} m",
+        2.0 * r
+    );
+    within("length", l, JC_COARSE_LENGTH, BAND);
+    within("largest radius", r, JC_COARSE_RADIUS_MAX, BAND);
+    // Adiabatic heating softens the copper but stays far below melting.
+    let (head, rows) = read_final(&dir.path().join("out"));
+    let t = col(&head, "temperature");
+    let hottest = rows.iter().map(|r| r[t]).fold(0.0, f64::max);
+    assert!(hottest > 300.0 && hottest < 1356.0, "hottest {hottest} K");
+    for image in ["plastic_strain_00000.png", "temperature_00000.png"] {
+        assert!(
+            dir.path().join("out/images").join(image).is_file(),
+            "{image}"
+        );
+    }
+}
+
+/// Hard case: the coarse bar at 2x and 4x the speed. Both finish (exit 0) with finite
+/// values, balanced books and no particle behind the wall; the faster impact deforms more
+/// (its largest plastic strain exceeds the 1x bar's), and at 4x the rim splashes outwards.
+#[test]
+fn impacts_at_twice_and_four_times_the_speed_stay_finite() {
+    let (_, _, base, base_dir) = run("taylor-bar", &[WG_COARSE_DX]);
+    let ep_of = |dir: &std::path::Path| {
+        let (head, rows) = read_final(&dir.join("out"));
+        let e = col(&head, "plastic_strain");
+        rows.iter().map(|r| r[e]).fold(0.0, f64::max)
+    };
+    let mut ep_before = ep_of(base_dir.path());
+    let mut radius_before = num(&base, "cylinders.0.radius_max");
+    for v in [454.0, 908.0] {
+        let set = format!("initial.0.velocity=[0.0, 0.0, -{v:.1}]");
+        let (code, err, s, dir) = run("taylor-bar", &[WG_COARSE_DX, &set]);
+        assert_eq!(code, 0, "{v} m/s: {err}");
+        check_books_and_wall(&s, dir.path(), 1.0, 8930.0);
+        let (ep, radius) = (ep_of(dir.path()), num(&s, "cylinders.0.radius_max"));
+        eprintln!("{v} m/s: largest plastic strain {ep}, largest radius {radius:e} m");
+        assert!(ep > ep_before && radius > radius_before, "{v} m/s");
+        (ep_before, radius_before) = (ep, radius);
+    }
+}
+
+/// Hard case: the Wilkins & Guinan bar at 5 m/s stays elastic (the impact stress
+/// `rho c v = 8930 x 4590 x 5 = 0.2 GPa` is half the yield stress) and rebounds. The wall is
+/// moved up to the first layer's centres (the bar starts in contact; at 5 m/s the half
+/// spacing below them would take 135 us to close). The contact lasts about
+/// `2 L / c_bar = 18 us`; by 40 us every particle is off the plane and moving away from it,
+/// the wall gave the bar the momentum it turned round, close to `2 M v` (less what the
+/// artificial viscosity and the contact layer took: measured 0.93), and nothing after 30 us.
+#[test]
+fn a_slow_elastic_bar_rebounds_and_leaves_the_wall_cleanly() {
+    let v = 5.0;
+    let dx: f64 = 1.35e-3;
+    let (code, err, s, dir) = run(
+        "taylor-bar",
+        &[
+            WG_COARSE_DX,
+            "initial.0.velocity=[0.0, 0.0, -5.0]",
+            "wall.0.point=[0.0, 0.0, 0.675e-3]",
+            "time.end=4.0e-5",
+            "output.every=3.0e-5",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(num(&s, "plastic_work"), 0.0, "no particle yields");
+    let (head, rows) = read_final(&dir.path().join("out"));
+    let (z, vz) = (col(&head, "z"), col(&head, "vz"));
+    let lowest = rows.iter().map(|r| r[z]).fold(f64::INFINITY, f64::min);
+    let slowest = rows.iter().map(|r| r[vz]).fold(f64::INFINITY, f64::min);
+    let mean_vz = rows.iter().map(|r| r[vz]).sum::<f64>() / rows.len() as f64;
+    let mass = 8930.0 * dx.powi(3) * rows.len() as f64;
+    let j = num(&s, "wall_impulse.2");
+    eprintln!(
+        "rebound: lowest particle {:e} m above the wall, slowest vz {slowest} m/s, mean vz \
+         {mean_vz} m/s, wall impulse / (2 M v) = {}",
+        lowest - 0.5 * dx,
+        j / (2.0 * mass * v)
+    );
+    assert!(lowest > 0.5 * dx && slowest > 0.0, "still in contact");
+    assert!(mean_vz > 0.8 * v && mean_vz < v, "mean vz {mean_vz}");
+    // The momentum the wall gave is the bar's change, to round-off.
+    within("impulse", j, mass * (mean_vz + v), 1e-9);
+    let history = s["energy_history"].as_array().unwrap();
+    assert_eq!(history.len(), 3);
+    assert_eq!(
+        num(&history[1], "wall_impulse.2"),
+        j,
+        "the wall still acted after 30 us"
+    );
+    let err = num(&s, "mechanical_energy_error");
+    assert!(err < 5e-3, "{err}");
+}
+
+/// Hard case: a perfectly plastic bar (tangent modulus 0) runs like the hardening one and
+/// flattens more (shorter, wider at the impact face), with the same books.
+#[test]
+fn a_perfectly_plastic_bar_works() {
+    let (code, err, s, dir) = run(
+        "taylor-bar",
+        &[
+            WG_COARSE_DX,
+            "materials.copper.plasticity.tangent_modulus=0.0",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    check_books_and_wall(&s, dir.path(), 1.0, 8930.0);
+    let (l, r) = (
+        num(&s, "cylinders.0.length"),
+        num(&s, "cylinders.0.radius_end_min"),
+    );
+    eprintln!("tangent 0: length {l:e} m, impact-face radius {r:e} m");
+    assert!(l < WG_COARSE_LENGTH * (1.0 - BAND), "length {l:e}");
+    assert!(r > WG_COARSE_RADIUS, "radius {r:e}");
+}
+
+/// Bad input on the built-in Taylor scenes: exit 2 naming the key and the allowed range,
+/// nothing written (tests/plasticity.rs and tests/rigid_wall.rs check the same keys on their
+/// own scenes; here `T_melt` below `T_room`, not only equal).
+#[test]
+fn bad_taylor_input_names_the_key() {
+    for (scene, set, key, what) in [
+        (
+            "taylor-bar-jc",
+            "materials.ofhc.plasticity.a=-9.0e7",
+            "materials.ofhc.plasticity.a",
+            ">= 0",
+        ),
+        (
+            "taylor-bar-jc",
+            "materials.ofhc.plasticity.n=-0.31",
+            "materials.ofhc.plasticity.n",
+            ">= 0",
+        ),
+        (
+            "taylor-bar-jc",
+            "materials.ofhc.plasticity.t_melt=250.0",
+            "materials.ofhc.plasticity.t_melt",
+            "above t_room",
+        ),
+        ("taylor-bar-jc", "heat.fwork=1.1", "heat.fwork", "[0, 1]"),
+        ("taylor-bar-jc", "heat.fwork=-0.1", "heat.fwork", "[0, 1]"),
+        (
+            "taylor-bar",
+            "wall.0.normal=[0.0, 0.0, 0.0]",
+            "wall.0.normal",
+            "zero length",
+        ),
+    ] {
+        let (code, err, s, dir) = run(scene, &[set]);
+        assert_eq!(code, 2, "{set}: {err}");
+        assert!(err.contains(key) && err.contains(what), "{set}: {err}");
+        assert!(s.is_null() && !dir.path().join("out").exists(), "{set}");
+    }
+}
