@@ -239,12 +239,13 @@ fn within(what: &str, got: f64, want: f64, tol: f64) {
     );
 }
 
-// The coarse variants the suite runs, and what they give (docs/scenes.md, "Taylor bars":
-// the convergence tables these come from). Between the two coarsest resolutions of each
-// table the length moves by several per cent; a 1% band around the coarse value is a third
-// of that step or less, so a change in the scheme that shifts the result by as much as one
-// refinement fails, while the band still allows for the f64 summation order of another
-// rayon schedule (the run is deterministic on one machine).
+// The coarse variants the suite runs, and what they give (docs/scenes.md, "Taylor bars": the
+// convergence tables these come from). From the coarsest resolution to the next the length
+// moves by 2.7% (taylor-bar, 1.35 -> 0.9 mm) and 2.2% (taylor-bar-jc, 1.27 -> 0.847 mm): a 1%
+// band around the coarse value is under half of that step, so a change in the scheme that
+// shifts the result by as much as one refinement fails. For the radii, 1% is 5% of a
+// spacing, far less than the one rim particle the measure follows. The band still allows
+// for another f64 summation order (the run is deterministic on one machine).
 const WG_COARSE_DX: &str = "blocks.0.dx=1.35e-3";
 const WG_COARSE_LENGTH: f64 = 23.764e-3;
 const WG_COARSE_RADIUS: f64 = 5.962e-3;
