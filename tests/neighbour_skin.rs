@@ -156,3 +156,61 @@ fn a_skin_gives_the_bits_of_a_rebuild_every_step_across_a_periodic_axis() {
     assert_eq!(be.neighbours().index, fresh.index);
     assert!(rebuilds > 1 && rebuilds < steps / 2, "{rebuilds} rebuilds");
 }
+
+/// Every step of a skinned run, the lists and their pair links equal a fresh build linked
+/// afresh (`Neighbours::link`), including the steps whose lists changed (pairs crossing the
+/// support, written from the candidates' masks and links rather than kept).
+#[test]
+fn every_step_the_lists_and_links_equal_a_fresh_build() {
+    // The spinning body's lists change between rebuilds (measured: in 2 of 60 steps); the
+    // rigidly moving periodic slab's only at rebuilds.
+    for (label, scene, changes) in [
+        ("spinning", spinning(0.25, 20.0), true),
+        ("periodic", periodic_slab(0.25), false),
+    ] {
+        let setup = calor::setup::build(&scene).unwrap();
+        let mut be = CpuBackend::new(&scene, setup, &Schedule::build(&scene));
+        let guard = Guard { bounds: None };
+        let (mut t, mut changed) = (0.0, 0);
+        let mut before = be.neighbours().index.clone();
+        for _ in 0..60 {
+            let dt = be.stable_dt(0.1).unwrap();
+            // The step's lists are those of the positions it starts from.
+            let start = be.state().clone();
+            let rebuilt = be.neighbour_rebuilds();
+            assert!(be.advance(t, dt, 1, &guard).unwrap().is_none());
+            t += dt;
+            let rebuilt = be.neighbour_rebuilds() != rebuilt;
+            let mut fresh = Neighbours::build(&start);
+            fresh.link();
+            assert!(fresh.linked());
+            let nb = be.neighbours();
+            assert_eq!(nb.start, fresh.start, "{label}");
+            assert_eq!(nb.index, fresh.index, "{label}");
+            assert_eq!(nb.upper, fresh.upper, "{label}");
+            assert_eq!(nb.mirror, fresh.mirror, "{label}");
+            changed += (nb.index != before && !rebuilt) as u32;
+            before.clone_from(&nb.index);
+        }
+        let rebuilds = be.neighbour_rebuilds().unwrap();
+        println!(
+            "{label}: {rebuilds} rebuilds; in {changed} of 60 steps the lists changed without one"
+        );
+        assert!(!changes || changed > 0, "{label}: {rebuilds} rebuilds");
+    }
+}
+
+/// A skinned run gives the same bits on 1, 2 and 3 threads.
+#[test]
+fn a_skinned_run_does_not_depend_on_the_thread_count() {
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run(0.25, 5.0, 40).save_state().unwrap())
+    };
+    let one = run(1);
+    assert!(one == run(2));
+    assert!(one == run(3));
+}

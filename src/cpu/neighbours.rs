@@ -98,45 +98,77 @@ impl Neighbours {
     /// Numbers every pair once, by its lower particle (`upper`), and links each entry
     /// `j < i` of particle `i` to that number (`mirror`), so that a pair pass can compute a
     /// symmetric pair quantity once per pair and read it from both sides. Every list must be
-    /// ascending and the lists symmetric (`j` in `i`'s list exactly when `i` is in `j`'s), as
-    /// every build makes them; lists that are not are left unlinked. One serial pass over the
-    /// entries: walking the lower particles `i` in ascending order meets the entries below
-    /// each `j` in the order `j` lists them.
+    /// strictly ascending and the lists symmetric (`j` in `i`'s list exactly when `i` is in
+    /// `j`'s), as every build makes them; lists that are not are left unlinked. In parallel
+    /// over fixed blocks of particles: each entry `j < i` finds `i` in `j`'s list (the pair's
+    /// number is `upper[j]` plus `i`'s rank among `j`'s entries above `j`),
+    /// so the links do not depend on the thread count. Every entry below its particle finding
+    /// its twin, with as many entries above as below, makes the links one-to-one.
     pub fn link(&mut self) {
         self.upper.clear();
         self.mirror.clear();
         let n = self.start.len().saturating_sub(1);
+        if n == 0 {
+            return;
+        }
+        // Entries below each particle; none when a list is not strictly ascending or holds
+        // its own particle.
+        let below: Option<Vec<u32>> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let l = self.of(i);
+                let below = l.partition_point(|&j| (j as usize) < i);
+                let ok = l.windows(2).all(|w| w[0] < w[1]) && l.get(below) != Some(&(i as u32));
+                ok.then_some(below as u32)
+            })
+            .collect();
+        let Some(below) = below else {
+            return;
+        };
         let mut upper = Vec::with_capacity(n + 1);
         upper.push(0u64);
         for i in 0..n {
-            let list = self.of(i);
-            let below = list.partition_point(|&j| (j as usize) < i);
-            upper.push(upper[i] + (list.len() - below) as u64);
+            let above = self.start[i + 1] - self.start[i] - below[i] as u64;
+            upper.push(upper[i] + above);
         }
         let pairs = upper[n];
         if 2 * pairs != self.index.len() as u64 || pairs > u32::MAX as u64 {
             return;
         }
-        // The next entry below j still to link, in the lower numbering (`k - upper[j]`).
-        let mut next: Vec<u64> = (0..n).map(|j| self.start[j] - upper[j]).collect();
+        // Entry k of particle i below it is mirror entry k - upper[i]; a block's are one run.
         let mut mirror = vec![0u32; pairs as usize];
-        for i in 0..n {
-            let end = self.start[i + 1] as usize;
-            let first_above = end - (upper[i + 1] - upper[i]) as usize;
-            for (u, &j) in self.index[first_above..end].iter().enumerate() {
-                let j = j as usize;
-                let lower = next[j];
-                // The entry it links must be i itself, below j.
-                let k = (lower + upper[j]) as usize;
-                if k >= self.start[j + 1] as usize || self.index[k] as usize != i || i >= j {
-                    return;
+        let runs = split_runs(
+            &mut mirror,
+            (0..n.div_ceil(BLOCK)).map(|b| {
+                let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+                ((self.start[hi] - upper[hi]) - (self.start[lo] - upper[lo])) as usize
+            }),
+        );
+        let found = runs.into_par_iter().enumerate().all(|(b, run)| {
+            let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+            let mut at = 0;
+            for i in lo..hi {
+                for &j in &self.of(i)[..below[i] as usize] {
+                    let j = j as usize;
+                    // i's rank among j's entries above j, counted without a branch.
+                    let above = &self.of(j)[below[j] as usize..];
+                    let rank = above
+                        .iter()
+                        .map(|&k| (k < i as u32) as usize)
+                        .sum::<usize>();
+                    if above.get(rank) != Some(&(i as u32)) {
+                        return false;
+                    }
+                    run[at] = (upper[j] + rank as u64) as u32;
+                    at += 1;
                 }
-                mirror[lower as usize] = (upper[i] + u as u64) as u32;
-                next[j] += 1;
             }
+            true
+        });
+        if found {
+            self.upper = upper;
+            self.mirror = mirror;
         }
-        self.upper = upper;
-        self.mirror = mirror;
     }
 
     /// Every particle's neighbours. Cells of half the largest support: the 5 x 5 x 5 cells
@@ -315,62 +347,44 @@ impl Neighbours {
             .zip(blocks)
             .for_each(|(part, (_, idx))| part.copy_from_slice(idx));
     }
-
-    /// The entries of these lists (built wider than the support, `build_within`) within the
-    /// pair support `2 h_ij` of the current positions, into `out`: the same test, on the same
-    /// operands, as `build`, and the lists stay ascending, so `out` equals `build(state)` bit
-    /// for bit whenever these lists hold every pair within the support.
-    pub fn within_support(
-        &self,
-        state: &State,
-        out: &mut Neighbours,
-        blocks: &mut Vec<(Vec<u32>, Vec<u32>)>,
-    ) {
-        let n = state.len();
-        blocks.resize_with(n.div_ceil(BLOCK), Default::default);
-        let one_h = uniform_support2(state);
-        // The operands of `build`'s test: wrapped coordinates, minimum-image distances.
-        let pd = state.periodic;
-        let wrapped: Vec<[f64; 3]>;
-        let x: &[[f64; 3]] = if pd.any() {
-            wrapped = state.position.par_iter().map(|&p| pd.wrap(p)).collect();
-            &wrapped
-        } else {
-            &state.position
-        };
-        let h = &state.h;
-        blocks
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(b, (lens, index))| {
-                lens.clear();
-                index.clear();
-                for i in b * BLOCK..((b + 1) * BLOCK).min(n) {
-                    let (xi, hi) = (x[i], h[i]);
-                    let candidates = self.of(i);
-                    let base = index.len();
-                    index.resize(base + candidates.len(), 0);
-                    // Without a branch on the test (a quarter of the candidates fail it).
-                    let mut len = 0;
-                    for &j in candidates {
-                        let s2 = one_h.unwrap_or_else(|| {
-                            let s = Kernel::SUPPORT * pair_h(hi, h[j as usize]);
-                            s * s
-                        });
-                        index[base + len] = j;
-                        len += (pd.dist2(xi, x[j as usize]) < s2) as usize;
-                    }
-                    index.truncate(base + len);
-                    lens.push(len as u32);
-                }
-            });
-        out.concatenate(blocks);
-    }
 }
 
 /// Particles per parallel block of the list builds (the lists do not depend on the thread
 /// count).
 const BLOCK: usize = 256;
+
+/// `s` cut into consecutive runs of the given lengths (which must add up to at most its
+/// length), for parallel writes into disjoint parts.
+fn split_runs<T>(mut s: &mut [T], lens: impl Iterator<Item = usize>) -> Vec<&mut [T]> {
+    let mut runs = Vec::new();
+    for len in lens {
+        let (run, tail) = std::mem::take(&mut s).split_at_mut(len);
+        runs.push(run);
+        s = tail;
+    }
+    runs
+}
+
+/// How many of the bits `a..b` of the bit string `w` (bit `k` is bit `k % 64` of word
+/// `k / 64`) are set.
+fn ones(w: &[u64], a: usize, b: usize) -> u32 {
+    let mut count = 0;
+    let mut k = a;
+    while k < b {
+        let (q, lo) = (k / 64, k % 64);
+        let hi = (b - 64 * q).min(64);
+        let bits = w[q] >> lo;
+        let width = hi - lo;
+        count += if width == 64 {
+            bits
+        } else {
+            bits & ((1u64 << width) - 1)
+        }
+        .count_ones();
+        k = 64 * q + hi;
+    }
+    count
+}
 
 /// The squared pair support `(2 h)^2` when every particle has the same h (the same bits as
 /// per pair).
@@ -387,15 +401,17 @@ fn uniform_support2(state: &State) -> Option<f64> {
 
 /// The neighbour search of moving particles with a Verlet skin: candidate lists of every pair
 /// within `2 h_ij + skin` are built (cell sort and gather) only when some particle has moved
-/// more than `skin / 2` since they were built; every step the lists within the support are
-/// taken from them (`Neighbours::within_support`). While no particle has moved `skin / 2`, no
+/// more than `skin / 2` since they were built. While no particle has moved `skin / 2`, no
 /// pair can have come closer by more than `skin`, so the candidates hold every pair within
-/// the support and the lists equal a rebuild's bit for bit (ascending order either way):
-/// every pass gives the same bits with any skin. `skin = 0` rebuilds every step.
+/// the support, and the lists within the support are taken from them every step
+/// (`NeighbourSearch::filter`): the same test, on the same operands, as `Neighbours::build`,
+/// in the same ascending order, so the lists (and their links) equal a rebuild's bit for bit
+/// and every pass gives the same bits with any skin. `skin = 0` rebuilds every step.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourSearch {
     /// The skin distance (a length).
     pub skin: f64,
+    /// Linked (`Neighbours::link`): the lists' links are read off theirs.
     candidates: Neighbours,
     /// The positions the candidates were built from.
     reference: Vec<[f64; 3]>,
@@ -407,9 +423,13 @@ pub struct NeighbourSearch {
     /// Whether the lists are linked (`Neighbours::link`) after every update, for the heat
     /// pass's once-per-pair weights.
     pub link: bool,
-    blocks: Vec<(Vec<u32>, Vec<u32>)>,
-    /// The lists of the update before the last (their allocations are reused).
-    spare: Neighbours,
+    /// One bit per candidate pair, by its lower particle: within the support at the last
+    /// update. Particle `i`'s bits (its candidate entries above it, in order) are the words `mask_start[i]..mask_start[i + 1]`.
+    mask: Vec<u64>,
+    mask_start: Vec<u64>,
+    /// The entries of the lists the last update wrote (the masks describe them); `None`
+    /// after a rebuild of the candidates.
+    written: Option<usize>,
 }
 
 impl NeighbourSearch {
@@ -423,25 +443,19 @@ impl NeighbourSearch {
     /// Brings `nb` to the lists within the support of the current positions, rebuilding the
     /// candidates first when they may miss a pair.
     pub fn update(&mut self, state: &State, nb: &mut Neighbours) {
-        let mut fresh = std::mem::take(&mut self.spare);
-        self.lists(state, &mut fresh);
-        // Lists that did not change keep their links (an elastic solid's lists change only
-        // when a pair crosses the support); otherwise they are linked again.
-        let same = nb.linked() && fresh.start == nb.start && fresh.index == nb.index;
-        if !same {
-            std::mem::swap(nb, &mut fresh);
-            if self.link {
-                nb.link();
-            }
-        }
-        // The older lists' allocations serve the next update.
-        self.spare = fresh;
-    }
-
-    fn lists(&mut self, state: &State, nb: &mut Neighbours) {
         if self.skin <= 0.0 {
-            *nb = Neighbours::build(state);
+            let fresh = Neighbours::build(state);
             self.rebuilds += 1;
+            // Lists that did not change keep their links (an elastic solid's lists change
+            // only when a pair crosses the support).
+            let same =
+                (nb.linked() || !self.link) && fresh.start == nb.start && fresh.index == nb.index;
+            if !same {
+                *nb = fresh;
+                if self.link {
+                    nb.link();
+                }
+            }
             return;
         }
         if self.stale(state) {
@@ -452,10 +466,187 @@ impl NeighbourSearch {
                 .fold(0.0f64, |m, c| m.max(c.abs()));
             self.margin = 1e-9 * (self.skin + scale);
             self.candidates = Neighbours::build_within(state, self.skin + self.margin);
+            // The candidates' links give the lists' (and the support test runs once a pair).
+            self.candidates.link();
             self.reference.clone_from(&state.position);
             self.rebuilds += 1;
+            self.written = None;
         }
-        self.candidates.within_support(state, nb, &mut self.blocks);
+        self.filter(state, nb);
+    }
+
+    /// The candidates within the support of the current positions, into `nb`. The support
+    /// test is symmetric bit for bit (a minimum image's components change sign, `pair_h` is
+    /// symmetric), so it runs once per candidate pair, by the lower particle, into the masks
+    /// (in parallel over fixed blocks of particles, without a branch on the test); when no bit
+    /// changed since the last update, `nb` (and its links) stay as they are. Otherwise the
+    /// lists are written from the masks: an entry `j < i` of particle `i` is kept when the
+    /// candidate pair its candidate entry links to is, and its link is that pair renumbered
+    /// among the kept pairs of `j` (those before it in `j`'s mask).
+    fn filter(&mut self, state: &State, nb: &mut Neighbours) {
+        let n = state.len();
+        let c = &self.candidates;
+        if !c.linked() {
+            // Lists `link` refused (never from a build): a rebuild, the same lists.
+            *nb = Neighbours::build(state);
+            if self.link {
+                nb.link();
+            }
+            self.written = None;
+            return;
+        }
+        // Candidate entries of particle i below it, and the first of its candidate pairs.
+        let below =
+            |i: usize| (c.start[i + 1] - c.start[i] - (c.upper[i + 1] - c.upper[i])) as usize;
+        if self.written.is_none() {
+            self.mask_start.clear();
+            self.mask_start.push(0);
+            let mut words = 0u64;
+            for i in 0..n {
+                words += (c.upper[i + 1] - c.upper[i]).div_ceil(64);
+                self.mask_start.push(words);
+            }
+            self.mask.clear();
+            self.mask.resize(words as usize, 0);
+        }
+        let one_h = uniform_support2(state);
+        // The operands of `build`'s test: wrapped coordinates, minimum-image distances.
+        let pd = state.periodic;
+        let wrapped: Vec<[f64; 3]>;
+        let x: &[[f64; 3]] = if pd.any() {
+            wrapped = state.position.par_iter().map(|&p| pd.wrap(p)).collect();
+            &wrapped
+        } else {
+            &state.position
+        };
+        let h = &state.h;
+        let ms = &self.mask_start;
+        let blocks = n.div_ceil(BLOCK);
+        let block = |b: usize| b * BLOCK..((b + 1) * BLOCK).min(n);
+        let runs = split_runs(
+            &mut self.mask,
+            (0..blocks).map(|b| (ms[block(b).end] - ms[block(b).start]) as usize),
+        );
+        let changed = runs
+            .into_par_iter()
+            .enumerate()
+            .map(|(b, run)| {
+                let base = ms[block(b).start];
+                let mut changed = false;
+                for i in block(b) {
+                    let (xi, hi) = (x[i], h[i]);
+                    let words = &mut run[(ms[i] - base) as usize..(ms[i + 1] - base) as usize];
+                    let above = &c.of(i)[below(i)..];
+                    for (word, chunk) in words.iter_mut().zip(above.chunks(64)) {
+                        let mut bits = 0u64;
+                        for (k, &j) in chunk.iter().enumerate() {
+                            let s2 = one_h.unwrap_or_else(|| {
+                                let s = Kernel::SUPPORT * pair_h(hi, h[j as usize]);
+                                s * s
+                            });
+                            bits |= ((pd.dist2(xi, x[j as usize]) < s2) as u64) << k;
+                        }
+                        changed |= *word != bits;
+                        *word = bits;
+                    }
+                }
+                changed
+            })
+            .reduce(|| false, |a, b| a || b);
+        let kept = self.written == Some(nb.index.len())
+            && nb.start.len() == n + 1
+            && nb.linked() == self.link;
+        if !changed && kept {
+            return;
+        }
+        let mask = &self.mask;
+        let bits = |i: usize| &mask[ms[i] as usize..ms[i + 1] as usize];
+        let bit = |w: &[u64], k: usize| (w[k / 64] >> (k % 64)) & 1 == 1;
+        // For candidate entry k of particle i below it (neighbour j): the pair's bit in j's
+        // mask.
+        let twin = |i: usize, k: usize, j: usize| {
+            (c.mirror[(c.start[i] - c.upper[i]) as usize + k] as u64 - c.upper[j]) as usize
+        };
+        // Entries within the support, and of them those above the particle.
+        let counts: Vec<(u32, u32)> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let above = ones(bits(i), 0, (c.upper[i + 1] - c.upper[i]) as usize);
+                let cand = c.of(i);
+                let below_kept = cand[..below(i)]
+                    .iter()
+                    .enumerate()
+                    .filter(|&(k, &j)| bit(bits(j as usize), twin(i, k, j as usize)))
+                    .count() as u32;
+                (below_kept + above, above)
+            })
+            .collect();
+        let link = self.link;
+        let Neighbours {
+            start,
+            index,
+            upper,
+            mirror,
+        } = nb;
+        start.clear();
+        start.push(0);
+        upper.clear();
+        upper.push(0);
+        let (mut entries, mut pairs) = (0u64, 0u64);
+        for &(all, above) in &counts {
+            entries += all as u64;
+            start.push(entries);
+            pairs += above as u64;
+            upper.push(pairs);
+        }
+        index.resize(entries as usize, 0);
+        mirror.resize(if link { pairs as usize } else { 0 }, 0);
+        let (start, upper) = (&*start, &*upper);
+        let below_entries = |i: usize| if link { start[i] - upper[i] } else { 0 };
+        let index_runs = split_runs(
+            index,
+            (0..blocks).map(|b| (start[block(b).end] - start[block(b).start]) as usize),
+        );
+        let mirror_runs = split_runs(
+            mirror,
+            (0..blocks)
+                .map(|b| (below_entries(block(b).end) - below_entries(block(b).start)) as usize),
+        );
+        index_runs
+            .into_par_iter()
+            .zip(mirror_runs)
+            .enumerate()
+            .for_each(|(b, (index, mirror))| {
+                let (mut at, mut m) = (0, 0);
+                for i in block(b) {
+                    let cand = c.of(i);
+                    let split = below(i);
+                    for (k, &j) in cand[..split].iter().enumerate() {
+                        let (jj, u) = (j as usize, twin(i, k, j as usize));
+                        let w = bits(jj);
+                        if bit(w, u) {
+                            index[at] = j;
+                            at += 1;
+                            if link {
+                                // The pair (j, i) among j's kept pairs.
+                                mirror[m] = (upper[jj] + ones(w, 0, u) as u64) as u32;
+                                m += 1;
+                            }
+                        }
+                    }
+                    let w = bits(i);
+                    for (k, &j) in cand[split..].iter().enumerate() {
+                        if bit(w, k) {
+                            index[at] = j;
+                            at += 1;
+                        }
+                    }
+                }
+            });
+        if !link {
+            nb.upper.clear();
+        }
+        self.written = Some(nb.index.len());
     }
 
     /// Whether a particle has moved more than `skin / 2` since the candidates were built (or
@@ -482,9 +673,14 @@ impl NeighbourSearch {
         moved2 > half * half
     }
 
-    /// Bytes the candidate lists, the spare lists and the reference positions hold.
+    /// Bytes the candidate lists with their links, the masks and the reference positions
+    /// hold.
     pub fn bytes(&self) -> usize {
-        let lists = |l: &Neighbours| l.index.len() * 4 + l.start.len() * 8;
-        lists(&self.candidates) + lists(&self.spare) + self.reference.len() * 24
+        let c = &self.candidates;
+        c.index.len() * 4
+            + (c.start.len() + c.upper.len()) * 8
+            + c.mirror.len() * 4
+            + (self.mask.len() + self.mask_start.len()) * 8
+            + self.reference.len() * 24
     }
 }
