@@ -22,6 +22,8 @@ pub struct Launch<'a> {
     pub opts: RunOptions,
     /// The GPU backend on this context, or the CPU when `None`.
     pub gpu: Option<(&'a GpuContext, GpuOptions)>,
+    /// Time every pass on the CPU backend (`--profile`; the GPU's is `GpuOptions::profile`).
+    pub cpu_profile: bool,
     pub checkpoint_every: Option<Duration>,
     pub resume: Option<Checkpoint>,
     pub stop: Option<&'a Stop>,
@@ -29,7 +31,7 @@ pub struct Launch<'a> {
 }
 
 /// Checks memory, builds the backend and runs; returns the result and, with
-/// `GpuOptions::profile`, the per-pass timing table (or a note).
+/// `GpuOptions::profile` (`cpu_profile` on the CPU), the per-pass timing table (or a note).
 pub fn launch(l: Launch) -> Result<(RunResult, Option<String>)> {
     let scene = l.scene;
     let est = MemoryEstimate::new(scene, l.gpu.is_some());
@@ -64,11 +66,14 @@ pub fn launch(l: Launch) -> Result<(RunResult, Option<String>)> {
     let schedule = Schedule::build(scene);
     match l.gpu {
         None => {
-            let mut be = crate::cpu::CpuBackend::new(scene, setup.clone(), &schedule);
-            Ok((
-                driver::run_long(scene, &setup, &mut be, &l.opts, &long)?,
-                None,
-            ))
+            let mut be = crate::cpu::CpuBackend::with_profile(
+                scene,
+                setup.clone(),
+                &schedule,
+                l.cpu_profile,
+            );
+            let result = driver::run_long(scene, &setup, &mut be, &l.opts, &long)?;
+            Ok((result, be.profile_table()))
         }
         Some((ctx, gpu_opts)) => {
             let mut be = crate::gpu::GpuBackend::new(ctx, scene, &setup, &schedule, &gpu_opts)?;

@@ -67,7 +67,7 @@ enum Command {
         /// GPU adapter by (part of) its name [default: WGPU_ADAPTER_NAME, else the default].
         #[arg(long)]
         adapter: Option<String>,
-        /// Per-pass GPU timing with timestamp queries (GPU backend).
+        /// Per-pass timing: GPU timestamp queries, or wall time per pass on the CPU.
         #[arg(long)]
         profile: bool,
         /// Write the full state to OUT/checkpoint.bin this often (wall time: 30s, 10m, 2h),
@@ -454,9 +454,6 @@ fn run(cli: Cli) -> calor::Result<bool> {
                 progress: true,
                 backend_choice,
             };
-            if ctx.is_none() && profile {
-                eprintln!("notice: --profile times GPU passes; the CPU backend has none");
-            }
             launch(&scene, origin, opts, ctx.as_ref(), profile, every, None)
         }
         Command::Resume {
@@ -519,6 +516,7 @@ fn launch(
                 },
             )
         }),
+        cpu_profile: profile && ctx.is_none(),
         checkpoint_every: every,
         resume,
         stop: Some(&stop),

@@ -90,6 +90,24 @@ pub const AUXILIARY: &[(&str, &str, &str)] = &[
     ),
 ];
 
+/// The `--profile` table of `(pass, calls, total ms)` rows, either backend's: pass, calls,
+/// total ms, share.
+pub fn profile_table(rows: &[(&str, u64, f64)]) -> String {
+    let total: f64 = rows.iter().map(|r| r.2).sum();
+    let mut s = format!(
+        "{:<20} {:>10} {:>12} {:>7}\n",
+        "pass", "calls", "total ms", "share"
+    );
+    for (l, c, ms) in rows {
+        s += &format!(
+            "{l:<20} {c:>10} {ms:>12.3} {:>6.1}%\n",
+            if total > 0.0 { 100.0 * ms / total } else { 0.0 }
+        );
+    }
+    s += &format!("{:<20} {:>10} {total:>12.3} {:>6.1}%\n", "total", "", 100.0);
+    s
+}
+
 /// Every name a pass goes by in `--explain`, `--profile` and `calor check`.
 pub fn all_names() -> Vec<&'static str> {
     let mut v: Vec<&str> = REGISTRY.iter().map(|e| e.name).collect();

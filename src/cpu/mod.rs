@@ -23,8 +23,10 @@ pub use neighbours::Neighbours;
 
 pub struct CpuBackend {
     pub world: CpuWorld,
-    /// The CPU twins of the schedule's every-step passes, in order.
-    every_step: Vec<Box<dyn CpuPass>>,
+    /// The CPU twins of the schedule's every-step passes, in order, by name.
+    every_step: Vec<(&'static str, Box<dyn CpuPass>)>,
+    /// Wall time per pass (`calor run --profile`), when asked for.
+    profile: Option<PassTimes>,
     /// Whether the conduction pass runs (its time-step limit applies).
     conduction: bool,
     /// The mechanical limits of the current state when `stable_dt` computed them, so the
@@ -79,9 +81,43 @@ fn scene_motion(scene: &ValidScene, setup: &mut Setup) -> Option<motion::CpuMoti
     ))
 }
 
+/// Wall time per pass: `(pass, calls, total seconds)` in first-run order (setup passes
+/// first), a pass that runs at setup and every step in one row, as the GPU's profile.
+#[derive(Clone, Debug, Default)]
+struct PassTimes {
+    rows: Vec<(&'static str, u64, f64)>,
+}
+
+impl PassTimes {
+    /// Runs `f`, adding its wall time to `pass`'s row.
+    fn time<R>(&mut self, pass: &'static str, f: impl FnOnce() -> R) -> R {
+        let start = std::time::Instant::now();
+        let r = f();
+        let s = start.elapsed().as_secs_f64();
+        match self.rows.iter_mut().find(|r| r.0 == pass) {
+            Some(row) => {
+                row.1 += 1;
+                row.2 += s;
+            }
+            None => self.rows.push((pass, 1, s)),
+        }
+        r
+    }
+}
+
 impl CpuBackend {
     /// Runs the setup passes of the schedule.
-    pub fn new(scene: &ValidScene, mut setup: Setup, schedule: &Schedule) -> CpuBackend {
+    pub fn new(scene: &ValidScene, setup: Setup, schedule: &Schedule) -> CpuBackend {
+        CpuBackend::with_profile(scene, setup, schedule, false)
+    }
+
+    /// `new`, timing every pass (setup and every step) when `profile` (`--profile`).
+    pub fn with_profile(
+        scene: &ValidScene,
+        mut setup: Setup,
+        schedule: &Schedule,
+        profile: bool,
+    ) -> CpuBackend {
         let n = setup.state.len();
         let motion = scene_motion(scene, &mut setup);
         let mut holder = vec![None; n];
@@ -125,16 +161,22 @@ impl CpuBackend {
             walls: crate::effects::rigid_wall::cpu::CpuWalls::of(scene),
             breach: None,
         };
+        let mut times = profile.then(PassTimes::default);
         for pass in schedule.passes.iter().filter(|p| p.when == When::Setup) {
-            (pass.effect.cpu)(scene, When::Setup).setup(&mut world);
+            let mut twin = (pass.effect.cpu)(scene, When::Setup);
+            match &mut times {
+                Some(t) => t.time(pass.name(), || twin.setup(&mut world)),
+                None => twin.setup(&mut world),
+            }
         }
         let every_step = schedule
             .every_step()
-            .map(|p| (p.effect.cpu)(scene, When::EveryStep))
+            .map(|p| (p.name(), (p.effect.cpu)(scene, When::EveryStep)))
             .collect();
         CpuBackend {
             world,
             every_step,
+            profile: times,
             conduction: scene.conduction,
             limits: None,
         }
@@ -142,6 +184,19 @@ impl CpuBackend {
 
     pub fn state(&self) -> &State {
         &self.world.state
+    }
+
+    /// The profile so far as `(pass, calls, total ms)` (`None` unless built `with_profile`).
+    pub fn profile_rows(&self) -> Option<Vec<(&'static str, u64, f64)>> {
+        self.profile
+            .as_ref()
+            .map(|t| t.rows.iter().map(|&(p, c, s)| (p, c, 1e3 * s)).collect())
+    }
+
+    /// The `--profile` table (the GPU's format: pass, calls, total ms, share).
+    pub fn profile_table(&self) -> Option<String> {
+        self.profile_rows()
+            .map(|r| crate::schedule::profile_table(&r))
     }
 
     /// The heat exchange power on the current temperatures, computed as a step computes it
@@ -177,9 +232,14 @@ impl CpuBackend {
         let c = &mut self.world.conditions;
         c.gained.iter_mut().for_each(|g| *g = 0.0);
         c.gained_gross.iter_mut().for_each(|g| *g = 0.0);
-        for pass in &mut self.every_step {
-            if let Some(bad) = pass.step(&mut self.world, &info) {
-                return Some(bad);
+        for (name, pass) in &mut self.every_step {
+            let w = &mut self.world;
+            let bad = match &mut self.profile {
+                Some(t) => t.time(name, || pass.step(w, &info)),
+                None => pass.step(w, &info),
+            };
+            if bad.is_some() {
+                return bad;
             }
         }
         let c = &mut self.world.conditions;

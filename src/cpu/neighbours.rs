@@ -98,77 +98,45 @@ impl Neighbours {
     /// Numbers every pair once, by its lower particle (`upper`), and links each entry
     /// `j < i` of particle `i` to that number (`mirror`), so that a pair pass can compute a
     /// symmetric pair quantity once per pair and read it from both sides. Every list must be
-    /// strictly ascending and the lists symmetric (`j` in `i`'s list exactly when `i` is in
-    /// `j`'s), as every build makes them; lists that are not are left unlinked. In parallel
-    /// over fixed blocks of particles: each entry `j < i` finds `i` in `j`'s list (the pair's
-    /// number is `upper[j]` plus `i`'s rank among `j`'s entries above `j`),
-    /// so the links do not depend on the thread count. Every entry below its particle finding
-    /// its twin, with as many entries above as below, makes the links one-to-one.
+    /// ascending and the lists symmetric (`j` in `i`'s list exactly when `i` is in `j`'s), as
+    /// every build makes them; lists that are not are left unlinked. One serial pass over the
+    /// entries: walking the lower particles `i` in ascending order meets the entries below
+    /// each `j` in the order `j` lists them.
     pub fn link(&mut self) {
         self.upper.clear();
         self.mirror.clear();
         let n = self.start.len().saturating_sub(1);
-        if n == 0 {
-            return;
-        }
-        // Entries below each particle; none when a list is not strictly ascending or holds
-        // its own particle.
-        let below: Option<Vec<u32>> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let l = self.of(i);
-                let below = l.partition_point(|&j| (j as usize) < i);
-                let ok = l.windows(2).all(|w| w[0] < w[1]) && l.get(below) != Some(&(i as u32));
-                ok.then_some(below as u32)
-            })
-            .collect();
-        let Some(below) = below else {
-            return;
-        };
         let mut upper = Vec::with_capacity(n + 1);
         upper.push(0u64);
         for i in 0..n {
-            let above = self.start[i + 1] - self.start[i] - below[i] as u64;
-            upper.push(upper[i] + above);
+            let list = self.of(i);
+            let below = list.partition_point(|&j| (j as usize) < i);
+            upper.push(upper[i] + (list.len() - below) as u64);
         }
         let pairs = upper[n];
         if 2 * pairs != self.index.len() as u64 || pairs > u32::MAX as u64 {
             return;
         }
-        // Entry k of particle i below it is mirror entry k - upper[i]; a block's are one run.
+        // The next entry below j still to link, in the lower numbering (`k - upper[j]`).
+        let mut next: Vec<u64> = (0..n).map(|j| self.start[j] - upper[j]).collect();
         let mut mirror = vec![0u32; pairs as usize];
-        let runs = split_runs(
-            &mut mirror,
-            (0..n.div_ceil(BLOCK)).map(|b| {
-                let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
-                ((self.start[hi] - upper[hi]) - (self.start[lo] - upper[lo])) as usize
-            }),
-        );
-        let found = runs.into_par_iter().enumerate().all(|(b, run)| {
-            let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
-            let mut at = 0;
-            for i in lo..hi {
-                for &j in &self.of(i)[..below[i] as usize] {
-                    let j = j as usize;
-                    // i's rank among j's entries above j, counted without a branch.
-                    let above = &self.of(j)[below[j] as usize..];
-                    let rank = above
-                        .iter()
-                        .map(|&k| (k < i as u32) as usize)
-                        .sum::<usize>();
-                    if above.get(rank) != Some(&(i as u32)) {
-                        return false;
-                    }
-                    run[at] = (upper[j] + rank as u64) as u32;
-                    at += 1;
+        for i in 0..n {
+            let end = self.start[i + 1] as usize;
+            let first_above = end - (upper[i + 1] - upper[i]) as usize;
+            for (u, &j) in self.index[first_above..end].iter().enumerate() {
+                let j = j as usize;
+                let lower = next[j];
+                // The entry it links must be i itself, below j.
+                let k = (lower + upper[j]) as usize;
+                if k >= self.start[j + 1] as usize || self.index[k] as usize != i || i >= j {
+                    return;
                 }
+                mirror[lower as usize] = (upper[i] + u as u64) as u32;
+                next[j] += 1;
             }
-            true
-        });
-        if found {
-            self.upper = upper;
-            self.mirror = mirror;
         }
+        self.upper = upper;
+        self.mirror = mirror;
     }
 
     /// Every particle's neighbours. Cells of half the largest support: the 5 x 5 x 5 cells

@@ -520,19 +520,6 @@ impl Profiler {
 
     /// The `--profile` table: pass, calls, total ms, share.
     pub fn table(&self) -> String {
-        let rows = self.rows();
-        let total: f64 = rows.iter().map(|r| r.2).sum();
-        let mut s = format!(
-            "{:<20} {:>10} {:>12} {:>7}\n",
-            "pass", "calls", "total ms", "share"
-        );
-        for (l, c, ms) in &rows {
-            s += &format!(
-                "{l:<20} {c:>10} {ms:>12.3} {:>6.1}%\n",
-                if total > 0.0 { 100.0 * ms / total } else { 0.0 }
-            );
-        }
-        s += &format!("{:<20} {:>10} {total:>12.3} {:>6.1}%\n", "total", "", 100.0);
-        s
+        crate::schedule::profile_table(&self.rows())
     }
 }
