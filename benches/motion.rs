@@ -5,8 +5,13 @@
 //! centre, so every step re-sorts the particles (the CPU past half its neighbour skin), runs
 //! the heat passes on the moving particles (`heat_exchange` on the fly) and
 //! `velocity_gradient`, `stress_rate`, `force` and `integrate_motion`. The CPU rows also time
-//! the rebuild against the heat pass (issue 8: a re-sort must not cost more than the heat
-//! pass at 1e6) and the whole step with skin 0; the GPU's come from its timestamp profile.
+//! the neighbour search's per-step cost against the heat pass (issue 8: a re-sort must not
+//! cost more than the heat pass at 1e6), in one process, alternating the two several times
+//! (best of each): the skin's per-step update when no pair crossed the support, when one did
+//! (the lists and links rewritten), a rebuild every step (skin 0, linked as a conducting run
+//! links them) and the candidates' rebuild; column `x heat` (CSV `vs_heat`) is each CPU
+//! row's time over the heat pass's. Then the whole step with skin 0; the GPU's rows come from
+//! its timestamp profile.
 //!
 //! Prints a table and writes `target/bench-motion.csv`. `CALOR_BENCH_SIZES=1000000` picks
 //! the particle counts (default 1e4 and 1e5; 1e6 times one step per row, several minutes on
@@ -73,6 +78,8 @@ struct Row {
     n: usize,
     seconds_per_step: f64,
     bytes_per_particle: Option<f64>,
+    /// The time over the CPU heat pass's on the same state.
+    vs_heat: Option<f64>,
 }
 
 impl Row {
@@ -81,26 +88,28 @@ impl Row {
             .bytes_per_particle
             .map_or(String::new(), |b| format!("{b:.0}"));
         println!(
-            "{:<8} {:<22} {:>10} {:>14.3e} {:>14.3e} {:>12}",
+            "{:<8} {:<28} {:>10} {:>14.3e} {:>14.3e} {:>12} {:>8}",
             self.backend,
             self.pass,
             self.n,
             self.seconds_per_step,
             self.n as f64 / self.seconds_per_step,
-            bytes
+            bytes,
+            self.vs_heat.map_or(String::new(), |r| format!("{r:.2}"))
         );
     }
 
     fn csv(&self) -> String {
         format!(
-            "{},{},{},{:e},{:e},{}",
+            "{},{},{},{:e},{:e},{},{}",
             self.backend,
             self.pass,
             self.n,
             self.seconds_per_step,
             self.n as f64 / self.seconds_per_step,
             self.bytes_per_particle
-                .map_or(String::new(), |b| format!("{b}"))
+                .map_or(String::new(), |b| format!("{b}")),
+            self.vs_heat.map_or(String::new(), |r| format!("{r}"))
         )
     }
 }
@@ -126,9 +135,9 @@ fn whole_step(be: &mut dyn Backend, n: usize) -> calor::Result<f64> {
 }
 
 /// The CPU rows: the whole step through the `Backend` with the scene's skin and with skin 0
-/// (a rebuild every step), then each pass on the state the steps left: the rebuild from a
-/// cell sort (skin 0 and with the skin), the skin's per-step list filter, the on-the-fly heat
-/// pass a conducting scene would add (to set the rebuild against), and the motion passes.
+/// (a rebuild every step), then, on the state the steps left, the neighbour search's
+/// per-step cost and each pass, every row also over the on-the-fly heat pass a conducting
+/// scene adds, timed alternately with it.
 fn cpu_rows(scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
     use calor::cpu::heat;
     use calor::cpu::neighbours::{NeighbourSearch, Neighbours};
@@ -149,27 +158,70 @@ fn cpu_rows(scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
     let rebuilds = be.neighbour_rebuilds().unwrap_or(0) - before;
     let skin = be.world.search.skin;
     let skin_bytes = be.world.search.bytes() as f64 / n as f64;
-    let reps = if n > 500_000 { 2 } else { 5 };
+    let reps = if n > 500_000 { 3 } else { 5 };
     let w = &mut be.world;
     let st = &w.state;
-    let mut nb = Neighbours::default();
-    let t_rebuild = time(reps, || nb = Neighbours::build(st));
-    let mut search = NeighbourSearch::new(skin);
-    // Linked, as a conducting run's lists are (the heat pass then computes each pair once).
-    search.link = true;
-    let t_rebuild_skin = time(1, || search.update(st, &mut nb));
-    // The positions have not moved: each update only takes the lists from the candidates
-    // (the same lists: their links are kept).
-    let t_filter = time(reps, || search.update(st, &mut nb));
+    // The same positions but for one pair, each of its particles moved less than half the
+    // skin across the support: between `st` and `crossed` the lists change and the
+    // candidates stay valid.
+    let crossed = {
+        let x0 = st.position[0];
+        let support = calor::physics::Kernel::SUPPORT * st.h[0];
+        let (j, d) = (1..n)
+            .map(|j| (j, calor::setup::dist2(st.position[j], x0).sqrt()))
+            .filter(|&(_, d)| d > support)
+            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+        let shift = 0.5 * (d - support) * 1.01;
+        (shift < 0.5 * skin).then(|| {
+            let mut c = st.clone();
+            let xj = st.position[j];
+            for a in 0..3 {
+                let u = (xj[a] - x0[a]) / d;
+                c.position[0][a] += shift * u;
+                c.position[j][a] -= shift * u;
+            }
+            c
+        })
+    };
     let p = calor::physics::heat::HeatParams {
         kernel: scene.kernel,
         mean: scene.conductivity_mean,
         eta_over_h: scene.eta_over_h,
     };
     let mut power = vec![0.0; n];
-    let t_heat = time(reps, || {
-        heat::heat_exchange(st, &w.materials, &nb, &p, &mut power)
-    });
+    let mut nb = Neighbours::default();
+    // Linked, as a conducting run's lists are (the heat pass then computes each pair once).
+    let mut search = NeighbourSearch::new(skin);
+    search.link = true;
+    let t_rebuild_skin = time(1, || search.update(st, &mut nb));
+    let mut every_step = NeighbourSearch::new(0.0);
+    every_step.link = true;
+    let mut nb0 = Neighbours::default();
+    let (mut t_heat, mut t_filter, mut t_changed, mut t_rebuild) =
+        (f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    for rep in 0..reps {
+        t_heat = t_heat.min(time(1, || {
+            heat::heat_exchange(st, &w.materials, &nb, &p, &mut power)
+        }));
+        // The positions have not moved: the masks do not change, the lists are kept.
+        t_filter = t_filter.min(time(1, || search.update(st, &mut nb)));
+        // Alternating between the two positions: every update rewrites lists and links.
+        if let Some(c) = &crossed {
+            let at = if rep % 2 == 0 { c } else { st };
+            t_changed = t_changed.min(time(1, || search.update(at, &mut nb)));
+            // Back to the lists of `st` for the heat pass.
+            search.update(st, &mut nb);
+        }
+        t_heat = t_heat.min(time(1, || {
+            heat::heat_exchange(st, &w.materials, &nb, &p, &mut power)
+        }));
+        // Skin 0 as a conducting run: a build, and a relink when the lists changed.
+        let at = match &crossed {
+            Some(c) if rep % 2 == 0 => c,
+            _ => st,
+        };
+        t_rebuild = t_rebuild.min(time(1, || every_step.update(at, &mut nb0)));
+    }
     let motion = w.motion.as_mut().expect("a moving scene");
     let mut state = w.state.clone();
     let t_gradient = time(reps, || motion.velocity_gradient(&state, &nb));
@@ -178,32 +230,44 @@ fn cpu_rows(scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
     let t_integrate = time(reps, || {
         let _ = motion.integrate_motion(&mut state, &nb, 1e-12);
     });
-    let row = |pass: String, seconds_per_step: f64, bytes: Option<f64>| Row {
+    let row = |pass: &str, seconds_per_step: f64, bytes: Option<f64>| Row {
         backend: "cpu",
-        pass,
+        pass: pass.into(),
         n,
         seconds_per_step,
         bytes_per_particle: bytes,
+        vs_heat: Some(seconds_per_step / t_heat),
     };
     println!(
-        "cpu: skin {skin:.3e} ({} dx): {rebuilds} rebuilds in {} timed steps; the rebuild costs {:.2}x the on-the-fly heat pass, the skin's per-step filter {:.2}x",
+        "cpu: skin {skin:.3e} ({} dx): {rebuilds} rebuilds in {} timed steps; per step vs the on-the-fly heat pass: the skin's update {:.2}x (lists kept), {} (lists changed); a rebuild every step {:.2}x",
         scene.mechanics.as_ref().map_or(0.0, |m| m.neighbour_skin),
         1 + 2 * steps_for(n),
-        t_rebuild / t_heat,
-        t_filter / t_heat
+        t_filter / t_heat,
+        if crossed.is_some() {
+            format!("{:.2}x", t_changed / t_heat)
+        } else {
+            "not timed (no pair within the skin of the support)".into()
+        },
+        t_rebuild / t_heat
     );
-    Ok(vec![
-        row("whole step".into(), t, Some(host + skin_bytes)),
-        row("whole step, skin 0".into(), t_every, Some(host)),
-        row("neighbours rebuild".into(), t_rebuild, None),
-        row("neighbours rebuild+skin".into(), t_rebuild_skin, None),
-        row("neighbours skin filter".into(), t_filter, None),
-        row("heat_exchange (fly)".into(), t_heat, None),
-        row("velocity_gradient".into(), t_gradient, None),
-        row("stress_rate".into(), t_stress, None),
-        row("force".into(), t_force, None),
-        row("integrate_motion".into(), t_integrate, None),
-    ])
+    let mut rows = vec![
+        row("whole step", t, Some(host + skin_bytes)),
+        row("whole step, skin 0", t_every, Some(host)),
+        row("neighbours skin, kept", t_filter, None),
+    ];
+    if crossed.is_some() {
+        rows.push(row("neighbours skin, changed", t_changed, None));
+    }
+    rows.extend([
+        row("neighbours rebuild, skin 0", t_rebuild, None),
+        row("neighbours candidates", t_rebuild_skin, None),
+        row("heat_exchange (fly)", t_heat, None),
+        row("velocity_gradient", t_gradient, None),
+        row("stress_rate", t_stress, None),
+        row("force", t_force, None),
+        row("integrate_motion", t_integrate, None),
+    ]);
+    Ok(rows)
 }
 
 fn gpu_rows(ctx: &GpuContext, scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
@@ -230,6 +294,7 @@ fn gpu_rows(ctx: &GpuContext, scene: &calor::scene::ValidScene) -> calor::Result
         n,
         seconds_per_step: wall,
         bytes_per_particle: bytes,
+        vs_heat: None,
     }];
     // Per pass: the device time the timed steps added to each pass's total.
     for (pass, _, ms) in be.profile_rows().unwrap_or_default() {
@@ -242,6 +307,7 @@ fn gpu_rows(ctx: &GpuContext, scene: &calor::scene::ValidScene) -> calor::Result
                 n,
                 seconds_per_step: added / steps as f64,
                 bytes_per_particle: None,
+                vs_heat: None,
             });
         }
     }
@@ -268,8 +334,8 @@ fn main() {
         None
     };
     println!(
-        "{:<8} {:<22} {:>10} {:>14} {:>14} {:>12}",
-        "backend", "pass", "N", "s/step", "part.-steps/s", "bytes/part."
+        "{:<8} {:<28} {:>10} {:>14} {:>14} {:>12} {:>8}",
+        "backend", "pass", "N", "s/step", "part.-steps/s", "bytes/part.", "x heat"
     );
     let mut rows: Vec<Row> = Vec::new();
     for &n in &sizes {
@@ -295,7 +361,7 @@ fn main() {
                 }
                 rows.extend(v);
             }
-            Err(e) => println!("{backend:<8} {:<22} {:>10} {e}", "whole step", side.pow(3)),
+            Err(e) => println!("{backend:<8} {:<28} {:>10} {e}", "whole step", side.pow(3)),
         };
         if backends.contains("cpu") {
             add("cpu", cpu_rows(&scene));
@@ -312,7 +378,7 @@ fn main() {
     if let Ok(mut f) = std::fs::File::create(dir.join("bench-motion.csv")) {
         let _ = writeln!(
             f,
-            "backend,pass,particles,seconds_per_step,particle_steps_per_second,bytes_per_particle"
+            "backend,pass,particles,seconds_per_step,particle_steps_per_second,bytes_per_particle,vs_heat"
         );
         for r in &rows {
             let _ = writeln!(f, "{}", r.csv());
