@@ -205,10 +205,9 @@ fn cpu_rows(scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
         }));
         // The positions have not moved: the masks do not change, the lists are kept.
         t_filter = t_filter.min(time(1, || search.update(st, &mut nb)));
-        // Alternating between the two positions: every update rewrites lists and links.
+        // From the lists of `st` to those of `crossed`: the update rewrites lists and links.
         if let Some(c) = &crossed {
-            let at = if rep % 2 == 0 { c } else { st };
-            t_changed = t_changed.min(time(1, || search.update(at, &mut nb)));
+            t_changed = t_changed.min(time(1, || search.update(c, &mut nb)));
             // Back to the lists of `st` for the heat pass.
             search.update(st, &mut nb);
         }
