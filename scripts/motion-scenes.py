@@ -11,6 +11,7 @@
 
 Run from anywhere: python3 scripts/motion-scenes.py
 """
+import argparse
 import math
 import pathlib
 
@@ -84,8 +85,14 @@ temperature = [
     (root / "expansion-cube.toml").write_text(text)
 
 
-def oscillating_plate():
-    length, clamp, h, width, dx = 0.2, 0.05, 0.02, 0.03, 0.005
+def oscillating_plate(layers=4, path=None):
+    """The plate with `layers` particles through its thickness H (dx = H / layers); the
+    clamped length and the periodic width are whole spacings (L/4 and the smallest lattice
+    period above twice the support 2h = 2.6 dx)."""
+    length, h = 0.2, 0.02
+    dx = h / layers
+    clamp = round(0.25 * length / dx) * dx
+    width = (math.floor(2 * 2.6) + 1) * dx
     rho, e, nu = 1000.0, 2.0e6, 0.3975
     k_bulk = e / (3 * (1 - 2 * nu))
     g = e / (2 * (1 + nu))
@@ -125,7 +132,7 @@ select = {{ block = "plate", min = [{i * dx!r}, -1.0, -1.0], max = [{(i + 1) * d
 # clamp's edge, f the mode shape with kL = 1.875 and c = sqrt((K + 4G/3) / rho) = {c:.4f}
 # (tip speed {tip:.5f}). Plate theory gives the period 2 pi / sqrt(E H^2 k^4 / (12 rho (1 - nu^2)))
 # = {period:.5f}. Artificial stress (epsilon 0.3, n 4) keeps the tensile side from clumping.
-# dx = {dx}: 4 particles through the thickness, coarse enough for a test.
+# dx = {dx:.6g}: {layers} particles through the thickness.
 name = "oscillating-plate"
 description = "Gray, Monaghan & Swift 2001: clamped plate L 0.2, H 0.02 in its first bending mode; plate theory period {period:.4f}"
 
@@ -145,7 +152,7 @@ name = "plate"
 material = "plate"
 origin = [0.0, 0.0, 0.0]
 size = [{clamp + length!r}, {width}, {h}]
-dx = {dx}
+dx = {dx!r}
 
 [mechanics]
 artificial_stress = 0.3
@@ -158,8 +165,20 @@ kind = "fixed"
 select = {{ block = "plate", min = [-1.0, -1.0, -1.0], max = [{clamp}, 1.0, 1.0] }}
 
 """ + "\n".join(entries)
-    (root / "oscillating-plate.toml").write_text(text)
+    (path or root / "oscillating-plate.toml").write_text(text)
 
 
-expansion_cube()
-oscillating_plate()
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument(
+        "--plate-layers",
+        type=int,
+        help="write only the oscillating plate, with this many particles through its thickness",
+    )
+    ap.add_argument("--out", type=pathlib.Path, help="where --plate-layers writes (a .toml)")
+    args = ap.parse_args()
+    if args.plate_layers:
+        oscillating_plate(args.plate_layers, args.out)
+    else:
+        expansion_cube()
+        oscillating_plate()
