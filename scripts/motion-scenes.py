@@ -132,7 +132,8 @@ select = {{ block = "plate", min = [{i * dx!r}, -1.0, -1.0], max = [{(i + 1) * d
 # clamp's edge, f the mode shape with kL = 1.875 and c = sqrt((K + 4G/3) / rho) = {c:.4f}
 # (tip speed {tip:.5f}). Plate theory gives the period 2 pi / sqrt(E H^2 k^4 / (12 rho (1 - nu^2)))
 # = {period:.5f}. Artificial stress (epsilon 0.3, n 4) keeps the tensile side from clumping.
-# dx = {dx:.6g}: {layers} particles through the thickness.
+# dx = {dx:.6g}: {layers} particles through the thickness. The period is long at coarse
+# resolution (34.8% with 4 particles through H, 11.1% with 8): docs/scenes.md, "The oscillating plate".
 name = "oscillating-plate"
 description = "Gray, Monaghan & Swift 2001: clamped plate L 0.2, H 0.02 in its first bending mode; plate theory period {period:.4f}"
 

@@ -443,16 +443,16 @@ fn first_kinetic_minimum(summary: &serde_json::Value) -> f64 {
 
 /// The built-in plate (4 particles through the thickness, cubic kernel, h = 1.3 dx,
 /// artificial stress 0.3), to 0.36 periods, outputs every 0.01 T. Its period is long, and
-/// measured: the first KE minimum at 0.3369 T, a period 34.8% long (33.6% to 36.0% across
-/// output spacings). Why (docs/scenes.md, "The oscillating plate"): the corrected gradient
-/// fits a linear field over each particle's neighbourhood, and at a free face that
-/// neighbourhood is one-sided, so the bending strain of the outer layer is read at the
-/// neighbourhood's centroid, 0.30 dx inside the particle (1.198 dx from the mid-plane instead
-/// of 1.5 dx): the discrete bending stiffness is 0.626 of plate theory's (+26% period); the
-/// artificial stress softens the tensile side (+2.9 points: 31.9% without it, measured),
-/// the rest is shear (Timoshenko, about +1.5% at L / H = 10) and the clamp. The band
-/// [1.33, 1.37] T catches a change of the physics (artificial stress off moves it to 1.319),
-/// not the 5% of plate theory, which needs the finer plate (the proof run in docs/scenes.md).
+/// measured: the first KE minimum at 0.3369 T, a period 34.8% long (6 particles through
+/// the thickness: 17.1%; 8: 11.1%). Why (docs/scenes.md, "The oscillating plate"): the
+/// corrected gradient fits a linear field over each particle's neighbourhood; at a free face
+/// that neighbourhood is one-sided, so the outer layer's bending strain is read at its
+/// centroid, 1.198 dx from the mid-plane instead of 1.5 dx, and the discrete bending
+/// stiffness is 0.626 of plate theory's (+26% period). The artificial stress softens the
+/// tensile side (+2.9 points: 31.9% without it, measured). The rest, about 6 points, is not
+/// accounted for (candidates: shear, Timoshenko's +0.7% at L / H = 10, and the clamp). The
+/// band [1.33, 1.37] T catches a change of the physics (artificial stress off moves it to
+/// 1.319), not plate theory's 5%, which needs a finer plate (docs/scenes.md).
 /// Energy: without artificial stress KE + SE stays within 5e-5 of KE0 (measured); the
 /// artificial stress's work is not booked (tests/mechanics_hard.rs, the tensile plate), and
 /// KE + SE rises to 1.039 KE0 by the minimum (measured): bounded by 1.06, and not below
