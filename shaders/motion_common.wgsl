@@ -101,3 +101,66 @@ fn pressure_of(m: MotionMaterial, rho: f32, theta: f32) -> f32 {
 fn sound_speed_of(m: MotionMaterial, rho: f32) -> f32 {
     return sqrt((m.bulk + 4.0 * m.shear / 3.0) / rho);
 }
+
+// ln(1 + q) to a few ulps without log1p (Goldberg: the rounding of 1 + q cancels in
+// q / ((1 + q) - 1)); every intermediate through `* globals.one` so that Mesa cannot fold
+// (1 + q) - 1 to q.
+fn ln_1p(q: f32) -> f32 {
+    let u = (1.0 + q) * globals.one;
+    let d = (u - 1.0) * globals.one;
+    if (d == 0.0) {
+        return q;
+    }
+    return log(u) * (q / d);
+}
+
+// J - 1 - ln J of J = K / (K + p), q = p / K, as ln(1 + q) - q / (1 + q)
+// (physics::mechanics::volumetric_potential); by its series to q^8 where the two terms
+// would cancel (in f32 the series' remainder, 8/9 q^9, is below 2e-9 of the q^2/2 it
+// leaves at |q| < 0.05; beyond, the difference loses at most 2/q of about 2 ulps).
+fn volumetric_potential(q: f32) -> f32 {
+    if (abs(q) < 0.05) {
+        return q * q * (0.5 + q * (-2.0 / 3.0 + q * (0.75 + q * (-0.8 + q * (5.0 / 6.0
+            + q * (-6.0 / 7.0 + q * (0.875)))))));
+    }
+    return ln_1p(q) - q / (1.0 + q);
+}
+
+// S:S of the deviator (d, o) = (xx, yy, zz), (xy, yz, zx).
+fn sym_ddot(d: vec3<f32>, o: vec3<f32>) -> f32 {
+    return dot(d, d) + 2.0 * dot(o, o);
+}
+
+// The elastic potential per thermal rest volume, S:S / (4G) + K (J - 1 - ln J)
+// (physics::mechanics::elastic_potential; docs/physics.md "Energy books"), zero for a
+// modulus that is zero.
+fn elastic_potential_of(m: MotionMaterial, d: vec3<f32>, o: vec3<f32>, p: f32) -> f32 {
+    var psi = 0.0;
+    if (m.shear > 0.0) {
+        psi += sym_ddot(d, o) / (4.0 * m.shear);
+    }
+    if (m.bulk > 0.0) {
+        psi += m.bulk * volumetric_potential(p / m.bulk);
+    }
+    return psi;
+}
+
+// V_T = m / rho_T, the particle's volume at rest at its thermal strain
+// (effects::motion_fields::MotionFields::rest_volume).
+fn rest_volume_of(m: MotionMaterial, mass: f32, theta: f32) -> f32 {
+    return mass / (m.rest_density * exp(-3.0 * theta));
+}
+
+// One particle's work_thermal_expansion over a step that raises its thermal strain by
+// dtheta: 3 dtheta V_T (K ln(1 + p/K) + S:S / (4G)) (physics::mechanics::thermal_expansion_work).
+fn thermal_expansion_work_of(m: MotionMaterial, rest_volume: f32, dtheta: f32,
+                             d: vec3<f32>, o: vec3<f32>, p: f32) -> f32 {
+    var w = 0.0;
+    if (m.shear > 0.0) {
+        w += sym_ddot(d, o) / (4.0 * m.shear);
+    }
+    if (m.bulk > 0.0) {
+        w += m.bulk * ln_1p(p / m.bulk);
+    }
+    return 3.0 * dtheta * rest_volume * w;
+}

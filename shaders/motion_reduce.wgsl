@@ -4,8 +4,10 @@
 //                  force_dt: dt = c_cfl / max_1, c_force / sqrt(max_2)) and the number of
 //                  particles with a non-finite v or a
 //   motion_energy: two-float sums of the kinetic energy 1/2 m |v|^2, the strain energy
-//                  V (S:S / (4G) + p^2 / (2K)), the books (viscous dissipation, work of the
-//                  velocity conditions, gravity) (contract, "Energy books").
+//                  V_T (S:S / (4G) + K (J - 1 - ln J)) (physics::mechanics::elastic_potential,
+//                  the CPU's exact EOS potential), the books (viscous dissipation, work of the
+//                  velocity conditions, gravity, thermal expansion) (contract, "Energy
+//                  books"; s3 "Books").
 // Rust owner: src/gpu/motion.rs.
 
 @group(0) @binding(1) var<storage, read> pos: array<vec4<f32>>;
@@ -19,6 +21,7 @@
 @group(0) @binding(19) var<storage, read> acc: array<vec4<f32>>;
 @group(0) @binding(20) var<storage, read> books: array<vec4<f32>>;
 @group(0) @binding(30) var<storage, read> gravity_books: array<vec2<f32>>;
+@group(0) @binding(34) var<storage, read> expansion_work: array<vec2<f32>>;
 @group(0) @binding(22) var<uniform> motion: MotionParams;
 @group(0) @binding(23) var<storage, read> materials: array<MotionMaterial>;
 // mechanical_dt: one vec4 per workgroup; motion_energy: three.
@@ -87,18 +90,13 @@ fn motion_energy(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups)
         let mm = materials[material[i]];
         let d = stress_diag[i].xyz;
         let o = stress_off[i].xyz;
-        let p = pressure_of(mm, m.w, expansion[i].x);
-        var strain = 0.0;
-        if (mm.shear > 0.0) {
-            strain += (dot(d, d) + 2.0 * dot(o, o)) / (4.0 * mm.shear);
-        }
-        if (mm.bulk > 0.0) {
-            strain += p * p / (2.0 * mm.bulk);
-        }
+        let theta = expansion[i].x;
+        let strain = elastic_potential_of(mm, d, o, pressure_of(mm, m.w, theta));
         let b = books[i];
-        e[0] = vec4<f32>(two_prod(0.5 * m.x, dot(v, v)), two_prod(m.x / m.w, strain));
+        e[0] = vec4<f32>(two_prod(0.5 * m.x, dot(v, v)),
+                         two_prod(rest_volume_of(mm, m.x, theta), strain));
         e[1] = b;
-        e[2] = vec4<f32>(gravity_books[i], 0.0, 0.0);
+        e[2] = vec4<f32>(gravity_books[i], expansion_work[i]);
     }
     sh[lid] = e;
     tree(lid, 1u);

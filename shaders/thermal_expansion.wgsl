@@ -5,14 +5,22 @@
 // integral_{T_base}^{T_e} alpha dT, the same sum as the contract's theta += integral_{T_e}^{T_{n+1}},
 // evaluated in one piece because alpha depends on T only: the f32 accumulator would drop the
 // per-step increments (1e-7 against theta ~ 0.3 is 3 ulps), the one-piece form cannot.
+// The step's work_thermal_expansion (contract s3 "Books") goes to the particle's two-float
+// book: 3 dtheta V_T (K ln(1 + p/K) + S:S/(4G)) at rho_n and theta_{n+1}, dtheta the change
+// of the stored theta (so the books telescope with the strain energy that reads it).
 // CPU twin: effects::thermal_expansion::cpu. Rust owner: src/effects/thermal_expansion/gpu.rs.
 
+@group(0) @binding(2) var<storage, read> mat: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read> material: array<u32>;
+@group(0) @binding(6) var<storage, read> stress_diag: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read> stress_off: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> expansion: array<vec4<f32>>;
 @group(0) @binding(23) var<storage, read> materials: array<MotionMaterial>;
 // (T, alpha) points of every material's alpha curve.
 @group(0) @binding(24) var<storage, read> curve: array<vec2<f32>>;
 @group(0) @binding(25) var<storage, read> temp: array<vec2<f32>>;
+// Two-float sum of the particle's work_thermal_expansion so far.
+@group(0) @binding(34) var<storage, read_write> expansion_work: array<vec2<f32>>;
 
 // physics::curve::Curve::eval for the points [first, first + count), constant beyond the ends.
 fn alpha_at(first: u32, count: u32, t: f32) -> f32 {
@@ -74,5 +82,15 @@ fn thermal_expansion(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgro
     } else {
         integral = -alpha_integral(m.curve_first, m.curve_count, t, e.w);
     }
-    expansion[i] = vec4<f32>(e.z + m.expansion_scale * integral, t, e.z, e.w);
+    let theta = e.z + m.expansion_scale * integral;
+    expansion[i] = vec4<f32>(theta, t, e.z, e.w);
+    let dtheta = theta - e.x;
+    if (dtheta != 0.0) {
+        let mm = mat[i];
+        let d = stress_diag[i].xyz;
+        let o = stress_off[i].xyz;
+        let w = thermal_expansion_work_of(m, rest_volume_of(m, mm.x, theta), dtheta, d, o,
+                                          pressure_of(m, mm.w, theta));
+        expansion_work[i] = df_add(expansion_work[i], w);
+    }
 }

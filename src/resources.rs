@@ -104,15 +104,20 @@ impl MemoryEstimate {
         // A moving scene's motion fields (`gpu::motion`, at most 320 B per particle, 352 with
         // artificial stress, and 48 more for the gradient correction of `gradient =
         // "corrected"`: tests/conformance_motion.rs `motion_resident_bytes_per_particle`)
-        // hold the cell-order arrays themselves and need no scene-order uploads.
-        let correction = match &scene.mechanics {
+        // hold the cell-order arrays themselves and need no scene-order uploads; a scene whose
+        // material expands adds its two-float `work_thermal_expansion` book (8 B).
+        let extra_fields = match &scene.mechanics {
             Some(m) if m.gradient == crate::scene::VelocityGradient::Corrected => 48.0,
             _ => 0.0,
+        } + if scene.materials.iter().any(|m| m.expansion.is_some()) {
+            8.0
+        } else {
+            0.0
         };
         let motion = match (&scene.mechanics, scene.moves()) {
             (_, false) => 0.0,
-            (Some(m), true) if m.artificial_stress > 0.0 => 352.0 - 44.0 - 60.0 + correction,
-            _ => 320.0 - 44.0 - 60.0 + correction,
+            (Some(m), true) if m.artificial_stress > 0.0 => 352.0 - 44.0 - 60.0 + extra_fields,
+            _ => 320.0 - 44.0 - 60.0 + extra_fields,
         };
         let total = nf * (44.0 + 60.0 + 64.0 + 4.0 + motion) + keys + 2.0 * table;
         let (largest_label, largest) = if table > keys.max(16.0 * nf) {

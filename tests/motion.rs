@@ -300,6 +300,77 @@ fn thermal_expansion_work_closes_the_mechanical_energy_balance() {
     assert!(coarse < 2e-2 && fine < 0.9 * coarse, "{coarse} then {fine}");
 }
 
+/// The GPU books the thermal expansion's work and the exact EOS strain energy as the CPU does
+/// (contract s4 "GPU energy books"): on `expansion-cube` and `constrained-expansion` its
+/// `work_thermal_expansion` and `strain_energy` equal the CPU's to f32 accuracy, and its
+/// `mechanical_energy_error` is the CPU's within an f32 allowance.
+#[test]
+fn thermal_expansion_work_and_strain_energy_on_the_gpu_match_the_cpu() {
+    if common::gpu().is_none() {
+        return;
+    }
+    let books = |name: &str, backend: &str| {
+        let r = run(name, backend, &[]);
+        let get = |k: &str| find(&r.summary, k).unwrap_or_else(|| panic!("{name}: no {k}"));
+        (
+            get("work_thermal_expansion"),
+            get("strain_energy"),
+            get("kinetic_energy"),
+            get("mechanical_energy_error"),
+        )
+    };
+    // (scene, allowances: the work and the strain energy relative to the CPU's work, the
+    // difference of the balance errors, the GPU's balance error). The GPU's pressure is the
+    // f32 difference K (rho / rho_T - 1): one ulp of rho / rho_T (1.2e-7) biases p by
+    // K 1.2e-7 = 2e4 Pa, and the work 3 theta V_T p by 3 x 0.3545 x 2.9 x 2e4 = 6e4 J
+    // (4.4% of it) on expansion-cube, whose mechanical strain is only about 4e-6;
+    // constrained-expansion's strain is 4e-5 (the ulp is 3e-3 of p, 6e-3 of the strain
+    // energy p^2 V / 2K). Measured (lavapipe): constrained-expansion work 4.4e-4, strain
+    // 1.6e-3, errors 5.4e-4 cpu, 1.67e-3 gpu; expansion-cube work 2.55e-2, strain 4e-6,
+    // errors 1.04e-2 cpu, 4.4e-3 gpu. The GPU's own balance stays within the CPU test's bound
+    // for the cube (2e-2) and three times the CPU's measured error for the held bar.
+    for (name, tol_work, tol_strain, tol_diff, tol_err) in [
+        ("constrained-expansion", 2e-3, 4e-3, 3e-3, 3e-3),
+        ("expansion-cube", 5e-2, 1e-3, 1.5e-2, 2e-2),
+    ] {
+        let cpu = books(name, "cpu");
+        let gpu = books(name, "gpu");
+        let rel = |a: f64, b: f64| (a - b).abs() / cpu.0.abs();
+        eprintln!(
+            "{name}: work {:.6e} cpu, {:.6e} gpu ({:.2e}); strain {:.6e} / {:.6e} ({:.2e}); \
+             kinetic {:.3e} / {:.3e}; error {:.3e} cpu, {:.3e} gpu",
+            cpu.0,
+            gpu.0,
+            rel(cpu.0, gpu.0),
+            cpu.1,
+            gpu.1,
+            rel(cpu.1, gpu.1),
+            cpu.2,
+            gpu.2,
+            cpu.3,
+            gpu.3
+        );
+        assert!(
+            gpu.0 > 0.0,
+            "{name}: the GPU books no thermal expansion work"
+        );
+        assert!(
+            rel(cpu.0, gpu.0) < tol_work,
+            "{name}: work {cpu:?} vs {gpu:?}"
+        );
+        assert!(
+            rel(cpu.1, gpu.1) < tol_strain,
+            "{name}: strain {cpu:?} vs {gpu:?}"
+        );
+        assert!(
+            (cpu.3 - gpu.3).abs() < tol_diff && gpu.3 < tol_err,
+            "{name}: balance error {} cpu, {} gpu",
+            cpu.3,
+            gpu.3
+        );
+    }
+}
+
 /// Front position: where the mean `vx` of the particle columns, scanned from the far end,
 /// first reaches half of `pulse`; linear between columns.
 fn front(f: &Final, n: [usize; 3], dx: f64, pulse: f64) -> f64 {

@@ -1162,9 +1162,7 @@ impl Backend for GpuBackend<'_> {
             e.viscous_dissipation,
             e.work_gravity,
             e.work_velocity_conditions,
-            // The GPU has no thermal-expansion work book yet (CPU only: docs/physics.md
-            // "Energy books"); its balance is meaningful only without expansion.
-            0.0,
+            e.work_thermal_expansion,
             m.initial_energy,
         )))
     }

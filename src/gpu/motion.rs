@@ -213,6 +213,8 @@ pub struct MotionEnergy {
     pub viscous_dissipation: f64,
     pub work_velocity_conditions: f64,
     pub work_gravity: f64,
+    /// `sum dt V p 3 dtheta/dt` (contract s3 "Books"; `physics::mechanics::thermal_expansion_work`).
+    pub work_thermal_expansion: f64,
 }
 
 /// Which mechanical limit a time step comes from.
@@ -286,6 +288,9 @@ pub struct MotionFields {
     pub acc: wgpu::Buffer,
     pub books: wgpu::Buffer,
     pub gravity_books: wgpu::Buffer,
+    /// Two-float `work_thermal_expansion` of each particle slot (a dummy when no material
+    /// expands).
+    pub expansion_work: wgpu::Buffer,
     pub constraint: wgpu::Buffer,
     pub params: wgpu::Buffer,
     pub materials: wgpu::Buffer,
@@ -339,6 +344,7 @@ impl MotionFields {
             31 => &self.correction[0],
             32 => &self.correction[1],
             33 => &self.correction[2],
+            34 => &self.expansion_work,
             _ => unreachable!("no motion field is bound at {binding}"),
         }
     }
@@ -669,6 +675,7 @@ impl<'a> GpuMotion<'a> {
             alloc.zeroed(label, if on { nb * 16 } else { 16 }, true)
         };
         let groups = nb.div_ceil(WG as u64).max(1);
+        let expands = input.materials.iter().any(|m| m.expansion.is_some());
         let fields = MotionFields {
             vel: alloc.init("velocity", &vel, true)?,
             x0: alloc.init("reference positions", &x0, true)?,
@@ -703,6 +710,11 @@ impl<'a> GpuMotion<'a> {
             acc: z4(&mut alloc, "acceleration, dissipation rate", true)?,
             books: z4(&mut alloc, "motion books", true)?,
             gravity_books: alloc.zeroed("work of gravity", nb * 8, true)?,
+            expansion_work: alloc.zeroed(
+                "work of the thermal expansion",
+                if expands { nb * 8 } else { 8 },
+                true,
+            )?,
             constraint: alloc.init("velocity constraint codes", &constraint, true)?,
             params: alloc.init("mechanics parameters", &[settings], false)?,
             materials: alloc.init("mechanical materials", &table, true)?,
@@ -760,10 +772,7 @@ impl<'a> GpuMotion<'a> {
         let density = (!continuity)
             .then(|| super::density::Density::new(ctx, &mut alloc, &f.p).map(Rc::new))
             .transpose()?;
-        let expansion = input
-            .materials
-            .iter()
-            .any(|m| m.expansion.is_some())
+        let expansion = expands
             .then(|| {
                 crate::effects::thermal_expansion::gpu::ThermalExpansion::new(ctx, f).map(Rc::new)
             })
@@ -819,6 +828,7 @@ impl<'a> GpuMotion<'a> {
                 (23, Read),
                 (29, ReadWrite),
                 (30, Read),
+                (34, Read),
             ],
             None,
         );
@@ -909,6 +919,7 @@ impl<'a> GpuMotion<'a> {
             &f.constraint,
             &f.books,
             &f.gravity_books,
+            &f.expansion_work,
             &f.escape,
             &f.sorted_of,
             &f.acc,
@@ -1123,13 +1134,14 @@ impl<'a> GpuMotion<'a> {
         self.energy.record(&mut plan, "output", self.n as u64, 0);
         plan.submit(self.ctx, None)?;
         let parts: Vec<[f32; 4]> = read(self.ctx, &self.fields.partials, 3 * self.groups as usize)?;
-        let mut e = [0f64; 5];
+        let mut e = [0f64; 6];
         for g in parts.chunks_exact(3) {
             e[0] += g[0][0] as f64 + g[0][1] as f64;
             e[1] += g[0][2] as f64 + g[0][3] as f64;
             e[2] += g[1][0] as f64 + g[1][1] as f64;
             e[3] += g[1][2] as f64 + g[1][3] as f64;
             e[4] += g[2][0] as f64 + g[2][1] as f64;
+            e[5] += g[2][2] as f64 + g[2][3] as f64;
         }
         Ok(MotionEnergy {
             kinetic_energy: e[0],
@@ -1137,6 +1149,7 @@ impl<'a> GpuMotion<'a> {
             viscous_dissipation: e[2],
             work_velocity_conditions: e[3],
             work_gravity: e[4],
+            work_thermal_expansion: e[5],
         })
     }
 

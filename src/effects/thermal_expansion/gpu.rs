@@ -1,6 +1,7 @@
 //! GPU twin of `thermal_expansion` (`shaders/thermal_expansion.wgsl`): per particle; reads
 //! the two-float temperature, the material table and the alpha curve table (every material's
-//! (T, alpha) points, f32); writes `theta` and `T_e`.
+//! (T, alpha) points, f32), the density and the stress; writes `theta` and `T_e` and adds the
+//! step's `work_thermal_expansion` to the particle's two-float book.
 
 use crate::error::{Error, Result};
 use crate::gpu::buffers::{module, Bind, Plan};
@@ -25,11 +26,15 @@ impl ThermalExpansion {
             NAME,
             &[
                 (0, Uniform),
+                (2, Read),
                 (5, Read),
+                (6, Read),
+                (7, Read),
                 (8, ReadWrite),
                 (23, Read),
                 (24, Read),
                 (25, Read),
+                (34, ReadWrite),
             ],
             None,
         );
