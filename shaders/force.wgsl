@@ -10,8 +10,9 @@
 // side_diag.w), and the artificial stress R of Gray, Monaghan & Swift 2001 when it is on
 // (physics::mechanics::artificial_stress); then `force`, the pair sum.
 // With gradient = "corrected" (motion.corrected) the stress term is the energy-consistent one
-// (contract s3, physics::mechanics::consistent_momentum_pair): `gradient_correction` first
-// stores each particle's M_i^-1 (physics::mechanics::correction; I below det_min), the sides
+// (contract s3, physics::mechanics::consistent_momentum_pair): velocity_gradient's
+// `gradient_correction` (shaders/velocity_gradient.wgsl) first stores each particle's M_i^-1
+// (physics::mechanics::correction; I below the particle's cut-off), the sides
 // then hold sigma itself, and the pair term is (sigma_i C_i + sigma_j C_j) / (rho_i rho_j)
 // with C = (M^-1)^T, the dual of the corrected velocity gradient, which reads the same rows.
 // CPU twin: effects::force::cpu. Rust owner: src/effects/force/gpu.rs.
@@ -32,58 +33,10 @@
 @group(0) @binding(19) var<storage, read_write> acc: array<vec4<f32>>;
 @group(0) @binding(22) var<uniform> motion: MotionParams;
 @group(0) @binding(23) var<storage, read> materials: array<MotionMaterial>;
-@group(0) @binding(31) var<storage, read_write> corr0: array<vec4<f32>>;
-@group(0) @binding(32) var<storage, read_write> corr1: array<vec4<f32>>;
-@group(0) @binding(33) var<storage, read_write> corr2: array<vec4<f32>>;
-
-// M^-1 by the adjugate (WGSL has no inverse).
-fn inverse3(m: mat3x3<f32>, det: f32) -> mat3x3<f32> {
-    let a = m[0];
-    let b = m[1];
-    let c = m[2];
-    // Rows of the inverse are the cross products of the columns, over det.
-    let r0 = cross(b, c);
-    let r1 = cross(c, a);
-    let r2 = cross(a, b);
-    return transpose(mat3x3<f32>(r0, r1, r2)) * (1.0 / det);
-}
-
-// physics::mechanics::correction_moment_pair summed, M_i = sum_j V_j (x_j - x_i) (x) grad_i W_ij,
-// and its inverse, as rows (effects::velocity_gradient::cpu::gradient_correction).
-@compute @workgroup_size(WG)
-fn gradient_correction(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
-                       @builtin(local_invocation_index) lid: u32) {
-    let i = thread_index(wid, nwg, lid);
-    if (i >= globals.n) {
-        return;
-    }
-    let pi = pos[i];
-    var m = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
-    var walk = neighbours_of(pi.xyz);
-    while (next_neighbour(&walk)) {
-        let j = walk.j;
-        var p: PairGeometry;
-        if (!pair_in_support(i, pi, j, pos[j], &p)) {
-            continue;
-        }
-        let x_ij = p.x_ij;
-        let h = p.h;
-        let g = x_ij * kernel_f(p.r, h);
-        let mj = mat[j];
-        let d = -x_ij * (mj.x / mj.w);
-        m += mat3x3<f32>(d * g.x, d * g.y, d * g.z);
-    }
-    var inv = mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
-    let det = determinant(m);
-    if (abs(det) >= motion.det_min) {
-        inv = inverse3(m, det);
-    }
-    // Row a of M^-1 is (inv[0][a], inv[1][a], inv[2][a]).
-    let t = transpose(inv);
-    corr0[i] = vec4<f32>(t[0], 0.0);
-    corr1[i] = vec4<f32>(t[1], 0.0);
-    corr2[i] = vec4<f32>(t[2], 0.0);
-}
+// Rows of M^-1, stored by velocity_gradient's `gradient_correction` at the same positions.
+@group(0) @binding(31) var<storage, read> corr0: array<vec4<f32>>;
+@group(0) @binding(32) var<storage, read> corr1: array<vec4<f32>>;
+@group(0) @binding(33) var<storage, read> corr2: array<vec4<f32>>;
 
 // sigma_k C_k = sigma_k (M_k^-1)^T for the corrected force: the side holds sigma_k itself,
 // the correction rows of M_k^-1 are the columns of (M_k^-1)^T.

@@ -1,7 +1,7 @@
 // velocity_gradient (contract "Passes" 4; PHYSICS.md "Density and motion", seed eq 6):
 //   L_i = sum_j V_j (v_j - v_i) (x) grad_i W_ij            (physics::mechanics::velocity_gradient_pair)
-//   corrected: L_i M_i^-1, M_i^-1 the correction `force` stored at the same positions
-//     (force.wgsl gradient_correction; I below the determinant cut-off)
+//   corrected: L_i M_i^-1, M_i^-1 the correction `gradient_correction` (below) stored at
+//     the same positions before `force`, which reads it too (I below the cut-off)
 //   continuity: drho_i/dt = sum_j m_j v_ij . grad_i W_ij   (standard; physics::mechanics::continuity_pair)
 //               drho_i/dt = -rho_i tr(L_i)                  (corrected)
 // with V_j = m_j / rho_j, grad_i W_ij = x_ij F(r_ij, h_ij) (physics::mechanics::grad_w).
@@ -15,9 +15,63 @@
 @group(0) @binding(10) var<storage, read_write> grad1: array<vec4<f32>>;
 @group(0) @binding(11) var<storage, read_write> grad2: array<vec4<f32>>;
 @group(0) @binding(22) var<uniform> motion: MotionParams;
-@group(0) @binding(31) var<storage, read> corr0: array<vec4<f32>>;
-@group(0) @binding(32) var<storage, read> corr1: array<vec4<f32>>;
-@group(0) @binding(33) var<storage, read> corr2: array<vec4<f32>>;
+@group(0) @binding(31) var<storage, read_write> corr0: array<vec4<f32>>;
+@group(0) @binding(32) var<storage, read_write> corr1: array<vec4<f32>>;
+@group(0) @binding(33) var<storage, read_write> corr2: array<vec4<f32>>;
+// Each particle's determinant cut-off (effects::velocity_gradient::cpu::CorrectionThresholds).
+@group(0) @binding(35) var<storage, read> correction_threshold: array<f32>;
+
+// M^-1 by the adjugate (WGSL has no inverse).
+fn inverse3(m: mat3x3<f32>, det: f32) -> mat3x3<f32> {
+    let a = m[0];
+    let b = m[1];
+    let c = m[2];
+    // Rows of the inverse are the cross products of the columns, over det.
+    let r0 = cross(b, c);
+    let r1 = cross(c, a);
+    let r2 = cross(a, b);
+    return transpose(mat3x3<f32>(r0, r1, r2)) * (1.0 / det);
+}
+
+// physics::mechanics::correction_moment_pair summed, M_i = sum_j V_j (x_j - x_i) (x) grad_i W_ij,
+// and its inverse, as rows (effects::velocity_gradient::cpu::gradient_correction).
+@compute @workgroup_size(WG)
+fn gradient_correction(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                       @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i >= globals.n) {
+        return;
+    }
+    let pi = pos[i];
+    var m = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    var walk = neighbours_of(pi.xyz);
+    while (next_neighbour(&walk)) {
+        let j = walk.j;
+        var p: PairGeometry;
+        if (!pair_in_support(i, pi, j, pos[j], &p)) {
+            continue;
+        }
+        let x_ij = p.x_ij;
+        let h = p.h;
+        let g = x_ij * kernel_f(p.r, h);
+        let mj = mat[j];
+        let d = -x_ij * (mj.x / mj.w);
+        m += mat3x3<f32>(d * g.x, d * g.y, d * g.z);
+    }
+    // physics::mechanics::correction with the particle's own threshold
+    // (physics::mechanics::correction_threshold of its h / spacing, as the CPU's
+    // CorrectionThresholds): M^-1 when |det M| >= threshold and finite, else I.
+    var inv = mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
+    let det = determinant(m);
+    if (abs(det) >= correction_threshold[i] && !not_finite(det)) {
+        inv = inverse3(m, det);
+    }
+    // Row a of M^-1 is (inv[0][a], inv[1][a], inv[2][a]).
+    let t = transpose(inv);
+    corr0[i] = vec4<f32>(t[0], 0.0);
+    corr1[i] = vec4<f32>(t[1], 0.0);
+    corr2[i] = vec4<f32>(t[2], 0.0);
+}
 
 @compute @workgroup_size(WG)
 fn velocity_gradient(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,

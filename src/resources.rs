@@ -102,12 +102,13 @@ impl MemoryEstimate {
         let keys = 8.0 * n_pad;
         let table = if precomputed { 4.0 * pairs } else { 0.0 };
         // A moving scene's motion fields (`gpu::motion`, at most 320 B per particle, 352 with
-        // artificial stress, and 48 more for the gradient correction of `gradient =
+        // artificial stress, and 52 more for the gradient correction of `gradient =
         // "corrected"`: tests/conformance_motion.rs `motion_resident_bytes_per_particle`)
         // hold the cell-order arrays themselves and need no scene-order uploads; a scene whose
         // material expands adds its two-float `work_thermal_expansion` book (8 B).
         let extra_fields = match &scene.mechanics {
-            Some(m) if m.gradient == crate::scene::VelocityGradient::Corrected => 48.0,
+            // Three rows of M^-1 and the particle's determinant cut-off.
+            Some(m) if m.gradient == crate::scene::VelocityGradient::Corrected => 52.0,
             _ => 0.0,
         } + if scene.materials.iter().any(|m| m.expansion.is_some()) {
             8.0

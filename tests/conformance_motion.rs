@@ -23,9 +23,10 @@ use calor::effects::integrate_motion::cpu::VelocityConditions;
 use calor::effects::motion_fields::{
     MotionDensity, MotionMaterial, MotionParams, VelocityGradient,
 };
-use calor::gpu::motion::{rigid_map, GpuMotion, MotionInput, MotionMaterialSpec, MotionSnapshot};
+use calor::gpu::motion::{GpuMotion, MotionInput, MotionMaterialSpec, MotionSnapshot};
 use calor::physics::curve::Curve;
 use calor::physics::material::{deviator, Elastic, ThermalExpansion};
+use calor::physics::mechanics::{sym_from6, thermal_expansion_work};
 use calor::physics::Kernel;
 use calor::scene::{RigidMotion, VelocityKind};
 use calor::setup::State;
@@ -297,9 +298,21 @@ fn rates_match_the_cpu_twins_after_resorting() {
             let e_ds = rel_err(&snap.ds_dt, &f.ds_dt);
             let e_a = rel_err(&snap.acceleration, &f.acceleration);
             let e_d = rel_err1(&snap.dissipation, &f.dissipation);
+            // The stored correction M^-1 (velocity_gradient's gradient_correction), and the
+            // particles each backend left at I: each particle's own determinant cut-off
+            // (physics::mechanics::correction_threshold of its h / spacing; the cloud's two
+            // materials have h / spacing 1.3 and 1.56) on both.
+            let e_c = rel_err(&snap.correction, &f.correction);
+            let identity = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+            let plain = |c: &[[f64; 9]]| c.iter().filter(|r| **r == identity).count();
+            let (plain_gpu, plain_cpu) = (plain(&snap.correction), plain(&f.correction));
             println!(
-                "N = {n:>5} {variant:<30}: L {e_l:.2e}, drho/dt {e_rho:.2e}, dS/dt {e_ds:.2e}, a {e_a:.2e}, dissipation {e_d:.2e}"
+                "N = {n:>5} {variant:<30}: L {e_l:.2e}, drho/dt {e_rho:.2e}, dS/dt {e_ds:.2e}, a {e_a:.2e}, dissipation {e_d:.2e}, M^-1 {e_c:.2e} ({plain_gpu} at I, cpu {plain_cpu})"
             );
+            // M^-1 of an f32 moment: the sums' bound times the inverse's condition (the
+            // corrected L's factor 10 above).
+            assert!(e_c < 1e-4, "N = {n} {variant}: M^-1 {e_c:e}");
+            assert_eq!(plain_gpu, plain_cpu, "N = {n} {variant}: particles at I");
             // The sums' bound (module doc), 64 eps32 = 8e-6, times 10 for the corrected
             // gradient's M^-1 and the differences v_j - v_i of a smooth field.
             assert!(e_l < 1e-4, "N = {n} {variant}: L {e_l:e}");
@@ -459,10 +472,12 @@ fn integrate_motion_matches_with_velocity_conditions_and_xsph() {
     }
 }
 
-/// thermal_expansion: theta follows the exact integral of the piecewise-linear alpha from
-/// T_e to T for both materials (constant and curve, MULT 1 and 0.5).
+/// thermal_expansion against its CPU twin (`effects::thermal_expansion::cpu`, through
+/// `CpuMotion::thermal_expansion`) from the same state, for both materials (constant and
+/// curve, MULT 1 and 0.5) with wide temperature steps: the change of theta, and the step's
+/// `work_thermal_expansion` (the GPU's per-particle two-float books summed by `energy`).
 #[test]
-fn thermal_expansion_integrates_the_alpha_curve() {
+fn thermal_expansion_matches_the_cpu_twin() {
     let Some(ctx) = common::gpu() else { return };
     for &n in &SIZES {
         let mut start = cloud(n, 5 + n as u64, settings(0.0, 0.0, true));
@@ -473,21 +488,38 @@ fn thermal_expansion_integrates_the_alpha_curve() {
         let gpu = GpuMotion::new(ctx, &start).unwrap();
         gpu.compute_rates().unwrap();
         let snap = gpu.snapshot().unwrap();
-        let want: Vec<f64> = (0..n)
-            .map(|i| {
-                let e = start.materials[start.material[i] as usize]
-                    .expansion
-                    .as_ref()
-                    .unwrap();
-                start.theta[i] + e.log_stretch(start.expansion_temperature[i], start.temperature[i])
-            })
-            .collect();
+        let work_gpu = gpu.energy().unwrap().work_thermal_expansion;
+        let (state, mut twin) = cpu_twin(&start);
+        twin.thermal_expansion(&state);
+        let f = &twin.fields;
         let change =
             |v: &[f64]| -> Vec<f64> { v.iter().zip(&start.theta).map(|(a, b)| a - b).collect() };
-        let e = rel_err1(&change(&snap.theta), &change(&want));
-        println!("N = {n:>5}: theta change {e:.2e}");
+        let e = rel_err1(&change(&snap.theta), &change(&f.theta));
+        // The work's scale: sum_i |w_i| of the twin's per-particle terms.
+        let scale: f64 = (0..n)
+            .map(|i| {
+                let el = twin.materials[state.material[i] as usize].elastic;
+                thermal_expansion_work(
+                    f.rest_volume(&state, i),
+                    f.theta[i] - start.theta[i],
+                    sym_from6(f.stress[i]),
+                    f.pressure(&state, &twin.materials, i),
+                    el.bulk,
+                    el.shear,
+                )
+                .abs()
+            })
+            .sum();
+        let work_cpu = twin.books.work_thermal_expansion;
+        let e_w = (work_gpu - work_cpu).abs() / scale;
+        println!(
+            "N = {n:>5}: theta change {e:.2e}; work {work_gpu:.6e} gpu, {work_cpu:.6e} cpu ({e_w:.2e} of sum |w|)"
+        );
         // Measured about 1e-6: theta_base (f32) is subtracted back out here.
         assert!(e < 1e-5, "N = {n}: theta {e:e}");
+        // The f32 pressure K (rho / rho_T - 1) of the cloud's strains (2e-3) is good to
+        // eps32 / 2e-3 = 6e-5 (as the force's, above); dtheta to 1e-6.
+        assert!(e_w < 2e-4, "N = {n}: work {work_gpu} vs {work_cpu}");
         for i in 0..n {
             assert_eq!(
                 snap.expansion_temperature[i],
@@ -497,12 +529,13 @@ fn thermal_expansion_integrates_the_alpha_curve() {
     }
 }
 
-/// rigid_motion: the positions follow the exact rigid map of a translating, spinning body,
-/// re-sorted every step.
+/// rigid_motion against its CPU twin (`effects::rigid_motion::cpu`, through
+/// `CpuMotion::rigid_motion`): a translating, spinning body, re-sorted every step on the
+/// GPU, the twin's f64 map at every step's end.
 #[test]
-fn rigid_motion_follows_the_rigid_map() {
+fn rigid_motion_matches_the_cpu_twin() {
     let Some(ctx) = common::gpu() else { return };
-    for &n in &[1usize, 10, 1000] {
+    for &n in &SIZES {
         let mut start = cloud(n, 3, settings(0.0, 0.0, true));
         let rigid = RigidMotion {
             velocity: [2.0, -1.0, 0.5],
@@ -514,15 +547,16 @@ fn rigid_motion_follows_the_rigid_map() {
         let (dt, steps) = (1e-3, 60);
         assert!(gpu.advance(0.0, dt, 0, steps).unwrap().is_none());
         let snap = gpu.snapshot().unwrap();
-        let (r, tr) = rigid_map(&rigid, dt * steps as f64);
+        let (mut state, mut twin) = cpu_twin(&start);
+        twin.kinematics = Kinematics::Rigid(rigid);
+        for k in 0..steps {
+            twin.rigid_motion(&mut state, (k + 1) as f64 * dt).unwrap();
+        }
         let mut err: f64 = 0.0;
         let mut verr: f64 = 0.0;
         for i in 0..n {
-            let x = r * v3(start.reference[i]) + tr;
-            err = err.max((v3(snap.position[i]) - x).length());
-            // scene::RigidMotion::velocity_at: v + w x (x - c - v t).
-            let c_t = v3(rigid.center) + v3(rigid.velocity) * (dt * steps as f64);
-            let v = v3(rigid.velocity) + v3(rigid.angular_velocity).cross(x - c_t);
+            err = err.max((v3(snap.position[i]) - v3(state.position[i])).length());
+            let v = v3(twin.fields.velocity[i]);
             verr = verr.max((v3(snap.velocity[i]) - v).length() / v.length());
         }
         println!("N = {n:>5}: position {err:.2e} m, velocity {verr:.2e}");
@@ -649,8 +683,10 @@ fn leaving_the_domain_is_reported_with_step_particle_and_position() {
 #[test]
 fn motion_resident_bytes_per_particle() {
     let Some(ctx) = common::gpu() else { return };
-    // The corrected gradient's stored correction (three rows, 48 B) included.
-    for (artificial, most) in [(0.0, 368.0), (0.3, 400.0)] {
+    // The corrected gradient's stored correction (three rows, 48 B, and the particle's
+    // determinant cut-off, 4 B) and the cloud's two-float work_thermal_expansion book (8 B)
+    // included: measured 375.5 B without the artificial stress.
+    for (artificial, most) in [(0.0, 376.0), (0.3, 408.0)] {
         let gpu = GpuMotion::new(ctx, &cloud(10_000, 1, settings(artificial, 0.0, true))).unwrap();
         let b = gpu.bytes_per_particle();
         println!("artificial stress {artificial}: {b:.1} B/particle");

@@ -69,7 +69,7 @@ fn rust_structs() -> Vec<(&'static str, Layout)> {
                 xsph,
                 corrected,
                 continuity,
-                det_min,
+                _pad5,
                 domain,
                 dom_lo_x,
                 dom_lo_y,

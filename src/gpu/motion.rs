@@ -24,11 +24,11 @@ use super::{GpuContext, Particles};
 use crate::driver::CHUNK_STEPS;
 use crate::effects::motion_fields::MotionFields as Fields64;
 use crate::effects::motion_fields::{MotionDensity, MotionParams, VelocityGradient};
+use crate::effects::velocity_gradient::cpu::CorrectionThresholds;
 use crate::error::{Error, Result};
 use crate::grid::CellGrid;
 use crate::physics::curve::Curve;
 use crate::physics::material::{Elastic, ThermalExpansion};
-use crate::physics::mechanics;
 use crate::physics::Kernel;
 use crate::scene::{RigidMotion, VelocityKind};
 
@@ -279,9 +279,14 @@ pub struct MotionFields {
     pub expansion: wgpu::Buffer,
     pub grad: [wgpu::Buffer; 3],
     /// Rows of the gradient correction `M^-1` (`I` below the cut-off), computed at the
-    /// start of `force` and read by `force` and `velocity_gradient` (contract s3); a dummy
+    /// start of `force` by velocity_gradient's `gradient_correction` and read by `force` and
+    /// `velocity_gradient` (contract s3); a dummy
     /// for `gradient = "standard"`.
     pub correction: [wgpu::Buffer; 3],
+    /// Each particle's determinant cut-off (f32, permuted as u32 bits with the cell order):
+    /// the CPU twin's `CorrectionThresholds`, `physics::mechanics::correction_threshold` of
+    /// its own `h / spacing`; a dummy for `gradient = "standard"`.
+    pub correction_threshold: wgpu::Buffer,
     pub ds_dt: [wgpu::Buffer; 2],
     pub side: [wgpu::Buffer; 2],
     pub art: [wgpu::Buffer; 2],
@@ -345,6 +350,7 @@ impl MotionFields {
             32 => &self.correction[1],
             33 => &self.correction[2],
             34 => &self.expansion_work,
+            35 => &self.correction_threshold,
             _ => unreachable!("no motion field is bound at {binding}"),
         }
     }
@@ -651,12 +657,6 @@ impl<'a> GpuMotion<'a> {
             xsph: s.xsph as f32,
             corrected: corrected as u32,
             continuity: continuity as u32,
-            // The CPU twin's cut-off (effects::velocity_gradient::cpu::CorrectionThresholds) for
-            // the scene's h / dx: one value, where the CPU takes each particle's own ratio.
-            det_min: (mechanics::CORRECTION_DET_FRACTION
-                * mechanics::lattice_moment(s.kernel, input.h_over_dx)
-                    .determinant()
-                    .abs()) as f32,
             domain: input.domain.is_some() as u32,
             dom_lo_x: dom_lo[0],
             dom_lo_y: dom_lo[1],
@@ -695,6 +695,17 @@ impl<'a> GpuMotion<'a> {
                 z4(&mut alloc, "gradient correction row 1", corrected)?,
                 z4(&mut alloc, "gradient correction row 2", corrected)?,
             ],
+            correction_threshold: if corrected {
+                let t = CorrectionThresholds::of(&input.h, &input.spacing, s.kernel);
+                let bits: Vec<u32> = t
+                    .per_particle
+                    .iter()
+                    .map(|&v| (v as f32).to_bits())
+                    .collect();
+                alloc.init("gradient correction cut-off", &bits, true)?
+            } else {
+                alloc.zeroed("gradient correction cut-off", 4, true)?
+            },
             ds_dt: [
                 z4(&mut alloc, "stress rate (diagonal)", true)?,
                 z4(&mut alloc, "stress rate (off-diagonal)", true)?,
@@ -763,7 +774,11 @@ impl<'a> GpuMotion<'a> {
             &Fields {
                 vec4: vec![&f.vel, &f.x0, &f.stress[0], &f.stress[1], &f.expansion],
                 vec2: vec![],
-                u32s: vec![&f.material, &f.constraint],
+                u32s: if corrected {
+                    vec![&f.material, &f.constraint, &f.correction_threshold]
+                } else {
+                    vec![&f.material, &f.constraint]
+                },
             },
             &scratch,
             &f.sorted_of,
@@ -780,7 +795,11 @@ impl<'a> GpuMotion<'a> {
         let gradient =
             Rc::new(crate::effects::velocity_gradient::gpu::VelocityGradient::new(ctx, f)?);
         let stress_rate = Rc::new(crate::effects::stress_rate::gpu::StressRate::new(ctx, f)?);
-        let force = Rc::new(crate::effects::force::gpu::Force::new(ctx, f)?);
+        let force = Rc::new(crate::effects::force::gpu::Force::new(
+            ctx,
+            f,
+            gradient.clone(),
+        )?);
         let integrate_velocity =
             Rc::new(crate::effects::integrate_motion::gpu::IntegrateVelocity::new(ctx, f)?);
         let integrate = Rc::new(crate::effects::integrate_motion::gpu::IntegrateMotion::new(
@@ -920,6 +939,7 @@ impl<'a> GpuMotion<'a> {
             &f.books,
             &f.gravity_books,
             &f.expansion_work,
+            &f.correction_threshold,
             &f.escape,
             &f.sorted_of,
             &f.acc,

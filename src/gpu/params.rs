@@ -133,8 +133,9 @@ pub struct MotionParams {
     pub corrected: u32,
     /// 1: continuity density, 0: summation.
     pub continuity: u32,
-    /// `|det M_i|` below this uses the standard gradient.
-    pub det_min: f32,
+    /// Was the scene-wide determinant cut-off; each particle's own is the field
+    /// `correction_threshold` now.
+    pub _pad5: u32,
     /// 1: fixed domain box.
     pub domain: u32,
     pub dom_lo_x: f32,

@@ -195,6 +195,13 @@ pub fn correction_moment_pair(m_j: f64, rho_j: f64, x_ji: DVec3, grad_i: DVec3) 
 /// is used for it.
 pub const CORRECTION_DET_FRACTION: f64 = 1e-3;
 
+/// The determinant cut-off of a particle whose `h / spacing` is `h_over_dx`:
+/// [`CORRECTION_DET_FRACTION`] times `|det M|` of the full lattice of that ratio (the
+/// `threshold` of [`correction`]; both backends take each particle's own).
+pub fn correction_threshold(kernel: Kernel, h_over_dx: f64) -> f64 {
+    CORRECTION_DET_FRACTION * lattice_moment(kernel, h_over_dx).determinant().abs()
+}
+
 /// `M` of an interior particle of a full cubic lattice of spacing 1 and `h = h_over_dx`:
 /// `sum_j (x_j - x_i) (x) grad_i W_ij` over the lattice points within the support (0.99348 I
 /// for the cubic spline at 1.3, 0.97890 I for Wendland C2). Scale-free: the sum is the same

@@ -1,10 +1,14 @@
 //! GPU twin of `force` (`shaders/force.wgsl`): for `gradient = "corrected"` first
-//! `gradient_correction` (each particle's `M^-1`, stored for `velocity_gradient` too), then
+//! velocity_gradient's `gradient_correction` (each particle's `M^-1`, stored for
+//! `velocity_gradient` too; as the CPU's `CpuMotion::force` runs it), then
 //! `force_sides` per particle (sigma/rho^2, or sigma for the corrected force;
 //! sound speed, artificial stress from S, rho, theta and the material table), then `force`,
 //! one thread per particle over its 27 cells, writing the acceleration and the viscous
 //! dissipation rate.
 
+use std::rc::Rc;
+
+use crate::effects::velocity_gradient::gpu::VelocityGradient;
 use crate::error::Result;
 use crate::gpu::buffers::{module, Bind, Plan};
 use crate::gpu::motion::{MotionFields, MotionPipe};
@@ -14,34 +18,21 @@ use crate::gpu::GpuContext;
 pub use super::NAME;
 
 pub struct Force {
-    correction: Option<MotionPipe>,
+    /// Owns the correction pass this records first.
+    gradient: Rc<VelocityGradient>,
     sides: MotionPipe,
     pipe: MotionPipe,
     n: u64,
 }
 
 impl Force {
-    pub fn new(ctx: &GpuContext, f: &MotionFields) -> Result<Force> {
+    pub fn new(
+        ctx: &GpuContext,
+        f: &MotionFields,
+        gradient: Rc<VelocityGradient>,
+    ) -> Result<Force> {
         let m = module(ctx, "force.wgsl", &crate::gpu::source(NAME))?;
         use Bind::*;
-        let correction = (f.settings.corrected != 0).then(|| {
-            f.pipe(
-                ctx,
-                &m,
-                "gradient_correction",
-                &[
-                    (0, Uniform),
-                    (16, Read),
-                    (1, Read),
-                    (2, Read),
-                    (22, Uniform),
-                    (31, ReadWrite),
-                    (32, ReadWrite),
-                    (33, ReadWrite),
-                ],
-                None,
-            )
-        });
         let sides = f.pipe(
             ctx,
             &m,
@@ -79,14 +70,14 @@ impl Force {
                 (18, ReadWrite),
                 (19, ReadWrite),
                 (22, Uniform),
-                (31, ReadWrite),
-                (32, ReadWrite),
-                (33, ReadWrite),
+                (31, Read),
+                (32, Read),
+                (33, Read),
             ],
             None,
         );
         Ok(Force {
-            correction,
+            gradient,
             sides,
             pipe,
             n: f.p.n as u64,
@@ -94,9 +85,7 @@ impl Force {
     }
 
     pub fn record(&self, plan: &mut Plan) {
-        if let Some(c) = &self.correction {
-            c.record(plan, NAME, self.n, 0);
-        }
+        self.gradient.record_correction(plan, NAME);
         self.sides.record(plan, NAME, self.n, 0);
         self.pipe.record(plan, NAME, self.n, 0);
     }

@@ -8,13 +8,13 @@ use crate::cpu::Neighbours;
 use crate::effects::motion_fields::{MotionDensity, MotionFields, MotionParams, VelocityGradient};
 use crate::physics::kernel::{pair_h, Kernel};
 use crate::physics::mechanics::{
-    continuity_pair, correction, correction_moment_pair, grad_w, lattice_moment, mat_from_rows,
-    mat_to_rows, velocity_gradient_pair, CORRECTION_DET_FRACTION,
+    continuity_pair, correction, correction_moment_pair, correction_threshold, grad_w,
+    mat_from_rows, mat_to_rows, velocity_gradient_pair,
 };
 use crate::setup::State;
 
 /// The determinant cut-off of the corrected gradient for each particle:
-/// `CORRECTION_DET_FRACTION |det M|` of the full lattice of its own `h / spacing`
+/// `physics::mechanics::correction_threshold` of its own `h / spacing`
 /// (computed once per distinct ratio: one per block or particle list).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct CorrectionThresholds {
@@ -23,15 +23,22 @@ pub struct CorrectionThresholds {
 
 impl CorrectionThresholds {
     pub fn new(state: &State, kernel: Kernel) -> CorrectionThresholds {
+        CorrectionThresholds::of(&state.h, &state.spacing, kernel)
+    }
+
+    /// Each particle's `physics::mechanics::correction_threshold` of `h / spacing` (the GPU
+    /// uploads the same values).
+    pub fn of(h: &[f64], spacing: &[f64], kernel: Kernel) -> CorrectionThresholds {
         let mut seen: Vec<(u64, f64)> = Vec::new();
-        let per_particle = (0..state.len())
-            .map(|i| {
-                let ratio = state.h[i] / state.spacing[i];
+        let per_particle = h
+            .iter()
+            .zip(spacing)
+            .map(|(h, dx)| {
+                let ratio = h / dx;
                 match seen.iter().find(|(r, _)| *r == ratio.to_bits()) {
                     Some(&(_, t)) => t,
                     None => {
-                        let t = CORRECTION_DET_FRACTION
-                            * lattice_moment(kernel, ratio).determinant().abs();
+                        let t = correction_threshold(kernel, ratio);
                         seen.push((ratio.to_bits(), t));
                         t
                     }

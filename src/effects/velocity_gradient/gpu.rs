@@ -1,6 +1,9 @@
 //! GPU twin of `velocity_gradient` (`shaders/velocity_gradient.wgsl`): one thread per
-//! particle over its 27 cells; reads positions, masses, densities, velocities and the
-//! gradient correction `force` stored; writes the rows of `L` and `drho/dt`.
+//! particle over its 27 cells. For `gradient = "corrected"`, `gradient_correction` (the twin
+//! of `cpu::gradient_correction`) stores each particle's `M^-1` (`I` below its own
+//! determinant cut-off) at the start of `force`, which records it; the pass itself reads
+//! positions, masses, densities, velocities and that correction and writes the rows of `L`
+//! and `drho/dt`.
 
 use crate::error::Result;
 use crate::gpu::buffers::{module, Bind, Plan};
@@ -11,6 +14,7 @@ use crate::gpu::GpuContext;
 pub use super::NAME;
 
 pub struct VelocityGradient {
+    correction: Option<MotionPipe>,
     pipe: MotionPipe,
     n: u64,
 }
@@ -19,6 +23,24 @@ impl VelocityGradient {
     pub fn new(ctx: &GpuContext, f: &MotionFields) -> Result<VelocityGradient> {
         let m = module(ctx, "velocity_gradient.wgsl", &crate::gpu::source(NAME))?;
         use Bind::*;
+        let correction = (f.settings.corrected != 0).then(|| {
+            f.pipe(
+                ctx,
+                &m,
+                "gradient_correction",
+                &[
+                    (0, Uniform),
+                    (16, Read),
+                    (1, Read),
+                    (2, Read),
+                    (31, ReadWrite),
+                    (32, ReadWrite),
+                    (33, ReadWrite),
+                    (35, Read),
+                ],
+                None,
+            )
+        });
         let pipe = f.pipe(
             ctx,
             &m,
@@ -33,13 +55,14 @@ impl VelocityGradient {
                 (10, ReadWrite),
                 (11, ReadWrite),
                 (22, Uniform),
-                (31, Read),
-                (32, Read),
-                (33, Read),
+                (31, ReadWrite),
+                (32, ReadWrite),
+                (33, ReadWrite),
             ],
             None,
         );
         Ok(VelocityGradient {
+            correction,
             pipe,
             n: f.p.n as u64,
         })
@@ -47,6 +70,15 @@ impl VelocityGradient {
 
     pub fn record(&self, plan: &mut Plan) {
         self.pipe.record(plan, NAME, self.n, 0);
+    }
+
+    /// `gradient_correction` of the current positions (nothing for `gradient =
+    /// "standard"`); profiled under `force`, whose first stage it is on both backends
+    /// (`cpu::motion::CpuMotion::force`).
+    pub fn record_correction(&self, plan: &mut Plan, label: &'static str) {
+        if let Some(c) = &self.correction {
+            c.record(plan, label, self.n, 0);
+        }
     }
 }
 
