@@ -107,3 +107,35 @@ fn motion_energy(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups)
         }
     }
 }
+
+// The temperature guard of a moving scene, once per step after its heat passes (the
+// conduction scenes' backup-and-replay cannot restore moving fields): the first step at
+// which a particle's temperature is not finite or leaves [lo, hi] (when bounded), and the
+// lowest scene id breaching then, as the CPU's integrate pass finds it
+// (backend::Guard; cpu::CpuBackend::advance). guard = (step, id, -, -, lo bits, hi bits,
+// bounded, -); later steps see the record set and stop looking.
+@group(0) @binding(28) var<storage, read> orig: array<u32>;
+@group(0) @binding(25) var<storage, read> temp: array<vec2<f32>>;
+@group(0) @binding(36) var<storage, read_write> guard: array<atomic<u32>, 8>;
+@group(1) @binding(0) var<uniform> step: MotionStep;
+
+@compute @workgroup_size(WG)
+fn temperature_guard(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                     @builtin(local_invocation_index) lid: u32) {
+    let i = thread_index(wid, nwg, lid);
+    if (i >= globals.n || atomicLoad(&guard[0]) != NO_STEP) {
+        return;
+    }
+    let tt = temp[i];
+    let t = tt.x + tt.y;
+    var bad = not_finite(t);
+    if (atomicLoad(&guard[6]) != 0u) {
+        let lo = bitcast<f32>(atomicLoad(&guard[4]));
+        let hi = bitcast<f32>(atomicLoad(&guard[5]));
+        bad = bad || t < lo || t > hi;
+    }
+    if (bad) {
+        atomicMin(&guard[0], step.step);
+        atomicMin(&guard[1], orig[i]);
+    }
+}

@@ -955,6 +955,60 @@ mod backends {
         );
     }
 
+    /// A temperature-guard breach on a moving scene names the first breaching step on the
+    /// GPU as on the CPU (the per-step device guard; the conduction scenes' replay cannot
+    /// restore moving fields), with exit 3: the translating seed bar at C_th = 0.5, past
+    /// forward Euler's limit, whose shortest modes leave the maximum-principle bounds within
+    /// a few tens of steps, mid-advance.
+    #[test]
+    fn gpu_guard_on_a_moving_scene_names_the_cpus_step() {
+        if common::gpu().is_none() {
+            return;
+        }
+        let step = |backend: &str| {
+            let dir = tempfile::tempdir().unwrap();
+            let (code, _, stderr) = common::calor_in(
+                dir.path(),
+                &[
+                    "run",
+                    "moving-bar",
+                    "--backend",
+                    backend,
+                    "--out",
+                    "o",
+                    "--set",
+                    "time.c_th=0.5",
+                    "--set",
+                    "blocks.0.dx=0.02",
+                ],
+            );
+            assert_eq!(code, 3, "{backend}: {stderr}");
+            let at = stderr
+                .split("unstable at step ")
+                .nth(1)
+                .unwrap_or_else(|| panic!("{backend}: {stderr}"));
+            let n: u64 = at
+                .split(|c: char| !c.is_ascii_digit())
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap();
+            let particle = at.split("particle ").nth(1).unwrap().split(' ').next().unwrap();
+            println!("{backend}: {}", stderr.trim());
+            (n, particle.to_string())
+        };
+        let ((cpu, cpu_id), (gpu, gpu_id)) = (step("cpu"), step("gpu"));
+        // Exponential growth: f32 and f64 cross the bound at the same step, or one off when a
+        // value lands within round-off of it (as tests/conformance.rs for a static scene).
+        assert!(cpu > 1 && cpu < 200, "cpu step {cpu}");
+        assert!(cpu.abs_diff(gpu) <= 1, "cpu {cpu}, gpu {gpu}");
+        // Measured: step 4 on both, particle 603 on both (the lowest breaching id), in an
+        // advance of 74 steps (the end of the advance was named before).
+        if cpu == gpu {
+            assert_eq!(cpu_id, gpu_id, "the first breaching particle");
+        }
+    }
+
     /// `calor check` on a moving scene compares the motion passes through the `Backend`
     /// trait from the CPU's state after N steps, each within its effect's tolerance.
     #[test]

@@ -693,10 +693,16 @@ impl<'a> GpuBackend<'a> {
         guard: &Guard,
     ) -> Result<Option<Breach>> {
         self.write_steps(t0, dt, first, count);
+        if let Some(m) = &self.moving {
+            m.motion.arm_guard(guard.bounds);
+        }
         let mut plan = Plan::new(self.max_per_dim);
         self.backup(&mut plan);
         for k in 0..count {
             self.record_step(&mut plan, k);
+            if let Some(m) = &self.moving {
+                m.motion.record_guard(&mut plan, k);
+            }
         }
         self.reduce.record(&mut plan, Reduction::Bounds);
         self.submit(plan)?;
@@ -721,19 +727,43 @@ impl<'a> GpuBackend<'a> {
                 }));
             }
         }
+        if let Some((step, id)) = match &self.moving {
+            Some(m) => m
+                .motion
+                .guard_breach()?
+                .map(|(s, id)| (s.saturating_sub(m.steps), id)),
+            None => None,
+        } {
+            // The backup holds temperatures only and moving fields cannot be replayed: the
+            // per-step device guard names the first breaching step and particle, as the CPU
+            // does; the state is the advance's end.
+            let p = match &self.moving {
+                Some(m) => m.motion.snapshot()?.position[id as usize],
+                None => [f64::NAN; 3],
+            };
+            let t = self.temperatures()?[id as usize];
+            return Ok(Some(Breach {
+                step,
+                message: format!(
+                    "particle {id} at ({:.4e}, {:.4e}, {:.4e}) left the temperature guard at this step (T = {t:e} at the end of the advance, {} steps on: moving fields are not replayed on the GPU)",
+                    p[0],
+                    p[1],
+                    p[2],
+                    (first + count - 1).saturating_sub(step),
+                ),
+            }));
+        }
         if self.guard_ok(guard)? {
             self.fold_books()?;
             return Ok(None);
         }
         if self.moving.is_some() {
-            // The backup holds temperatures only; moving fields cannot be replayed, so the
-            // breach is reported at the advance's last step with the state it reached.
+            // The f32 bounds of the device guard passed what the f64 ones reject (a
+            // temperature within an ulp of a bound): named at the advance's last step.
             let message = self.breach_message(guard)?;
             return Ok(Some(Breach {
                 step: first + count - 1,
-                message: format!(
-                    "{message} (moving particles on the GPU are checked once per advance of up to {CHUNK_STEPS} steps: the step named is the last of that advance)"
-                ),
+                message,
             }));
         }
         self.restore()?;

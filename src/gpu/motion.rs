@@ -280,13 +280,14 @@ pub struct MotionFields {
     pub grad: [wgpu::Buffer; 3],
     /// Rows of the gradient correction `M^-1` (`I` below the cut-off), computed at the
     /// start of `force` by velocity_gradient's `gradient_correction` and read by `force` and
-    /// `velocity_gradient` (contract s3); a dummy
-    /// for `gradient = "standard"`.
+    /// `velocity_gradient` (contract s3); a dummy for `gradient = "standard"`.
     pub correction: [wgpu::Buffer; 3],
     /// Each particle's determinant cut-off (f32, permuted as u32 bits with the cell order):
     /// the CPU twin's `CorrectionThresholds`, `physics::mechanics::correction_threshold` of
     /// its own `h / spacing`; a dummy for `gradient = "standard"`.
     pub correction_threshold: wgpu::Buffer,
+    /// The temperature guard's record and bounds (`motion_reduce.wgsl`, `temperature_guard`).
+    pub guard: wgpu::Buffer,
     pub ds_dt: [wgpu::Buffer; 2],
     pub side: [wgpu::Buffer; 2],
     pub art: [wgpu::Buffer; 2],
@@ -351,6 +352,7 @@ impl MotionFields {
             33 => &self.correction[2],
             34 => &self.expansion_work,
             35 => &self.correction_threshold,
+            36 => &self.guard,
             _ => unreachable!("no motion field is bound at {binding}"),
         }
     }
@@ -428,6 +430,7 @@ pub struct GpuMotion<'a> {
     rest_density: Vec<f64>,
     reduce: MotionPipe,
     energy: MotionPipe,
+    guard: MotionPipe,
     prescribed: Vec<Option<Curve>>,
     /// Frame origin: device positions are `x - origin`.
     pub origin: [f64; 3],
@@ -739,6 +742,7 @@ impl<'a> GpuMotion<'a> {
                 true,
             )?,
             escape: alloc.init("escape record", &[u32::MAX, u32::MAX, 0, 0], true)?,
+            guard: alloc.init("temperature guard record", &[u32::MAX; 8], true)?,
             prescribed: alloc.zeroed(
                 "prescribed velocities",
                 CHUNK_STEPS * (input.velocity_conditions.len() as u64).max(1) * 4,
@@ -851,6 +855,13 @@ impl<'a> GpuMotion<'a> {
             ],
             None,
         );
+        let guard = f.pipe(
+            ctx,
+            &m,
+            "temperature_guard",
+            &[(0, Uniform), (25, Read), (28, Read), (36, ReadWrite)],
+            Some((&f.steps, std::mem::size_of::<MotionStep>() as u64)),
+        );
         let max_per_dim = ctx.limits().max_compute_workgroups_per_dimension;
         let motion = GpuMotion {
             ctx,
@@ -867,6 +878,7 @@ impl<'a> GpuMotion<'a> {
             rigid,
             reduce,
             energy,
+            guard,
             prescribed,
             rest_density: input
                 .material
@@ -1171,6 +1183,42 @@ impl<'a> GpuMotion<'a> {
             work_gravity: e[4],
             work_thermal_expansion: e[5],
         })
+    }
+
+    /// Clears the temperature guard's record and sets its bounds (`None`: only a non-finite
+    /// temperature trips it) for the steps recorded next.
+    pub fn arm_guard(&self, bounds: Option<(f64, f64)>) {
+        let (lo, hi) = bounds.unwrap_or((0.0, 0.0));
+        let rec = [
+            u32::MAX,
+            u32::MAX,
+            0,
+            0,
+            (lo as f32).to_bits(),
+            (hi as f32).to_bits(),
+            bounds.is_some() as u32,
+            0,
+        ];
+        self.ctx
+            .queue
+            .write_buffer(&self.fields.guard, 0, bytemuck::cast_slice(&rec));
+    }
+
+    /// `temperature_guard` after the heat passes of the step in slot `k`.
+    pub fn record_guard(&self, plan: &mut Plan, k: u64) {
+        self.guard.record(
+            plan,
+            "temperature_guard",
+            self.n as u64,
+            (k * self.fields.step_stride) as u32,
+        );
+    }
+
+    /// The first step (the index `write_steps` gave it) and the lowest scene id at which the
+    /// armed guard tripped, if it did.
+    pub fn guard_breach(&self) -> Result<Option<(u64, u32)>> {
+        let rec: Vec<u32> = read(self.ctx, &self.fields.guard, 2)?;
+        Ok((rec[0] != u32::MAX).then(|| (rec[0] as u64, rec[1])))
     }
 
     /// The first escape recorded on the device, if any.
