@@ -993,7 +993,13 @@ mod backends {
                 .unwrap()
                 .parse()
                 .unwrap();
-            let particle = at.split("particle ").nth(1).unwrap().split(' ').next().unwrap();
+            let particle = at
+                .split("particle ")
+                .nth(1)
+                .unwrap()
+                .split(' ')
+                .next()
+                .unwrap();
             println!("{backend}: {}", stderr.trim());
             (n, particle.to_string())
         };
