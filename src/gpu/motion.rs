@@ -24,11 +24,11 @@ use super::{GpuContext, Particles};
 use crate::driver::CHUNK_STEPS;
 use crate::effects::motion_fields::MotionFields as Fields64;
 use crate::effects::motion_fields::{MotionDensity, MotionParams, VelocityGradient};
+use crate::effects::velocity_gradient::cpu::CorrectionThresholds;
 use crate::error::{Error, Result};
 use crate::grid::CellGrid;
 use crate::physics::curve::Curve;
 use crate::physics::material::{Elastic, ThermalExpansion};
-use crate::physics::mechanics;
 use crate::physics::Kernel;
 use crate::scene::{RigidMotion, VelocityKind};
 
@@ -213,6 +213,8 @@ pub struct MotionEnergy {
     pub viscous_dissipation: f64,
     pub work_velocity_conditions: f64,
     pub work_gravity: f64,
+    /// `sum dt V p 3 dtheta/dt` (contract s3 "Books"; `physics::mechanics::thermal_expansion_work`).
+    pub work_thermal_expansion: f64,
 }
 
 /// Which mechanical limit a time step comes from.
@@ -277,15 +279,24 @@ pub struct MotionFields {
     pub expansion: wgpu::Buffer,
     pub grad: [wgpu::Buffer; 3],
     /// Rows of the gradient correction `M^-1` (`I` below the cut-off), computed at the
-    /// start of `force` and read by `force` and `velocity_gradient` (contract s3); a dummy
-    /// for `gradient = "standard"`.
+    /// start of `force` by velocity_gradient's `gradient_correction` and read by `force` and
+    /// `velocity_gradient` (contract s3); a dummy for `gradient = "standard"`.
     pub correction: [wgpu::Buffer; 3],
+    /// Each particle's determinant cut-off (f32, permuted as u32 bits with the cell order):
+    /// the CPU twin's `CorrectionThresholds`, `physics::mechanics::correction_threshold` of
+    /// its own `h / spacing`; a dummy for `gradient = "standard"`.
+    pub correction_threshold: wgpu::Buffer,
+    /// The temperature guard's record and bounds (`motion_reduce.wgsl`, `temperature_guard`).
+    pub guard: wgpu::Buffer,
     pub ds_dt: [wgpu::Buffer; 2],
     pub side: [wgpu::Buffer; 2],
     pub art: [wgpu::Buffer; 2],
     pub acc: wgpu::Buffer,
     pub books: wgpu::Buffer,
     pub gravity_books: wgpu::Buffer,
+    /// Two-float `work_thermal_expansion` of each particle slot (a dummy when no material
+    /// expands).
+    pub expansion_work: wgpu::Buffer,
     pub constraint: wgpu::Buffer,
     pub params: wgpu::Buffer,
     pub materials: wgpu::Buffer,
@@ -339,6 +350,9 @@ impl MotionFields {
             31 => &self.correction[0],
             32 => &self.correction[1],
             33 => &self.correction[2],
+            34 => &self.expansion_work,
+            35 => &self.correction_threshold,
+            36 => &self.guard,
             _ => unreachable!("no motion field is bound at {binding}"),
         }
     }
@@ -416,6 +430,7 @@ pub struct GpuMotion<'a> {
     rest_density: Vec<f64>,
     reduce: MotionPipe,
     energy: MotionPipe,
+    guard: MotionPipe,
     prescribed: Vec<Option<Curve>>,
     /// Frame origin: device positions are `x - origin`.
     pub origin: [f64; 3],
@@ -645,12 +660,6 @@ impl<'a> GpuMotion<'a> {
             xsph: s.xsph as f32,
             corrected: corrected as u32,
             continuity: continuity as u32,
-            // The CPU twin's cut-off (effects::velocity_gradient::cpu::CorrectionThresholds) for
-            // the scene's h / dx: one value, where the CPU takes each particle's own ratio.
-            det_min: (mechanics::CORRECTION_DET_FRACTION
-                * mechanics::lattice_moment(s.kernel, input.h_over_dx)
-                    .determinant()
-                    .abs()) as f32,
             domain: input.domain.is_some() as u32,
             dom_lo_x: dom_lo[0],
             dom_lo_y: dom_lo[1],
@@ -669,6 +678,7 @@ impl<'a> GpuMotion<'a> {
             alloc.zeroed(label, if on { nb * 16 } else { 16 }, true)
         };
         let groups = nb.div_ceil(WG as u64).max(1);
+        let expands = input.materials.iter().any(|m| m.expansion.is_some());
         let fields = MotionFields {
             vel: alloc.init("velocity", &vel, true)?,
             x0: alloc.init("reference positions", &x0, true)?,
@@ -688,6 +698,17 @@ impl<'a> GpuMotion<'a> {
                 z4(&mut alloc, "gradient correction row 1", corrected)?,
                 z4(&mut alloc, "gradient correction row 2", corrected)?,
             ],
+            correction_threshold: if corrected {
+                let t = CorrectionThresholds::of(&input.h, &input.spacing, s.kernel);
+                let bits: Vec<u32> = t
+                    .per_particle
+                    .iter()
+                    .map(|&v| (v as f32).to_bits())
+                    .collect();
+                alloc.init("gradient correction cut-off", &bits, true)?
+            } else {
+                alloc.zeroed("gradient correction cut-off", 4, true)?
+            },
             ds_dt: [
                 z4(&mut alloc, "stress rate (diagonal)", true)?,
                 z4(&mut alloc, "stress rate (off-diagonal)", true)?,
@@ -703,6 +724,11 @@ impl<'a> GpuMotion<'a> {
             acc: z4(&mut alloc, "acceleration, dissipation rate", true)?,
             books: z4(&mut alloc, "motion books", true)?,
             gravity_books: alloc.zeroed("work of gravity", nb * 8, true)?,
+            expansion_work: alloc.zeroed(
+                "work of the thermal expansion",
+                if expands { nb * 8 } else { 8 },
+                true,
+            )?,
             constraint: alloc.init("velocity constraint codes", &constraint, true)?,
             params: alloc.init("mechanics parameters", &[settings], false)?,
             materials: alloc.init("mechanical materials", &table, true)?,
@@ -716,6 +742,7 @@ impl<'a> GpuMotion<'a> {
                 true,
             )?,
             escape: alloc.init("escape record", &[u32::MAX, u32::MAX, 0, 0], true)?,
+            guard: alloc.init("temperature guard record", &[u32::MAX; 8], true)?,
             prescribed: alloc.zeroed(
                 "prescribed velocities",
                 CHUNK_STEPS * (input.velocity_conditions.len() as u64).max(1) * 4,
@@ -751,7 +778,11 @@ impl<'a> GpuMotion<'a> {
             &Fields {
                 vec4: vec![&f.vel, &f.x0, &f.stress[0], &f.stress[1], &f.expansion],
                 vec2: vec![],
-                u32s: vec![&f.material, &f.constraint],
+                u32s: if corrected {
+                    vec![&f.material, &f.constraint, &f.correction_threshold]
+                } else {
+                    vec![&f.material, &f.constraint]
+                },
             },
             &scratch,
             &f.sorted_of,
@@ -760,10 +791,7 @@ impl<'a> GpuMotion<'a> {
         let density = (!continuity)
             .then(|| super::density::Density::new(ctx, &mut alloc, &f.p).map(Rc::new))
             .transpose()?;
-        let expansion = input
-            .materials
-            .iter()
-            .any(|m| m.expansion.is_some())
+        let expansion = expands
             .then(|| {
                 crate::effects::thermal_expansion::gpu::ThermalExpansion::new(ctx, f).map(Rc::new)
             })
@@ -771,7 +799,11 @@ impl<'a> GpuMotion<'a> {
         let gradient =
             Rc::new(crate::effects::velocity_gradient::gpu::VelocityGradient::new(ctx, f)?);
         let stress_rate = Rc::new(crate::effects::stress_rate::gpu::StressRate::new(ctx, f)?);
-        let force = Rc::new(crate::effects::force::gpu::Force::new(ctx, f)?);
+        let force = Rc::new(crate::effects::force::gpu::Force::new(
+            ctx,
+            f,
+            gradient.clone(),
+        )?);
         let integrate_velocity =
             Rc::new(crate::effects::integrate_motion::gpu::IntegrateVelocity::new(ctx, f)?);
         let integrate = Rc::new(crate::effects::integrate_motion::gpu::IntegrateMotion::new(
@@ -819,8 +851,16 @@ impl<'a> GpuMotion<'a> {
                 (23, Read),
                 (29, ReadWrite),
                 (30, Read),
+                (34, Read),
             ],
             None,
+        );
+        let guard = f.pipe(
+            ctx,
+            &m,
+            "temperature_guard",
+            &[(0, Uniform), (25, Read), (28, Read), (36, ReadWrite)],
+            Some((&f.steps, std::mem::size_of::<MotionStep>() as u64)),
         );
         let max_per_dim = ctx.limits().max_compute_workgroups_per_dimension;
         let motion = GpuMotion {
@@ -838,6 +878,7 @@ impl<'a> GpuMotion<'a> {
             rigid,
             reduce,
             energy,
+            guard,
             prescribed,
             rest_density: input
                 .material
@@ -909,6 +950,8 @@ impl<'a> GpuMotion<'a> {
             &f.constraint,
             &f.books,
             &f.gravity_books,
+            &f.expansion_work,
+            &f.correction_threshold,
             &f.escape,
             &f.sorted_of,
             &f.acc,
@@ -1123,13 +1166,14 @@ impl<'a> GpuMotion<'a> {
         self.energy.record(&mut plan, "output", self.n as u64, 0);
         plan.submit(self.ctx, None)?;
         let parts: Vec<[f32; 4]> = read(self.ctx, &self.fields.partials, 3 * self.groups as usize)?;
-        let mut e = [0f64; 5];
+        let mut e = [0f64; 6];
         for g in parts.chunks_exact(3) {
             e[0] += g[0][0] as f64 + g[0][1] as f64;
             e[1] += g[0][2] as f64 + g[0][3] as f64;
             e[2] += g[1][0] as f64 + g[1][1] as f64;
             e[3] += g[1][2] as f64 + g[1][3] as f64;
             e[4] += g[2][0] as f64 + g[2][1] as f64;
+            e[5] += g[2][2] as f64 + g[2][3] as f64;
         }
         Ok(MotionEnergy {
             kinetic_energy: e[0],
@@ -1137,7 +1181,44 @@ impl<'a> GpuMotion<'a> {
             viscous_dissipation: e[2],
             work_velocity_conditions: e[3],
             work_gravity: e[4],
+            work_thermal_expansion: e[5],
         })
+    }
+
+    /// Clears the temperature guard's record and sets its bounds (`None`: only a non-finite
+    /// temperature trips it) for the steps recorded next.
+    pub fn arm_guard(&self, bounds: Option<(f64, f64)>) {
+        let (lo, hi) = bounds.unwrap_or((0.0, 0.0));
+        let rec = [
+            u32::MAX,
+            u32::MAX,
+            0,
+            0,
+            (lo as f32).to_bits(),
+            (hi as f32).to_bits(),
+            bounds.is_some() as u32,
+            0,
+        ];
+        self.ctx
+            .queue
+            .write_buffer(&self.fields.guard, 0, bytemuck::cast_slice(&rec));
+    }
+
+    /// `temperature_guard` after the heat passes of the step in slot `k`.
+    pub fn record_guard(&self, plan: &mut Plan, k: u64) {
+        self.guard.record(
+            plan,
+            "temperature_guard",
+            self.n as u64,
+            (k * self.fields.step_stride) as u32,
+        );
+    }
+
+    /// The first step (the index `write_steps` gave it) and the lowest scene id at which the
+    /// armed guard tripped, if it did.
+    pub fn guard_breach(&self) -> Result<Option<(u64, u32)>> {
+        let rec: Vec<u32> = read(self.ctx, &self.fields.guard, 2)?;
+        Ok((rec[0] != u32::MAX).then(|| (rec[0] as u64, rec[1])))
     }
 
     /// The first escape recorded on the device, if any.
