@@ -159,6 +159,7 @@ fn cloud(n: usize, seed: u64, s: MotionParams) -> MotionInput {
         periodic: [false; 3],
         velocity_conditions: Vec::new(),
         rigid: None,
+        plasticity: None,
     }
 }
 

@@ -437,9 +437,126 @@ fn johnson_cook_block_follows_the_ode_with_rate_and_softening() {
     }
 }
 
+/// Runs `text` on `b` (either backend) to each of `times`, sampling its snapshots.
+fn run_path_on(b: &mut dyn Backend, c_th: f64, times: &[f64]) -> Vec<Sample> {
+    let guard = Guard { bounds: None };
+    let mut t = 0.0;
+    let mut out = Vec::new();
+    for &target in times {
+        while t < target * (1.0 - 1e-12) {
+            let dt = b.stable_dt(c_th).unwrap().min(target - t);
+            assert!(
+                b.advance(t, dt, 1, &guard).unwrap().is_none(),
+                "breach at t = {t}"
+            );
+            t += dt;
+        }
+        let snap = b.snapshot().unwrap();
+        let m = snap.motion.as_ref().unwrap();
+        let p = m.plastic.as_ref().unwrap();
+        let n = snap.position.len() as f64;
+        let fields = [
+            &m.von_mises[..],
+            &p.plastic_strain,
+            &snap.temperature,
+            &m.density,
+        ];
+        let mean = fields.map(|f| f.iter().sum::<f64>() / n);
+        let mut spread: f64 = 0.0;
+        for (f, m) in fields.iter().zip(&mean) {
+            for v in f.iter() {
+                spread = spread.max((v - m).abs() / m.abs().max(1e-300));
+            }
+        }
+        out.push(Sample {
+            t,
+            j: mean[0],
+            ep: mean[1],
+            temperature: mean[2],
+            density: mean[3],
+            spread,
+        });
+    }
+    out
+}
+
+/// The GPU twin along the same prescribed uniaxial strain paths as
+/// `johnson_cook_block_follows_the_ode_with_rate_and_softening`: the whole `GpuBackend` step
+/// (f32 passes, prescribed velocities, the f32 radial return, two-float plastic strain and
+/// temperature) follows the CPU backend's Johnson–Cook curve, and through it the ODE.
+///
+/// Tolerances: on the yield surface `J = sigma_y(ep, rate, T)` is an f32 formula of a
+/// two-float `ep` and `T` (a few eps32), each step's `d ep` carries the f32 residual of the
+/// trial's `J - sigma_y`, about `eps32 J / (3G d ep)` = 25 eps32 of it at this step, and
+/// the GPU's time steps (from its f32 wave speed) differ from the CPU's by f32 round-off:
+/// against the CPU run, J, ep and dT to 1e-5 of their values (measured <= 7e-7; the lag of
+/// the backward Euler step is the same on both and cancels); against the ODE the CPU test's
+/// bounds. Heat = fwork plastic work per particle to a few eps32: 1e-6 of the work
+/// (measured 5e-8).
+#[test]
+fn johnson_cook_block_on_the_gpu_follows_the_cpu_curve() {
+    let Some(ctx) = common::gpu() else { return };
+    let jc = ofhc();
+    let t0 = 600.0;
+    for drive in [
+        Drive::constant(-1e3),
+        Drive {
+            a1: -1e3,
+            a2: -1e4,
+            t1: 6e-5,
+        },
+    ] {
+        let times: Vec<f64> = if drive.t1.is_finite() {
+            vec![3e-5, 6e-5, 6.1e-5, 6.3e-5, 6.6e-5, 7e-5]
+        } else {
+            (1..=5).map(|k| 3e-5 * k as f64).collect()
+        };
+        let end = *times.last().unwrap();
+        let text = scene(OFHC, drive, end, t0, 0.9);
+        let (_, cpu) = run_path(&text, &times);
+        let scene = common::scene_from("uniaxial", &text);
+        let setup = calor::setup::build(&scene).expect("setup");
+        let mut b = calor::gpu::GpuBackend::new(
+            ctx,
+            &scene,
+            &setup,
+            &Schedule::build(&scene),
+            &calor::gpu::GpuOptions::default(),
+        )
+        .unwrap();
+        let gpu = run_path_on(&mut b, scene.c_th, &times);
+        let ode = johnson_cook_path(&jc, drive, &times, t0, 0.9, true);
+        for ((g, c), (j, ep, temp)) in gpu.iter().zip(&cpu).zip(&ode) {
+            let (ej, eep, et) = (
+                rel(g.j, c.j),
+                rel(g.ep, c.ep),
+                rel(g.temperature - t0, c.temperature - t0),
+            );
+            eprintln!(
+                "GPU JC a {:e}->{:e} t {:.3e}: vs CPU J {ej:.1e}, ep {eep:.1e}, dT {et:.1e}; vs ODE J {:.1e}, ep {:.1e}, dT {:.1e}; spread {:.1e}",
+                drive.a1, drive.a2, g.t, rel(g.j, *j), rel(g.ep, *ep),
+                rel(g.temperature - t0, temp - t0), g.spread
+            );
+            assert!(rel(g.t, c.t) <= 1e-12);
+            assert!(ej <= 1e-5, "J {} vs CPU {}", g.j, c.j);
+            assert!(eep <= 1e-5, "ep {} vs CPU {}", g.ep, c.ep);
+            assert!(et <= 1e-5, "dT {} vs CPU {}", g.temperature, c.temperature);
+            assert!(rel(g.j, *j) <= 1e-4 && rel(g.ep, *ep) <= 1e-3);
+            assert!(rel(g.temperature - t0, temp - t0) <= 1e-3);
+            // One material point in f32: the particles agree to a few f32 roundings.
+            assert!(g.spread <= 1e-5, "spread {:e}", g.spread);
+        }
+        let books = b.mechanical_books().unwrap().unwrap();
+        let (work, heat) = (books.plastic_work.unwrap(), books.plastic_heat.unwrap());
+        let gap = (heat - 0.9 * work).abs() / work;
+        eprintln!("GPU books: work {work:e}, heat {heat:e}, gap {gap:.1e}");
+        assert!(work > 0.0 && gap <= 1e-6, "heat vs fwork * work: {gap:e}");
+    }
+}
+
 /// `calor run` of a plastic scene writes the plastic columns and books; `--explain` names the
-/// pass and the heating; `--backend gpu` is refused naming the missing twin; `auto` picks the
-/// CPU.
+/// pass and the heating; `--backend gpu` runs it (the `plasticity` twin exists) with the same
+/// columns and books.
 #[test]
 fn cli_outputs_books_and_backends() {
     let dir = tempfile::tempdir().unwrap();
@@ -462,26 +579,34 @@ fn cli_outputs_books_and_backends() {
     assert!(at("integrate_motion").unwrap() < at("plasticity").unwrap());
     assert!(at("heat_exchange").is_none());
 
-    let (code, _, stderr) = common::calor_in(
-        dir.path(),
-        &["run", "scene.toml", "--backend", "gpu", "--out", "gpu"],
-    );
-    assert_eq!(code, 2, "{stderr}");
-    assert!(
-        stderr.contains("`plasticity`") && stderr.contains("no GPU twin"),
-        "{stderr}"
-    );
-    assert!(!dir.path().join("gpu").exists());
+    if common::gpu().is_some() {
+        let (code, _, stderr) = common::calor_in(
+            dir.path(),
+            &["run", "scene.toml", "--backend", "gpu", "--out", "gpu"],
+        );
+        assert_eq!(code, 0, "{stderr}");
+        let gpu = dir.path().join("gpu");
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(gpu.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(summary["backend"], "gpu");
+        let work = summary["plastic_work"].as_f64().unwrap();
+        let heat = summary["plastic_heat"].as_f64().unwrap();
+        // f32 per particle, two-float sums (johnson_cook_block_on_the_gpu...: 5e-8).
+        assert!(work > 0.0 && (heat - 0.9 * work).abs() <= 1e-6 * work);
+        let csv = std::fs::read_to_string(gpu.join("final.csv")).unwrap();
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        assert_eq!(
+            header[header.len() - 3..],
+            ["von_mises", "plastic_strain", "plastic_strain_rate"]
+        );
+    }
 
     let (code, _, stderr) = common::calor_in(
         dir.path(),
-        &["run", "scene.toml", "--backend", "auto", "--out", "out"],
+        &["run", "scene.toml", "--backend", "cpu", "--out", "out"],
     );
     assert_eq!(code, 0, "{stderr}");
-    assert!(
-        stderr.contains("backend auto: the `plasticity` pass has no GPU twin"),
-        "{stderr}"
-    );
     let out = dir.path().join("out");
     let csv = std::fs::read_to_string(out.join("final.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();

@@ -5,8 +5,8 @@
 use std::mem::{offset_of, size_of};
 
 use calor::gpu::params::{
-    Entry, Globals, GridFit, MotionMaterial, MotionParams, MotionStep, RigidStep, ScanLevel,
-    SortGrid, Step,
+    Entry, Globals, GridFit, MotionMaterial, MotionParams, MotionStep, PlasticMaterial, RigidStep,
+    ScanLevel, SortGrid, Step,
 };
 
 fn parse(name: &str, src: &str) -> naga::Module {
@@ -100,6 +100,24 @@ fn rust_structs() -> Vec<(&'static str, Layout)> {
             ),
         ),
         (
+            "PlasticMaterial",
+            rust_layout!(
+                PlasticMaterial,
+                model,
+                shear,
+                a,
+                b,
+                n,
+                c,
+                m,
+                t_melt,
+                t_room,
+                rate0,
+                heated_c,
+                heat_fraction
+            ),
+        ),
+        (
             "MotionStep",
             rust_layout!(MotionStep, dt, step, slot, _pad0),
         ),
@@ -130,10 +148,10 @@ fn struct_of(
 #[test]
 fn every_shader_parses_and_validates() {
     let sources = calor::gpu::shader_sources();
-    // The six thermal passes, the eight motion ones (neighbours, velocity_gradient,
-    // stress_rate, force, integrate_motion, thermal_expansion, rigid_motion, motion_reduce),
-    // common.wgsl alone, motion_common.wgsl on it, and the scan.
-    assert_eq!(sources.len(), 17);
+    // The six thermal passes, the nine motion ones (neighbours, velocity_gradient,
+    // stress_rate, force, integrate_motion, plasticity, thermal_expansion, rigid_motion,
+    // motion_reduce), common.wgsl alone, motion_common.wgsl on it, and the scan.
+    assert_eq!(sources.len(), 18);
     for (name, src) in &sources {
         parse(name, src);
     }

@@ -91,6 +91,7 @@ pub const MOTION_PASSES: &[(&str, &str)] = &[
         "integrate_motion",
         include_str!("../../shaders/integrate_motion.wgsl"),
     ),
+    ("plasticity", include_str!("../../shaders/plasticity.wgsl")),
     (
         "thermal_expansion",
         include_str!("../../shaders/thermal_expansion.wgsl"),
@@ -981,6 +982,10 @@ impl Backend for GpuBackend<'_> {
             material: &m.material,
             elastic: &m.elastic,
         });
+        let fields = match &s.plastic {
+            Some(p) => fields.with_plastic(p),
+            None => fields,
+        };
         Ok(crate::snapshot::Snapshot {
             position: s.position,
             temperature,
@@ -1156,7 +1161,8 @@ impl Backend for GpuBackend<'_> {
             return Ok(None);
         };
         let e = m.motion.energy()?;
-        Ok(Some(crate::backend::MechanicalBooks::new(
+        let plastic = m.motion.plastic_books()?;
+        let books = crate::backend::MechanicalBooks::new(
             e.kinetic_energy,
             e.strain_energy,
             e.viscous_dissipation,
@@ -1166,7 +1172,11 @@ impl Backend for GpuBackend<'_> {
             // "Energy books"); its balance is meaningful only without expansion.
             0.0,
             m.initial_energy,
-        )))
+        );
+        Ok(Some(match plastic {
+            Some([work, heat]) => books.with_plastic(work, heat),
+            None => books,
+        }))
     }
 
     fn adapter(&self) -> Option<String> {

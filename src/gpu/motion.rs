@@ -1,8 +1,8 @@
 //! The motion fields on the device and [`GpuMotion`], which sequences the motion passes of
 //! a step in the CPU twin's kick-drift order: `neighbours` (re-sort and permute,
 //! `gpu::neighbours`), `thermal_expansion`, `force`, `integrate_velocity`,
-//! `velocity_gradient`, `stress_rate`, `integrate_motion`, or `rigid_motion` then
-//! `neighbours` for a `[motion]` scene, each owned by `effects::<pass>::gpu`. Testable
+//! `velocity_gradient`, `stress_rate`, `integrate_motion`, `plasticity` (a plastic
+//! material), or `rigid_motion` then `neighbours` for a `[motion]` scene, each owned by `effects::<pass>::gpu`. Testable
 //! standalone with a [`GpuContext`]: upload a [`MotionInput`], record steps into a [`Plan`],
 //! read the fields back ([`MotionSnapshot`], scene order).
 //!
@@ -24,6 +24,7 @@ use super::{GpuContext, Particles};
 use crate::driver::CHUNK_STEPS;
 use crate::effects::motion_fields::MotionFields as Fields64;
 use crate::effects::motion_fields::{MotionDensity, MotionParams, VelocityGradient};
+use crate::effects::plasticity::cpu::{CpuPlasticity, PlasticFields};
 use crate::error::{Error, Result};
 use crate::grid::CellGrid;
 use crate::physics::curve::Curve;
@@ -83,6 +84,9 @@ pub struct MotionInput {
     pub periodic: [bool; 3],
     pub velocity_conditions: Vec<(Vec<u32>, VelocityKind)>,
     pub rigid: Option<RigidMotion>,
+    /// A scene with a plastic material: the CPU twin's yield laws per material, heating,
+    /// and the plastic strain the run starts from (its books are not read).
+    pub plasticity: Option<CpuPlasticity>,
 }
 
 /// The heat constants of each particle (scene order) and of the scene, for a backend whose
@@ -158,6 +162,7 @@ impl MotionInput {
                 .map(|(c, set)| (set.indices.clone(), c.kind.clone()))
                 .collect(),
             rigid,
+            plasticity: CpuPlasticity::of(scene, n),
         })
     }
 }
@@ -175,6 +180,7 @@ pub struct MotionPasses {
     pub force: Rc<crate::effects::force::gpu::Force>,
     pub integrate_velocity: Rc<crate::effects::integrate_motion::gpu::IntegrateVelocity>,
     pub integrate: Rc<crate::effects::integrate_motion::gpu::IntegrateMotion>,
+    pub plasticity: Option<Rc<crate::effects::plasticity::gpu::Plasticity>>,
     pub rigid: Option<Rc<crate::effects::rigid_motion::gpu::RigidMotion>>,
 }
 
@@ -196,6 +202,8 @@ pub struct MotionSnapshot {
     pub position: Vec<[f64; 3]>,
     pub density: Vec<f64>,
     pub fields: Fields64,
+    /// A scene with a plastic material: `plastic_strain` and `plastic_strain_rate`.
+    pub plastic: Option<PlasticFields>,
 }
 
 impl std::ops::Deref for MotionSnapshot {
@@ -280,6 +288,12 @@ pub struct MotionFields {
     /// start of `force` and read by `force` and `velocity_gradient` (contract s3); a dummy
     /// for `gradient = "standard"`.
     pub correction: [wgpu::Buffer; 3],
+    /// `(ep` two-float`, ep_rate, 0)` per particle and the yield-law table (`plasticity`;
+    /// 16-byte dummies without a plastic material), and each particle's two-float
+    /// `(plastic work, plastic heat)`.
+    pub plastic: wgpu::Buffer,
+    pub plastic_materials: wgpu::Buffer,
+    pub plastic_books: wgpu::Buffer,
     pub ds_dt: [wgpu::Buffer; 2],
     pub side: [wgpu::Buffer; 2],
     pub art: [wgpu::Buffer; 2],
@@ -339,6 +353,10 @@ impl MotionFields {
             31 => &self.correction[0],
             32 => &self.correction[1],
             33 => &self.correction[2],
+            34 => &self.plastic,
+            35 => &self.plastic_materials,
+            36 => &self.p.held,
+            37 => &self.plastic_books,
             _ => unreachable!("no motion field is bound at {binding}"),
         }
     }
@@ -407,6 +425,7 @@ pub struct GpuMotion<'a> {
     force: Rc<crate::effects::force::gpu::Force>,
     integrate_velocity: Rc<crate::effects::integrate_motion::gpu::IntegrateVelocity>,
     integrate: Rc<crate::effects::integrate_motion::gpu::IntegrateMotion>,
+    plasticity: Option<Rc<crate::effects::plasticity::gpu::Plasticity>>,
     rigid: Option<(
         Rc<crate::effects::rigid_motion::gpu::RigidMotion>,
         RigidMotion,
@@ -669,6 +688,43 @@ impl<'a> GpuMotion<'a> {
             alloc.zeroed(label, if on { nb * 16 } else { 16 }, true)
         };
         let groups = nb.div_ceil(WG as u64).max(1);
+        // The yield laws (shear modulus beside them) and the plastic strain to start from.
+        let plastic_on = input.plasticity.is_some();
+        let (plastic, plastic_table) = match &input.plasticity {
+            Some(pl) => (
+                pl.fields
+                    .plastic_strain
+                    .iter()
+                    .map(|&ep| {
+                        let [hi, lo] = split(ep);
+                        [hi, lo, 0.0, 0.0]
+                    })
+                    .collect::<Vec<[f32; 4]>>(),
+                input
+                    .materials
+                    .iter()
+                    .enumerate()
+                    .map(|(k, m)| {
+                        super::params::PlasticMaterial::new(
+                            pl.laws.get(k).and_then(Option::as_ref),
+                            m.elastic.map_or(0.0, |e| e.shear),
+                            pl.heated_c.get(k).copied().unwrap_or(0.0),
+                            pl.fwork * pl.eqheat,
+                        )
+                    })
+                    .collect::<Vec<_>>(),
+            ),
+            None => (
+                vec![[0f32; 4]],
+                vec![super::params::PlasticMaterial::default()],
+            ),
+        };
+        if plastic_on && plastic.len() != n {
+            return Err(Error::Gpu(format!(
+                "{} plastic strains for {n} particles",
+                plastic.len()
+            )));
+        }
         let fields = MotionFields {
             vel: alloc.init("velocity", &vel, true)?,
             x0: alloc.init("reference positions", &x0, true)?,
@@ -688,6 +744,9 @@ impl<'a> GpuMotion<'a> {
                 z4(&mut alloc, "gradient correction row 1", corrected)?,
                 z4(&mut alloc, "gradient correction row 2", corrected)?,
             ],
+            plastic: alloc.init("plastic strain, rate", &plastic, true)?,
+            plastic_materials: alloc.init("yield laws", &plastic_table, true)?,
+            plastic_books: z4(&mut alloc, "plastic work, heat", plastic_on)?,
             ds_dt: [
                 z4(&mut alloc, "stress rate (diagonal)", true)?,
                 z4(&mut alloc, "stress rate (off-diagonal)", true)?,
@@ -740,6 +799,10 @@ impl<'a> GpuMotion<'a> {
         };
         let f = &fields;
         let scratch = f.grad[0].clone();
+        let mut moved = vec![&f.vel, &f.x0, &f.stress[0], &f.stress[1], &f.expansion];
+        if plastic_on {
+            moved.push(&f.plastic);
+        }
         let neighbours = Neighbours::new(
             ctx,
             &mut alloc,
@@ -749,7 +812,7 @@ impl<'a> GpuMotion<'a> {
             support,
             input.domain.is_none(),
             &Fields {
-                vec4: vec![&f.vel, &f.x0, &f.stress[0], &f.stress[1], &f.expansion],
+                vec4: moved,
                 vec2: vec![],
                 u32s: vec![&f.material, &f.constraint],
             },
@@ -777,6 +840,9 @@ impl<'a> GpuMotion<'a> {
         let integrate = Rc::new(crate::effects::integrate_motion::gpu::IntegrateMotion::new(
             ctx, f,
         )?);
+        let plasticity = plastic_on
+            .then(|| crate::effects::plasticity::gpu::Plasticity::new(ctx, f).map(Rc::new))
+            .transpose()?;
         let rigid = match input.rigid {
             Some(r) => Some((
                 Rc::new(crate::effects::rigid_motion::gpu::RigidMotion::new(ctx, f)?),
@@ -835,6 +901,7 @@ impl<'a> GpuMotion<'a> {
             force,
             integrate_velocity,
             integrate,
+            plasticity,
             rigid,
             reduce,
             energy,
@@ -874,6 +941,7 @@ impl<'a> GpuMotion<'a> {
             force: self.force.clone(),
             integrate_velocity: self.integrate_velocity.clone(),
             integrate: self.integrate.clone(),
+            plasticity: self.plasticity.clone(),
             rigid: self.rigid.as_ref().map(|r| r.0.clone()),
         }
     }
@@ -914,6 +982,9 @@ impl<'a> GpuMotion<'a> {
             &f.acc,
         ];
         v.extend(f.stress.iter().chain(&f.grad).chain(&f.ds_dt));
+        if self.plasticity.is_some() {
+            v.extend([&f.plastic, &f.plastic_books]);
+        }
         v
     }
 
@@ -1024,6 +1095,13 @@ impl<'a> GpuMotion<'a> {
         self.integrate.record_step(plan, k);
     }
 
+    /// `plasticity` with the records of slot `k` (nothing without a plastic material).
+    pub fn record_plasticity(&self, plan: &mut Plan, k: u64) {
+        if let Some(p) = &self.plasticity {
+            p.record_step(plan, k);
+        }
+    }
+
     /// `rigid_motion` with the records of slot `k` (a `[motion]` scene).
     pub fn record_rigid(&self, plan: &mut Plan, k: u64) {
         if let Some((r, _, _)) = &self.rigid {
@@ -1033,8 +1111,8 @@ impl<'a> GpuMotion<'a> {
 
     /// One whole motion step without heat (the records of slot `k`): a `[mechanics]` step
     /// in the CPU twin's kick-drift order (neighbours, thermal_expansion, force,
-    /// integrate_velocity, velocity_gradient, stress_rate, integrate_motion), or
-    /// `rigid_motion` then `neighbours`.
+    /// integrate_velocity, velocity_gradient, stress_rate, integrate_motion, plasticity),
+    /// or `rigid_motion` then `neighbours`.
     pub fn record_step(&self, plan: &mut Plan, k: u64) {
         if self.rigid.is_some() {
             self.record_rigid(plan, k);
@@ -1047,6 +1125,7 @@ impl<'a> GpuMotion<'a> {
         self.record_integrate_velocity(plan, k);
         self.record_strain_rates(plan);
         self.record_integrate(plan, k);
+        self.record_plasticity(plan, k);
     }
 
     /// `steps` motion steps from `t0` (global index `step0`), in submissions of up to
@@ -1077,6 +1156,17 @@ impl<'a> GpuMotion<'a> {
         self.record_thermal_expansion(&mut plan);
         self.record_force(&mut plan);
         self.record_strain_rates(&mut plan);
+        plan.submit(self.ctx, None)?;
+        self.ctx.check_error()
+    }
+
+    /// The `plasticity` pass alone over the current state (its deviator taken as the
+    /// trial), one step of `dt`, nothing else run: what a conformance test compares with the
+    /// CPU twin's step of the same state.
+    pub fn apply_plasticity(&self, dt: f64) -> Result<()> {
+        self.write_steps(0.0, dt, 0, 0, 1);
+        let mut plan = self.plan();
+        self.record_plasticity(&mut plan, 0);
         plan.submit(self.ctx, None)?;
         self.ctx.check_error()
     }
@@ -1138,6 +1228,21 @@ impl<'a> GpuMotion<'a> {
             work_velocity_conditions: e[3],
             work_gravity: e[4],
         })
+    }
+
+    /// A plastic scene's books so far, `[plastic work, plastic heat]`: each particle's
+    /// two-float accumulators summed in f64 on the host (`None` without a plastic material).
+    pub fn plastic_books(&self) -> Result<Option<[f64; 2]>> {
+        if self.plasticity.is_none() {
+            return Ok(None);
+        }
+        let b: Vec<[f32; 4]> = read(self.ctx, &self.fields.plastic_books, self.n as usize)?;
+        let mut sum = [0.0; 2];
+        for v in &b {
+            sum[0] += super::params::join([v[0], v[1]]);
+            sum[1] += super::params::join([v[2], v[3]]);
+        }
+        Ok(Some(sum))
     }
 
     /// The first escape recorded on the device, if any.
@@ -1213,6 +1318,17 @@ impl<'a> GpuMotion<'a> {
         self.ctx.check_error()
     }
 
+    /// The two-float temperatures, scene order (what the heat passes and `plasticity` write).
+    pub fn temperatures(&self) -> Result<Vec<f64>> {
+        let order = self.order()?;
+        let t: Vec<[f32; 2]> = read(self.ctx, &self.fields.p.temp, self.n as usize)?;
+        let mut out = vec![0.0; t.len()];
+        for (c, &o) in order.iter().enumerate() {
+            out[o as usize] = super::params::join(t[c]);
+        }
+        Ok(out)
+    }
+
     /// Scene index of each cell-order particle.
     pub fn order(&self) -> Result<Vec<u32>> {
         read(self.ctx, &self.fields.p.orig, self.n as usize)
@@ -1256,6 +1372,19 @@ impl<'a> GpuMotion<'a> {
         let dd = scene(r4(&f.ds_dt[0])?);
         let doff = scene(r4(&f.ds_dt[1])?);
         let acc = scene(r4(&f.acc)?);
+        let plastic = match self.plasticity {
+            Some(_) => {
+                let pl = scene(r4(&f.plastic)?);
+                Some(PlasticFields {
+                    plastic_strain: pl
+                        .iter()
+                        .map(|p| super::params::join([p[0], p[1]]))
+                        .collect(),
+                    plastic_strain_rate: pl.iter().map(|p| p[2] as f64).collect(),
+                })
+            }
+            None => None,
+        };
         let d = |v: f32| v as f64;
         let o = self.origin;
         let position = pos
@@ -1314,6 +1443,7 @@ impl<'a> GpuMotion<'a> {
             position,
             density: mat.iter().map(|m| d(m[3])).collect(),
             fields,
+            plastic,
         })
     }
 }

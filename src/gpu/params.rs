@@ -167,6 +167,68 @@ pub struct MotionMaterial {
     pub _pad1: u32,
 }
 
+/// One material's yield law and plastic heating (WGSL `PlasticMaterial`, `plasticity.wgsl`;
+/// `physics::plasticity::Hardening`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct PlasticMaterial {
+    /// 0: no yield law, 1: bilinear, 2: Johnson–Cook.
+    pub model: u32,
+    pub shear: f32,
+    /// Bilinear: `sigma_y0` in `a`, the plastic modulus `E_p` in `b`. Johnson–Cook: `A`,
+    /// `B`, `n`, `C`, `m`, `T_melt`, `T_room`, `ep_rate0`.
+    pub a: f32,
+    pub b: f32,
+    pub n: f32,
+    pub c: f32,
+    pub m: f32,
+    pub t_melt: f32,
+    pub t_room: f32,
+    pub rate0: f32,
+    /// The specific heat when the material's plastic work heats it, else 0.
+    pub heated_c: f32,
+    /// `fwork * eqheat`.
+    pub heat_fraction: f32,
+}
+
+impl PlasticMaterial {
+    /// The device record of a material with yield law `law` (`None`: elastic), shear
+    /// modulus `shear`, heated with specific heat `heated_c` (0: not heated) by
+    /// `fwork * eqheat` of its plastic work.
+    pub fn new(
+        law: Option<&crate::physics::plasticity::Hardening>,
+        shear: f64,
+        heated_c: f64,
+        heat_fraction: f64,
+    ) -> PlasticMaterial {
+        use crate::physics::plasticity::Hardening;
+        let mut r = PlasticMaterial {
+            shear: shear as f32,
+            heated_c: heated_c as f32,
+            heat_fraction: heat_fraction as f32,
+            ..Default::default()
+        };
+        match law {
+            None => {}
+            Some(Hardening::Bilinear {
+                sigma_y0,
+                plastic_modulus,
+            }) => {
+                r.model = 1;
+                r.a = *sigma_y0 as f32;
+                r.b = *plastic_modulus as f32;
+            }
+            Some(Hardening::JohnsonCook(jc)) => {
+                r.model = 2;
+                [r.a, r.b, r.n, r.c, r.m, r.t_melt, r.t_room, r.rate0] =
+                    [jc.a, jc.b, jc.n, jc.c, jc.m, jc.t_melt, jc.t_room, jc.rate0]
+                        .map(|v| v as f32);
+            }
+        }
+        r
+    }
+}
+
 /// One step of the motion passes (WGSL `MotionStep`), bound at a dynamic offset.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]

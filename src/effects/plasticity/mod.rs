@@ -14,15 +14,17 @@
 //! `sum m c dT` it gave, equal to `fwork eqheat` times the work on the heated particles to
 //! round-off. Conduction still runs only when `heat.conduction` asks for it.
 //!
-//! CPU only for now: the WGSL twin (`gpu.rs`, `shaders/plasticity.wgsl`) is the next part of
-//! issue 9, so a plastic scene is refused on `--backend gpu` and `auto` picks the CPU.
+//! The WGSL twin (`gpu.rs`, `shaders/plasticity.wgsl`) mirrors the return in f32 (the
+//! Johnson–Cook solve with an f32 stopping rule and iteration cap), keeps `ep` as a two-float
+//! and adds the heat to the two-float temperature.
 //!
-//! f32 tolerance the twin is to meet, 1e-5 of the largest `|S|` (and of the largest `d ep`):
+//! f32 tolerance the twin meets, 1e-5 of the largest `|S|` (and of the largest `d ep`):
 //! a local formula, no neighbour sum; the von Mises norm and the scale `sigma_y / J` are a
 //! dozen f32 roundings (6e-8 each), and the Johnson–Cook solve stops at the f32 residual,
 //! whose slope `3G + d sigma_y / d ep` turns it into a relative `d ep` error of the same order.
 
 pub mod cpu;
+pub mod gpu;
 
 use super::{Decisions, Effect, When};
 use crate::physics::plasticity::Hardening;
@@ -51,7 +53,7 @@ pub static PLASTICITY: Effect = Effect {
     tolerance: Some(|_| 1e-5),
     rule,
     cpu: cpu::build,
-    gpu: None,
+    gpu: Some(gpu::build),
 };
 
 fn rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
