@@ -160,6 +160,7 @@ fn cloud(n: usize, seed: u64, s: MotionParams) -> MotionInput {
         velocity_conditions: Vec::new(),
         rigid: None,
         plasticity: None,
+        walls: Vec::new(),
     }
 }
 

@@ -149,6 +149,7 @@ fn cloud(n: usize, seed: u64) -> (MotionInput, Vec<u32>) {
         velocity_conditions: Vec::new(),
         rigid: None,
         plasticity: Some(plasticity),
+        walls: Vec::new(),
     };
     (input, held)
 }

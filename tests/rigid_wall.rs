@@ -1,4 +1,4 @@
-//! Rigid planar walls (`[[wall]]`, issue 9) on the CPU, against mechanics:
+//! Rigid planar walls (`[[wall]]`, issue 9), against mechanics:
 //!
 //! - an elastic bar thrown at a frictionless wall rebounds: the walls' impulse equals the
 //!   body's momentum change to round-off (the pair forces cancel), is close to `2 M v0` (an
@@ -6,6 +6,8 @@
 //!   the bar leaves the wall cleanly;
 //! - a bar sliding on a frictional wall under gravity decelerates at `mu g`; while it slides
 //!   the tangential impulse is exactly `mu` times the normal one.
+//! - the rebound on the GPU (`rigid_wall`'s f32 twin) within f32 bounds of the same checks
+//!   and of the CPU's impulse and rebound momentum.
 
 mod common;
 
@@ -49,8 +51,9 @@ fn momentum(b: &CpuBackend) -> [f64; 3] {
     p
 }
 
-#[test]
-fn an_elastic_bar_rebounds_from_a_frictionless_wall() {
+/// The rebound case: `(scene, E, v0, gap)`, an elastic bar at `v0` towards a frictionless
+/// wall at `gap`.
+fn rebound_scene() -> (String, f64, f64, f64) {
     let (e, v0, gap) = (1.0e7, 1.0, 0.002);
     let text = format!(
         r#"
@@ -78,12 +81,22 @@ normal = [2.0, 0.0, 0.0]
 "#,
         mat = material(e)
     );
+    (text, e, v0, gap)
+}
+
+/// The rebound's end time: the first layer's centres are `gap + dx/2` from the wall, and the
+/// contact lasts `2 L / c` (1-D bar wave speed `sqrt(E / rho)`), four times over.
+fn rebound_end(e: f64, v0: f64, gap: f64) -> f64 {
+    let c_bar = (e / RHO).sqrt();
+    (gap + 0.5 * DX) / v0 + 2.0 * 0.1 / c_bar * 4.0
+}
+
+#[test]
+fn an_elastic_bar_rebounds_from_a_frictionless_wall() {
+    let (text, e, v0, gap) = rebound_scene();
     let scene = common::scene_from("wall", &text);
     let mass: f64 = calor::setup::build(&scene).unwrap().state.mass.iter().sum();
-    // 1-D bar wave speed sqrt(E / rho); contact lasts 2 L / c.
-    let c_bar = (e / RHO).sqrt();
-    // The first layer's centres are gap + dx/2 from the wall.
-    let end = (gap + 0.5 * DX) / v0 + 2.0 * 0.1 / c_bar * 4.0;
+    let end = rebound_end(e, v0, gap);
     let mut deepest: f64 = 0.0;
     let mut b = run(&text, end, |b, _| {
         for p in &b.world.state.position {
@@ -137,6 +150,92 @@ normal = [2.0, 0.0, 0.0]
         books.wall_work,
         Some(b.world.walls.as_ref().unwrap().wall_work)
     );
+    assert!(
+        books.mechanical_energy_error < 0.01,
+        "mechanical energy error {}",
+        books.mechanical_energy_error
+    );
+}
+
+/// The rebound on the GPU (`GpuBackend`, the `rigid_wall` twin in f32): the same checks as on
+/// the CPU, with f32 bounds, and the CPU's impulse and rebound momentum.
+///
+/// Bounds: a contact lands a particle on the plane up to the f32 rounding of
+/// `x_n + dt (-d / dt)` in the device frame, a few eps32 of the frame's reach `L` (0.11 m
+/// here): no particle deeper than `4 eps32 L`. The momentum balance `p - p0 = J` holds on
+/// the CPU to round-off because the pair forces cancel; on the GPU each particle's pair sum
+/// is its own f32 sum, so each step leaves `eps32` times about the neighbour count of
+/// `sum m |a| dt`; over the contact that sum is a few `M v0`: `1e-5 M v0` (measured 5.9e-8).
+/// The CPU and GPU runs, f32 against f64 over some 400 steps (each within
+/// `fifty_steps_agree...`'s 1e-4 of the velocity): impulse and rebound momentum to 1e-4 of
+/// `M v0` (measured 2e-6).
+#[test]
+fn the_rebound_on_the_gpu_matches_the_cpu() {
+    let Some(ctx) = common::gpu() else { return };
+    let (text, e, v0, gap) = rebound_scene();
+    let scene = common::scene_from("wall", &text);
+    let setup = calor::setup::build(&scene).unwrap();
+    let masses = setup.state.mass.clone();
+    let mass: f64 = masses.iter().sum();
+    let end = rebound_end(e, v0, gap);
+    let cpu = run(&text, end, |_, _| {});
+    let mut b = calor::gpu::GpuBackend::new(
+        ctx,
+        &scene,
+        &setup,
+        &Schedule::build(&scene),
+        &calor::gpu::GpuOptions::default(),
+    )
+    .unwrap();
+    let guard = Guard { bounds: None };
+    let (mut t, mut deepest) = (0.0, 0.0f64);
+    let mut steps = 0;
+    while t < end * (1.0 - 1e-12) {
+        let dt = b.stable_dt(scene.c_th).unwrap().min(end - t);
+        assert!(b.advance(t, dt, 1, &guard).unwrap().is_none());
+        t += dt;
+        steps += 1;
+        for p in &b.snapshot().unwrap().position {
+            deepest = deepest.min(p[0]);
+        }
+    }
+    let snap = b.snapshot().unwrap();
+    let v = &snap.motion.as_ref().unwrap().velocity;
+    let p: f64 = masses.iter().zip(v).map(|(m, v)| m * v[0]).sum();
+    let books = b.mechanical_books().unwrap().unwrap();
+    let j = books.wall_impulse.unwrap();
+    let cpu_j = cpu.world.walls.as_ref().unwrap().wall_impulse;
+    let cpu_p = momentum(&cpu)[0];
+    let balance = (p + mass * v0 - j[0]).abs() / (mass * v0);
+    let deep_bound = 4.0 * calor::effects::EPS32 * 0.11;
+    eprintln!(
+        "GPU, {steps} steps: deepest {deepest:e} (bound {deep_bound:e}); p - p0 - J {balance:.1e} M v0; impulse {:.6} vs CPU {:.6} (2 M v0), rebound p {:.6} vs CPU {:.6} (M v0); wall work {:e} vs CPU {:e}; energy error {:.2e}",
+        j[0] / (2.0 * mass * v0),
+        cpu_j[0] / (2.0 * mass * v0),
+        p / (mass * v0),
+        cpu_p / (mass * v0),
+        books.wall_work.unwrap(),
+        cpu.world.walls.as_ref().unwrap().wall_work,
+        books.mechanical_energy_error
+    );
+    assert!(deepest >= -deep_bound, "x = {deepest} behind the wall");
+    assert!(
+        balance < 1e-5,
+        "momentum change vs wall impulse: {balance:e}"
+    );
+    assert!(
+        j[1].abs() + j[2].abs() < 1e-12 * mass * v0,
+        "frictionless: {j:?}"
+    );
+    assert!((j[0] - cpu_j[0]).abs() < 1e-4 * mass * v0);
+    assert!((p - cpu_p).abs() < 1e-4 * mass * v0);
+    // Left cleanly.
+    assert!(
+        v.iter().all(|v| v[0] > 0.0),
+        "a particle still moves into the wall"
+    );
+    let nearest = snap.position.iter().map(|p| p[0]).fold(f64::MAX, f64::min);
+    assert!(nearest > 0.0, "a particle still on the wall: x = {nearest}");
     assert!(
         books.mechanical_energy_error < 0.01,
         "mechanical energy error {}",
@@ -260,24 +359,25 @@ fn bad_walls_name_the_key() {
         assert!(err.contains(key) && err.contains(what), "{key}: {err}");
         assert!(!dir.path().join("out").exists());
     }
-    // The GPU has no twin yet: exit 2 naming the pass; auto runs it on the CPU.
+    // Both backends run a wall scene and book the walls' work and impulse.
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("scene.toml"), &base).unwrap();
-    let (code, _, err) = common::calor_in(
-        dir.path(),
-        &["run", "scene.toml", "--out", "out", "--backend", "gpu"],
-    );
-    assert_eq!(code, 2, "{err}");
-    assert!(err.contains("rigid_wall"), "{err}");
-    let (code, _, err) = common::calor_in(
-        dir.path(),
-        &["run", "scene.toml", "--out", "out", "--backend", "auto"],
-    );
-    assert_eq!(code, 0, "{err}");
-    assert!(err.contains("rigid_wall"), "{err}");
-    let summary = std::fs::read_to_string(dir.path().join("out/summary.json")).unwrap();
-    assert!(
-        summary.contains("wall_work") && summary.contains("wall_impulse"),
-        "{summary}"
-    );
+    let backends: &[&str] = if common::gpu().is_some() {
+        &["cpu", "gpu"]
+    } else {
+        &["cpu"]
+    };
+    for backend in backends {
+        let (code, _, err) = common::calor_in(
+            dir.path(),
+            &["run", "scene.toml", "--out", backend, "--backend", backend],
+        );
+        assert_eq!(code, 0, "{backend}: {err}");
+        let summary =
+            std::fs::read_to_string(dir.path().join(backend).join("summary.json")).unwrap();
+        assert!(
+            summary.contains("wall_work") && summary.contains("wall_impulse"),
+            "{backend}: {summary}"
+        );
+    }
 }

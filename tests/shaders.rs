@@ -6,7 +6,7 @@ use std::mem::{offset_of, size_of};
 
 use calor::gpu::params::{
     Entry, Globals, GridFit, MotionMaterial, MotionParams, MotionStep, PlasticMaterial, RigidStep,
-    ScanLevel, SortGrid, Step,
+    ScanLevel, SortGrid, Step, WallPlane,
 };
 
 fn parse(name: &str, src: &str) -> naga::Module {
@@ -118,6 +118,12 @@ fn rust_structs() -> Vec<(&'static str, Layout)> {
             ),
         ),
         (
+            "WallPlane",
+            rust_layout!(
+                WallPlane, point_x, point_y, point_z, friction, normal_x, normal_y, normal_z, _pad0
+            ),
+        ),
+        (
             "MotionStep",
             rust_layout!(MotionStep, dt, step, slot, _pad0),
         ),
@@ -148,10 +154,10 @@ fn struct_of(
 #[test]
 fn every_shader_parses_and_validates() {
     let sources = calor::gpu::shader_sources();
-    // The six thermal passes, the nine motion ones (neighbours, velocity_gradient,
-    // stress_rate, force, integrate_motion, plasticity, thermal_expansion, rigid_motion,
-    // motion_reduce), common.wgsl alone, motion_common.wgsl on it, and the scan.
-    assert_eq!(sources.len(), 18);
+    // The six thermal passes, the ten motion ones (neighbours, velocity_gradient,
+    // stress_rate, force, integrate_motion, plasticity, rigid_wall, thermal_expansion,
+    // rigid_motion, motion_reduce), common.wgsl alone, motion_common.wgsl on it, and the scan.
+    assert_eq!(sources.len(), 19);
     for (name, src) in &sources {
         parse(name, src);
     }

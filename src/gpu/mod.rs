@@ -92,6 +92,7 @@ pub const MOTION_PASSES: &[(&str, &str)] = &[
         include_str!("../../shaders/integrate_motion.wgsl"),
     ),
     ("plasticity", include_str!("../../shaders/plasticity.wgsl")),
+    ("rigid_wall", include_str!("../../shaders/rigid_wall.wgsl")),
     (
         "thermal_expansion",
         include_str!("../../shaders/thermal_expansion.wgsl"),
@@ -1162,6 +1163,7 @@ impl Backend for GpuBackend<'_> {
         };
         let e = m.motion.energy()?;
         let plastic = m.motion.plastic_books()?;
+        let walls = m.motion.wall_books()?;
         let books = crate::backend::MechanicalBooks::new(
             e.kinetic_energy,
             e.strain_energy,
@@ -1173,8 +1175,12 @@ impl Backend for GpuBackend<'_> {
             0.0,
             m.initial_energy,
         );
-        Ok(Some(match plastic {
+        let books = match plastic {
             Some([work, heat]) => books.with_plastic(work, heat),
+            None => books,
+        };
+        Ok(Some(match walls {
+            Some((work, impulse)) => books.with_walls(work, impulse),
             None => books,
         }))
     }

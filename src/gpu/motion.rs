@@ -1,9 +1,9 @@
 //! The motion fields on the device and [`GpuMotion`], which sequences the motion passes of
 //! a step in the CPU twin's kick-drift order: `neighbours` (re-sort and permute,
 //! `gpu::neighbours`), `thermal_expansion`, `force`, `integrate_velocity`,
-//! `velocity_gradient`, `stress_rate`, `integrate_motion`, `plasticity` (a plastic
-//! material), or `rigid_motion` then `neighbours` for a `[motion]` scene, each owned by `effects::<pass>::gpu`. Testable
-//! standalone with a [`GpuContext`]: upload a [`MotionInput`], record steps into a [`Plan`],
+//! `rigid_wall` (walls), `velocity_gradient`, `stress_rate`, `integrate_motion`,
+//! `plasticity` (a plastic material), or `rigid_motion` then `neighbours` for a `[motion]`
+//! scene, each owned by `effects::<pass>::gpu`. Testable standalone with a [`GpuContext`]: upload a [`MotionInput`], record steps into a [`Plan`],
 //! read the fields back ([`MotionSnapshot`], scene order).
 //!
 //! Fields are f32 in cell order, permuted together after every re-sort; the binding number
@@ -87,6 +87,8 @@ pub struct MotionInput {
     /// A scene with a plastic material: the CPU twin's yield laws per material, heating,
     /// and the plastic strain the run starts from (its books are not read).
     pub plasticity: Option<CpuPlasticity>,
+    /// `[[wall]]`s of a `[mechanics]` scene, in scene order.
+    pub walls: Vec<crate::physics::wall::RigidWall>,
 }
 
 /// The heat constants of each particle (scene order) and of the scene, for a backend whose
@@ -163,6 +165,10 @@ impl MotionInput {
                 .collect(),
             rigid,
             plasticity: CpuPlasticity::of(scene, n),
+            walls: match scene.mechanics {
+                Some(_) => scene.walls.clone(),
+                None => Vec::new(),
+            },
         })
     }
 }
@@ -181,6 +187,7 @@ pub struct MotionPasses {
     pub integrate_velocity: Rc<crate::effects::integrate_motion::gpu::IntegrateVelocity>,
     pub integrate: Rc<crate::effects::integrate_motion::gpu::IntegrateMotion>,
     pub plasticity: Option<Rc<crate::effects::plasticity::gpu::Plasticity>>,
+    pub wall: Option<Rc<crate::effects::rigid_wall::gpu::RigidWall>>,
     pub rigid: Option<Rc<crate::effects::rigid_motion::gpu::RigidMotion>>,
 }
 
@@ -294,6 +301,10 @@ pub struct MotionFields {
     pub plastic: wgpu::Buffer,
     pub plastic_materials: wgpu::Buffer,
     pub plastic_books: wgpu::Buffer,
+    /// The wall table (`rigid_wall`; a 32-byte dummy without walls) and each particle's
+    /// two-float books, two vec4: `(work, impulse x)`, `(impulse y, impulse z)`.
+    pub walls: wgpu::Buffer,
+    pub wall_books: wgpu::Buffer,
     pub ds_dt: [wgpu::Buffer; 2],
     pub side: [wgpu::Buffer; 2],
     pub art: [wgpu::Buffer; 2],
@@ -357,6 +368,8 @@ impl MotionFields {
             35 => &self.plastic_materials,
             36 => &self.p.held,
             37 => &self.plastic_books,
+            38 => &self.walls,
+            39 => &self.wall_books,
             _ => unreachable!("no motion field is bound at {binding}"),
         }
     }
@@ -426,6 +439,7 @@ pub struct GpuMotion<'a> {
     integrate_velocity: Rc<crate::effects::integrate_motion::gpu::IntegrateVelocity>,
     integrate: Rc<crate::effects::integrate_motion::gpu::IntegrateMotion>,
     plasticity: Option<Rc<crate::effects::plasticity::gpu::Plasticity>>,
+    wall: Option<Rc<crate::effects::rigid_wall::gpu::RigidWall>>,
     rigid: Option<(
         Rc<crate::effects::rigid_motion::gpu::RigidMotion>,
         RigidMotion,
@@ -747,6 +761,24 @@ impl<'a> GpuMotion<'a> {
             plastic: alloc.init("plastic strain, rate", &plastic, true)?,
             plastic_materials: alloc.init("yield laws", &plastic_table, true)?,
             plastic_books: z4(&mut alloc, "plastic work, heat", plastic_on)?,
+            walls: alloc.init(
+                "walls",
+                &if input.walls.is_empty() {
+                    vec![super::params::WallPlane::default()]
+                } else {
+                    input
+                        .walls
+                        .iter()
+                        .map(|w| super::params::WallPlane::new(w, origin))
+                        .collect()
+                },
+                true,
+            )?,
+            wall_books: alloc.zeroed(
+                "wall work, impulse",
+                if input.walls.is_empty() { 16 } else { nb * 32 },
+                true,
+            )?,
             ds_dt: [
                 z4(&mut alloc, "stress rate (diagonal)", true)?,
                 z4(&mut alloc, "stress rate (off-diagonal)", true)?,
@@ -843,6 +875,9 @@ impl<'a> GpuMotion<'a> {
         let plasticity = plastic_on
             .then(|| crate::effects::plasticity::gpu::Plasticity::new(ctx, f).map(Rc::new))
             .transpose()?;
+        let wall = (!input.walls.is_empty())
+            .then(|| crate::effects::rigid_wall::gpu::RigidWall::new(ctx, f).map(Rc::new))
+            .transpose()?;
         let rigid = match input.rigid {
             Some(r) => Some((
                 Rc::new(crate::effects::rigid_motion::gpu::RigidMotion::new(ctx, f)?),
@@ -902,6 +937,7 @@ impl<'a> GpuMotion<'a> {
             integrate_velocity,
             integrate,
             plasticity,
+            wall,
             rigid,
             reduce,
             energy,
@@ -942,6 +978,7 @@ impl<'a> GpuMotion<'a> {
             integrate_velocity: self.integrate_velocity.clone(),
             integrate: self.integrate.clone(),
             plasticity: self.plasticity.clone(),
+            wall: self.wall.clone(),
             rigid: self.rigid.as_ref().map(|r| r.0.clone()),
         }
     }
@@ -984,6 +1021,9 @@ impl<'a> GpuMotion<'a> {
         v.extend(f.stress.iter().chain(&f.grad).chain(&f.ds_dt));
         if self.plasticity.is_some() {
             v.extend([&f.plastic, &f.plastic_books]);
+        }
+        if self.wall.is_some() {
+            v.push(&f.wall_books);
         }
         v
     }
@@ -1095,6 +1135,13 @@ impl<'a> GpuMotion<'a> {
         self.integrate.record_step(plan, k);
     }
 
+    /// `rigid_wall` with the records of slot `k` (nothing without a wall).
+    pub fn record_wall(&self, plan: &mut Plan, k: u64) {
+        if let Some(w) = &self.wall {
+            w.record_step(plan, k);
+        }
+    }
+
     /// `plasticity` with the records of slot `k` (nothing without a plastic material).
     pub fn record_plasticity(&self, plan: &mut Plan, k: u64) {
         if let Some(p) = &self.plasticity {
@@ -1111,7 +1158,8 @@ impl<'a> GpuMotion<'a> {
 
     /// One whole motion step without heat (the records of slot `k`): a `[mechanics]` step
     /// in the CPU twin's kick-drift order (neighbours, thermal_expansion, force,
-    /// integrate_velocity, velocity_gradient, stress_rate, integrate_motion, plasticity),
+    /// integrate_velocity, rigid_wall, velocity_gradient, stress_rate, integrate_motion,
+    /// plasticity),
     /// or `rigid_motion` then `neighbours`.
     pub fn record_step(&self, plan: &mut Plan, k: u64) {
         if self.rigid.is_some() {
@@ -1123,6 +1171,7 @@ impl<'a> GpuMotion<'a> {
         self.record_thermal_expansion(plan);
         self.record_force(plan);
         self.record_integrate_velocity(plan, k);
+        self.record_wall(plan, k);
         self.record_strain_rates(plan);
         self.record_integrate(plan, k);
         self.record_plasticity(plan, k);
@@ -1167,6 +1216,17 @@ impl<'a> GpuMotion<'a> {
         self.write_steps(0.0, dt, 0, 0, 1);
         let mut plan = self.plan();
         self.record_plasticity(&mut plan, 0);
+        plan.submit(self.ctx, None)?;
+        self.ctx.check_error()
+    }
+
+    /// The `rigid_wall` pass alone over the current state (its velocities taken as the
+    /// kick's, its accelerations as the step's), one step of `dt`: what a conformance test
+    /// compares with the CPU twin's step of the same state.
+    pub fn apply_walls(&self, dt: f64) -> Result<()> {
+        self.write_steps(0.0, dt, 0, 0, 1);
+        let mut plan = self.plan();
+        self.record_wall(&mut plan, 0);
         plan.submit(self.ctx, None)?;
         self.ctx.check_error()
     }
@@ -1243,6 +1303,23 @@ impl<'a> GpuMotion<'a> {
             sum[1] += super::params::join([v[2], v[3]]);
         }
         Ok(Some(sum))
+    }
+
+    /// A scene with walls: their work and impulse so far, each particle's two-float
+    /// accumulators summed in f64 on the host (`None` without a wall).
+    pub fn wall_books(&self) -> Result<Option<(f64, [f64; 3])>> {
+        if self.wall.is_none() {
+            return Ok(None);
+        }
+        let b: Vec<[f32; 4]> = read(self.ctx, &self.fields.wall_books, 2 * self.n as usize)?;
+        let (mut work, mut impulse) = (0.0, [0.0; 3]);
+        for p in b.chunks_exact(2) {
+            work += super::params::join([p[0][0], p[0][1]]);
+            impulse[0] += super::params::join([p[0][2], p[0][3]]);
+            impulse[1] += super::params::join([p[1][0], p[1][1]]);
+            impulse[2] += super::params::join([p[1][2], p[1][3]]);
+        }
+        Ok(Some((work, impulse)))
     }
 
     /// The first escape recorded on the device, if any.

@@ -229,6 +229,37 @@ impl PlasticMaterial {
     }
 }
 
+/// One rigid planar wall (WGSL `WallPlane`, `rigid_wall.wgsl`; `physics::wall::RigidWall`):
+/// a point of the plane in the device frame, Coulomb's `mu`, the unit normal towards the body.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct WallPlane {
+    pub point_x: f32,
+    pub point_y: f32,
+    pub point_z: f32,
+    pub friction: f32,
+    pub normal_x: f32,
+    pub normal_y: f32,
+    pub normal_z: f32,
+    pub _pad0: u32,
+}
+
+impl WallPlane {
+    /// The device record of `w` with positions relative to `origin`.
+    pub fn new(w: &crate::physics::wall::RigidWall, origin: [f64; 3]) -> WallPlane {
+        WallPlane {
+            point_x: (w.point[0] - origin[0]) as f32,
+            point_y: (w.point[1] - origin[1]) as f32,
+            point_z: (w.point[2] - origin[2]) as f32,
+            friction: w.friction as f32,
+            normal_x: w.normal[0] as f32,
+            normal_y: w.normal[1] as f32,
+            normal_z: w.normal[2] as f32,
+            _pad0: 0,
+        }
+    }
+}
+
 /// One step of the motion passes (WGSL `MotionStep`), bound at a dynamic offset.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]

@@ -11,13 +11,16 @@
 //! the step's mean velocity, as for the velocity conditions), accumulated over the steps; `mechanical_energy_error` counts
 //! `wall_work` with the other works.
 //!
-//! CPU only for now: the WGSL twin (`gpu.rs`, `shaders/rigid_wall.wgsl`) is the next part of
-//! issue 9, so a wall scene is refused on `--backend gpu` and `auto` picks the CPU.
+//! The WGSL twin (`gpu.rs`, `shaders/rigid_wall.wgsl`) applies the same map in f32, with
+//! two-float books per particle.
 //!
-//! f32 tolerance the twin is to meet, 1e-6 of the field scale: a local map per particle (one
-//! dot product, one projection, one scale), a few f32 roundings of `|x|` and `|v|`.
+//! f32 tolerance the twin meets, 1e-6 of the field scale: a local map per particle (one
+//! dot product, one projection, one scale), a few f32 roundings of `|x|` and `|v|` — the
+//! rounding of the distance `d` to the plane enters the velocity as `eps32 |x| / dt`
+//! (`tests/conformance_wall.rs` bounds it so: `1e-6 |v|max + 8 eps32 L / dt`).
 
 pub mod cpu;
+pub mod gpu;
 
 use super::{Decisions, Effect, When};
 use crate::scene::ValidScene;
@@ -33,7 +36,7 @@ pub static RIGID_WALL: Effect = Effect {
     tolerance: Some(|_| 1e-6),
     rule,
     cpu: cpu::build,
-    gpu: None,
+    gpu: Some(gpu::build),
 };
 
 fn rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
