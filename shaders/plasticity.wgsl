@@ -48,11 +48,11 @@ const RETURN_TOLERANCE_F32: f32 = 2.4e-7;
 @group(0) @binding(25) var<storage, read_write> temp: array<vec2<f32>>;
 @group(0) @binding(26) var<storage, read_write> escape: array<atomic<u32>, 4>;
 // (ep as a two-float, ep_rate of the last step, 0).
-@group(0) @binding(34) var<storage, read_write> plastic: array<vec4<f32>>;
-@group(0) @binding(35) var<storage, read> plastic_materials: array<PlasticMaterial>;
-@group(0) @binding(36) var<storage, read> held: array<u32>;
+@group(0) @binding(35) var<storage, read_write> plastic: array<vec4<f32>>;
+@group(0) @binding(36) var<storage, read> plastic_materials: array<PlasticMaterial>;
+@group(0) @binding(37) var<storage, read> held: array<u32>;
 // Two-float (plastic work, plastic heat) of each particle, summed on the host.
-@group(0) @binding(37) var<storage, read_write> plastic_books: array<vec4<f32>>;
+@group(0) @binding(38) var<storage, read_write> plastic_books: array<vec4<f32>>;
 @group(1) @binding(0) var<uniform> step: MotionStep;
 
 // x^y as f64 powf gives it for x >= 0 (0^0 = 1, 0^y = 0 for y > 0).

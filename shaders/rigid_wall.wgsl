@@ -27,9 +27,9 @@ struct WallPlane {
 @group(0) @binding(3) var<storage, read_write> vel: array<vec4<f32>>;
 @group(0) @binding(19) var<storage, read> acc: array<vec4<f32>>;
 @group(0) @binding(26) var<storage, read_write> escape: array<atomic<u32>, 4>;
-@group(0) @binding(38) var<storage, read> walls: array<WallPlane>;
+@group(0) @binding(39) var<storage, read> walls: array<WallPlane>;
 // Per particle two vec4, two-float each: (work, impulse x), (impulse y, impulse z).
-@group(0) @binding(39) var<storage, read_write> wall_books: array<vec4<f32>>;
+@group(0) @binding(40) var<storage, read_write> wall_books: array<vec4<f32>>;
 @group(1) @binding(0) var<uniform> step: MotionStep;
 
 @compute @workgroup_size(WG)

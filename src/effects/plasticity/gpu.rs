@@ -37,10 +37,10 @@ impl Plasticity {
                 (7, ReadWrite),
                 (25, ReadWrite),
                 (26, ReadWrite),
-                (34, ReadWrite),
-                (35, Read),
+                (35, ReadWrite),
                 (36, Read),
-                (37, ReadWrite),
+                (37, Read),
+                (38, ReadWrite),
             ],
             Some((
                 &f.steps,

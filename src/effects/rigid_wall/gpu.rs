@@ -35,8 +35,8 @@ impl RigidWall {
                 (3, ReadWrite),
                 (19, Read),
                 (26, ReadWrite),
-                (38, Read),
-                (39, ReadWrite),
+                (39, Read),
+                (40, ReadWrite),
             ],
             Some((
                 &f.steps,
