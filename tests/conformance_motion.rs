@@ -651,8 +651,10 @@ fn leaving_the_domain_is_reported_with_step_particle_and_position() {
 #[test]
 fn motion_resident_bytes_per_particle() {
     let Some(ctx) = common::gpu() else { return };
-    // The corrected gradient's stored correction (three rows, 48 B) included.
-    for (artificial, most) in [(0.0, 368.0), (0.3, 400.0)] {
+    // The corrected gradient's stored correction (three rows, 48 B) and the cloud's
+    // two-float work_thermal_expansion book (8 B, merged from gputidy's 52dfbb9) included:
+    // measured 371.5 B without the artificial stress.
+    for (artificial, most) in [(0.0, 372.0), (0.3, 404.0)] {
         let gpu = GpuMotion::new(ctx, &cloud(10_000, 1, settings(artificial, 0.0, true))).unwrap();
         let b = gpu.bytes_per_particle();
         println!("artificial stress {artificial}: {b:.1} B/particle");
