@@ -105,7 +105,9 @@ impl MemoryEstimate {
         // artificial stress, and 48 more for the gradient correction of `gradient =
         // "corrected"`: tests/conformance_motion.rs `motion_resident_bytes_per_particle`)
         // hold the cell-order arrays themselves and need no scene-order uploads; a scene whose
-        // material expands adds its two-float `work_thermal_expansion` book (8 B).
+        // material expands adds its two-float `work_thermal_expansion` book (8 B), a plastic
+        // one `plastic_strain` (two-float) and `plastic_strain_rate` with the two-float work
+        // and heat books (32 B), walls their two-float work and impulse books (32 B).
         let extra_fields = match &scene.mechanics {
             Some(m) if m.gradient == crate::scene::VelocityGradient::Corrected => 48.0,
             _ => 0.0,
@@ -113,7 +115,12 @@ impl MemoryEstimate {
             8.0
         } else {
             0.0
-        };
+        } + if scene.plastic() { 32.0 } else { 0.0 }
+            + if scene.walls.is_empty() || scene.mechanics.is_none() {
+                0.0
+            } else {
+                32.0
+            };
         let motion = match (&scene.mechanics, scene.moves()) {
             (_, false) => 0.0,
             (Some(m), true) if m.artificial_stress > 0.0 => 352.0 - 44.0 - 60.0 + extra_fields,

@@ -110,6 +110,20 @@ fn a_plastic_bar_hits_the_wall_alike_on_both_backends() {
         &calor::gpu::GpuOptions::default(),
     )
     .unwrap();
+    // The memory estimate covers the plastic and wall fields (as
+    // `gpu_memory_estimate_covers_a_moving_scene` checks the elastic scenes).
+    let est = calor::resources::MemoryEstimate::new(&scene, true)
+        .gpu
+        .unwrap()
+        .total as f64;
+    let used = gpu.gpu_bytes() as f64;
+    println!(
+        "{} particles: allocated {:.1} B/particle, estimated {:.1}",
+        setup.state.len(),
+        used / setup.state.len() as f64,
+        est / setup.state.len() as f64
+    );
+    assert!(used <= est && est <= 1.5 * used, "{used} vs {est}");
     let mut cpu = CpuBackend::new(&scene, setup.clone(), &schedule);
     let c = run(&mut cpu, scene.c_th);
     let g = run(&mut gpu, scene.c_th);
