@@ -16,9 +16,10 @@
 //! The motion passes (`motion.rs` holds their fields and sequences a step; not yet run by
 //! [`GpuBackend`]): `neighbours.wgsl` (`neighbours.rs`: device grid fit, re-sort, permutes,
 //! scene ids) and `velocity_gradient`, `stress_rate`, `force`, `integrate_motion` (with
-//! `integrate_velocity`), `thermal_expansion`, `rigid_motion` (`effects::<pass>::gpu`),
-//! `motion_reduce.wgsl` (mechanical dt and energy books), all compiled after
-//! `motion_common.wgsl`; `tests/conformance_motion.rs` checks each against f64.
+//! `integrate_velocity`), `thermal_expansion`, `rigid_motion`, `plasticity`, `rigid_wall`
+//! (`effects::<pass>::gpu`), `motion_reduce.wgsl` (mechanical dt and energy books), all
+//! compiled after `motion_common.wgsl`; `tests/conformance_motion.rs`,
+//! `tests/conformance_plastic.rs` and `tests/conformance_wall.rs` check each against f64.
 //!
 //! The state is uploaded once, sorted by cell and reordered on the device; a whole advance
 //! (up to 256 steps) is one submission, with per-step parameters in a uniform buffer bound at
