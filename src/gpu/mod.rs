@@ -16,9 +16,10 @@
 //! The motion passes (`motion.rs` holds their fields and sequences a step; not yet run by
 //! [`GpuBackend`]): `neighbours.wgsl` (`neighbours.rs`: device grid fit, re-sort, permutes,
 //! scene ids) and `velocity_gradient`, `stress_rate`, `force`, `integrate_motion` (with
-//! `integrate_velocity`), `thermal_expansion`, `rigid_motion` (`effects::<pass>::gpu`),
-//! `motion_reduce.wgsl` (mechanical dt and energy books), all compiled after
-//! `motion_common.wgsl`; `tests/conformance_motion.rs` checks each against f64.
+//! `integrate_velocity`), `thermal_expansion`, `rigid_motion`, `plasticity`, `rigid_wall`
+//! (`effects::<pass>::gpu`), `motion_reduce.wgsl` (mechanical dt and energy books), all
+//! compiled after `motion_common.wgsl`; `tests/conformance_motion.rs`,
+//! `tests/conformance_plastic.rs` and `tests/conformance_wall.rs` check each against f64.
 //!
 //! The state is uploaded once, sorted by cell and reordered on the device; a whole advance
 //! (up to 256 steps) is one submission, with per-step parameters in a uniform buffer bound at
@@ -91,6 +92,8 @@ pub const MOTION_PASSES: &[(&str, &str)] = &[
         "integrate_motion",
         include_str!("../../shaders/integrate_motion.wgsl"),
     ),
+    ("plasticity", include_str!("../../shaders/plasticity.wgsl")),
+    ("rigid_wall", include_str!("../../shaders/rigid_wall.wgsl")),
     (
         "thermal_expansion",
         include_str!("../../shaders/thermal_expansion.wgsl"),
@@ -1011,6 +1014,10 @@ impl Backend for GpuBackend<'_> {
             material: &m.material,
             elastic: &m.elastic,
         });
+        let fields = match &s.plastic {
+            Some(p) => fields.with_plastic(p),
+            None => fields,
+        };
         Ok(crate::snapshot::Snapshot {
             position: s.position,
             temperature,
@@ -1186,7 +1193,9 @@ impl Backend for GpuBackend<'_> {
             return Ok(None);
         };
         let e = m.motion.energy()?;
-        Ok(Some(crate::backend::MechanicalBooks::new(
+        let plastic = m.motion.plastic_books()?;
+        let walls = m.motion.wall_books()?;
+        let books = crate::backend::MechanicalBooks::new(
             e.kinetic_energy,
             e.strain_energy,
             e.viscous_dissipation,
@@ -1194,7 +1203,15 @@ impl Backend for GpuBackend<'_> {
             e.work_velocity_conditions,
             e.work_thermal_expansion,
             m.initial_energy,
-        )))
+        );
+        let books = match plastic {
+            Some([work, heat]) => books.with_plastic(work, heat),
+            None => books,
+        };
+        Ok(Some(match walls {
+            Some((work, impulse)) => books.with_walls(work, impulse),
+            None => books,
+        }))
     }
 
     fn adapter(&self) -> Option<String> {

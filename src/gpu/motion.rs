@@ -1,9 +1,9 @@
 //! The motion fields on the device and [`GpuMotion`], which sequences the motion passes of
 //! a step in the CPU twin's kick-drift order: `neighbours` (re-sort and permute,
 //! `gpu::neighbours`), `thermal_expansion`, `force`, `integrate_velocity`,
-//! `velocity_gradient`, `stress_rate`, `integrate_motion`, or `rigid_motion` then
-//! `neighbours` for a `[motion]` scene, each owned by `effects::<pass>::gpu`. Testable
-//! standalone with a [`GpuContext`]: upload a [`MotionInput`], record steps into a [`Plan`],
+//! `rigid_wall` (walls), `velocity_gradient`, `stress_rate`, `integrate_motion`,
+//! `plasticity` (a plastic material), or `rigid_motion` then `neighbours` for a `[motion]`
+//! scene, each owned by `effects::<pass>::gpu`. Testable standalone with a [`GpuContext`]: upload a [`MotionInput`], record steps into a [`Plan`],
 //! read the fields back ([`MotionSnapshot`], scene order).
 //!
 //! Fields are f32 in cell order, permuted together after every re-sort; the binding number
@@ -25,6 +25,7 @@ use crate::driver::CHUNK_STEPS;
 use crate::effects::motion_fields::MotionFields as Fields64;
 use crate::effects::motion_fields::{MotionDensity, MotionParams, VelocityGradient};
 use crate::effects::velocity_gradient::cpu::CorrectionThresholds;
+use crate::effects::plasticity::cpu::{CpuPlasticity, PlasticFields};
 use crate::error::{Error, Result};
 use crate::grid::CellGrid;
 use crate::physics::curve::Curve;
@@ -83,6 +84,11 @@ pub struct MotionInput {
     pub periodic: [bool; 3],
     pub velocity_conditions: Vec<(Vec<u32>, VelocityKind)>,
     pub rigid: Option<RigidMotion>,
+    /// A scene with a plastic material: the CPU twin's yield laws per material, heating,
+    /// and the plastic strain the run starts from (its books are not read).
+    pub plasticity: Option<CpuPlasticity>,
+    /// `[[wall]]`s of a `[mechanics]` scene, in scene order.
+    pub walls: Vec<crate::physics::wall::RigidWall>,
 }
 
 /// The heat constants of each particle (scene order) and of the scene, for a backend whose
@@ -158,6 +164,11 @@ impl MotionInput {
                 .map(|(c, set)| (set.indices.clone(), c.kind.clone()))
                 .collect(),
             rigid,
+            plasticity: CpuPlasticity::of(scene, n),
+            walls: match scene.mechanics {
+                Some(_) => scene.walls.clone(),
+                None => Vec::new(),
+            },
         })
     }
 }
@@ -175,6 +186,8 @@ pub struct MotionPasses {
     pub force: Rc<crate::effects::force::gpu::Force>,
     pub integrate_velocity: Rc<crate::effects::integrate_motion::gpu::IntegrateVelocity>,
     pub integrate: Rc<crate::effects::integrate_motion::gpu::IntegrateMotion>,
+    pub plasticity: Option<Rc<crate::effects::plasticity::gpu::Plasticity>>,
+    pub wall: Option<Rc<crate::effects::rigid_wall::gpu::RigidWall>>,
     pub rigid: Option<Rc<crate::effects::rigid_motion::gpu::RigidMotion>>,
 }
 
@@ -196,6 +209,8 @@ pub struct MotionSnapshot {
     pub position: Vec<[f64; 3]>,
     pub density: Vec<f64>,
     pub fields: Fields64,
+    /// A scene with a plastic material: `plastic_strain` and `plastic_strain_rate`.
+    pub plastic: Option<PlasticFields>,
 }
 
 impl std::ops::Deref for MotionSnapshot {
@@ -288,6 +303,16 @@ pub struct MotionFields {
     pub correction_threshold: wgpu::Buffer,
     /// The temperature guard's record and bounds (`motion_reduce.wgsl`, `temperature_guard`).
     pub guard: wgpu::Buffer,
+    /// `(ep` two-float`, ep_rate, 0)` per particle and the yield-law table (`plasticity`;
+    /// 16-byte dummies without a plastic material), and each particle's two-float
+    /// `(plastic work, plastic heat)`.
+    pub plastic: wgpu::Buffer,
+    pub plastic_materials: wgpu::Buffer,
+    pub plastic_books: wgpu::Buffer,
+    /// The wall table (`rigid_wall`; a 32-byte dummy without walls) and each particle's
+    /// two-float books, two vec4: `(work, impulse x)`, `(impulse y, impulse z)`.
+    pub walls: wgpu::Buffer,
+    pub wall_books: wgpu::Buffer,
     pub ds_dt: [wgpu::Buffer; 2],
     pub side: [wgpu::Buffer; 2],
     pub art: [wgpu::Buffer; 2],
@@ -353,6 +378,12 @@ impl MotionFields {
             34 => &self.expansion_work,
             35 => &self.correction_threshold,
             36 => &self.guard,
+            37 => &self.plastic,
+            38 => &self.plastic_materials,
+            39 => &self.p.held,
+            40 => &self.plastic_books,
+            41 => &self.walls,
+            42 => &self.wall_books,
             _ => unreachable!("no motion field is bound at {binding}"),
         }
     }
@@ -421,6 +452,8 @@ pub struct GpuMotion<'a> {
     force: Rc<crate::effects::force::gpu::Force>,
     integrate_velocity: Rc<crate::effects::integrate_motion::gpu::IntegrateVelocity>,
     integrate: Rc<crate::effects::integrate_motion::gpu::IntegrateMotion>,
+    plasticity: Option<Rc<crate::effects::plasticity::gpu::Plasticity>>,
+    wall: Option<Rc<crate::effects::rigid_wall::gpu::RigidWall>>,
     rigid: Option<(
         Rc<crate::effects::rigid_motion::gpu::RigidMotion>,
         RigidMotion,
@@ -678,6 +711,43 @@ impl<'a> GpuMotion<'a> {
             alloc.zeroed(label, if on { nb * 16 } else { 16 }, true)
         };
         let groups = nb.div_ceil(WG as u64).max(1);
+        // The yield laws (shear modulus beside them) and the plastic strain to start from.
+        let plastic_on = input.plasticity.is_some();
+        let (plastic, plastic_table) = match &input.plasticity {
+            Some(pl) => (
+                pl.fields
+                    .plastic_strain
+                    .iter()
+                    .map(|&ep| {
+                        let [hi, lo] = split(ep);
+                        [hi, lo, 0.0, 0.0]
+                    })
+                    .collect::<Vec<[f32; 4]>>(),
+                input
+                    .materials
+                    .iter()
+                    .enumerate()
+                    .map(|(k, m)| {
+                        super::params::PlasticMaterial::new(
+                            pl.laws.get(k).and_then(Option::as_ref),
+                            m.elastic.map_or(0.0, |e| e.shear),
+                            pl.heated_c.get(k).copied().unwrap_or(0.0),
+                            pl.fwork * pl.eqheat,
+                        )
+                    })
+                    .collect::<Vec<_>>(),
+            ),
+            None => (
+                vec![[0f32; 4]],
+                vec![super::params::PlasticMaterial::default()],
+            ),
+        };
+        if plastic_on && plastic.len() != n {
+            return Err(Error::Gpu(format!(
+                "{} plastic strains for {n} particles",
+                plastic.len()
+            )));
+        }
         let expands = input.materials.iter().any(|m| m.expansion.is_some());
         let fields = MotionFields {
             vel: alloc.init("velocity", &vel, true)?,
@@ -709,6 +779,27 @@ impl<'a> GpuMotion<'a> {
             } else {
                 alloc.zeroed("gradient correction cut-off", 4, true)?
             },
+            plastic: alloc.init("plastic strain, rate", &plastic, true)?,
+            plastic_materials: alloc.init("yield laws", &plastic_table, true)?,
+            plastic_books: z4(&mut alloc, "plastic work, heat", plastic_on)?,
+            walls: alloc.init(
+                "walls",
+                &if input.walls.is_empty() {
+                    vec![super::params::WallPlane::default()]
+                } else {
+                    input
+                        .walls
+                        .iter()
+                        .map(|w| super::params::WallPlane::new(w, origin))
+                        .collect()
+                },
+                true,
+            )?,
+            wall_books: alloc.zeroed(
+                "wall work, impulse",
+                if input.walls.is_empty() { 16 } else { nb * 32 },
+                true,
+            )?,
             ds_dt: [
                 z4(&mut alloc, "stress rate (diagonal)", true)?,
                 z4(&mut alloc, "stress rate (off-diagonal)", true)?,
@@ -767,6 +858,10 @@ impl<'a> GpuMotion<'a> {
         };
         let f = &fields;
         let scratch = f.grad[0].clone();
+        let mut moved = vec![&f.vel, &f.x0, &f.stress[0], &f.stress[1], &f.expansion];
+        if plastic_on {
+            moved.push(&f.plastic);
+        }
         let neighbours = Neighbours::new(
             ctx,
             &mut alloc,
@@ -776,7 +871,7 @@ impl<'a> GpuMotion<'a> {
             support,
             input.domain.is_none(),
             &Fields {
-                vec4: vec![&f.vel, &f.x0, &f.stress[0], &f.stress[1], &f.expansion],
+                vec4: moved,
                 vec2: vec![],
                 u32s: if corrected {
                     vec![&f.material, &f.constraint, &f.correction_threshold]
@@ -809,6 +904,12 @@ impl<'a> GpuMotion<'a> {
         let integrate = Rc::new(crate::effects::integrate_motion::gpu::IntegrateMotion::new(
             ctx, f,
         )?);
+        let plasticity = plastic_on
+            .then(|| crate::effects::plasticity::gpu::Plasticity::new(ctx, f).map(Rc::new))
+            .transpose()?;
+        let wall = (!input.walls.is_empty())
+            .then(|| crate::effects::rigid_wall::gpu::RigidWall::new(ctx, f).map(Rc::new))
+            .transpose()?;
         let rigid = match input.rigid {
             Some(r) => Some((
                 Rc::new(crate::effects::rigid_motion::gpu::RigidMotion::new(ctx, f)?),
@@ -875,6 +976,8 @@ impl<'a> GpuMotion<'a> {
             force,
             integrate_velocity,
             integrate,
+            plasticity,
+            wall,
             rigid,
             reduce,
             energy,
@@ -915,6 +1018,8 @@ impl<'a> GpuMotion<'a> {
             force: self.force.clone(),
             integrate_velocity: self.integrate_velocity.clone(),
             integrate: self.integrate.clone(),
+            plasticity: self.plasticity.clone(),
+            wall: self.wall.clone(),
             rigid: self.rigid.as_ref().map(|r| r.0.clone()),
         }
     }
@@ -957,6 +1062,12 @@ impl<'a> GpuMotion<'a> {
             &f.acc,
         ];
         v.extend(f.stress.iter().chain(&f.grad).chain(&f.ds_dt));
+        if self.plasticity.is_some() {
+            v.extend([&f.plastic, &f.plastic_books]);
+        }
+        if self.wall.is_some() {
+            v.push(&f.wall_books);
+        }
         v
     }
 
@@ -1067,6 +1178,20 @@ impl<'a> GpuMotion<'a> {
         self.integrate.record_step(plan, k);
     }
 
+    /// `rigid_wall` with the records of slot `k` (nothing without a wall).
+    pub fn record_wall(&self, plan: &mut Plan, k: u64) {
+        if let Some(w) = &self.wall {
+            w.record_step(plan, k);
+        }
+    }
+
+    /// `plasticity` with the records of slot `k` (nothing without a plastic material).
+    pub fn record_plasticity(&self, plan: &mut Plan, k: u64) {
+        if let Some(p) = &self.plasticity {
+            p.record_step(plan, k);
+        }
+    }
+
     /// `rigid_motion` with the records of slot `k` (a `[motion]` scene).
     pub fn record_rigid(&self, plan: &mut Plan, k: u64) {
         if let Some((r, _, _)) = &self.rigid {
@@ -1076,8 +1201,9 @@ impl<'a> GpuMotion<'a> {
 
     /// One whole motion step without heat (the records of slot `k`): a `[mechanics]` step
     /// in the CPU twin's kick-drift order (neighbours, thermal_expansion, force,
-    /// integrate_velocity, velocity_gradient, stress_rate, integrate_motion), or
-    /// `rigid_motion` then `neighbours`.
+    /// integrate_velocity, rigid_wall, velocity_gradient, stress_rate, integrate_motion,
+    /// plasticity),
+    /// or `rigid_motion` then `neighbours`.
     pub fn record_step(&self, plan: &mut Plan, k: u64) {
         if self.rigid.is_some() {
             self.record_rigid(plan, k);
@@ -1088,8 +1214,10 @@ impl<'a> GpuMotion<'a> {
         self.record_thermal_expansion(plan);
         self.record_force(plan);
         self.record_integrate_velocity(plan, k);
+        self.record_wall(plan, k);
         self.record_strain_rates(plan);
         self.record_integrate(plan, k);
+        self.record_plasticity(plan, k);
     }
 
     /// `steps` motion steps from `t0` (global index `step0`), in submissions of up to
@@ -1120,6 +1248,28 @@ impl<'a> GpuMotion<'a> {
         self.record_thermal_expansion(&mut plan);
         self.record_force(&mut plan);
         self.record_strain_rates(&mut plan);
+        plan.submit(self.ctx, None)?;
+        self.ctx.check_error()
+    }
+
+    /// The `plasticity` pass alone over the current state (its deviator taken as the
+    /// trial), one step of `dt`, nothing else run: what a conformance test compares with the
+    /// CPU twin's step of the same state.
+    pub fn apply_plasticity(&self, dt: f64) -> Result<()> {
+        self.write_steps(0.0, dt, 0, 0, 1);
+        let mut plan = self.plan();
+        self.record_plasticity(&mut plan, 0);
+        plan.submit(self.ctx, None)?;
+        self.ctx.check_error()
+    }
+
+    /// The `rigid_wall` pass alone over the current state (its velocities taken as the
+    /// kick's, its accelerations as the step's), one step of `dt`: what a conformance test
+    /// compares with the CPU twin's step of the same state.
+    pub fn apply_walls(&self, dt: f64) -> Result<()> {
+        self.write_steps(0.0, dt, 0, 0, 1);
+        let mut plan = self.plan();
+        self.record_wall(&mut plan, 0);
         plan.submit(self.ctx, None)?;
         self.ctx.check_error()
     }
@@ -1221,6 +1371,38 @@ impl<'a> GpuMotion<'a> {
         Ok((rec[0] != u32::MAX).then(|| (rec[0] as u64, rec[1])))
     }
 
+    /// A plastic scene's books so far, `[plastic work, plastic heat]`: each particle's
+    /// two-float accumulators summed in f64 on the host (`None` without a plastic material).
+    pub fn plastic_books(&self) -> Result<Option<[f64; 2]>> {
+        if self.plasticity.is_none() {
+            return Ok(None);
+        }
+        let b: Vec<[f32; 4]> = read(self.ctx, &self.fields.plastic_books, self.n as usize)?;
+        let mut sum = [0.0; 2];
+        for v in &b {
+            sum[0] += super::params::join([v[0], v[1]]);
+            sum[1] += super::params::join([v[2], v[3]]);
+        }
+        Ok(Some(sum))
+    }
+
+    /// A scene with walls: their work and impulse so far, each particle's two-float
+    /// accumulators summed in f64 on the host (`None` without a wall).
+    pub fn wall_books(&self) -> Result<Option<(f64, [f64; 3])>> {
+        if self.wall.is_none() {
+            return Ok(None);
+        }
+        let b: Vec<[f32; 4]> = read(self.ctx, &self.fields.wall_books, 2 * self.n as usize)?;
+        let (mut work, mut impulse) = (0.0, [0.0; 3]);
+        for p in b.chunks_exact(2) {
+            work += super::params::join([p[0][0], p[0][1]]);
+            impulse[0] += super::params::join([p[0][2], p[0][3]]);
+            impulse[1] += super::params::join([p[1][0], p[1][1]]);
+            impulse[2] += super::params::join([p[1][2], p[1][3]]);
+        }
+        Ok(Some((work, impulse)))
+    }
+
     /// The first escape recorded on the device, if any.
     pub fn escape(&self) -> Result<Option<Escape>> {
         let rec: Vec<u32> = read(self.ctx, &self.fields.escape, 4)?;
@@ -1294,6 +1476,17 @@ impl<'a> GpuMotion<'a> {
         self.ctx.check_error()
     }
 
+    /// The two-float temperatures, scene order (what the heat passes and `plasticity` write).
+    pub fn temperatures(&self) -> Result<Vec<f64>> {
+        let order = self.order()?;
+        let t: Vec<[f32; 2]> = read(self.ctx, &self.fields.p.temp, self.n as usize)?;
+        let mut out = vec![0.0; t.len()];
+        for (c, &o) in order.iter().enumerate() {
+            out[o as usize] = super::params::join(t[c]);
+        }
+        Ok(out)
+    }
+
     /// Scene index of each cell-order particle.
     pub fn order(&self) -> Result<Vec<u32>> {
         read(self.ctx, &self.fields.p.orig, self.n as usize)
@@ -1337,6 +1530,19 @@ impl<'a> GpuMotion<'a> {
         let dd = scene(r4(&f.ds_dt[0])?);
         let doff = scene(r4(&f.ds_dt[1])?);
         let acc = scene(r4(&f.acc)?);
+        let plastic = match self.plasticity {
+            Some(_) => {
+                let pl = scene(r4(&f.plastic)?);
+                Some(PlasticFields {
+                    plastic_strain: pl
+                        .iter()
+                        .map(|p| super::params::join([p[0], p[1]]))
+                        .collect(),
+                    plastic_strain_rate: pl.iter().map(|p| p[2] as f64).collect(),
+                })
+            }
+            None => None,
+        };
         let d = |v: f32| v as f64;
         let o = self.origin;
         let position = pos
@@ -1395,6 +1601,7 @@ impl<'a> GpuMotion<'a> {
             position,
             density: mat.iter().map(|m| d(m[3])).collect(),
             fields,
+            plastic,
         })
     }
 }
