@@ -526,7 +526,7 @@ pub fn run_long(
         });
     }
     let wall = started.elapsed().as_secs_f64();
-    let summary = Summary {
+    let mut summary = Summary {
         scene: scene.name.clone(),
         file: scene.file.clone(),
         status: match &failure {
@@ -588,6 +588,7 @@ pub fn run_long(
                 heat_rate: energy_rows.last().map_or(0.0, |r| r.heat_rate[b]),
             })
             .collect(),
+        references: Vec::new(),
         energy_history: energy_rows,
         warnings,
         error: failure.as_ref().map(|e| e.to_string()),
@@ -596,6 +597,7 @@ pub fn run_long(
         memory_peak_bytes: crate::resources::peak_rss(),
         calor_version: env!("CARGO_PKG_VERSION").into(),
     };
+    summary.references = output::summary::judge_references(scene, &summary);
     output::summary::write(&opts.out_dir.join("summary.json"), &summary)?;
     match failure {
         Some(e) => Err(e),

@@ -553,5 +553,8 @@ fn launch(
         )),
         out_dir.display()
     );
+    for r in &s.references {
+        println!("{}", r.line());
+    }
     Ok(true)
 }

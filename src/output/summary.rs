@@ -7,6 +7,7 @@ use serde::Serialize;
 use super::write_atomic;
 use crate::backend::MechanicalBooks;
 use crate::error::Result;
+use crate::scene::ValidScene;
 
 #[derive(Clone, Debug, Serialize)]
 pub struct BoundaryEnergy {
@@ -98,6 +99,8 @@ pub struct Summary {
     #[serde(flatten)]
     pub mechanical: Option<MechanicalBooks>,
     pub boundaries: Vec<BoundaryEnergy>,
+    /// Each `[[reference]]` band of the scene against the value this run reached.
+    pub references: Vec<ReferenceResult>,
     /// The energy books at t = 0 and every output time (what `energy.csv` holds).
     pub energy_history: Vec<EnergyRow>,
     pub warnings: Vec<String>,
@@ -109,6 +112,214 @@ pub struct Summary {
     pub memory_estimate_bytes: Option<u64>,
     pub memory_peak_bytes: Option<u64>,
     pub calor_version: String,
+}
+
+/// One `[[reference]]` judged: the value of `quantity` in this summary against `[min, max]`.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ReferenceResult {
+    pub quantity: String,
+    /// `null` when the run left it non-finite.
+    pub value: Option<f64>,
+    pub min: f64,
+    pub max: f64,
+    pub within: bool,
+    /// How far outside the band, relative to the nearer bound (signed: negative below `min`,
+    /// positive above `max`; 0 inside; `null` with no value). A bound of 0 is measured against
+    /// the band's larger magnitude instead, and a band of [0, 0] by the plain difference.
+    pub relative_off: Option<f64>,
+    pub source: String,
+}
+
+impl ReferenceResult {
+    pub fn judge(band: &crate::scene::bands::ReferenceBand, value: Option<f64>) -> Self {
+        let value = value.filter(|v| v.is_finite());
+        let within = value.is_some_and(|v| band.min <= v && v <= band.max);
+        let relative_off = value.map(|v| {
+            let bound = if v < band.min {
+                band.min
+            } else if v > band.max {
+                band.max
+            } else {
+                return 0.0;
+            };
+            let scale = if bound != 0.0 {
+                bound.abs()
+            } else {
+                band.min.abs().max(band.max.abs())
+            };
+            (v - bound) / if scale > 0.0 { scale } else { 1.0 }
+        });
+        ReferenceResult {
+            quantity: band.quantity.clone(),
+            value,
+            min: band.min,
+            max: band.max,
+            within,
+            relative_off,
+            source: band.source.clone(),
+        }
+    }
+
+    /// The line `calor run` prints for it.
+    pub fn line(&self) -> String {
+        let verdict = match (self.value, self.relative_off) {
+            (None, _) | (_, None) => "no finite value".to_string(),
+            (Some(_), Some(_)) if self.within => "within".to_string(),
+            (Some(_), Some(off)) => format!(
+                "{:.2}% {} the band",
+                100.0 * off.abs(),
+                if off < 0.0 { "below" } else { "above" }
+            ),
+        };
+        format!(
+            "reference {} = {}: {verdict} [{:.6e}, {:.6e}] ({})",
+            self.quantity,
+            self.value.map_or("null".into(), |v| format!("{v:.6e}")),
+            self.min,
+            self.max,
+            self.source
+        )
+    }
+}
+
+/// The value at a dotted path of a summary as JSON (`cylinders.0.length`): objects by key,
+/// arrays by index.
+pub fn lookup(json: &serde_json::Value, path: &str) -> Option<f64> {
+    let mut v = json;
+    for part in path.split('.') {
+        v = match v {
+            serde_json::Value::Object(m) => m.get(part)?,
+            serde_json::Value::Array(a) => a.get(part.parse::<usize>().ok()?)?,
+            _ => return None,
+        };
+    }
+    v.as_f64()
+}
+
+/// Judge every band of `scene` against `summary`.
+pub fn judge_references(scene: &ValidScene, summary: &Summary) -> Vec<ReferenceResult> {
+    if scene.references.is_empty() {
+        return Vec::new();
+    }
+    let json = serde_json::to_value(summary).unwrap_or_default();
+    scene
+        .references
+        .iter()
+        .map(|b| ReferenceResult::judge(b, lookup(&json, &b.quantity)))
+        .collect()
+}
+
+/// Every dotted path to a number in the `summary.json` a run of `scene` writes, sorted, save
+/// the history (`energy_history`) and the references themselves.
+/// Backend-dependent numbers (`gpu_bytes`, `memory_peak_bytes`, ...) are not among them.
+pub fn quantity_paths(scene: &ValidScene) -> Vec<String> {
+    let json = serde_json::to_value(template(scene)).unwrap_or_default();
+    let mut out = Vec::new();
+    collect_paths(&json, String::new(), &mut out);
+    out
+}
+
+fn collect_paths(v: &serde_json::Value, at: String, out: &mut Vec<String>) {
+    let join = |k: &str| {
+        if at.is_empty() {
+            k.to_string()
+        } else {
+            format!("{at}.{k}")
+        }
+    };
+    match v {
+        serde_json::Value::Number(_) => out.push(at),
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                if at.is_empty() && matches!(k.as_str(), "energy_history" | "references") {
+                    continue;
+                }
+                collect_paths(x, join(k), out);
+            }
+        }
+        serde_json::Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                collect_paths(x, join(&i.to_string()), out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The shape of the summary a run of `scene` writes, every number 0: one entry per
+/// condition, the mechanical books of a moving scene (plastic and wall books where it has
+/// them). A field added to [`Summary`] must be given its shape here (the struct literal
+/// makes sure it is), and `tests/references.rs` checks a real run has exactly these paths.
+pub fn template(scene: &ValidScene) -> Summary {
+    let mechanical = scene.moves().then(|| {
+        let b = MechanicalBooks::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let b = if scene.plastic() {
+            b.with_plastic(0.0, 0.0)
+        } else {
+            b
+        };
+        if scene.walls.is_empty() || scene.mechanics.is_none() {
+            b
+        } else {
+            b.with_walls(0.0, [0.0; 3])
+        }
+    });
+    Summary {
+        scene: scene.name.clone(),
+        file: scene.file.clone(),
+        status: "ok".into(),
+        backend: String::new(),
+        device: String::new(),
+        backend_choice: None,
+        adapter: None,
+        gpu_bytes: None,
+        gpu_bytes_per_particle: None,
+        particles: 0,
+        steps: 0,
+        dt: 0.0,
+        dt_mean: 0.0,
+        dt_min: 0.0,
+        dt_max: 0.0,
+        dt_stable: 0.0,
+        c_th: 0.0,
+        end_time: 0.0,
+        time: 0.0,
+        wall_seconds: 0.0,
+        particle_steps_per_second: 0.0,
+        mean_neighbours: 0.0,
+        neighbour_rebuilds: None,
+        kernel: String::new(),
+        h_over_dx: 0.0,
+        conductivity_mean: String::new(),
+        heat_form: String::new(),
+        laplacian: String::new(),
+        energy_initial: 0.0,
+        energy_final: 0.0,
+        energy_boundary_in: 0.0,
+        energy_gross: 0.0,
+        energy_error_relative: 0.0,
+        mechanical,
+        boundaries: scene
+            .boundaries
+            .iter()
+            .map(|b| BoundaryEnergy {
+                name: b.name.clone(),
+                kind: b.kind.name().into(),
+                column: String::new(),
+                energy_in: 0.0,
+                energy_gross: 0.0,
+                heat_rate: 0.0,
+            })
+            .collect(),
+        references: Vec::new(),
+        energy_history: Vec::new(),
+        warnings: Vec::new(),
+        error: None,
+        resumed_from: None,
+        memory_estimate_bytes: None,
+        memory_peak_bytes: None,
+        calor_version: String::new(),
+    }
 }
 
 pub fn write(path: &Path, s: &Summary) -> Result<()> {

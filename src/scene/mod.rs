@@ -2,6 +2,7 @@
 //! `--set` edits the TOML value before it is deserialised, so overrides get the same checks
 //! and messages as the file.
 
+pub mod bands;
 pub mod builtin;
 pub mod cloud;
 pub mod faces;

@@ -44,6 +44,21 @@ pub struct Scene {
     /// Rigid planar walls (`[[wall]]`, LS-DYNA `*RIGIDWALL_PLANAR`), with `[mechanics]`.
     #[serde(default)]
     pub wall: Vec<WallSpec>,
+    /// Published bands a run's results are judged against (`[[reference]]`).
+    #[serde(default)]
+    pub reference: Vec<ReferenceSpec>,
+}
+
+/// `[[reference]]`: a published band `[min, max]` for one number of `summary.json`, named by
+/// its dotted path (`"cylinders.0.length"`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceSpec {
+    pub quantity: String,
+    pub min: f64,
+    pub max: f64,
+    /// Where the band comes from (free text).
+    pub source: String,
 }
 
 /// `[[wall]]`: the plane through `point` with outward `normal` (towards the body); no

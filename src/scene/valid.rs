@@ -303,6 +303,8 @@ pub struct ValidScene {
     pub eqheat: f64,
     /// `[[wall]]`: rigid planar walls (only with `[mechanics]`).
     pub walls: Vec<crate::physics::wall::RigidWall>,
+    /// `[[reference]]`: bands a run's `summary.json` numbers are judged against.
+    pub references: Vec<super::bands::ReferenceBand>,
 }
 
 impl ValidScene {
@@ -1219,7 +1221,7 @@ pub fn validate(
             ));
         }
     }
-    Ok(ValidScene {
+    let mut valid = ValidScene {
         name,
         absolute_zero,
         description: scene.description.unwrap_or_default(),
@@ -1268,7 +1270,11 @@ pub fn validate(
         velocity_conditions,
         rigid_motion,
         walls,
-    })
+        references: Vec::new(),
+    };
+    // The quantity paths depend on the rest of the scene (its conditions, books, cylinders).
+    valid.references = super::bands::validate(&ck, &scene.reference, &valid)?;
+    Ok(valid)
 }
 
 /// The scene name names the output folder `out/<name>`: one path component, no separators.
