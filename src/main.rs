@@ -166,9 +166,13 @@ enum Command {
     /// study.md and study.png (error against wall time). No --vary: the preset on the paper's bar,
     /// 120 runs up to 10000 particles, about 40 minutes when the GPU rows run on Mesa's
     /// lavapipe (about 7 minutes with --backend cpu); an estimate is printed before starting.
-    /// On layered-slab: dx x both Laplacians with the heat-rate error.
+    /// On layered-slab: dx x both Laplacians with the heat-rate error. A scene without a
+    /// closed form is judged by its [[reference]] bands and cylinder measures instead (one plot
+    /// panel per quantity against wall time, each band shaded); on taylor-bar and
+    /// taylor-bar-jc the preset is three dx x two h/dx.
     Study {
-        /// A scene with an [analytic] closed form (a file or a built-in name).
+        /// A scene with an [analytic] closed form, [[reference]] bands or cylinder blocks (a
+        /// file or a built-in name).
         #[arg(default_value = "bar-dirichlet")]
         scene: String,
         /// KEY=V1,V2,... (dotted scene keys, or dx, kernel, h_over_dx, c_th, laplacian); repeatable.

@@ -80,10 +80,13 @@ fn labels_follow_whatever_key_varies() {
         dt: 1.0,
         wall_seconds: 1.0,
         seconds_per_step: 1.0,
-        l2: 0.1,
-        linf: 0.1,
+        l2: Some(0.1),
+        linf: Some(0.1),
         energy_error: 0.0,
         heat_rate_error: None,
+        mechanical_energy_error: None,
+        quantities: Vec::new(),
+        references: Vec::new(),
     };
     let rows = vec![
         row(&[("dx", "0.04"), ("c_th", "0.1"), ("kernel", "cubic")]),
@@ -120,9 +123,10 @@ fn the_cost_is_estimated_before_starting() {
         80.0 * steps(0.05),
         640.0 * steps(0.025),
     ];
-    for ((b, c), w) in cost.iter().zip(want) {
-        assert_eq!(*b, StudyBackend::Cpu);
-        assert_eq!(*c, w);
+    for (c, w) in cost.iter().zip(want) {
+        assert_eq!(c.backend, StudyBackend::Cpu);
+        assert_eq!(c.particle_steps, w);
+        assert!(!c.moving);
     }
     let text = study::cli::estimate(&cost, true);
     assert!(
@@ -133,11 +137,209 @@ fn the_cost_is_estimated_before_starting() {
     let preset = study::plan_cost(&src, &study::preset()).unwrap();
     let minutes = preset
         .iter()
-        .map(|(b, c)| match b {
-            StudyBackend::Cpu => c / study::cli::CPU_RATE,
-            StudyBackend::Gpu => c / study::cli::SOFTWARE_GPU_RATE,
-        })
+        .map(|c| c.particle_steps / study::cli::rate(c, true))
         .sum::<f64>()
         / 60.0;
     assert!((20.0..80.0).contains(&minutes), "{minutes} minutes");
+}
+
+/// A steel cube of 4 x 4 x 4 particles (dx 0.01) translating freely at 2 m/s: no strain, so
+/// its kinetic energy stays `M v^2 / 2` whatever the spacing (the lattice fills the cube).
+const CUBE: &str = r#"
+name = "drifting-cube"
+[time]
+end = 2.0e-6
+
+[heat]
+conduction = false
+
+[materials.steel]
+density = 7850.0
+youngs_modulus = 2.0e11
+poisson_ratio = 0.3
+
+[[blocks]]
+name = "cube"
+material = "steel"
+origin = [0.0, 0.0, 0.0]
+size = [0.04, 0.04, 0.04]
+dx = 0.01
+
+[mechanics]
+
+[[initial]]
+kind = "velocity"
+velocity = [2.0, 0.0, 0.0]
+"#;
+
+/// `M v^2 / 2` of the cube: 0.04^3 of steel at 2 m/s.
+const CUBE_KE: f64 = 0.5 * 7850.0 * 0.04 * 0.04 * 0.04 * 4.0;
+
+fn cube_with(refs: &str) -> (tempfile::TempDir, SceneSource) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cube.toml");
+    std::fs::write(&path, format!("{CUBE}\n{refs}")).unwrap();
+    let src = SceneSource::resolve(path.to_str().unwrap()).unwrap();
+    (dir, src)
+}
+
+fn cube_bands() -> String {
+    format!(
+        "[[reference]]\nquantity = \"kinetic_energy\"\nmin = {}\nmax = {}\nsource = \"M v^2 / 2\"\n\n\
+         [[reference]]\nquantity = \"time\"\nmin = 1.0e-6\nmax = 1.5e-6\nsource = \"below the end\"\n",
+        CUBE_KE * 0.999,
+        CUBE_KE * 1.001
+    )
+}
+
+fn cpu_runner() -> impl FnMut(
+    &calor::scene::ValidScene,
+    StudyBackend,
+    &calor::driver::RunOptions,
+) -> calor::Result<calor::driver::RunResult> {
+    |s, _, o| calor::run_cpu(s, o)
+}
+
+#[test]
+fn a_study_without_a_closed_form_tabulates_and_plots_its_references() {
+    let (dir, src) = cube_with(&cube_bands());
+    let grids = vec![Grid {
+        varies: vec![vary("dx", &["0.02", "0.01"])],
+        backends: vec![StudyBackend::Cpu],
+    }];
+    let rows = study::run(&src, &grids, &mut cpu_runner(), |_, _, _| {}).unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!((rows[0].particles, rows[1].particles), (8, 64));
+    for r in &rows {
+        assert!(r.linf.is_none() && r.l2.is_none());
+        let ke = r.quantity("kinetic_energy").unwrap();
+        assert!((ke / CUBE_KE - 1.0).abs() < 1e-12, "{ke} vs {CUBE_KE}");
+        assert_eq!(r.quantity("time"), Some(2.0e-6));
+        assert!(r.references[0].within);
+        assert!((r.references[1].relative_off.unwrap() - 1.0 / 3.0).abs() < 1e-12);
+        assert_eq!(r.mechanical_energy_error, Some(0.0));
+    }
+    // Columns named after the quantity paths, and each band's distance.
+    let path = dir.path().join("study.csv");
+    study::write_csv(&path, &rows).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert_eq!(
+        header,
+        "dx,backend,particles,steps,dt,wall_seconds,seconds_per_step,l2,linf,energy_error,heat_rate_error,\
+         mechanical_energy_error,kinetic_energy,time,kinetic_energy_relative_off,time_relative_off"
+    );
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells.len(), 16, "{line}");
+        assert_eq!((cells[7], cells[8]), ("", ""), "no closed form: {line}");
+        let ke: f64 = cells[12].parse().unwrap();
+        assert!((ke / CUBE_KE - 1.0).abs() < 1e-12);
+        assert_eq!(cells[14].parse::<f64>().unwrap(), 0.0);
+        let off: f64 = cells[15].parse().unwrap();
+        assert!((off - 1.0 / 3.0).abs() < 1e-12, "{line}");
+    }
+    let md = study::markdown(&rows);
+    assert!(!md.contains("L-inf"), "{md}");
+    assert!(md.contains("| kinetic_energy | time |"), "{md}");
+    assert!(md.contains("(in)") && md.contains("(+33.33%)"), "{md}");
+    assert!(
+        md.contains("| time | 1.000000e-6 | 1.500000e-6 | below the end |"),
+        "{md}"
+    );
+    // One panel per quantity, each with its band and an axis that shows band and points.
+    let panels = study::plot::panels(&rows);
+    assert_eq!(panels.len(), 2);
+    assert_eq!(panels[0].quantity, "kinetic_energy");
+    assert_eq!(
+        panels[0].bands,
+        vec![(CUBE_KE * 0.999, CUBE_KE * 1.001, "M v^2 / 2".to_string())]
+    );
+    assert_eq!(
+        panels[1].bands,
+        vec![(1.0e-6, 1.5e-6, "below the end".to_string())]
+    );
+    for p in &panels {
+        assert_eq!(p.points.len(), 2);
+        let (lo, hi) = p.y_range;
+        for (min, max, _) in &p.bands {
+            assert!(lo < *min && *max < hi, "{p:?}");
+        }
+        assert!(p.points.iter().all(|q| lo < q.2 && q.2 < hi), "{p:?}");
+    }
+    // The bands are drawn: the band fill covers a good part of both panels.
+    let img = study::plot::draw(&rows, "cube").unwrap();
+    let c = study::plot::BAND;
+    let band = img.pixels().filter(|p| p.0[..3] == [c.0, c.1, c.2]).count();
+    assert!(band > 20_000, "{band} band pixels");
+    let cpu = calor::plot::PALETTE[0];
+    let marks = img
+        .pixels()
+        .filter(|p| p.0[..3] == [cpu.0, cpu.1, cpu.2])
+        .count();
+    assert!(marks > 50, "{marks} marker pixels");
+}
+
+#[test]
+fn a_study_needs_something_to_measure_and_a_bad_quantity_is_exit_2() {
+    let (_dir, src) = cube_with("");
+    let grids = vec![Grid {
+        varies: vec![vary("dx", &["0.02"])],
+        backends: vec![StudyBackend::Cpu],
+    }];
+    let err = study::run(&src, &grids, &mut cpu_runner(), |_, _, _| {}).unwrap_err();
+    assert_eq!(err.exit_code(), 2);
+    assert!(err.to_string().contains("[[reference]]"), "{err}");
+    // Through the command line: the bad quantity is named, with the paths that exist, and
+    // nothing is written.
+    let (dir, _) = cube_with(
+        "[[reference]]\nquantity = \"cylinders.0.length\"\nmin = 0.0\nmax = 1.0\nsource = \"x\"\n",
+    );
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_calor"))
+        .args([
+            "study",
+            "cube.toml",
+            "--vary",
+            "dx=0.02",
+            "--backend",
+            "cpu",
+            "--out",
+            "o",
+        ])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("reference.0.quantity") && stderr.contains("kinetic_energy"),
+        "{stderr}"
+    );
+    assert!(!dir.path().join("o").exists());
+}
+
+#[test]
+fn a_moving_study_is_costed_at_the_moving_step() {
+    let (_dir, src) = cube_with(&cube_bands());
+    let grids = vec![Grid {
+        varies: vec![vary("dx", &["0.01"])],
+        backends: vec![StudyBackend::Cpu, StudyBackend::Gpu],
+    }];
+    let cost = study::plan_cost(&src, &grids).unwrap();
+    // dt = c_cfl h / (c + |v|) with c = sqrt((K + 4G/3) / rho): E 2e11, nu 0.3, h 1.3 dx.
+    let (e, nu, rho): (f64, f64, f64) = (2.0e11, 0.3, 7850.0);
+    let m = e / (3.0 * (1.0 - 2.0 * nu)) + 4.0 / 3.0 * e / (2.0 * (1.0 + nu));
+    let dt = 0.3 * 1.3 * 0.01 / ((m / rho).sqrt() + 2.0);
+    let steps = (2.0e-6 / dt * (1.0 - 1e-12)).ceil();
+    assert_eq!(steps, 4.0);
+    for c in &cost {
+        assert!(c.moving);
+        assert_eq!(c.particle_steps, 64.0 * steps);
+    }
+    let text = study::cli::estimate(&cost, true);
+    assert!(text.contains("for a moving step"), "{text}");
+    let seconds =
+        256.0 / study::cli::MOVING_CPU_RATE + 256.0 / study::cli::MOVING_SOFTWARE_GPU_RATE;
+    assert!(text.contains(&format!("about {seconds:.0} s")), "{text}");
 }

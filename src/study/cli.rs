@@ -4,8 +4,8 @@
 use std::path::Path;
 
 use super::{
-    convergence, markdown, plot, preset_for, seed_comparison, write_csv, Grid, Row, StudyBackend,
-    Vary,
+    convergence, markdown, plot, preset_for, seed_comparison, write_csv, Grid, JobCost, Row,
+    StudyBackend, Vary,
 };
 use crate::driver::RunOptions;
 use crate::error::{Error, Result};
@@ -18,34 +18,71 @@ use crate::scene::SceneSource;
 pub const CPU_RATE: f64 = 3.0e6;
 pub const SOFTWARE_GPU_RATE: f64 = 7.0e5;
 pub const HARDWARE_GPU_RATE: f64 = 1.0e8;
+/// The same for a moving step (every motion pass and a neighbour re-sort per step):
+/// BENCHMARKS.md's moving step at 1e4-1e5 particles on a quiet 2-core machine (CPU 6.6e4 to
+/// 6.9e4, lavapipe 3.0e4 to 3.2e4); a hardware GPU again only to an order of magnitude.
+pub const MOVING_CPU_RATE: f64 = 6.5e4;
+pub const MOVING_SOFTWARE_GPU_RATE: f64 = 3.0e4;
+pub const MOVING_HARDWARE_GPU_RATE: f64 = 1.0e7;
 
 /// What the study will cost, in words, before it starts.
-pub fn estimate(cost: &[(StudyBackend, f64)], software_gpu: bool) -> String {
-    let sum = |b: StudyBackend| cost.iter().filter(|c| c.0 == b).fold(0.0, |a, c| a + c.1);
-    let (cpu, gpu) = (sum(StudyBackend::Cpu), sum(StudyBackend::Gpu));
-    let gpu_rate = if software_gpu {
-        SOFTWARE_GPU_RATE
-    } else {
-        HARDWARE_GPU_RATE
+pub fn estimate(cost: &[JobCost], software_gpu: bool) -> String {
+    let sum = |b: StudyBackend| {
+        cost.iter()
+            .filter(|c| c.backend == b)
+            .fold(0.0, |a, c| a + c.particle_steps)
     };
-    let seconds = cpu / CPU_RATE + gpu / gpu_rate;
+    let (cpu, gpu) = (sum(StudyBackend::Cpu), sum(StudyBackend::Gpu));
+    let seconds: f64 = cost
+        .iter()
+        .map(|c| c.particle_steps / rate(c, software_gpu))
+        .sum();
     let when = if seconds < 120.0 {
         format!("{seconds:.0} s")
     } else {
         format!("{:.0} minutes", seconds / 60.0)
     };
+    let moving = cost.iter().any(|c| c.moving);
+    // The rates of the kind of step the study runs, for the message.
+    let at = |backend| {
+        let c = JobCost {
+            backend,
+            particle_steps: 0.0,
+            moving,
+        };
+        rate(&c, software_gpu)
+    };
     format!(
-        "study: {} runs, {:.2e} particle-steps ({:.2e} cpu, {:.2e} gpu); estimate about {when} at {CPU_RATE:.0e} particle-steps/s on the CPU and {gpu_rate:.0e} on the GPU{} (rates from a 2-core machine; yours differ)",
+        "study: {} runs, {:.2e} particle-steps ({:.2e} cpu, {:.2e} gpu); estimate about {when} at {:.0e} particle-steps/s on the CPU and {:.0e} on the GPU{}{} (rates from a 2-core machine; yours differ)",
         cost.len(),
         cpu + gpu,
         cpu,
         gpu,
+        at(StudyBackend::Cpu),
+        at(StudyBackend::Gpu),
+        if moving {
+            " for a moving step (steps planned from the initial state's limits)"
+        } else {
+            ""
+        },
         if software_gpu {
             " (a software adapter: the shaders run on the CPU)"
         } else {
             ""
         }
     )
+}
+
+/// The particle-steps per second a run is estimated at.
+pub fn rate(c: &JobCost, software_gpu: bool) -> f64 {
+    match (c.backend, c.moving, software_gpu) {
+        (StudyBackend::Cpu, false, _) => CPU_RATE,
+        (StudyBackend::Cpu, true, _) => MOVING_CPU_RATE,
+        (StudyBackend::Gpu, false, true) => SOFTWARE_GPU_RATE,
+        (StudyBackend::Gpu, false, false) => HARDWARE_GPU_RATE,
+        (StudyBackend::Gpu, true, true) => MOVING_SOFTWARE_GPU_RATE,
+        (StudyBackend::Gpu, true, false) => MOVING_HARDWARE_GPU_RATE,
+    }
 }
 
 /// Run a study: `vary` empty means the preset grids; `backends` empty means every backend
@@ -60,6 +97,17 @@ pub fn run(scene: &str, vary: &[String], backends: &[String], out: &Path) -> Res
         .collect::<Result<_>>()?;
     if chosen.is_empty() {
         chosen = vec![StudyBackend::Cpu, StudyBackend::Gpu];
+    }
+    // A scene with an every-step pass the GPU cannot run yet is studied on the CPU alone.
+    if chosen.contains(&StudyBackend::Gpu) {
+        let base = crate::scene::load(&src, &[])?;
+        if let Some(p) = crate::schedule::Schedule::build(&base).without_gpu_twin() {
+            eprintln!(
+                "notice: the study runs the CPU backend only: the `{}` pass has no GPU twin yet",
+                p.name()
+            );
+            chosen.retain(|b| *b == StudyBackend::Cpu);
+        }
     }
     let ctx = if chosen.contains(&StudyBackend::Gpu) {
         match crate::gpu::GpuContext::new(None) {
@@ -123,7 +171,12 @@ pub fn run(scene: &str, vary: &[String], backends: &[String], out: &Path) -> Res
         }
     }
     crate::output::write_atomic(&out.join("study.md"), |w| w.write_all(md.as_bytes()))?;
-    let img = plot::draw(&rows, &format!("{}: L-inf error vs wall time", src.stem))?;
+    let what = if rows.iter().any(|r| !r.quantities.is_empty()) {
+        "each quantity vs wall time, reference bands shaded"
+    } else {
+        "L-inf error vs wall time"
+    };
+    let img = plot::draw(&rows, &format!("{}: {what}", src.stem))?;
     crate::render::write_png(&out.join("study.png"), &img)?;
     print!("{md}");
     if src.stem == "bar-dirichlet" {

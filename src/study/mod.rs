@@ -10,6 +10,7 @@ use std::path::Path;
 
 use crate::driver::RunOptions;
 use crate::error::{Error, Result};
+use crate::output::summary::ReferenceResult;
 use crate::output::write_atomic;
 use crate::reference::Reference;
 use crate::scene::SceneSource;
@@ -123,24 +124,43 @@ pub fn preset() -> Vec<Grid> {
 }
 
 /// The preset for a scene: the layered slab compares both Laplacians on its profile and its
-/// heat rate; every other scene gets the seed bar's preset.
+/// heat rate; the Taylor bars run three spacings (lattices that divide the bar's length) by
+/// two smoothing lengths, judged by their cylinder measures against the published bands;
+/// every other scene gets the seed bar's preset.
 pub fn preset_for(stem: &str) -> Vec<Grid> {
-    if stem != "layered-slab" {
-        return preset();
-    }
     let v = |k: &str, vals: &[&str]| Vary {
         key: k.into(),
         values: vals.iter().map(|s| s.to_string()).collect(),
     };
-    // Spacings that divide the 0.1 layers (lattices of touching blocks must not overlap), in
-    // halving pairs for the convergence order.
-    vec![Grid {
-        varies: vec![
-            v("dx", &["0.025", "0.02", "0.0125", "0.01"]),
-            v("laplacian", &["standard", "corrected"]),
-        ],
-        backends: vec![StudyBackend::Cpu, StudyBackend::Gpu],
-    }]
+    let both = vec![StudyBackend::Cpu, StudyBackend::Gpu];
+    match stem {
+        // Spacings that divide the 0.1 layers (lattices of touching blocks must not overlap),
+        // in halving pairs for the convergence order.
+        "layered-slab" => vec![Grid {
+            varies: vec![
+                v("dx", &["0.025", "0.02", "0.0125", "0.01"]),
+                v("laplacian", &["standard", "corrected"]),
+            ],
+            backends: both,
+        }],
+        // 36, 45 and 54 layers over L0 = 32.4 mm (3.6 to 5.3 spacings across the radius).
+        "taylor-bar" => vec![Grid {
+            varies: vec![
+                v("dx", &["0.9e-3", "0.72e-3", "0.6e-3"]),
+                v("h_over_dx", &["1.3", "1.5"]),
+            ],
+            backends: both,
+        }],
+        // 32, 40 and 50 layers over L0 = 25.4 mm (4.8 to 7.5 spacings across the radius).
+        "taylor-bar-jc" => vec![Grid {
+            varies: vec![
+                v("dx", &["0.79375e-3", "0.635e-3", "0.508e-3"]),
+                v("h_over_dx", &["1.3", "1.5"]),
+            ],
+            backends: both,
+        }],
+        _ => preset(),
+    }
 }
 
 /// One run of a study.
@@ -154,12 +174,21 @@ pub struct Row {
     pub dt: f64,
     pub wall_seconds: f64,
     pub seconds_per_step: f64,
-    pub l2: f64,
-    pub linf: f64,
+    /// L2 and L-infinity of the temperatures against the scene's `[analytic]` closed form
+    /// (`None` without one).
+    pub l2: Option<f64>,
+    pub linf: Option<f64>,
     pub energy_error: f64,
     /// `heat_rate / closed form - 1` of the first condition at the end, where the closed
     /// form gives a heat rate (`layered_steady`).
     pub heat_rate_error: Option<f64>,
+    /// A moving scene's `mechanical_energy_error` at the end.
+    pub mechanical_energy_error: Option<f64>,
+    /// The study's quantities ([`quantities`]): `(summary.json path, value)`, `None` where
+    /// the run left it non-finite.
+    pub quantities: Vec<(String, Option<f64>)>,
+    /// Each `[[reference]]` band judged against this run (scene order).
+    pub references: Vec<ReferenceResult>,
 }
 
 impl Row {
@@ -169,6 +198,32 @@ impl Row {
             .find(|(k, _)| k == key)
             .map(|(_, v)| v.as_str())
     }
+
+    /// The value this run reached for a study quantity.
+    pub fn quantity(&self, path: &str) -> Option<f64> {
+        self.quantities
+            .iter()
+            .find(|(p, _)| p == path)
+            .and_then(|(_, v)| *v)
+    }
+}
+
+/// What a study measures on a scene besides a closed form: each `[[reference]]` band's
+/// quantity (scene order, each once), then the deformed-cylinder measures of its cylinder
+/// blocks (`summary.json` `cylinders`), when it has them.
+pub fn quantities(scene: &crate::scene::ValidScene) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for r in &scene.references {
+        if !out.contains(&r.quantity) {
+            out.push(r.quantity.clone());
+        }
+    }
+    for p in crate::output::summary::quantity_paths(scene) {
+        if p.starts_with("cylinders.") && !p.ends_with(".block") && !out.contains(&p) {
+            out.push(p);
+        }
+    }
+    out
 }
 
 /// Runs one scene variant on one backend, outputs in a temporary folder.
@@ -206,14 +261,36 @@ pub fn base_value(src: &SceneSource, scene: &crate::scene::ValidScene, key: &str
     }
 }
 
-/// The study's cost before it starts: each run's backend and particle-steps.
-pub fn plan_cost(src: &SceneSource, grids: &[Grid]) -> Result<Vec<(StudyBackend, f64)>> {
+/// One run's cost before it starts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JobCost {
+    pub backend: StudyBackend,
+    /// Particles x planned steps.
+    pub particle_steps: f64,
+    /// Whether its particles move (a moving step costs far more than a heat step).
+    pub moving: bool,
+}
+
+/// The study's cost before it starts: each run's backend and particle-steps. A moving
+/// scene's steps are planned from its initial state's limits (`StepPlan::of_moving`, what
+/// `--explain` prints): the run recomputes them every step.
+pub fn plan_cost(src: &SceneSource, grids: &[Grid]) -> Result<Vec<JobCost>> {
     let mut out = Vec::new();
     for (settings, backend) in jobs(grids)? {
         let scene = crate::scene::load(src, &overrides(src, &settings)?)?;
         let setup = crate::setup::build(&scene)?;
-        let plan = crate::steps::StepPlan::of(&scene, &setup);
-        out.push((backend, setup.state.len() as f64 * plan.steps as f64));
+        let plan = if scene.moves() {
+            let schedule = crate::schedule::Schedule::build(&scene);
+            let cpu = crate::cpu::CpuBackend::new(&scene, setup.clone(), &schedule);
+            crate::steps::StepPlan::of_moving(&scene, &setup, &cpu)
+        } else {
+            crate::steps::StepPlan::of(&scene, &setup)
+        };
+        out.push(JobCost {
+            backend,
+            particle_steps: setup.state.len() as f64 * plan.steps as f64,
+            moving: scene.moves(),
+        });
     }
     Ok(out)
 }
@@ -275,6 +352,14 @@ pub fn run(
     mut progress: impl FnMut(usize, usize, &str),
 ) -> Result<Vec<Row>> {
     let base = crate::scene::load(src, &[])?;
+    let measured = quantities(&base);
+    if base.analytic.is_none() && measured.is_empty() {
+        return Err(Error::scene(
+            &base.file,
+            "analytic",
+            "a study measures each run against an [analytic] closed form, [[reference]] bands or cylinder measures; this scene has none",
+        ));
+    }
     let jobs = jobs(grids)?;
     // Every key any grid varies, so each row says what it ran with.
     let mut all_keys: Vec<String> = Vec::new();
@@ -306,16 +391,22 @@ pub fn run(
             backend_choice: None,
         };
         let result = runner(&scene, *backend, &opts)?;
-        let setup = crate::setup::build(&scene)?;
-        let reference = Reference::of(&scene, &setup)?.ok_or_else(|| {
-            Error::scene(
-                &scene.file,
-                "analytic",
-                "a study needs a scene with an [analytic] closed form to measure errors against",
-            )
-        })?;
-        let (l2, linf) = reference.errors(&setup, &result.temperatures, result.summary.time);
         let s = &result.summary;
+        let closed_form = match scene.analytic {
+            Some(_) => {
+                let setup = crate::setup::build(&scene)?;
+                Reference::of(&scene, &setup)?.map(|r| {
+                    let (l2, linf) = r.errors(&setup, &result.temperatures, s.time);
+                    let rate = r
+                        .heat_rate()
+                        .zip(s.boundaries.first())
+                        .map(|(exact, b)| b.heat_rate / exact - 1.0);
+                    (l2, linf, rate)
+                })
+            }
+            None => None,
+        };
+        let json = serde_json::to_value(s).unwrap_or_default();
         let mut settings = settings.clone();
         for k in &all_keys {
             if !settings.iter().any(|(s, _)| s == k) {
@@ -330,13 +421,21 @@ pub fn run(
             dt: s.dt,
             wall_seconds: s.wall_seconds,
             seconds_per_step: s.wall_seconds / s.steps.max(1) as f64,
-            l2,
-            linf,
+            l2: closed_form.map(|c| c.0),
+            linf: closed_form.map(|c| c.1),
             energy_error: s.energy_error_relative,
-            heat_rate_error: reference
-                .heat_rate()
-                .zip(s.boundaries.first())
-                .map(|(exact, b)| b.heat_rate / exact - 1.0),
+            heat_rate_error: closed_form.and_then(|c| c.2),
+            mechanical_energy_error: s.mechanical.as_ref().map(|m| m.mechanical_energy_error),
+            quantities: measured
+                .iter()
+                .map(|p| {
+                    (
+                        p.clone(),
+                        crate::output::summary::lookup(&json, p).filter(|v| v.is_finite()),
+                    )
+                })
+                .collect(),
+            references: s.references.clone(),
         });
     }
     progress(jobs.len(), jobs.len(), "done");
@@ -356,41 +455,97 @@ fn keys(rows: &[Row]) -> Vec<String> {
     keys
 }
 
+/// The quantity columns of a study: each quantity's path, and for each band the column of its
+/// `relative_off` (`<quantity>_relative_off`; `_<k>` added when two bands judge one quantity).
+fn quantity_columns(rows: &[Row]) -> (Vec<String>, Vec<String>) {
+    let Some(first) = rows.first() else {
+        return (Vec::new(), Vec::new());
+    };
+    let paths: Vec<String> = first.quantities.iter().map(|(p, _)| p.clone()).collect();
+    let offs = first
+        .references
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            let twice = first
+                .references
+                .iter()
+                .filter(|o| o.quantity == r.quantity)
+                .count()
+                > 1;
+            if twice {
+                format!("{}_relative_off_{k}", r.quantity)
+            } else {
+                format!("{}_relative_off", r.quantity)
+            }
+        })
+        .collect();
+    (paths, offs)
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or(String::new(), |e| format!("{e:e}"))
+}
+
+/// `study.csv`: the varied keys, then `backend,particles,steps,dt,wall_seconds,
+/// seconds_per_step,l2,linf,energy_error,heat_rate_error` (`l2`, `linf` empty without a
+/// closed form), then where a row has them `mechanical_energy_error`, each quantity by its
+/// path and each band's relative distance.
 pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
     let keys = keys(rows);
+    let mech = rows.iter().any(|r| r.mechanical_energy_error.is_some());
+    let (paths, offs) = quantity_columns(rows);
     write_atomic(path, |w| {
         for k in &keys {
             write!(w, "{k},")?;
         }
-        writeln!(
+        write!(
             w,
             "backend,particles,steps,dt,wall_seconds,seconds_per_step,l2,linf,energy_error,heat_rate_error"
         )?;
+        if mech {
+            write!(w, ",mechanical_energy_error")?;
+        }
+        for c in paths.iter().chain(&offs) {
+            write!(w, ",{c}")?;
+        }
+        writeln!(w)?;
         for r in rows {
             for k in &keys {
                 write!(w, "{},", r.get(k).unwrap_or(""))?;
             }
-            writeln!(
+            write!(
                 w,
-                "{},{},{},{:e},{:.6},{:e},{:e},{:e},{:e},{}",
+                "{},{},{},{:e},{:.6},{:e},{},{},{:e},{}",
                 r.backend,
                 r.particles,
                 r.steps,
                 r.dt,
                 r.wall_seconds,
                 r.seconds_per_step,
-                r.l2,
-                r.linf,
+                opt(r.l2),
+                opt(r.linf),
                 r.energy_error,
-                r.heat_rate_error
-                    .map_or(String::new(), |e| format!("{e:e}"))
+                opt(r.heat_rate_error),
             )?;
+            if mech {
+                write!(w, ",{}", opt(r.mechanical_energy_error))?;
+            }
+            for p in &paths {
+                write!(w, ",{}", opt(r.quantity(p)))?;
+            }
+            for b in &r.references {
+                write!(w, ",{}", opt(b.relative_off))?;
+            }
+            writeln!(w)?;
         }
         Ok(())
     })
 }
 
-/// The Markdown table, in run order.
+/// The Markdown table, in run order: L2 and L-infinity where the scene has a closed form,
+/// each quantity with its band's relative distance beside it (`+5.26%` above the band,
+/// `in` within it), and below the table the bands and their sources.
 pub fn markdown(rows: &[Row]) -> String {
     let keys = keys(rows);
     let mut s = String::new();
@@ -398,38 +553,98 @@ pub fn markdown(rows: &[Row]) -> String {
     for k in &keys {
         let _ = write!(s, " {k} |");
     }
+    let closed = rows.iter().any(|r| r.linf.is_some());
     let rate = rows.iter().any(|r| r.heat_rate_error.is_some());
+    let mech = rows.iter().any(|r| r.mechanical_energy_error.is_some());
+    let (paths, _) = quantity_columns(rows);
+    let mut cols = vec!["backend", "particles", "steps", "dt", "wall s", "s/step"];
+    if closed {
+        cols.extend(["L2", "L-inf"]);
+    }
+    cols.push("energy error");
+    if rate {
+        cols.push("heat-rate error");
+    }
+    if mech {
+        cols.push("mechanical energy error");
+    }
+    for c in cols
+        .iter()
+        .map(|c| c.to_string())
+        .chain(paths.iter().cloned())
+    {
+        let _ = write!(s, " {c} |");
+    }
+    let _ = writeln!(s);
     let _ = writeln!(
         s,
-        " backend | particles | steps | dt | wall s | s/step | L2 | L-inf | energy error |{}",
-        if rate { " heat-rate error |" } else { "" }
+        "|{}",
+        "---|".repeat(keys.len() + cols.len() + paths.len())
     );
-    let _ = writeln!(s, "|{}", "---|".repeat(keys.len() + 9 + rate as usize));
+    let e = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map_or("-".into(), f);
     for r in rows {
         let _ = write!(s, "|");
         for k in &keys {
             let _ = write!(s, " {} |", r.get(k).unwrap_or("-"));
         }
-        let _ = writeln!(
+        let _ = write!(
             s,
-            " {} | {} | {} | {:.3e} | {:.3} | {:.2e} | {:.3e} | {:.3e} | {:.1e} |",
-            r.backend,
-            r.particles,
-            r.steps,
-            r.dt,
-            r.wall_seconds,
-            r.seconds_per_step,
-            r.l2,
-            r.linf,
-            r.energy_error
+            " {} | {} | {} | {:.3e} | {:.3} | {:.2e} |",
+            r.backend, r.particles, r.steps, r.dt, r.wall_seconds, r.seconds_per_step,
         );
+        if closed {
+            let _ = write!(
+                s,
+                " {} | {} |",
+                e(r.l2, &|v| format!("{v:.3e}")),
+                e(r.linf, &|v| format!("{v:.3e}"))
+            );
+        }
+        let _ = write!(s, " {:.1e} |", r.energy_error);
         if rate {
-            s.pop();
-            let _ = writeln!(
+            let _ = write!(
                 s,
                 " {} |",
-                r.heat_rate_error
-                    .map_or("-".into(), |e| format!("{:+.2}%", 100.0 * e))
+                e(r.heat_rate_error, &|v| format!("{:+.2}%", 100.0 * v))
+            );
+        }
+        if mech {
+            let _ = write!(
+                s,
+                " {} |",
+                e(r.mechanical_energy_error, &|v| format!("{v:.1e}"))
+            );
+        }
+        for p in &paths {
+            let offs: Vec<String> = r
+                .references
+                .iter()
+                .filter(|b| b.quantity == *p)
+                .map(|b| match b.relative_off {
+                    Some(_) if b.within => "in".to_string(),
+                    Some(o) => format!("{:+.2}%", 100.0 * o),
+                    None => "-".into(),
+                })
+                .collect();
+            let _ = write!(s, " {}", e(r.quantity(p), &|v| format!("{v:.4e}")));
+            if !offs.is_empty() {
+                let _ = write!(s, " ({})", offs.join(", "));
+            }
+            let _ = write!(s, " |");
+        }
+        let _ = writeln!(s);
+    }
+    if let Some(first) = rows.first().filter(|r| !r.references.is_empty()) {
+        let _ = writeln!(
+            s,
+            "\nReference bands (in brackets beside each value: `in` within the band, else how far \
+             outside it relative to the nearer bound):\n\n| quantity | min | max | source |\n|---|---|---|---|"
+        );
+        for b in &first.references {
+            let _ = writeln!(
+                s,
+                "| {} | {:.6e} | {:.6e} | {} |",
+                b.quantity, b.min, b.max, b.source
             );
         }
     }
@@ -454,11 +669,7 @@ pub fn convergence(rows: &[Row]) -> Vec<(String, f64, f64)> {
                     && r.get("h_over_dx").is_none_or(|h| h == "1.3")
                     && r.get("c_th").is_none_or(|c| c == "0.1")
             })
-            .filter_map(|r| {
-                r.get("dx")
-                    .and_then(|d| d.parse().ok())
-                    .map(|d: f64| (d, r.linf))
-            })
+            .filter_map(|r| r.get("dx").and_then(|d| d.parse().ok()).zip(r.linf))
             .collect();
         pts.sort_by(|a, b| b.0.total_cmp(&a.0));
         for w in pts.windows(2) {
