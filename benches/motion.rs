@@ -1,18 +1,29 @@
-//! A moving thermo-elastic step (issue 8 §4): particle-steps/s of the whole step and of each
-//! pass (the neighbour re-sort, the on-the-fly heat pass, every motion pass), and bytes per
-//! particle, on the CPU and the GPU, at N = 1e4, 1e5, 1e6 (cubic lattices, cubic spline,
-//! h = 1.3 dx). The scene is an elastic cube with noisy temperatures spinning about its
-//! centre, so every step re-sorts the particles (the CPU past half its neighbour skin), runs
-//! the heat passes on the moving particles (`heat_exchange` on the fly) and
-//! `velocity_gradient`, `stress_rate`, `force` and `integrate_motion`. The CPU rows also time
-//! the rebuild against the heat pass (issue 8: a re-sort must not cost more than the heat
-//! pass at 1e6) and the whole step with skin 0; the GPU's come from its timestamp profile.
+//! A moving step (issues 8 §4 and 9): particle-steps/s of the whole step and of each pass (the
+//! neighbour re-sort, the on-the-fly heat pass, every motion pass, and for the elastic-plastic
+//! step the `plasticity` and `rigid_wall` passes), and bytes per particle, on the CPU and the
+//! GPU, at N = 1e4, 1e5, 1e6 (cubic lattices, cubic spline, h = 1.3 dx).
 //!
-//! Prints a table and writes `target/bench-motion.csv`. `CALOR_BENCH_SIZES=1000000` picks
-//! the particle counts (default 1e4 and 1e5; 1e6 times one step per row, several minutes on
-//! two cores), `CALOR_BENCH_BACKENDS=cpu,gpu` the
-//! backends (default both, GPU when an adapter exists); `--quick` (or `CALOR_BENCH_QUICK=1`)
-//! runs 1e4 only, for CI to check the bench builds and runs.
+//! The thermo-elastic step: an elastic cube with noisy temperatures spinning about its centre,
+//! so every step re-sorts the particles (the CPU past half its neighbour skin), runs the heat
+//! passes on the moving particles (`heat_exchange` on the fly) and `velocity_gradient`,
+//! `stress_rate`, `force` and `integrate_motion`. The CPU rows also time the rebuild against
+//! the heat pass (issue 8: a re-sort must not cost more than the heat pass at 1e6) and the
+//! whole step with skin 0; the GPU's come from its timestamp profile.
+//!
+//! The elastic-plastic step: the same cube of a Johnson–Cook material (the Taylor bar's law,
+//! with strengths scaled to the cube's stiffness) resting on a rigid wall, so every step adds
+//! the radial return with plastic heating and the wall's contact test. Its `plasticity` row
+//! times the return of every particle from a trial deviator above the yield surface (the
+//! Newton iterations a yielding particle takes; a step of the cube itself yields only where
+//! it is strained), restoring the trial before each repetition (a copy of 48 bytes per
+//! particle, included); `rigid_wall` times the contact test of every particle.
+//!
+//! Prints a table and writes `target/bench-motion.csv` (a `step` column names which step).
+//! `CALOR_BENCH_SIZES=1000000` picks the particle counts (default 1e4 and 1e5; 1e6 times one
+//! step per row, several minutes on two cores), `CALOR_BENCH_BACKENDS=cpu,gpu` the backends
+//! (default both, GPU when an adapter exists), `CALOR_BENCH_STEPS=elastic,plastic` the steps
+//! (default both); `--quick` (or `CALOR_BENCH_QUICK=1`) runs 1e4 only, for CI to check the
+//! bench builds and runs.
 
 use std::io::Write;
 use std::time::Instant;
@@ -46,6 +57,36 @@ fn spinning_cube(side: usize) -> calor::Result<calor::scene::ValidScene> {
     )
 }
 
+/// The elastic-plastic step's cube: the spinning cube's lattice of a Johnson–Cook material
+/// (A, B scaled to the cube's E = 1e7 as OFHC copper's are to its 124 GPa), on a rigid wall
+/// at its lattice face z = 0, heated by its plastic work.
+fn plastic_cube(side: usize) -> calor::Result<calor::scene::ValidScene> {
+    let dx = 1.0 / side as f64;
+    let text = format!(
+        "[time]\nend = 1.0\n\
+         [materials.m]\ndensity = 1000.0\nspecific_heat = 383.0\nconductivity = 1.0\n\
+         youngs_modulus = 1.0e7\npoisson_ratio = 0.34\n\
+         plasticity = {{ model = \"johnson_cook\", a = 7.3e3, b = 2.4e4, n = 0.31, c = 0.025, m = 1.09, t_melt = 1356.0, t_room = 295.0, strain_rate0 = 1.0 }}\n\
+         [[blocks]]\nname = \"cube\"\nmaterial = \"m\"\norigin = [0.0, 0.0, 0.0]\nsize = [1.0, 1.0, 1.0]\ndx = {dx}\ntemperature = 295.0\n\
+         [[initial]]\nkind = \"noise\"\namplitude = 1.0\n\
+         [[initial]]\nkind = \"velocity\"\nvelocity = [0.0, 0.0, -1.0]\n\
+         angular_velocity = [0.0, 0.0, 1.0]\ncenter = [0.5, 0.5, 0.5]\n\
+         [mechanics]\nartificial_stress = 0.3\n\
+         [[wall]]\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]\n"
+    );
+    calor::scene::load(
+        &calor::scene::SceneSource {
+            label: "bench-plastic".into(),
+            stem: "bench-plastic".into(),
+            text,
+        },
+        &[],
+    )
+}
+
+/// A bench scene of `side^3` particles.
+type SceneOf = fn(usize) -> calor::Result<calor::scene::ValidScene>;
+
 /// Best of `reps` timings of `f`, in seconds.
 fn time(reps: usize, mut f: impl FnMut()) -> f64 {
     (0..reps)
@@ -68,6 +109,7 @@ fn steps_for(n: usize) -> u64 {
 }
 
 struct Row {
+    step: &'static str,
     backend: &'static str,
     pass: String,
     n: usize,
@@ -81,7 +123,8 @@ impl Row {
             .bytes_per_particle
             .map_or(String::new(), |b| format!("{b:.0}"));
         println!(
-            "{:<8} {:<22} {:>10} {:>14.3e} {:>14.3e} {:>12}",
+            "{:<15} {:<8} {:<24} {:>10} {:>14.3e} {:>14.3e} {:>12}",
+            self.step,
             self.backend,
             self.pass,
             self.n,
@@ -93,7 +136,8 @@ impl Row {
 
     fn csv(&self) -> String {
         format!(
-            "{},{},{},{:e},{:e},{}",
+            "{},{},{},{},{:e},{:e},{}",
+            self.step,
             self.backend,
             self.pass,
             self.n,
@@ -129,7 +173,7 @@ fn whole_step(be: &mut dyn Backend, n: usize) -> calor::Result<f64> {
 /// (a rebuild every step), then each pass on the state the steps left: the rebuild from a
 /// cell sort (skin 0 and with the skin), the skin's per-step list filter, the on-the-fly heat
 /// pass a conducting scene would add (to set the rebuild against), and the motion passes.
-fn cpu_rows(scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
+fn cpu_rows(step: &'static str, scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
     use calor::cpu::heat;
     use calor::cpu::neighbours::{NeighbourSearch, Neighbours};
     let setup = calor::setup::build(scene)?;
@@ -170,6 +214,36 @@ fn cpu_rows(scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
     let t_heat = time(reps, || {
         heat::heat_exchange(st, &w.materials, &nb, &p, &mut power)
     });
+    // The elastic-plastic passes, on the state the steps left.
+    let mut plastic_rows = Vec::new();
+    if let (Some(plastic), Some(motion)) = (w.plastic.as_mut(), w.motion.as_ref()) {
+        let mut state = w.state.clone();
+        let mut fields = motion.fields.clone();
+        // A deviator of von Mises 10 A, the yield surface's order at every particle.
+        let s0 = 10.0 * 7.3e3 / 3.0;
+        let trial = vec![[2.0 * s0 / 3.0, -s0 / 3.0, -s0 / 3.0, 0.1 * s0, 0.0, 0.0]; n];
+        let held = vec![false; n];
+        let t_plastic = time(reps, || {
+            fields.stress.copy_from_slice(&trial);
+            plastic.step(&mut state, &mut fields, &motion.materials, &held, 1e-6);
+        });
+        let yielded = plastic
+            .fields
+            .plastic_strain_rate
+            .iter()
+            .filter(|r| **r > 0.0)
+            .count();
+        assert_eq!(yielded, n, "every particle returns to the yield surface");
+        plastic_rows.push(("plasticity".to_string(), t_plastic));
+    }
+    if let (Some(walls), Some(motion)) = (w.walls.as_mut(), w.motion.as_ref()) {
+        let mut velocity = motion.fields.velocity.clone();
+        let t_wall = time(reps, || {
+            velocity.copy_from_slice(&motion.fields.velocity);
+            walls.step(&w.state, &mut velocity, &motion.fields.acceleration, 1e-6);
+        });
+        plastic_rows.push(("rigid_wall".to_string(), t_wall));
+    }
     let motion = w.motion.as_mut().expect("a moving scene");
     let mut state = w.state.clone();
     let t_gradient = time(reps, || motion.velocity_gradient(&state, &nb));
@@ -179,6 +253,7 @@ fn cpu_rows(scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
         let _ = motion.integrate_motion(&mut state, &nb, 1e-12);
     });
     let row = |pass: String, seconds_per_step: f64, bytes: Option<f64>| Row {
+        step,
         backend: "cpu",
         pass,
         n,
@@ -192,7 +267,7 @@ fn cpu_rows(scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
         t_rebuild / t_heat,
         t_filter / t_heat
     );
-    Ok(vec![
+    let mut rows = vec![
         row("whole step".into(), t, Some(host + skin_bytes)),
         row("whole step, skin 0".into(), t_every, Some(host)),
         row("neighbours rebuild".into(), t_rebuild, None),
@@ -203,10 +278,16 @@ fn cpu_rows(scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
         row("stress_rate".into(), t_stress, None),
         row("force".into(), t_force, None),
         row("integrate_motion".into(), t_integrate, None),
-    ])
+    ];
+    rows.extend(plastic_rows.into_iter().map(|(p, t)| row(p, t, None)));
+    Ok(rows)
 }
 
-fn gpu_rows(ctx: &GpuContext, scene: &calor::scene::ValidScene) -> calor::Result<Vec<Row>> {
+fn gpu_rows(
+    step: &'static str,
+    ctx: &GpuContext,
+    scene: &calor::scene::ValidScene,
+) -> calor::Result<Vec<Row>> {
     let setup = calor::setup::build(scene)?;
     let n = setup.state.len();
     let schedule = Schedule::build(scene);
@@ -225,6 +306,7 @@ fn gpu_rows(ctx: &GpuContext, scene: &calor::scene::ValidScene) -> calor::Result
     let wall = start.elapsed().as_secs_f64() / steps as f64;
     let bytes = Some(be.gpu_bytes() as f64 / n as f64);
     let mut rows = vec![Row {
+        step,
         backend: "gpu",
         pass: "whole step (wall)".into(),
         n,
@@ -237,6 +319,7 @@ fn gpu_rows(ctx: &GpuContext, scene: &calor::scene::ValidScene) -> calor::Result
         let added = (ms - earlier) * 1e-3;
         if added > 0.0 {
             rows.push(Row {
+                step,
                 backend: "gpu",
                 pass: pass.to_string(),
                 n,
@@ -267,41 +350,65 @@ fn main() {
     } else {
         None
     };
+    let steps = std::env::var("CALOR_BENCH_STEPS").unwrap_or_else(|_| "elastic,plastic".into());
     println!(
-        "{:<8} {:<22} {:>10} {:>14} {:>14} {:>12}",
-        "backend", "pass", "N", "s/step", "part.-steps/s", "bytes/part."
+        "{:<15} {:<8} {:<24} {:>10} {:>14} {:>14} {:>12}",
+        "step", "backend", "pass", "N", "s/step", "part.-steps/s", "bytes/part."
     );
     let mut rows: Vec<Row> = Vec::new();
     for &n in &sizes {
         let side = (n as f64).cbrt().round() as usize;
-        let scene = match spinning_cube(side) {
-            Ok(s) => s,
-            Err(e) => {
-                eprintln!("motion benchmarks need the [mechanics] scene keys (issue 8): {e}");
+        let kinds: [(&'static str, &str, SceneOf); 2] = [
+            ("thermo-elastic", "elastic", spinning_cube),
+            ("elastic-plastic", "plastic", plastic_cube),
+        ];
+        for (step, key, build) in kinds {
+            if !steps.split(',').any(|s| s.trim() == key) {
+                continue;
+            }
+            let scene = match build(side) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("the {step} bench scene does not load: {e}");
+                    return;
+                }
+            };
+            let schedule = Schedule::build(&scene);
+            let every_step = schedule.every_step_names();
+            if !every_step.contains(&"force") {
+                eprintln!(
+                    "the schedule runs no motion pass for the {step} cube (every step: {every_step:?}); nothing to time"
+                );
                 return;
             }
-        };
-        let every_step = Schedule::build(&scene).every_step_names();
-        if !every_step.contains(&"force") {
-            eprintln!(
-                "the schedule runs no motion pass for the spinning cube (every step: {every_step:?}); nothing to time"
-            );
-            return;
-        }
-        let mut add = |backend: &str, r: calor::Result<Vec<Row>>| match r {
-            Ok(v) => {
-                for row in &v {
-                    row.print();
+            let mut add = |backend: &str, r: calor::Result<Vec<Row>>| match r {
+                Ok(v) => {
+                    for row in &v {
+                        row.print();
+                    }
+                    rows.extend(v);
                 }
-                rows.extend(v);
+                Err(e) => println!(
+                    "{step:<15} {backend:<8} {:<24} {:>10} {e}",
+                    "whole step",
+                    side.pow(3)
+                ),
+            };
+            if backends.contains("cpu") {
+                add("cpu", cpu_rows(step, &scene));
             }
-            Err(e) => println!("{backend:<8} {:<22} {:>10} {e}", "whole step", side.pow(3)),
-        };
-        if backends.contains("cpu") {
-            add("cpu", cpu_rows(&scene));
-        }
-        if let Some(ctx) = &ctx {
-            add("gpu", gpu_rows(ctx, &scene));
+            if let Some(ctx) = &ctx {
+                match schedule.without_gpu_twin() {
+                    Some(p) => println!(
+                        "{step:<15} {:<8} {:<24} {:>10} the `{}` pass has no GPU twin yet",
+                        "gpu",
+                        "whole step",
+                        side.pow(3),
+                        p.name()
+                    ),
+                    None => add("gpu", gpu_rows(step, ctx, &scene)),
+                }
+            }
         }
     }
     if let Some(ctx) = &ctx {
@@ -312,7 +419,7 @@ fn main() {
     if let Ok(mut f) = std::fs::File::create(dir.join("bench-motion.csv")) {
         let _ = writeln!(
             f,
-            "backend,pass,particles,seconds_per_step,particle_steps_per_second,bytes_per_particle"
+            "step,backend,pass,particles,seconds_per_step,particle_steps_per_second,bytes_per_particle"
         );
         for r in &rows {
             let _ = writeln!(f, "{}", r.csv());
