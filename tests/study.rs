@@ -343,3 +343,62 @@ fn a_moving_study_is_costed_at_the_moving_step() {
         256.0 / study::cli::MOVING_CPU_RATE + 256.0 / study::cli::MOVING_SOFTWARE_GPU_RATE;
     assert!(text.contains(&format!("about {seconds:.0} s")), "{text}");
 }
+
+/// The built-in Taylor bar carries its published bands, and a study of it (here one coarse
+/// variant: 20 layers, a few seconds) tabulates its cylinder measures against them.
+#[test]
+fn the_taylor_bar_study_measures_its_cylinder_against_the_published_bands() {
+    let src = SceneSource::resolve("taylor-bar").unwrap();
+    let scene = calor::scene::load(&src, &[]).unwrap();
+    assert_eq!(
+        study::quantities(&scene),
+        [
+            "cylinders.0.length",
+            "cylinders.0.radius_end_min",
+            "cylinders.0.radius_end_max",
+            "cylinders.0.radius_max"
+        ]
+    );
+    let bands: Vec<(&str, f64, f64)> = scene
+        .references
+        .iter()
+        .map(|b| (b.quantity.as_str(), b.min, b.max))
+        .collect();
+    assert_eq!(
+        bands,
+        [
+            ("cylinders.0.length", 21.42e-3, 21.48e-3),
+            ("cylinders.0.radius_end_min", 7.1e-3, 7.3e-3)
+        ]
+    );
+    let jc = calor::load_scene("taylor-bar-jc", &[]).unwrap();
+    let want = [
+        (16.2e-3, "cylinders.0.length"),
+        (6.78e-3, "cylinders.0.radius_max"),
+    ];
+    for (b, (v, q)) in jc.references.iter().zip(want) {
+        assert_eq!(b.quantity, q);
+        assert!((b.min / v - 0.97).abs() < 1e-12 && (b.max / v - 1.03).abs() < 1e-12);
+    }
+    // The preset: three spacings by two smoothing lengths on both backends.
+    let preset = study::preset_for("taylor-bar");
+    assert_eq!(preset[0].varies[0].values, ["0.9e-3", "0.72e-3", "0.6e-3"]);
+    assert_eq!(preset[0].varies[1].values, ["1.3", "1.5"]);
+    let grids = vec![Grid {
+        varies: vec![vary("dx", &["1.62e-3"])],
+        backends: vec![StudyBackend::Cpu],
+    }];
+    let rows = study::run(&src, &grids, &mut cpu_runner(), |_, _, _| {}).unwrap();
+    let r = &rows[0];
+    let length = r.quantity("cylinders.0.length").unwrap();
+    // Shorter than the bar it started as, longer than the converged result at this coarseness.
+    assert!(length > 21.48e-3 && length < 32.4e-3, "{length}");
+    let off = r.references[0].relative_off.unwrap();
+    assert!((off - (length / 21.48e-3 - 1.0)).abs() < 1e-12);
+    for q in study::quantities(&scene) {
+        assert!(r.quantity(&q).is_some_and(|v| v > 0.0), "{q}");
+    }
+    let md = study::markdown(&rows);
+    assert!(md.contains("Wilkins & Guinan"), "{md}");
+    assert_eq!(study::plot::panels(&rows).len(), 4);
+}

@@ -252,8 +252,8 @@ fn collect_paths(v: &serde_json::Value, at: String, out: &mut Vec<String>) {
 }
 
 /// The shape of the summary a run of `scene` writes, every number 0: one entry per
-/// condition, the mechanical books of a moving scene (plastic and wall books where it has
-/// them). A field added to [`Summary`] must be given its shape here (the struct literal
+/// condition and per cylinder block, the mechanical books of a moving scene (plastic and wall
+/// books where it has them). A field added to [`Summary`] must be given its shape here (the struct literal
 /// makes sure it is), and `tests/references.rs` checks a real run has exactly these paths.
 pub fn template(scene: &ValidScene) -> Summary {
     let mechanical = scene.moves().then(|| {
@@ -304,6 +304,19 @@ pub fn template(scene: &ValidScene) -> Summary {
         energy_gross: 0.0,
         energy_error_relative: 0.0,
         mechanical,
+        cylinders: scene
+            .blocks
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.cylinder.is_some())
+            .map(|(block, _)| CylinderMeasure {
+                block,
+                length: 0.0,
+                radius_end_min: 0.0,
+                radius_end_max: 0.0,
+                radius_max: 0.0,
+            })
+            .collect(),
         boundaries: scene
             .boundaries
             .iter()

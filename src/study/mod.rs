@@ -143,7 +143,8 @@ pub fn preset_for(stem: &str) -> Vec<Grid> {
             ],
             backends: both,
         }],
-        // 36, 45 and 54 layers over L0 = 32.4 mm (3.6 to 5.3 spacings across the radius).
+        // 36, 45 and 54 layers over L0 = 32.4 mm (3.6 to 5.3 spacings across the radius; the
+        // scene's own dx is the finest).
         "taylor-bar" => vec![Grid {
             varies: vec![
                 v("dx", &["0.9e-3", "0.72e-3", "0.6e-3"]),
@@ -151,10 +152,10 @@ pub fn preset_for(stem: &str) -> Vec<Grid> {
             ],
             backends: both,
         }],
-        // 32, 40 and 50 layers over L0 = 25.4 mm (4.8 to 7.5 spacings across the radius).
+        // 30, 40 and 50 layers over L0 = 25.4 mm (4.5 to 7.5 spacings across the radius).
         "taylor-bar-jc" => vec![Grid {
             varies: vec![
-                v("dx", &["0.79375e-3", "0.635e-3", "0.508e-3"]),
+                v("dx", &["0.8467e-3", "0.635e-3", "0.508e-3"]),
                 v("h_over_dx", &["1.3", "1.5"]),
             ],
             backends: both,
