@@ -53,19 +53,23 @@ pub fn estimate(cost: &[JobCost], software_gpu: bool) -> String {
         rate(&c, software_gpu)
     };
     format!(
-        "study: {} runs, {:.2e} particle-steps ({:.2e} cpu, {:.2e} gpu); estimate about {when} at {:.0e} particle-steps/s on the CPU and {:.0e} on the GPU{}{} (rates from a 2-core machine; yours differ)",
+        "study: {} runs, {:.2e} particle-steps ({:.2e} cpu, {:.2e} gpu); estimate about {when} at {:.1e} particle-steps/s on the CPU{}{}{} (rates from a 2-core machine; yours differ)",
         cost.len(),
         cpu + gpu,
         cpu,
         gpu,
         at(StudyBackend::Cpu),
-        at(StudyBackend::Gpu),
+        if gpu > 0.0 {
+            format!(" and {:.1e} on the GPU", at(StudyBackend::Gpu))
+        } else {
+            String::new()
+        },
         if moving {
             " for a moving step (steps planned from the initial state's limits)"
         } else {
             ""
         },
-        if software_gpu {
+        if software_gpu && gpu > 0.0 {
             " (a software adapter: the shaders run on the CPU)"
         } else {
             ""

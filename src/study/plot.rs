@@ -348,6 +348,7 @@ fn draw_quantities(rows: &[Row], title: &str) -> Result<RgbaImage> {
                 .light_line_style(RGBColor(238, 238, 238))
                 .draw()
                 .map_err(plot_err)?;
+            let (px, py) = chart.plotting_area().get_pixel_range();
             for (lo, hi, source) in &panel.bands {
                 chart
                     .draw_series([Rectangle::new([(x0, *lo), (x1, *hi)], BAND.filled())])
@@ -357,13 +358,28 @@ fn draw_quantities(rows: &[Row], title: &str) -> Result<RgbaImage> {
                         .draw_series(LineSeries::new([(x0, y), (x1, y)], BAND_EDGE))
                         .map_err(plot_err)?;
                 }
-                let (bx, by) = chart.backend_coord(&(x0, *hi));
-                root.draw(&Text::new(
-                    format!("band: {source}"),
-                    (bx + 6, by + 3),
-                    (FAMILY, 11).into_font().color(&BAND_EDGE),
-                ))
-                .map_err(plot_err)?;
+                // The source above the band (below it where the band is at the top), cut to
+                // the panel's width: study.md has it whole.
+                let font = (FAMILY, 11).into_font();
+                let room = (px.end - px.start - 12).max(0);
+                let mut text = format!("band: {source}");
+                let size = |t: &str| root.estimate_text_size(t, &TextStyle::from(font.clone()));
+                let (mut w, h) = size(&text).map_err(plot_err)?;
+                while w as i32 > room && text.chars().count() > 8 {
+                    let keep = text.chars().count() - 2;
+                    text = text.chars().take(keep).collect::<String>() + "…";
+                    text = text.replace("……", "…");
+                    w = size(&text).map_err(plot_err)?.0;
+                }
+                let top = chart.backend_coord(&(x0, *hi)).1;
+                let bottom = chart.backend_coord(&(x0, *lo)).1;
+                let y = if top - h as i32 - 3 >= py.start {
+                    top - h as i32 - 3
+                } else {
+                    bottom + 3
+                };
+                root.draw(&Text::new(text, (px.start + 6, y), font.color(&BAND_EDGE)))
+                    .map_err(plot_err)?;
             }
             for (n, s) in series.iter().enumerate() {
                 let c = PALETTE[n % PALETTE.len()];
@@ -398,17 +414,19 @@ fn draw_quantities(rows: &[Row], title: &str) -> Result<RgbaImage> {
             for p in &panel.points {
                 pts[p.0] = Some(chart.backend_coord(&(p.1, p.2)));
             }
-            let (px, py) = chart.plotting_area().get_pixel_range();
             place_labels(&root, rows, &pts, &texts, &colours, (px, py))?;
-            // The legend where the points are not: below them when most lie high.
-            let high = panel
+            // The legend in the half with fewer points and bands.
+            let mid = 0.5 * (y0 + y1);
+            let ys: Vec<f64> = panel
                 .points
                 .iter()
-                .filter(|p| p.2 > 0.5 * (y0 + y1))
-                .count();
+                .map(|p| p.2)
+                .chain(panel.bands.iter().flat_map(|b| [b.0, b.1]))
+                .collect();
+            let high = ys.iter().filter(|y| **y > mid).count();
             chart
                 .configure_series_labels()
-                .position(if 2 * high > panel.points.len() {
+                .position(if 2 * high > ys.len() {
                     SeriesLabelPosition::LowerRight
                 } else {
                     SeriesLabelPosition::UpperRight
