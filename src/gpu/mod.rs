@@ -91,6 +91,8 @@ pub const MOTION_PASSES: &[(&str, &str)] = &[
         "integrate_motion",
         include_str!("../../shaders/integrate_motion.wgsl"),
     ),
+    ("plasticity", include_str!("../../shaders/plasticity.wgsl")),
+    ("rigid_wall", include_str!("../../shaders/rigid_wall.wgsl")),
     (
         "thermal_expansion",
         include_str!("../../shaders/thermal_expansion.wgsl"),
@@ -981,6 +983,10 @@ impl Backend for GpuBackend<'_> {
             material: &m.material,
             elastic: &m.elastic,
         });
+        let fields = match &s.plastic {
+            Some(p) => fields.with_plastic(p),
+            None => fields,
+        };
         Ok(crate::snapshot::Snapshot {
             position: s.position,
             temperature,
@@ -1156,17 +1162,25 @@ impl Backend for GpuBackend<'_> {
             return Ok(None);
         };
         let e = m.motion.energy()?;
-        Ok(Some(crate::backend::MechanicalBooks::new(
+        let plastic = m.motion.plastic_books()?;
+        let walls = m.motion.wall_books()?;
+        let books = crate::backend::MechanicalBooks::new(
             e.kinetic_energy,
             e.strain_energy,
             e.viscous_dissipation,
             e.work_gravity,
             e.work_velocity_conditions,
-            // The GPU has no thermal-expansion work book yet (CPU only: docs/physics.md
-            // "Energy books"); its balance is meaningful only without expansion.
-            0.0,
+            e.work_thermal_expansion,
             m.initial_energy,
-        )))
+        );
+        let books = match plastic {
+            Some([work, heat]) => books.with_plastic(work, heat),
+            None => books,
+        };
+        Ok(Some(match walls {
+            Some((work, impulse)) => books.with_walls(work, impulse),
+            None => books,
+        }))
     }
 
     fn adapter(&self) -> Option<String> {

@@ -1,9 +1,9 @@
 //! The motion fields on the device and [`GpuMotion`], which sequences the motion passes of
 //! a step in the CPU twin's kick-drift order: `neighbours` (re-sort and permute,
 //! `gpu::neighbours`), `thermal_expansion`, `force`, `integrate_velocity`,
-//! `velocity_gradient`, `stress_rate`, `integrate_motion`, or `rigid_motion` then
-//! `neighbours` for a `[motion]` scene, each owned by `effects::<pass>::gpu`. Testable
-//! standalone with a [`GpuContext`]: upload a [`MotionInput`], record steps into a [`Plan`],
+//! `rigid_wall` (walls), `velocity_gradient`, `stress_rate`, `integrate_motion`,
+//! `plasticity` (a plastic material), or `rigid_motion` then `neighbours` for a `[motion]`
+//! scene, each owned by `effects::<pass>::gpu`. Testable standalone with a [`GpuContext`]: upload a [`MotionInput`], record steps into a [`Plan`],
 //! read the fields back ([`MotionSnapshot`], scene order).
 //!
 //! Fields are f32 in cell order, permuted together after every re-sort; the binding number
@@ -24,6 +24,7 @@ use super::{GpuContext, Particles};
 use crate::driver::CHUNK_STEPS;
 use crate::effects::motion_fields::MotionFields as Fields64;
 use crate::effects::motion_fields::{MotionDensity, MotionParams, VelocityGradient};
+use crate::effects::plasticity::cpu::{CpuPlasticity, PlasticFields};
 use crate::error::{Error, Result};
 use crate::grid::CellGrid;
 use crate::physics::curve::Curve;
@@ -83,6 +84,11 @@ pub struct MotionInput {
     pub periodic: [bool; 3],
     pub velocity_conditions: Vec<(Vec<u32>, VelocityKind)>,
     pub rigid: Option<RigidMotion>,
+    /// A scene with a plastic material: the CPU twin's yield laws per material, heating,
+    /// and the plastic strain the run starts from (its books are not read).
+    pub plasticity: Option<CpuPlasticity>,
+    /// `[[wall]]`s of a `[mechanics]` scene, in scene order.
+    pub walls: Vec<crate::physics::wall::RigidWall>,
 }
 
 /// The heat constants of each particle (scene order) and of the scene, for a backend whose
@@ -158,6 +164,11 @@ impl MotionInput {
                 .map(|(c, set)| (set.indices.clone(), c.kind.clone()))
                 .collect(),
             rigid,
+            plasticity: CpuPlasticity::of(scene, n),
+            walls: match scene.mechanics {
+                Some(_) => scene.walls.clone(),
+                None => Vec::new(),
+            },
         })
     }
 }
@@ -175,6 +186,8 @@ pub struct MotionPasses {
     pub force: Rc<crate::effects::force::gpu::Force>,
     pub integrate_velocity: Rc<crate::effects::integrate_motion::gpu::IntegrateVelocity>,
     pub integrate: Rc<crate::effects::integrate_motion::gpu::IntegrateMotion>,
+    pub plasticity: Option<Rc<crate::effects::plasticity::gpu::Plasticity>>,
+    pub wall: Option<Rc<crate::effects::rigid_wall::gpu::RigidWall>>,
     pub rigid: Option<Rc<crate::effects::rigid_motion::gpu::RigidMotion>>,
 }
 
@@ -196,6 +209,8 @@ pub struct MotionSnapshot {
     pub position: Vec<[f64; 3]>,
     pub density: Vec<f64>,
     pub fields: Fields64,
+    /// A scene with a plastic material: `plastic_strain` and `plastic_strain_rate`.
+    pub plastic: Option<PlasticFields>,
 }
 
 impl std::ops::Deref for MotionSnapshot {
@@ -213,6 +228,8 @@ pub struct MotionEnergy {
     pub viscous_dissipation: f64,
     pub work_velocity_conditions: f64,
     pub work_gravity: f64,
+    /// `sum dt V p 3 dtheta/dt` (contract s3 "Books"; `physics::mechanics::thermal_expansion_work`).
+    pub work_thermal_expansion: f64,
 }
 
 /// Which mechanical limit a time step comes from.
@@ -280,12 +297,25 @@ pub struct MotionFields {
     /// start of `force` and read by `force` and `velocity_gradient` (contract s3); a dummy
     /// for `gradient = "standard"`.
     pub correction: [wgpu::Buffer; 3],
+    /// `(ep` two-float`, ep_rate, 0)` per particle and the yield-law table (`plasticity`;
+    /// 16-byte dummies without a plastic material), and each particle's two-float
+    /// `(plastic work, plastic heat)`.
+    pub plastic: wgpu::Buffer,
+    pub plastic_materials: wgpu::Buffer,
+    pub plastic_books: wgpu::Buffer,
+    /// The wall table (`rigid_wall`; a 32-byte dummy without walls) and each particle's
+    /// two-float books, two vec4: `(work, impulse x)`, `(impulse y, impulse z)`.
+    pub walls: wgpu::Buffer,
+    pub wall_books: wgpu::Buffer,
     pub ds_dt: [wgpu::Buffer; 2],
     pub side: [wgpu::Buffer; 2],
     pub art: [wgpu::Buffer; 2],
     pub acc: wgpu::Buffer,
     pub books: wgpu::Buffer,
     pub gravity_books: wgpu::Buffer,
+    /// Two-float `work_thermal_expansion` of each particle slot (a dummy when no material
+    /// expands).
+    pub expansion_work: wgpu::Buffer,
     pub constraint: wgpu::Buffer,
     pub params: wgpu::Buffer,
     pub materials: wgpu::Buffer,
@@ -339,6 +369,13 @@ impl MotionFields {
             31 => &self.correction[0],
             32 => &self.correction[1],
             33 => &self.correction[2],
+            34 => &self.expansion_work,
+            35 => &self.plastic,
+            36 => &self.plastic_materials,
+            37 => &self.p.held,
+            38 => &self.plastic_books,
+            39 => &self.walls,
+            40 => &self.wall_books,
             _ => unreachable!("no motion field is bound at {binding}"),
         }
     }
@@ -407,6 +444,8 @@ pub struct GpuMotion<'a> {
     force: Rc<crate::effects::force::gpu::Force>,
     integrate_velocity: Rc<crate::effects::integrate_motion::gpu::IntegrateVelocity>,
     integrate: Rc<crate::effects::integrate_motion::gpu::IntegrateMotion>,
+    plasticity: Option<Rc<crate::effects::plasticity::gpu::Plasticity>>,
+    wall: Option<Rc<crate::effects::rigid_wall::gpu::RigidWall>>,
     rigid: Option<(
         Rc<crate::effects::rigid_motion::gpu::RigidMotion>,
         RigidMotion,
@@ -669,6 +708,44 @@ impl<'a> GpuMotion<'a> {
             alloc.zeroed(label, if on { nb * 16 } else { 16 }, true)
         };
         let groups = nb.div_ceil(WG as u64).max(1);
+        // The yield laws (shear modulus beside them) and the plastic strain to start from.
+        let plastic_on = input.plasticity.is_some();
+        let (plastic, plastic_table) = match &input.plasticity {
+            Some(pl) => (
+                pl.fields
+                    .plastic_strain
+                    .iter()
+                    .map(|&ep| {
+                        let [hi, lo] = split(ep);
+                        [hi, lo, 0.0, 0.0]
+                    })
+                    .collect::<Vec<[f32; 4]>>(),
+                input
+                    .materials
+                    .iter()
+                    .enumerate()
+                    .map(|(k, m)| {
+                        super::params::PlasticMaterial::new(
+                            pl.laws.get(k).and_then(Option::as_ref),
+                            m.elastic.map_or(0.0, |e| e.shear),
+                            pl.heated_c.get(k).copied().unwrap_or(0.0),
+                            pl.fwork * pl.eqheat,
+                        )
+                    })
+                    .collect::<Vec<_>>(),
+            ),
+            None => (
+                vec![[0f32; 4]],
+                vec![super::params::PlasticMaterial::default()],
+            ),
+        };
+        if plastic_on && plastic.len() != n {
+            return Err(Error::Gpu(format!(
+                "{} plastic strains for {n} particles",
+                plastic.len()
+            )));
+        }
+        let expands = input.materials.iter().any(|m| m.expansion.is_some());
         let fields = MotionFields {
             vel: alloc.init("velocity", &vel, true)?,
             x0: alloc.init("reference positions", &x0, true)?,
@@ -688,6 +765,27 @@ impl<'a> GpuMotion<'a> {
                 z4(&mut alloc, "gradient correction row 1", corrected)?,
                 z4(&mut alloc, "gradient correction row 2", corrected)?,
             ],
+            plastic: alloc.init("plastic strain, rate", &plastic, true)?,
+            plastic_materials: alloc.init("yield laws", &plastic_table, true)?,
+            plastic_books: z4(&mut alloc, "plastic work, heat", plastic_on)?,
+            walls: alloc.init(
+                "walls",
+                &if input.walls.is_empty() {
+                    vec![super::params::WallPlane::default()]
+                } else {
+                    input
+                        .walls
+                        .iter()
+                        .map(|w| super::params::WallPlane::new(w, origin))
+                        .collect()
+                },
+                true,
+            )?,
+            wall_books: alloc.zeroed(
+                "wall work, impulse",
+                if input.walls.is_empty() { 16 } else { nb * 32 },
+                true,
+            )?,
             ds_dt: [
                 z4(&mut alloc, "stress rate (diagonal)", true)?,
                 z4(&mut alloc, "stress rate (off-diagonal)", true)?,
@@ -703,6 +801,11 @@ impl<'a> GpuMotion<'a> {
             acc: z4(&mut alloc, "acceleration, dissipation rate", true)?,
             books: z4(&mut alloc, "motion books", true)?,
             gravity_books: alloc.zeroed("work of gravity", nb * 8, true)?,
+            expansion_work: alloc.zeroed(
+                "work of the thermal expansion",
+                if expands { nb * 8 } else { 8 },
+                true,
+            )?,
             constraint: alloc.init("velocity constraint codes", &constraint, true)?,
             params: alloc.init("mechanics parameters", &[settings], false)?,
             materials: alloc.init("mechanical materials", &table, true)?,
@@ -740,6 +843,10 @@ impl<'a> GpuMotion<'a> {
         };
         let f = &fields;
         let scratch = f.grad[0].clone();
+        let mut moved = vec![&f.vel, &f.x0, &f.stress[0], &f.stress[1], &f.expansion];
+        if plastic_on {
+            moved.push(&f.plastic);
+        }
         let neighbours = Neighbours::new(
             ctx,
             &mut alloc,
@@ -749,7 +856,7 @@ impl<'a> GpuMotion<'a> {
             support,
             input.domain.is_none(),
             &Fields {
-                vec4: vec![&f.vel, &f.x0, &f.stress[0], &f.stress[1], &f.expansion],
+                vec4: moved,
                 vec2: vec![],
                 u32s: vec![&f.material, &f.constraint],
             },
@@ -760,10 +867,7 @@ impl<'a> GpuMotion<'a> {
         let density = (!continuity)
             .then(|| super::density::Density::new(ctx, &mut alloc, &f.p).map(Rc::new))
             .transpose()?;
-        let expansion = input
-            .materials
-            .iter()
-            .any(|m| m.expansion.is_some())
+        let expansion = expands
             .then(|| {
                 crate::effects::thermal_expansion::gpu::ThermalExpansion::new(ctx, f).map(Rc::new)
             })
@@ -777,6 +881,12 @@ impl<'a> GpuMotion<'a> {
         let integrate = Rc::new(crate::effects::integrate_motion::gpu::IntegrateMotion::new(
             ctx, f,
         )?);
+        let plasticity = plastic_on
+            .then(|| crate::effects::plasticity::gpu::Plasticity::new(ctx, f).map(Rc::new))
+            .transpose()?;
+        let wall = (!input.walls.is_empty())
+            .then(|| crate::effects::rigid_wall::gpu::RigidWall::new(ctx, f).map(Rc::new))
+            .transpose()?;
         let rigid = match input.rigid {
             Some(r) => Some((
                 Rc::new(crate::effects::rigid_motion::gpu::RigidMotion::new(ctx, f)?),
@@ -819,6 +929,7 @@ impl<'a> GpuMotion<'a> {
                 (23, Read),
                 (29, ReadWrite),
                 (30, Read),
+                (34, Read),
             ],
             None,
         );
@@ -835,6 +946,8 @@ impl<'a> GpuMotion<'a> {
             force,
             integrate_velocity,
             integrate,
+            plasticity,
+            wall,
             rigid,
             reduce,
             energy,
@@ -874,6 +987,8 @@ impl<'a> GpuMotion<'a> {
             force: self.force.clone(),
             integrate_velocity: self.integrate_velocity.clone(),
             integrate: self.integrate.clone(),
+            plasticity: self.plasticity.clone(),
+            wall: self.wall.clone(),
             rigid: self.rigid.as_ref().map(|r| r.0.clone()),
         }
     }
@@ -909,11 +1024,18 @@ impl<'a> GpuMotion<'a> {
             &f.constraint,
             &f.books,
             &f.gravity_books,
+            &f.expansion_work,
             &f.escape,
             &f.sorted_of,
             &f.acc,
         ];
         v.extend(f.stress.iter().chain(&f.grad).chain(&f.ds_dt));
+        if self.plasticity.is_some() {
+            v.extend([&f.plastic, &f.plastic_books]);
+        }
+        if self.wall.is_some() {
+            v.push(&f.wall_books);
+        }
         v
     }
 
@@ -1024,6 +1146,20 @@ impl<'a> GpuMotion<'a> {
         self.integrate.record_step(plan, k);
     }
 
+    /// `rigid_wall` with the records of slot `k` (nothing without a wall).
+    pub fn record_wall(&self, plan: &mut Plan, k: u64) {
+        if let Some(w) = &self.wall {
+            w.record_step(plan, k);
+        }
+    }
+
+    /// `plasticity` with the records of slot `k` (nothing without a plastic material).
+    pub fn record_plasticity(&self, plan: &mut Plan, k: u64) {
+        if let Some(p) = &self.plasticity {
+            p.record_step(plan, k);
+        }
+    }
+
     /// `rigid_motion` with the records of slot `k` (a `[motion]` scene).
     pub fn record_rigid(&self, plan: &mut Plan, k: u64) {
         if let Some((r, _, _)) = &self.rigid {
@@ -1033,8 +1169,9 @@ impl<'a> GpuMotion<'a> {
 
     /// One whole motion step without heat (the records of slot `k`): a `[mechanics]` step
     /// in the CPU twin's kick-drift order (neighbours, thermal_expansion, force,
-    /// integrate_velocity, velocity_gradient, stress_rate, integrate_motion), or
-    /// `rigid_motion` then `neighbours`.
+    /// integrate_velocity, rigid_wall, velocity_gradient, stress_rate, integrate_motion,
+    /// plasticity),
+    /// or `rigid_motion` then `neighbours`.
     pub fn record_step(&self, plan: &mut Plan, k: u64) {
         if self.rigid.is_some() {
             self.record_rigid(plan, k);
@@ -1045,8 +1182,10 @@ impl<'a> GpuMotion<'a> {
         self.record_thermal_expansion(plan);
         self.record_force(plan);
         self.record_integrate_velocity(plan, k);
+        self.record_wall(plan, k);
         self.record_strain_rates(plan);
         self.record_integrate(plan, k);
+        self.record_plasticity(plan, k);
     }
 
     /// `steps` motion steps from `t0` (global index `step0`), in submissions of up to
@@ -1077,6 +1216,28 @@ impl<'a> GpuMotion<'a> {
         self.record_thermal_expansion(&mut plan);
         self.record_force(&mut plan);
         self.record_strain_rates(&mut plan);
+        plan.submit(self.ctx, None)?;
+        self.ctx.check_error()
+    }
+
+    /// The `plasticity` pass alone over the current state (its deviator taken as the
+    /// trial), one step of `dt`, nothing else run: what a conformance test compares with the
+    /// CPU twin's step of the same state.
+    pub fn apply_plasticity(&self, dt: f64) -> Result<()> {
+        self.write_steps(0.0, dt, 0, 0, 1);
+        let mut plan = self.plan();
+        self.record_plasticity(&mut plan, 0);
+        plan.submit(self.ctx, None)?;
+        self.ctx.check_error()
+    }
+
+    /// The `rigid_wall` pass alone over the current state (its velocities taken as the
+    /// kick's, its accelerations as the step's), one step of `dt`: what a conformance test
+    /// compares with the CPU twin's step of the same state.
+    pub fn apply_walls(&self, dt: f64) -> Result<()> {
+        self.write_steps(0.0, dt, 0, 0, 1);
+        let mut plan = self.plan();
+        self.record_wall(&mut plan, 0);
         plan.submit(self.ctx, None)?;
         self.ctx.check_error()
     }
@@ -1123,13 +1284,14 @@ impl<'a> GpuMotion<'a> {
         self.energy.record(&mut plan, "output", self.n as u64, 0);
         plan.submit(self.ctx, None)?;
         let parts: Vec<[f32; 4]> = read(self.ctx, &self.fields.partials, 3 * self.groups as usize)?;
-        let mut e = [0f64; 5];
+        let mut e = [0f64; 6];
         for g in parts.chunks_exact(3) {
             e[0] += g[0][0] as f64 + g[0][1] as f64;
             e[1] += g[0][2] as f64 + g[0][3] as f64;
             e[2] += g[1][0] as f64 + g[1][1] as f64;
             e[3] += g[1][2] as f64 + g[1][3] as f64;
             e[4] += g[2][0] as f64 + g[2][1] as f64;
+            e[5] += g[2][2] as f64 + g[2][3] as f64;
         }
         Ok(MotionEnergy {
             kinetic_energy: e[0],
@@ -1137,7 +1299,40 @@ impl<'a> GpuMotion<'a> {
             viscous_dissipation: e[2],
             work_velocity_conditions: e[3],
             work_gravity: e[4],
+            work_thermal_expansion: e[5],
         })
+    }
+
+    /// A plastic scene's books so far, `[plastic work, plastic heat]`: each particle's
+    /// two-float accumulators summed in f64 on the host (`None` without a plastic material).
+    pub fn plastic_books(&self) -> Result<Option<[f64; 2]>> {
+        if self.plasticity.is_none() {
+            return Ok(None);
+        }
+        let b: Vec<[f32; 4]> = read(self.ctx, &self.fields.plastic_books, self.n as usize)?;
+        let mut sum = [0.0; 2];
+        for v in &b {
+            sum[0] += super::params::join([v[0], v[1]]);
+            sum[1] += super::params::join([v[2], v[3]]);
+        }
+        Ok(Some(sum))
+    }
+
+    /// A scene with walls: their work and impulse so far, each particle's two-float
+    /// accumulators summed in f64 on the host (`None` without a wall).
+    pub fn wall_books(&self) -> Result<Option<(f64, [f64; 3])>> {
+        if self.wall.is_none() {
+            return Ok(None);
+        }
+        let b: Vec<[f32; 4]> = read(self.ctx, &self.fields.wall_books, 2 * self.n as usize)?;
+        let (mut work, mut impulse) = (0.0, [0.0; 3]);
+        for p in b.chunks_exact(2) {
+            work += super::params::join([p[0][0], p[0][1]]);
+            impulse[0] += super::params::join([p[0][2], p[0][3]]);
+            impulse[1] += super::params::join([p[1][0], p[1][1]]);
+            impulse[2] += super::params::join([p[1][2], p[1][3]]);
+        }
+        Ok(Some((work, impulse)))
     }
 
     /// The first escape recorded on the device, if any.
@@ -1213,6 +1408,17 @@ impl<'a> GpuMotion<'a> {
         self.ctx.check_error()
     }
 
+    /// The two-float temperatures, scene order (what the heat passes and `plasticity` write).
+    pub fn temperatures(&self) -> Result<Vec<f64>> {
+        let order = self.order()?;
+        let t: Vec<[f32; 2]> = read(self.ctx, &self.fields.p.temp, self.n as usize)?;
+        let mut out = vec![0.0; t.len()];
+        for (c, &o) in order.iter().enumerate() {
+            out[o as usize] = super::params::join(t[c]);
+        }
+        Ok(out)
+    }
+
     /// Scene index of each cell-order particle.
     pub fn order(&self) -> Result<Vec<u32>> {
         read(self.ctx, &self.fields.p.orig, self.n as usize)
@@ -1256,6 +1462,19 @@ impl<'a> GpuMotion<'a> {
         let dd = scene(r4(&f.ds_dt[0])?);
         let doff = scene(r4(&f.ds_dt[1])?);
         let acc = scene(r4(&f.acc)?);
+        let plastic = match self.plasticity {
+            Some(_) => {
+                let pl = scene(r4(&f.plastic)?);
+                Some(PlasticFields {
+                    plastic_strain: pl
+                        .iter()
+                        .map(|p| super::params::join([p[0], p[1]]))
+                        .collect(),
+                    plastic_strain_rate: pl.iter().map(|p| p[2] as f64).collect(),
+                })
+            }
+            None => None,
+        };
         let d = |v: f32| v as f64;
         let o = self.origin;
         let position = pos
@@ -1314,6 +1533,7 @@ impl<'a> GpuMotion<'a> {
             position,
             density: mat.iter().map(|m| d(m[3])).collect(),
             fields,
+            plastic,
         })
     }
 }
