@@ -402,3 +402,39 @@ fn the_taylor_bar_study_measures_its_cylinder_against_the_published_bands() {
     assert!(md.contains("Wilkins & Guinan"), "{md}");
     assert_eq!(study::plot::panels(&rows).len(), 4);
 }
+
+mod common;
+
+/// Both backends in one study of the drifting cube: each row carries the references judged on
+/// its own backend's summary (the GPU's f32 kinetic energy within 1e-6 of `M v^2 / 2`).
+#[test]
+fn a_study_on_both_backends_judges_each_rows_references() {
+    let Some(ctx) = common::gpu() else { return };
+    let (_dir, src) = cube_with(&cube_bands());
+    let grids = vec![Grid {
+        varies: vec![vary("dx", &["0.02"])],
+        backends: vec![StudyBackend::Cpu, StudyBackend::Gpu],
+    }];
+    let mut runner =
+        |s: &calor::scene::ValidScene, b: StudyBackend, o: &calor::driver::RunOptions| match b {
+            StudyBackend::Cpu => calor::run_cpu(s, o),
+            StudyBackend::Gpu => calor::run_gpu(s, o, ctx, &Default::default()).map(|(r, _)| r),
+        };
+    let rows = study::run(&src, &grids, &mut runner, |_, _, _| {}).unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(
+        (rows[0].backend.as_str(), rows[1].backend.as_str()),
+        ("cpu", "gpu")
+    );
+    for r in &rows {
+        let ke = r.quantity("kinetic_energy").unwrap();
+        assert!((ke / CUBE_KE - 1.0).abs() < 1e-6, "{}: {ke}", r.backend);
+        assert!(r.references[0].within, "{}", r.backend);
+        assert_eq!(r.quantity("time"), Some(2.0e-6));
+    }
+    let img = study::plot::draw(&rows, "both").unwrap();
+    // The GPU's triangles in the second series colour.
+    let c = calor::plot::PALETTE[1];
+    let n = img.pixels().filter(|p| p.0[..3] == [c.0, c.1, c.2]).count();
+    assert!(n > 20, "{n} GPU marker pixels");
+}
