@@ -2,58 +2,12 @@
 //! against its band, writes `references` and prints a line per band; a quantity that is not
 //! in the summary, or a malformed band, is exit 2 naming the key, with nothing written.
 
-use std::path::Path;
-use std::process::Command;
-
 use calor::output::summary::{self, ReferenceResult};
 use calor::scene::bands::ReferenceBand;
 
-/// A steel cube of 4 x 4 x 4 particles translating freely at 2 m/s: uniform velocity makes
-/// no strain, so its kinetic energy stays `M v^2 / 2` to round-off.
-const CUBE: &str = r#"
-name = "drifting-cube"
-[time]
-end = 2.0e-6
+mod common;
 
-[heat]
-conduction = false
-
-[materials.steel]
-density = 7850.0
-youngs_modulus = 2.0e11
-poisson_ratio = 0.3
-
-[[blocks]]
-name = "cube"
-material = "steel"
-origin = [0.0, 0.0, 0.0]
-size = [0.04, 0.04, 0.04]
-dx = 0.01
-
-[mechanics]
-
-[[initial]]
-kind = "velocity"
-velocity = [2.0, 0.0, 0.0]
-"#;
-
-/// `M v^2 / 2` of the cube: 64 particles of `rho dx^3`.
-fn cube_kinetic_energy() -> f64 {
-    0.5 * 64.0 * 7850.0 * 1e-6 * 4.0
-}
-
-fn calor(dir: &Path, args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_calor"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run calor");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::{calor_in as calor, DRIFTING_CUBE as CUBE, DRIFTING_CUBE_KE};
 
 fn with_references(refs: &str) -> String {
     format!("{CUBE}\n{refs}")
@@ -61,7 +15,7 @@ fn with_references(refs: &str) -> String {
 
 #[test]
 fn a_run_judges_each_band_and_prints_a_line() {
-    let ke = cube_kinetic_energy();
+    let ke = DRIFTING_CUBE_KE;
     let refs = format!(
         r#"
 [[reference]]

@@ -5,6 +5,8 @@
 use calor::scene::SceneSource;
 use calor::study::{self, Grid, StudyBackend, Vary};
 
+mod common;
+
 fn vary(key: &str, values: &[&str]) -> Vary {
     Vary {
         key: key.into(),
@@ -143,37 +145,7 @@ fn the_cost_is_estimated_before_starting() {
     assert!((20.0..80.0).contains(&minutes), "{minutes} minutes");
 }
 
-/// A steel cube of 4 x 4 x 4 particles (dx 0.01) translating freely at 2 m/s: no strain, so
-/// its kinetic energy stays `M v^2 / 2` whatever the spacing (the lattice fills the cube).
-const CUBE: &str = r#"
-name = "drifting-cube"
-[time]
-end = 2.0e-6
-
-[heat]
-conduction = false
-
-[materials.steel]
-density = 7850.0
-youngs_modulus = 2.0e11
-poisson_ratio = 0.3
-
-[[blocks]]
-name = "cube"
-material = "steel"
-origin = [0.0, 0.0, 0.0]
-size = [0.04, 0.04, 0.04]
-dx = 0.01
-
-[mechanics]
-
-[[initial]]
-kind = "velocity"
-velocity = [2.0, 0.0, 0.0]
-"#;
-
-/// `M v^2 / 2` of the cube: 0.04^3 of steel at 2 m/s.
-const CUBE_KE: f64 = 0.5 * 7850.0 * 0.04 * 0.04 * 0.04 * 4.0;
+use common::{DRIFTING_CUBE as CUBE, DRIFTING_CUBE_KE as CUBE_KE};
 
 fn cube_with(refs: &str) -> (tempfile::TempDir, SceneSource) {
     let dir = tempfile::tempdir().unwrap();
@@ -402,8 +374,6 @@ fn the_taylor_bar_study_measures_its_cylinder_against_the_published_bands() {
     assert!(md.contains("Wilkins & Guinan"), "{md}");
     assert_eq!(study::plot::panels(&rows).len(), 4);
 }
-
-mod common;
 
 /// Both backends in one study of the drifting cube: each row carries the references judged on
 /// its own backend's summary (the GPU's f32 kinetic energy within 1e-6 of `M v^2 / 2`).

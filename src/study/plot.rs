@@ -81,6 +81,43 @@ fn decades(values: impl Iterator<Item = f64>) -> (f64, f64) {
 
 type Rect = (i32, i32, i32, i32);
 
+/// The series of `rows`, in first-seen order.
+fn series_of(rows: &[Row]) -> Vec<String> {
+    let mut series: Vec<String> = Vec::new();
+    for r in rows {
+        let s = series_label(r);
+        if !series.contains(&s) {
+            series.push(s);
+        }
+    }
+    series
+}
+
+/// Each row's colour: its series' palette entry.
+fn colours(rows: &[Row], series: &[String]) -> Vec<RGBColor> {
+    rows.iter()
+        .map(|r| {
+            PALETTE[series
+                .iter()
+                .position(|s| *s == series_label(r))
+                .unwrap_or(0)
+                % PALETTE.len()]
+        })
+        .collect()
+}
+
+/// A series' legend entry: its label and how its points are drawn.
+fn legend_text(series: &str, cpu: bool) -> String {
+    format!(
+        "{series} ({})",
+        if cpu {
+            "f64, squares"
+        } else {
+            "f32, triangles"
+        }
+    )
+}
+
 fn overlaps(a: Rect, b: Rect) -> bool {
     a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3
 }
@@ -92,13 +129,7 @@ pub fn draw(rows: &[Row], title: &str) -> Result<RgbaImage> {
         return draw_quantities(rows, title);
     }
     let (y0, y1) = decades(rows.iter().filter_map(|r| r.linf));
-    let mut series: Vec<String> = Vec::new();
-    for r in rows {
-        let s = series_label(r);
-        if !series.contains(&s) {
-            series.push(s);
-        }
-    }
+    let series = series_of(rows);
     let texts = labels(rows);
     crate::plot::draw(W, H, |root| {
         let mut chart = ChartBuilder::on(&root)
@@ -119,13 +150,6 @@ pub fn draw(rows: &[Row], title: &str) -> Result<RgbaImage> {
             .light_line_style(RGBColor(238, 238, 238))
             .draw()
             .map_err(plot_err)?;
-        let colour = |r: &Row| {
-            PALETTE[series
-                .iter()
-                .position(|s| *s == series_label(r))
-                .unwrap_or(0)
-                % PALETTE.len()]
-        };
         for (n, s) in series.iter().enumerate() {
             let c = PALETTE[n % PALETTE.len()];
             let pts: Vec<(f64, f64)> = rows
@@ -147,14 +171,7 @@ pub fn draw(rows: &[Row], title: &str) -> Result<RgbaImage> {
                     }
                 }))
                 .map_err(plot_err)?
-                .label(format!(
-                    "{s} ({})",
-                    if cpu {
-                        "f64, squares"
-                    } else {
-                        "f32, triangles"
-                    }
-                ))
+                .label(legend_text(s, cpu))
                 .legend(move |(x, y)| Rectangle::new([(x, y - 4), (x + 8, y + 4)], c.filled()));
         }
         let pts: Vec<Option<(i32, i32)>> = rows
@@ -165,7 +182,7 @@ pub fn draw(rows: &[Row], title: &str) -> Result<RgbaImage> {
                     .map(|e| chart.backend_coord(&(r.wall_seconds, e)))
             })
             .collect();
-        let colours: Vec<RGBColor> = rows.iter().map(colour).collect();
+        let colours = colours(rows, &series);
         let (px, py) = chart.plotting_area().get_pixel_range();
         place_labels(&root, rows, &pts, &texts, &colours, (px, py))?;
         chart
@@ -309,22 +326,9 @@ fn draw_quantities(rows: &[Row], title: &str) -> Result<RgbaImage> {
     let down = panels.len().div_ceil(across).max(1);
     let height = 80 + 460 * down as u32;
     let (x0, x1) = decades(rows.iter().map(|r| r.wall_seconds));
-    let mut series: Vec<String> = Vec::new();
-    for r in rows {
-        let s = series_label(r);
-        if !series.contains(&s) {
-            series.push(s);
-        }
-    }
+    let series = series_of(rows);
     let texts = labels(rows);
-    let colour = |r: &Row| {
-        PALETTE[series
-            .iter()
-            .position(|s| *s == series_label(r))
-            .unwrap_or(0)
-            % PALETTE.len()]
-    };
-    let colours: Vec<RGBColor> = rows.iter().map(colour).collect();
+    let colours = colours(rows, &series);
     crate::plot::draw(W, height, |root| {
         let root = root.titled(title, (FAMILY, 22)).map_err(plot_err)?;
         let areas = root.split_evenly((down, across));
@@ -400,14 +404,7 @@ fn draw_quantities(rows: &[Row], title: &str) -> Result<RgbaImage> {
                 };
                 drawn
                     .map_err(plot_err)?
-                    .label(format!(
-                        "{s} ({})",
-                        if cpu {
-                            "f64, squares"
-                        } else {
-                            "f32, triangles"
-                        }
-                    ))
+                    .label(legend_text(s, cpu))
                     .legend(move |(x, y)| Rectangle::new([(x, y - 4), (x + 8, y + 4)], c.filled()));
             }
             let mut pts: Vec<Option<(i32, i32)>> = vec![None; rows.len()];

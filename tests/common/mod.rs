@@ -130,3 +130,36 @@ pub fn calor_in(dir: &std::path::Path, args: &[&str]) -> (i32, String, String) {
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
 }
+
+/// A steel cube of 4 x 4 x 4 particles (dx 0.01) translating freely at 2 m/s to t = 2e-6:
+/// uniform velocity makes no strain, so its kinetic energy stays `M v^2 / 2`
+/// ([`DRIFTING_CUBE_KE`]) whatever the spacing (the lattice fills the cube).
+pub const DRIFTING_CUBE: &str = r#"
+name = "drifting-cube"
+[time]
+end = 2.0e-6
+
+[heat]
+conduction = false
+
+[materials.steel]
+density = 7850.0
+youngs_modulus = 2.0e11
+poisson_ratio = 0.3
+
+[[blocks]]
+name = "cube"
+material = "steel"
+origin = [0.0, 0.0, 0.0]
+size = [0.04, 0.04, 0.04]
+dx = 0.01
+
+[mechanics]
+
+[[initial]]
+kind = "velocity"
+velocity = [2.0, 0.0, 0.0]
+"#;
+
+/// `M v^2 / 2` of [`DRIFTING_CUBE`]: 0.04^3 of steel at 2 m/s.
+pub const DRIFTING_CUBE_KE: f64 = 0.5 * 7850.0 * 0.04 * 0.04 * 0.04 * 4.0;
