@@ -47,14 +47,7 @@ fn spinning_cube(side: usize) -> calor::Result<calor::scene::ValidScene> {
          angular_velocity = [0.0, 0.0, 1.0]\ncenter = [0.5, 0.5, 0.5]\n\
          [mechanics]\nartificial_stress = 0.3\n"
     );
-    calor::scene::load(
-        &calor::scene::SceneSource {
-            label: "bench-motion".into(),
-            stem: "bench-motion".into(),
-            text,
-        },
-        &[],
-    )
+    load("bench-motion", text)
 }
 
 /// The elastic-plastic step's cube: the spinning cube's lattice of a Johnson–Cook material
@@ -74,10 +67,15 @@ fn plastic_cube(side: usize) -> calor::Result<calor::scene::ValidScene> {
          [mechanics]\nartificial_stress = 0.3\n\
          [[wall]]\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]\n"
     );
+    load("bench-plastic", text)
+}
+
+/// A bench scene from its TOML.
+fn load(name: &str, text: String) -> calor::Result<calor::scene::ValidScene> {
     calor::scene::load(
         &calor::scene::SceneSource {
-            label: "bench-plastic".into(),
-            stem: "bench-plastic".into(),
+            label: name.into(),
+            stem: name.into(),
             text,
         },
         &[],
