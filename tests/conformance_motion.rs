@@ -21,7 +21,7 @@ use calor::cpu::motion::{CpuMotion, Kinematics};
 use calor::cpu::neighbours::Neighbours;
 use calor::effects::integrate_motion::cpu::VelocityConditions;
 use calor::effects::motion_fields::{
-    MotionDensity, MotionMaterial, MotionParams, VelocityGradient,
+    ArtificialViscosity, MotionDensity, MotionMaterial, MotionParams, VelocityGradient,
 };
 use calor::gpu::motion::{rigid_map, GpuMotion, MotionInput, MotionMaterialSpec, MotionSnapshot};
 use calor::physics::curve::Curve;
@@ -65,8 +65,11 @@ fn settings(artificial: f64, xsph: f64, corrected: bool) -> MotionParams {
         } else {
             VelocityGradient::Standard
         },
+        viscosity: ArtificialViscosity::Monaghan,
         viscosity_alpha: 1.0,
         viscosity_beta: 1.0,
+        bulk_q1: 1.5,
+        bulk_q2: 0.06,
         artificial_stress: artificial,
         artificial_stress_n: 4,
         xsph,

@@ -7,7 +7,9 @@ use calor::effects::force::cpu::force;
 use calor::effects::integrate_motion::cpu::{
     integrate_motion, integrate_velocity, VelocityConditions,
 };
-use calor::effects::motion_fields::{MotionFields, MotionMaterial, MotionParams, VelocityGradient};
+use calor::effects::motion_fields::{
+    ArtificialViscosity, MotionFields, MotionMaterial, MotionParams, VelocityGradient,
+};
 use calor::effects::rigid_motion::cpu::rigid_motion;
 use calor::effects::stress_rate::cpu::stress_rate;
 use calor::effects::thermal_expansion::cpu::thermal_expansion;
@@ -15,7 +17,9 @@ use calor::effects::velocity_gradient::cpu::{
     gradient_correction, velocity_gradient, CorrectionThresholds,
 };
 use calor::physics::material::{double_dot, Elastic, ThermalExpansion};
-use calor::physics::mechanics::{mat_from_rows, strain_rate_and_spin, sym_from6, sym_to6};
+use calor::physics::mechanics::{
+    bulk_viscosity, mat_from_rows, strain_rate_and_spin, sym_from6, sym_to6,
+};
 use calor::physics::{Curve, Kernel};
 use calor::scene::{RigidMotion, VelocityKind};
 use calor::setup::State;
@@ -622,6 +626,122 @@ fn energy_drift(gradient: VelocityGradient, c_cfl: f64, steps: usize) -> (f64, f
         b.strain_energy / b.initial_mechanical_energy,
         b.viscous_dissipation / b.initial_mechanical_energy,
     )
+}
+
+/// The bulk viscosity's dissipation is exactly the work of its stress `-q I` (docs/physics.md
+/// "Bulk viscosity"): the force with `viscosity = "bulk"` minus the force without any
+/// viscosity is q's force, and `-sum m v . a_q` equals the booked dissipation rate; with the
+/// corrected gradient it is also `-sum V q tr L >= 0` (the force is the dual of L).
+#[test]
+fn bulk_viscosity_dissipation_is_exactly_the_work_of_q() {
+    let materials = [steel(), aluminium()];
+    for gradient in [VelocityGradient::Corrected, VelocityGradient::Standard] {
+        let mut state = two_materials(0.3);
+        let mut f = random_state(&mut state, 14);
+        let mut params = MotionParams::elastic(Kernel::Wendland);
+        params.gradient = gradient;
+        (params.viscosity_alpha, params.viscosity_beta) = (0.0, 0.0);
+        forces(&state, &mut f, &params);
+        let inviscid = f.acceleration.clone();
+        assert!(f.dissipation.iter().all(|&d| d == 0.0));
+        params.viscosity = ArtificialViscosity::Bulk;
+        forces(&state, &mut f, &params);
+        let (mut power, mut scale) = (0.0, 0.0);
+        for i in 0..state.len() {
+            let a_q = DVec3::from_array(f.acceleration[i]) - DVec3::from_array(inviscid[i]);
+            let p = state.mass[i] * DVec3::from_array(f.velocity[i]).dot(a_q);
+            power += p;
+            scale += p.abs();
+        }
+        let booked: f64 = f.dissipation.iter().sum();
+        let err = (power + booked).abs() / scale;
+        eprintln!("{gradient:?}: q's power {power:e}, booked {booked:e}, error {err:e}");
+        assert!(scale > 0.0 && booked > 0.0);
+        // Measured 2.8e-16 (corrected) and 2.8e-15 (standard) of sum |m v . a_q|.
+        assert!(err <= 1e-12, "{gradient:?}: {power:e} vs {booked:e}");
+        if gradient == VelocityGradient::Corrected {
+            let nb = Neighbours::build(&state);
+            velocity_gradient(&state, &mut f, &nb, &params);
+            let mut compressed = 0;
+            let volumetric: f64 = (0..state.len())
+                .map(|i| {
+                    let l = mat_from_rows(f.velocity_gradient[i]);
+                    let tr = l.x_axis.x + l.y_axis.y + l.z_axis.z;
+                    let rho = state.density[i];
+                    let c = materials[state.material[i] as usize]
+                        .elastic
+                        .sound_speed(rho);
+                    let q = bulk_viscosity(1.5, 0.06, rho, state.spacing[i], c, tr);
+                    compressed += usize::from(q > 0.0);
+                    -state.volume(i) * q * tr
+                })
+                .sum();
+            eprintln!(
+                "-sum V q tr L = {volumetric:e} ({compressed} of {} compressing)",
+                state.len()
+            );
+            assert!(compressed > 0 && compressed < state.len());
+            // Measured 3e-16: the booked total is `sum V q (-tr L)`, a sum of non-negative
+            // terms (the pair split per particle is not, only its sum).
+            assert!((volumetric - booked).abs() <= 1e-12 * volumetric);
+        }
+    }
+}
+
+/// The free cube of [`energy_drift`] squeezed as well as sheared (`v = 50 (c_y, c_z, c_x) -
+/// 50 c`), 200 steps at `c_cfl = 0.3`, with the given viscosity: the worst mechanical energy
+/// error and the dissipation, both of the initial energy.
+fn squeezed_cube_energy(viscosity: ArtificialViscosity) -> (f64, f64) {
+    use calor::cpu::motion::{CpuMotion, Kinematics};
+    let state0 = block([6, 6, 6], 0.01, 0.0, 7850.0, 0, 0);
+    let mut state = state0.clone();
+    let v = field(&state, |x| {
+        let c = x - DVec3::splat(0.03);
+        (DVec3::new(c.y, c.z, c.x) - c) * 50.0
+    });
+    let mut params = MotionParams::elastic(Kernel::Cubic);
+    params.viscosity = viscosity;
+    if viscosity == ArtificialViscosity::Bulk {
+        (params.viscosity_alpha, params.viscosity_beta) = (0.0, 0.0);
+    }
+    let mut m = CpuMotion::new(
+        &mut state,
+        v,
+        Kinematics::Mechanics(params),
+        vec![steel()],
+        VelocityConditions::new(216, vec![]),
+        None,
+    );
+    let dt = m.limits(&state).unwrap().dt();
+    let mut worst: f64 = 0.0;
+    let mut last = 0.0;
+    for k in 0..200 {
+        m.step(&mut state, k as f64 * dt, dt).unwrap();
+        let b = m.books(&state);
+        worst = worst.max(b.mechanical_energy_error);
+        // The dissipation book never decreases.
+        assert!(b.viscous_dissipation >= last, "{viscosity:?} step {k}");
+        last = b.viscous_dissipation;
+    }
+    let b = m.books(&state);
+    (worst, b.viscous_dissipation / b.initial_mechanical_energy)
+}
+
+#[test]
+fn bulk_viscosity_keeps_the_energy_balance_as_tightly_as_monaghans() {
+    let (monaghan, d_monaghan) = squeezed_cube_energy(ArtificialViscosity::Monaghan);
+    let (bulk, d_bulk) = squeezed_cube_energy(ArtificialViscosity::Bulk);
+    eprintln!(
+        "energy error: monaghan {monaghan:e} (dissipation {d_monaghan}), bulk {bulk:e} (dissipation {d_bulk})"
+    );
+    // Measured: Monaghan's 7.2e-2 (dissipating 0.77 of the energy), bulk 7.5e-2 (0.32):
+    // the first-order time-step error of the squeeze, the same with either viscosity.
+    assert!(d_bulk > 1e-2, "the bulk viscosity took part: {d_bulk}");
+    assert!(bulk < 0.1, "bulk energy error {bulk}");
+    assert!(
+        bulk <= 1.25 * monaghan,
+        "bulk {bulk} vs monaghan {monaghan}"
+    );
 }
 
 #[test]

@@ -5,7 +5,7 @@
 mod common;
 
 use calor::physics::Curve;
-use calor::scene::{MotionDensity, VelocityGradient, VelocityKind};
+use calor::scene::{ArtificialViscosity, MotionDensity, VelocityGradient, VelocityKind};
 
 /// An elastic bar with expansion, mechanics on, a clamp and a prescribed end.
 const GOOD: &str = r#"
@@ -417,6 +417,36 @@ fn thermal_keys_are_required_when_heat_runs() {
     );
 }
 
+/// `mechanics.viscosity`: Monaghan's by default; `"bulk"` with LS-DYNA's Q1, Q2 and
+/// Monaghan's term off unless alpha / beta are given.
+#[test]
+fn viscosity_form_and_its_defaults() {
+    let m = |sets: &[&str]| {
+        let src = calor::scene::SceneSource {
+            label: "test:good".into(),
+            stem: "good".into(),
+            text: GOOD.into(),
+        };
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let s = calor::scene::load(&src, &sets).expect("scene");
+        s.mechanics.expect("mechanics")
+    };
+    let monaghan = m(&[]);
+    assert_eq!(monaghan.viscosity, ArtificialViscosity::Monaghan);
+    assert_eq!(monaghan.viscosity_beta, 1.0);
+    // GOOD gives viscosity_alpha = 0.5: kept; beta is not given: 0 with "bulk".
+    let bulk = m(&["mechanics.viscosity=\"bulk\""]);
+    assert_eq!(bulk.viscosity, ArtificialViscosity::Bulk);
+    assert_eq!((bulk.bulk_q1, bulk.bulk_q2), (1.5, 0.06));
+    assert_eq!((bulk.viscosity_alpha, bulk.viscosity_beta), (0.5, 0.0));
+    let tuned = m(&[
+        "mechanics.viscosity=\"bulk\"",
+        "mechanics.bulk_q1=2.0",
+        "mechanics.bulk_q2=0.1",
+    ]);
+    assert_eq!((tuned.bulk_q1, tuned.bulk_q2), (2.0, 0.1));
+}
+
 #[test]
 fn bad_mechanics_settings() {
     for (key, v, range) in [
@@ -432,6 +462,9 @@ fn bad_mechanics_settings() {
         ("c_force", "0", "(0, 1]"),
         ("c_force", "-0.5", "(0, 1]"),
         ("gravity", "[0.0, nan, 0.0]", "finite"),
+        ("bulk_q1", "-1.5", ">= 0"),
+        ("bulk_q2", "-0.06", ">= 0"),
+        ("bulk_q2", "inf", ">= 0"),
     ] {
         rejects(
             GOOD,
@@ -456,8 +489,13 @@ fn bad_mechanics_settings() {
     );
     rejects(
         GOOD,
-        &set("mechanics.viscosity=1"),
-        &["mechanics", "unknown field `viscosity`"],
+        &set("mechanics.viscosity_gamma=1"),
+        &["mechanics", "unknown field `viscosity_gamma`"],
+    );
+    rejects(
+        GOOD,
+        &set("mechanics.viscosity=\"artificial\""),
+        &["mechanics.viscosity", "unknown variant", "monaghan", "bulk"],
     );
     // A domain with min >= max, or one that does not hold every particle.
     rejects(

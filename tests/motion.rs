@@ -375,6 +375,70 @@ fn rod_impact_stress_is_rho_c_v0_behind_the_front_gpu() {
     }
 }
 
+/// The rod impact with the bulk viscosity instead of Monaghan's (a 1D shock, docs/physics.md
+/// "Bulk viscosity"): the plateau behind the front is still rho c v0 and the ringing at the
+/// front stays bounded. The overshoot is the largest |sigma_xx| over rho c v0, minus 1.
+#[test]
+fn rod_impact_with_the_bulk_viscosity_is_captured_without_ringing_blow_up() {
+    let (el, rho) = elastic("rod-impact");
+    let want = rho * el.sound_speed(rho) * 1.0;
+    let measure = |sets: &[String]| {
+        let r = run("rod-impact", "cpu", sets);
+        let f = &r.final_csv;
+        let sigma: Vec<f64> = (0..f.len())
+            .map(|k| -f.col("pressure")[k] - 2.0 / 3.0 * f.col("von_mises")[k])
+            .collect();
+        let behind = |row: usize| (0.1..=0.45).contains(&f.col("x")[row]);
+        let plateau = mean_where(f, &sigma, behind);
+        let overshoot = sigma.iter().fold(0.0f64, |m, s| m.max(s.abs())) / want - 1.0;
+        let dissipation = find(&r.summary, "viscous_dissipation").expect("dissipation book");
+        (plateau, overshoot, dissipation)
+    };
+    let (p_m, o_m, d_m) = measure(&[]);
+    let (p_b, o_b, d_b) = measure(&["mechanics.viscosity=\"bulk\"".to_string()]);
+    eprintln!(
+        "monaghan: plateau {:.3e} overshoot {o_m:.3} dissipation {d_m:.3e}; bulk: plateau {:.3e} overshoot {o_b:.3} dissipation {d_b:.3e}",
+        (p_m + want) / want,
+        (p_b + want) / want
+    );
+    // Measured: plateau +0.24% (Monaghan's +0.27%); overshoot 0.21 (Monaghan's 0.014):
+    // Q2 = 0.06 is a twelfth of Monaghan's alpha = 1 per unit of c dx |div v|, so the front
+    // rings more, but stays bounded (the issue asks the plateau within 2%).
+    assert!(
+        (p_b + want).abs() < 0.02 * want,
+        "bulk plateau {p_b} vs {want}"
+    );
+    assert!(
+        d_b > 0.0 && d_b < d_m,
+        "dissipation bulk {d_b} monaghan {d_m}"
+    );
+    assert!(o_b < 0.3, "bulk overshoot {o_b} (monaghan {o_m})");
+}
+
+/// The GPU twin of `force` has Monaghan's viscosity only: `--backend gpu` refuses the bulk
+/// viscosity (exit 2 naming the key, nothing written) rather than run Monaghan's silently.
+#[test]
+fn the_gpu_refuses_the_bulk_viscosity_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, stderr) = common::calor_in(
+        dir.path(),
+        &[
+            "run",
+            "rod-impact",
+            "--backend",
+            "gpu",
+            "--out",
+            "out",
+            "--set",
+            "mechanics.viscosity=\"bulk\"",
+        ],
+    );
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("mechanics.viscosity"), "{stderr}");
+    assert!(stderr.contains("--backend cpu"), "{stderr}");
+    assert!(!dir.path().join("out").exists());
+}
+
 fn rod_impact(backend: &str) {
     let (el, rho) = elastic("rod-impact");
     let c = el.sound_speed(rho);

@@ -8,7 +8,7 @@ use glam::{DMat3, DVec3};
 use crate::physics::kernel::Kernel;
 use crate::physics::material::{Elastic, ThermalExpansion};
 use crate::physics::mechanics::{self, sym_from6};
-pub use crate::scene::{MotionDensity, VelocityGradient};
+pub use crate::scene::{ArtificialViscosity, MotionDensity, VelocityGradient};
 use crate::setup::State;
 
 /// A material's mechanical constants. Without elastic keys a material carries no stress
@@ -37,8 +37,11 @@ pub struct MotionParams {
     pub kernel: Kernel,
     pub density: MotionDensity,
     pub gradient: VelocityGradient,
+    pub viscosity: ArtificialViscosity,
     pub viscosity_alpha: f64,
     pub viscosity_beta: f64,
+    pub bulk_q1: f64,
+    pub bulk_q2: f64,
     pub artificial_stress: f64,
     pub artificial_stress_n: i32,
     pub xsph: f64,
@@ -54,8 +57,11 @@ impl MotionParams {
             kernel,
             density: m.density,
             gradient: m.gradient,
+            viscosity: m.viscosity,
             viscosity_alpha: m.viscosity_alpha,
             viscosity_beta: m.viscosity_beta,
+            bulk_q1: m.bulk_q1,
+            bulk_q2: m.bulk_q2,
             artificial_stress: m.artificial_stress,
             artificial_stress_n: m.artificial_stress_n,
             xsph: m.xsph,
@@ -72,8 +78,11 @@ impl MotionParams {
             kernel,
             density: MotionDensity::Continuity,
             gradient: VelocityGradient::Corrected,
+            viscosity: ArtificialViscosity::Monaghan,
             viscosity_alpha: 1.0,
             viscosity_beta: 1.0,
+            bulk_q1: 1.5,
+            bulk_q2: 0.06,
             artificial_stress: 0.0,
             artificial_stress_n: mechanics::ARTIFICIAL_STRESS_EXPONENT,
             xsph: 0.0,

@@ -481,6 +481,15 @@ impl<'a> GpuBackend<'a> {
         let mut every_step = Vec::new();
         let mut used = 0;
         for pass in schedule.every_step() {
+            if let Some(why) = &pass.gpu_refusal {
+                return Err(Error::Input {
+                    file: scene.file.clone(),
+                    message: format!(
+                        "the GPU backend cannot run this scene: its every-step pass `{}` {why} (--backend cpu runs it)",
+                        pass.name()
+                    ),
+                });
+            }
             let build = pass.effect.gpu.ok_or_else(|| Error::Input {
                 file: scene.file.clone(),
                 message: format!(

@@ -82,6 +82,19 @@ pub fn artificial_viscosity(
     (-alpha * c_ij * mu + beta * mu * mu) / rho_ij
 }
 
+/// The bulk viscosity pressure `q` (>= 0; docs/physics.md "Bulk viscosity", LS-DYNA's
+/// `*CONTROL_BULK_VISCOSITY`): for a compressing particle (`tr D < 0`)
+/// `q = rho l (Q1 l (tr D)^2 - Q2 c tr D)`, else 0, added to the pressure
+/// (`sigma = -(p + q) I + S`). `tr D = tr L` is the particle's own volumetric strain rate,
+/// zero on isochoric (plastic) flow whatever its shear rate; `l` the particle's spacing
+/// (the counterpart of the element size), `c` its sound speed.
+pub fn bulk_viscosity(q1: f64, q2: f64, rho: f64, l: f64, c: f64, tr_d: f64) -> f64 {
+    if tr_d >= 0.0 {
+        return 0.0;
+    }
+    rho * l * (q1 * l * tr_d * tr_d - q2 * c * tr_d)
+}
+
 /// Gray, Monaghan & Swift (2001) defaults: `epsilon = 0.3`, `n = 4`.
 pub const ARTIFICIAL_STRESS_EPSILON: f64 = 0.3;
 pub const ARTIFICIAL_STRESS_EXPONENT: i32 = 4;
@@ -501,6 +514,30 @@ mod tests {
         let p_only = MomentumSide::new(stress(1e6, DMat3::ZERO), 1000.0, DMat3::ZERO);
         let a = momentum_pair(1.0, &p_only, &p_only, 0.0, 0.0, grad_w(k, xi - xj, h));
         assert!(a.dot(xi - xj) > 0.0);
+    }
+
+    #[test]
+    fn bulk_viscosity_closed_form_and_expansion() {
+        let (rho, l, c) = (8930.0, 6e-4, 4700.0);
+        let tr_d = -2e4;
+        let want = rho * l * (1.5 * l * 4e8 + 0.06 * c * 2e4);
+        assert!(rel(bulk_viscosity(1.5, 0.06, rho, l, c, tr_d), want) < 1e-15);
+        // Linear and quadratic parts separately.
+        assert!(
+            rel(
+                bulk_viscosity(0.0, 0.06, rho, l, c, tr_d),
+                rho * l * 0.06 * c * 2e4
+            ) < 1e-15
+        );
+        assert!(
+            rel(
+                bulk_viscosity(1.5, 0.0, rho, l, c, tr_d),
+                rho * l * l * 1.5 * 4e8
+            ) < 1e-15
+        );
+        // Expanding or isochoric: none.
+        assert_eq!(bulk_viscosity(1.5, 0.06, rho, l, c, 2e4), 0.0);
+        assert_eq!(bulk_viscosity(1.5, 0.06, rho, l, c, 0.0), 0.0);
     }
 
     #[test]

@@ -36,13 +36,31 @@ pub enum VelocityGradient {
     Standard,
 }
 
+/// Which artificial viscosity damps the motion (docs/physics.md "Artificial viscosity").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ArtificialViscosity {
+    /// Monaghan's pairwise `Pi_ij` on every approaching pair (`viscosity_alpha`,
+    /// `viscosity_beta`, default 1 and 1).
+    Monaghan,
+    /// A bulk viscosity pressure `q` of the particle's own volumetric compression rate
+    /// (LS-DYNA's `*CONTROL_BULK_VISCOSITY` form; `bulk_q1`, `bulk_q2`), zero on isochoric
+    /// (plastic) flow; Monaghan's `Pi_ij` only where `viscosity_alpha`/`viscosity_beta` are
+    /// given (default 0 and 0).
+    Bulk,
+}
+
 /// `[mechanics]`, checked.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MechanicsSettings {
     pub density: MotionDensity,
     pub gradient: VelocityGradient,
+    pub viscosity: ArtificialViscosity,
     pub viscosity_alpha: f64,
     pub viscosity_beta: f64,
+    /// The bulk viscosity's quadratic and linear coefficients (used with `viscosity = "bulk"`).
+    pub bulk_q1: f64,
+    pub bulk_q2: f64,
     /// Gray, Monaghan & Swift 2001 epsilon; 0 = off.
     pub artificial_stress: f64,
     pub artificial_stress_n: i32,
@@ -381,6 +399,11 @@ pub(super) fn settings(ck: &Checker, s: &MechanicsSpec) -> Result<MechanicsSetti
             Some((min, max))
         }
     };
+    // With the bulk viscosity Monaghan's pair term is off unless asked for.
+    let monaghan_default = match s.viscosity {
+        ArtificialViscosity::Monaghan => 1.0,
+        ArtificialViscosity::Bulk => 0.0,
+    };
     let mut periodic = [false; 3];
     for (j, name) in s.domain.iter().flat_map(|d| d.periodic.iter()).enumerate() {
         let at = format!("mechanics.domain.periodic.{j}");
@@ -394,8 +417,17 @@ pub(super) fn settings(ck: &Checker, s: &MechanicsSpec) -> Result<MechanicsSetti
     Ok(MechanicsSettings {
         density: s.density,
         gradient: s.gradient,
-        viscosity_alpha: ck.non_negative(&key("viscosity_alpha"), s.viscosity_alpha)?,
-        viscosity_beta: ck.non_negative(&key("viscosity_beta"), s.viscosity_beta)?,
+        viscosity: s.viscosity,
+        viscosity_alpha: ck.non_negative(
+            &key("viscosity_alpha"),
+            s.viscosity_alpha.unwrap_or(monaghan_default),
+        )?,
+        viscosity_beta: ck.non_negative(
+            &key("viscosity_beta"),
+            s.viscosity_beta.unwrap_or(monaghan_default),
+        )?,
+        bulk_q1: ck.non_negative(&key("bulk_q1"), s.bulk_q1)?,
+        bulk_q2: ck.non_negative(&key("bulk_q2"), s.bulk_q2)?,
         artificial_stress: ck.within(
             &key("artificial_stress"),
             s.artificial_stress,

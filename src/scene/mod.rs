@@ -14,8 +14,8 @@ pub mod valid;
 use std::path::Path;
 
 pub use mechanics::{
-    MechanicsSettings, MotionDensity, RigidMotion, VelocityCondition, VelocityGradient,
-    VelocityKind,
+    ArtificialViscosity, MechanicsSettings, MotionDensity, RigidMotion, VelocityCondition,
+    VelocityGradient, VelocityKind,
 };
 pub use schema::{DensityMode, Face, HeatForm, Scene};
 pub use valid::{

@@ -67,10 +67,15 @@ pub struct MechanicsSpec {
     pub density: super::mechanics::MotionDensity,
     #[serde(default = "default_gradient")]
     pub gradient: super::mechanics::VelocityGradient,
-    #[serde(default = "one")]
-    pub viscosity_alpha: f64,
-    #[serde(default = "one")]
-    pub viscosity_beta: f64,
+    #[serde(default = "default_viscosity")]
+    pub viscosity: super::mechanics::ArtificialViscosity,
+    /// Default 1 with `viscosity = "monaghan"`, 0 with `"bulk"` (`mechanics::settings`).
+    pub viscosity_alpha: Option<f64>,
+    pub viscosity_beta: Option<f64>,
+    #[serde(default = "default_bulk_q1")]
+    pub bulk_q1: f64,
+    #[serde(default = "default_bulk_q2")]
+    pub bulk_q2: f64,
     #[serde(default)]
     pub artificial_stress: f64,
     #[serde(default = "default_artificial_stress_n")]
@@ -95,8 +100,15 @@ fn default_motion_density() -> super::mechanics::MotionDensity {
 fn default_gradient() -> super::mechanics::VelocityGradient {
     super::mechanics::VelocityGradient::Corrected
 }
-fn one() -> f64 {
-    1.0
+fn default_viscosity() -> super::mechanics::ArtificialViscosity {
+    super::mechanics::ArtificialViscosity::Monaghan
+}
+/// LS-DYNA's `*CONTROL_BULK_VISCOSITY` defaults.
+fn default_bulk_q1() -> f64 {
+    1.5
+}
+fn default_bulk_q2() -> f64 {
+    0.06
 }
 fn default_artificial_stress_n() -> i64 {
     4

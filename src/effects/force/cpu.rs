@@ -11,27 +11,38 @@ use crate::cpu::Neighbours;
 use crate::effects::motion_fields::{MotionFields, MotionMaterial, MotionParams};
 use crate::physics::kernel::pair_h;
 use crate::physics::mechanics::{
-    artificial_stress, artificial_stress_factor, artificial_viscosity, consistent_momentum_pair,
-    grad_w, mat_from_rows, momentum_pair, viscous_dissipation_pair, CorrectedSide, MomentumSide,
+    artificial_stress, artificial_stress_factor, artificial_viscosity, bulk_viscosity,
+    consistent_momentum_pair, grad_w, mat_from_rows, momentum_pair, viscous_dissipation_pair,
+    CorrectedSide, MomentumSide,
 };
-use crate::scene::VelocityGradient;
+use crate::scene::{ArtificialViscosity, VelocityGradient};
 use crate::setup::State;
 
 /// What a particle brings to each of its pairs: its stress side for eq 7
-/// (`gradient = "standard"`) and for the energy-consistent corrected force (`"corrected"`).
+/// (`gradient = "standard"`) and for the energy-consistent corrected force (`"corrected"`),
+/// and the same two sides of its bulk viscosity stress `-q I` (zero unless
+/// `viscosity = "bulk"`), kept apart so that the dissipation books exactly their work.
 #[derive(Clone, Copy, Debug)]
 pub struct ForceSide {
     pub momentum: MomentumSide,
     pub corrected: CorrectedSide,
+    pub bulk_momentum: MomentumSide,
+    pub bulk_corrected: CorrectedSide,
     pub sound_speed: f64,
+    /// The bulk viscosity pressure `q` (`physics::mechanics::bulk_viscosity`).
+    pub bulk_q: f64,
 }
 
 /// Every particle's side, from the state at the start of the step (and, for the corrected
-/// force, `fields.correction` of the same positions).
+/// force, `fields.correction` of the same positions). With `viscosity = "bulk"` each
+/// particle's `tr L` is the velocity gradient of the start-of-step velocities at the same
+/// positions (`velocity_gradient::cpu::particle`, the rule the scene chose), so the bulk
+/// stress's power `sum V q tr L` is the one the corrected force is the dual of.
 pub fn sides(
     state: &State,
     fields: &MotionFields,
     materials: &[MotionMaterial],
+    nb: &Neighbours,
     params: &MotionParams,
 ) -> Vec<ForceSide> {
     (0..state.len())
@@ -44,17 +55,39 @@ pub fn sides(
             } else {
                 DMat3::ZERO
             };
+            let correction = mat_from_rows(fields.correction[i]);
+            let sound_speed = materials[state.material[i] as usize]
+                .elastic
+                .sound_speed(rho);
+            let bulk_q = match params.viscosity {
+                ArtificialViscosity::Monaghan => 0.0,
+                ArtificialViscosity::Bulk => {
+                    let (l, _) = crate::effects::velocity_gradient::cpu::particle(
+                        state,
+                        &fields.velocity,
+                        &fields.correction[i],
+                        nb,
+                        params,
+                        i,
+                    );
+                    bulk_viscosity(
+                        params.bulk_q1,
+                        params.bulk_q2,
+                        rho,
+                        state.spacing[i],
+                        sound_speed,
+                        l[0] + l[4] + l[8],
+                    )
+                }
+            };
+            let q = DMat3::from_diagonal(DVec3::splat(-bulk_q));
             ForceSide {
                 momentum: MomentumSide::new(sigma, rho, artificial),
-                corrected: CorrectedSide::new(
-                    sigma,
-                    rho,
-                    mat_from_rows(fields.correction[i]),
-                    artificial,
-                ),
-                sound_speed: materials[state.material[i] as usize]
-                    .elastic
-                    .sound_speed(rho),
+                corrected: CorrectedSide::new(sigma, rho, correction, artificial),
+                bulk_momentum: MomentumSide::new(q, rho, DMat3::ZERO),
+                bulk_corrected: CorrectedSide::new(q, rho, correction, DMat3::ZERO),
+                sound_speed,
+                bulk_q,
             }
         })
         .collect()
@@ -112,6 +145,30 @@ pub fn particle(
             }
         };
         dissipation += viscous_dissipation_pair(state.mass[j], pi_ij, v_ij, g);
+        if si.bulk_q > 0.0 || sj.bulk_q > 0.0 {
+            // The pair's bulk stress term; its power, halved per side as Monaghan's
+            // (`m_i a_ij = -m_j a_ji`), is exactly the kinetic energy it removes.
+            let a_q = match params.gradient {
+                VelocityGradient::Standard => momentum_pair(
+                    state.mass[j],
+                    &si.bulk_momentum,
+                    &sj.bulk_momentum,
+                    0.0,
+                    0.0,
+                    g,
+                ),
+                VelocityGradient::Corrected => consistent_momentum_pair(
+                    state.mass[j],
+                    &si.bulk_corrected,
+                    &sj.bulk_corrected,
+                    0.0,
+                    0.0,
+                    g,
+                ),
+            };
+            a += a_q;
+            dissipation -= 0.5 * v_ij.dot(a_q);
+        }
     }
     let a = a + DVec3::from_array(params.gravity);
     (a.to_array(), state.mass[i] * dissipation)
@@ -125,7 +182,7 @@ pub fn force(
     nb: &Neighbours,
     params: &MotionParams,
 ) {
-    let sides = sides(state, fields, materials, params);
+    let sides = sides(state, fields, materials, nb, params);
     let velocity = &fields.velocity;
     fields
         .acceleration

@@ -41,12 +41,24 @@ pub static FORCE: Effect = Effect {
     gpu: Some(gpu::build),
 };
 
+/// The GPU twin has Monaghan's viscosity only: a bulk viscosity scene runs on the CPU.
+pub fn gpu_refusal(scene: &ValidScene) -> Option<String> {
+    scene
+        .mechanics
+        .as_ref()
+        .filter(|m| m.viscosity == crate::scene::ArtificialViscosity::Bulk)
+        .map(|_| {
+            "has no GPU twin yet for mechanics.viscosity = \"bulk\" (allowed on the GPU: \"monaghan\")"
+                .to_string()
+        })
+}
+
 fn force_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
     match &scene.mechanics {
         Some(_) => vec![(
             When::EveryStep,
             format!(
-                "[mechanics]: eq 7 from the state at the start of the step{}{}",
+                "[mechanics]: eq 7 from the state at the start of the step{}{}{}",
                 if scene
                     .mechanics
                     .as_ref()
@@ -62,6 +74,11 @@ fn force_rule(scene: &ValidScene, _d: &Decisions) -> Vec<(When, String)> {
                     .is_some_and(|m| m.artificial_stress > 0.0)
                 {
                     ", with artificial stress"
+                } else {
+                    ""
+                },
+                if gpu_refusal(scene).is_some() {
+                    ", bulk viscosity q of tr L (mechanics.viscosity = \"bulk\": CPU only)"
                 } else {
                     ""
                 }
