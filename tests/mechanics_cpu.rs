@@ -647,8 +647,8 @@ fn bulk_viscosity_dissipation_is_exactly_the_work_of_q() {
         params.viscosity = ArtificialViscosity::Bulk;
         forces(&state, &mut f, &params);
         let (mut power, mut scale) = (0.0, 0.0);
-        for i in 0..state.len() {
-            let a_q = DVec3::from_array(f.acceleration[i]) - DVec3::from_array(inviscid[i]);
+        for (i, a0) in inviscid.iter().enumerate() {
+            let a_q = DVec3::from_array(f.acceleration[i]) - DVec3::from_array(*a0);
             let p = state.mass[i] * DVec3::from_array(f.velocity[i]).dot(a_q);
             power += p;
             scale += p.abs();
