@@ -33,7 +33,9 @@ use crate::scene::{builtin, SceneSource, ValidScene};
 /// The checkpoint's file name inside the output folder.
 pub const FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 8] = b"CALORCKP";
-const FORMAT: u32 = 4;
+/// 5: a GPU moving scene's state carries each particle's correction cut-off, the temperature
+/// guard's record, the plastic fields and the wall books.
+const FORMAT: u32 = 5;
 
 /// FNV-1a, 64 bits: stable across platforms and Rust versions (unlike `DefaultHasher`).
 pub fn fnv1a64(bytes: &[u8]) -> u64 {

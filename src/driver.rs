@@ -147,6 +147,10 @@ fn energy_csv_row(r: &EnergyRow) -> (f64, Vec<f64>) {
         if let (Some(w), Some(q)) = (m.plastic_work, m.plastic_heat) {
             v.extend([w, q]);
         }
+        // `csv::WALL_BOOK_COLUMNS`.
+        if let (Some(w), Some(j)) = (m.wall_work, m.wall_impulse) {
+            v.extend([w, j[0], j[1], j[2]]);
+        }
     }
     (r.time, v)
 }
@@ -296,6 +300,8 @@ pub fn run_long(
             rows.iter().any(|r| r.mechanical.is_some()),
             rows.iter()
                 .any(|r| r.mechanical.is_some_and(|m| m.plastic_work.is_some())),
+            rows.iter()
+                .any(|r| r.mechanical.is_some_and(|m| m.wall_work.is_some())),
             &rows.iter().map(energy_csv_row).collect::<Vec<_>>(),
         )
     };

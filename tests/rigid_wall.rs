@@ -379,5 +379,36 @@ fn bad_walls_name_the_key() {
             summary.contains("wall_work") && summary.contains("wall_impulse"),
             "{backend}: {summary}"
         );
+        // energy.csv carries the same books, as its last four columns; its last row is the
+        // summary's end.
+        let energy = std::fs::read_to_string(dir.path().join(backend).join("energy.csv")).unwrap();
+        let mut lines = energy.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(
+            header[header.len() - 4..],
+            [
+                "wall_work",
+                "wall_impulse_x",
+                "wall_impulse_y",
+                "wall_impulse_z"
+            ],
+            "{backend}: {header:?}"
+        );
+        let last: Vec<f64> = lines
+            .last()
+            .unwrap()
+            .split(',')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        let json: serde_json::Value = serde_json::from_str(&summary).unwrap();
+        let work = json["wall_work"].as_f64().unwrap();
+        let impulse: Vec<f64> = json["wall_impulse"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert_eq!(last[last.len() - 4], work, "{backend}");
+        assert_eq!(last[last.len() - 3..], impulse[..], "{backend}");
     }
 }

@@ -64,6 +64,14 @@ pub const PLASTIC_COLUMNS: [&str; 2] = ["plastic_strain", "plastic_strain_rate"]
 /// The plastic books' `energy.csv` columns, after [`MECHANICAL_COLUMNS`].
 pub const PLASTIC_BOOK_COLUMNS: [&str; 2] = ["plastic_work", "plastic_heat"];
 
+/// The rigid walls' `energy.csv` columns, after the plastic ones (or the mechanical ones).
+pub const WALL_BOOK_COLUMNS: [&str; 4] = [
+    "wall_work",
+    "wall_impulse_x",
+    "wall_impulse_y",
+    "wall_impulse_z",
+];
+
 /// Header `time,<probe name>,...`.
 pub fn write_probes(path: &Path, names: &[String], rows: &[(f64, Vec<f64>)]) -> Result<()> {
     write_table(path, names, rows)
@@ -72,12 +80,14 @@ pub fn write_probes(path: &Path, names: &[String], rows: &[(f64, Vec<f64>)]) -> 
 /// `energy.csv`: header `time,thermal_energy,<cond>_heat_in,<cond>_heat_rate,...`, `<cond>`
 /// each condition's `energy_column` (`bc0_temperature`); with `mechanical` (a scene whose
 /// particles move) then [`MECHANICAL_COLUMNS`], and with `plastic` (a plastic material) then
-/// [`PLASTIC_BOOK_COLUMNS`]. One row at t = 0 and one per output time.
+/// [`PLASTIC_BOOK_COLUMNS`], and with `walls` (a scene with `[[wall]]`) then
+/// [`WALL_BOOK_COLUMNS`]. One row at t = 0 and one per output time.
 pub fn write_energy(
     path: &Path,
     conditions: &[String],
     mechanical: bool,
     plastic: bool,
+    walls: bool,
     rows: &[(f64, Vec<f64>)],
 ) -> Result<()> {
     let mut names = vec!["thermal_energy".to_string()];
@@ -90,6 +100,9 @@ pub fn write_energy(
     }
     if plastic {
         names.extend(PLASTIC_BOOK_COLUMNS.iter().map(|c| c.to_string()));
+    }
+    if walls {
+        names.extend(WALL_BOOK_COLUMNS.iter().map(|c| c.to_string()));
     }
     write_table(path, &names, rows)
 }
