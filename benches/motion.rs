@@ -324,14 +324,14 @@ fn cpu_rows(step: &'static str, scene: &calor::scene::ValidScene) -> calor::Resu
     );
     let mut rows = vec![
         row("whole step", t, Some(host + skin_bytes)),
-        row("whole step, skin 0", t_every, Some(host)),
-        row("neighbours skin, kept", t_filter, None),
+        row("whole step (skin 0)", t_every, Some(host)),
+        row("neighbours skin (kept)", t_filter, None),
     ];
     if crossed.is_some() {
-        rows.push(row("neighbours skin, changed", t_changed, None));
+        rows.push(row("neighbours skin (changed)", t_changed, None));
     }
     rows.extend([
-        row("neighbours rebuild, skin 0", t_rebuild, None),
+        row("neighbours rebuild (skin 0)", t_rebuild, None),
         row("neighbours candidates", t_rebuild_skin, None),
         row("heat_exchange (fly)", t_heat, None),
         row("velocity_gradient", t_gradient, None),
