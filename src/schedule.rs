@@ -87,6 +87,11 @@ pub const AUXILIARY: &[(&str, &str, &str)] = &[
         "temperature bounds and NaN check (the maximum principle)",
     ),
     (
+        "temperature_guard",
+        "every step of a moving scene on the GPU",
+        "the watchdog's bounds and NaN test on the device, recording the first breaching step and particle",
+    ),
+    (
         "output",
         "at output times",
         "download temperatures, energy sum, probes, frames (probes also at output.probes_every)",

@@ -72,3 +72,45 @@ fn the_cpu_profile_lists_the_schedules_passes_of_a_moving_scene() {
         assert_eq!(*calls, want, "{name}: {out}");
     }
 }
+
+/// The GPU profile of the same moving scene names only passes that `--explain` lists (the
+/// schedule's and its auxiliary ones): one name per pass on every surface.
+#[test]
+fn the_gpu_profile_of_a_moving_scene_names_only_explained_passes() {
+    if common::gpu().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("spin.toml"), SPIN).unwrap();
+    let (code, out, err) = common::calor_in(
+        dir.path(),
+        &[
+            "run",
+            "spin.toml",
+            "--backend",
+            "gpu",
+            "--profile",
+            "--out",
+            "out",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let (code, explain, err) = common::calor_in(dir.path(), &["run", "spin.toml", "--explain"]);
+    assert_eq!(code, 0, "{err}");
+    let profiled: Vec<&str> = out
+        .lines()
+        .skip_while(|l| !l.starts_with("pass "))
+        .skip(1)
+        .take_while(|l| !l.starts_with("total"))
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    assert!(profiled.contains(&"force"), "{out}");
+    for name in profiled {
+        assert!(
+            explain
+                .lines()
+                .any(|l| l.split_whitespace().next() == Some(name)),
+            "--profile names {name}, --explain does not:\n{explain}"
+        );
+    }
+}
