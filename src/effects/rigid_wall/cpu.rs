@@ -44,17 +44,24 @@ impl CpuWalls {
         let mut impulse = DVec3::from_array(self.wall_impulse);
         // Scene order: the books do not depend on the thread count.
         for i in 0..state.len() {
+            // Walls in scene order, each on the velocity the previous one left; booked once
+            // from the velocity before every wall (as rigid_wall.wgsl), so a particle in a
+            // corner books the work its total change does, not a sum over partial kicks.
+            let mut v = velocity[i];
             for w in &self.walls {
-                let Some(v) = w.contact(state.position[i], velocity[i], dt) else {
-                    continue;
-                };
-                let (before, after) = (DVec3::from_array(velocity[i]), DVec3::from_array(v));
-                let m = state.mass[i];
-                impulse += m * (after - before);
-                let old = before - dt * DVec3::from_array(acceleration[i]);
-                self.wall_work += m * (after - before).dot(0.5 * (after + old));
-                velocity[i] = v;
+                if let Some(nv) = w.contact(state.position[i], v, dt) {
+                    v = nv;
+                }
             }
+            if v == velocity[i] {
+                continue;
+            }
+            let (before, after) = (DVec3::from_array(velocity[i]), DVec3::from_array(v));
+            let m = state.mass[i];
+            impulse += m * (after - before);
+            let old = before - dt * DVec3::from_array(acceleration[i]);
+            self.wall_work += m * (after - before).dot(0.5 * (after + old));
+            velocity[i] = v;
         }
         self.wall_impulse = impulse.to_array();
     }
