@@ -576,10 +576,13 @@ impl Backend for CpuBackend {
             return Ok(None);
         };
         let nb = Neighbours::build(&w.state);
+        // A diagnostic (`calor check`): the passes' rates, without booking their work.
+        let books = m.books.clone();
         m.thermal_expansion(&w.state);
         m.force(&mut w.state, &nb);
         m.velocity_gradient(&w.state, &nb);
         m.stress_rate(&w.state);
+        m.books = books;
         let f = &m.fields;
         Ok(Some(crate::backend::MotionRates {
             velocity_gradient: f.velocity_gradient.clone(),
