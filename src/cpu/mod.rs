@@ -577,7 +577,7 @@ impl Backend for CpuBackend {
         };
         let nb = Neighbours::build(&w.state);
         // A diagnostic (`calor check`): the passes' rates, without booking their work.
-        let books = m.books.clone();
+        let books = m.books;
         m.thermal_expansion(&w.state);
         m.force(&mut w.state, &nb);
         m.velocity_gradient(&w.state, &nb);
