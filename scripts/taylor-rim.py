@@ -63,4 +63,9 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except BrokenPipeError:
+        # The reader (`| head`) closed the pipe: not an error of this script.
+        sys.stderr.close()
+        sys.exit(0)
