@@ -20,7 +20,10 @@ import math
 import os
 import sys
 
-import numpy as np
+try:
+    import numpy as np
+except ImportError:
+    sys.exit("taylor-rim: needs numpy (pip install numpy)")
 
 
 def main():
