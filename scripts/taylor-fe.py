@@ -91,7 +91,10 @@ import json
 import math
 import sys
 
-import numpy as np
+try:
+    import numpy as np
+except ImportError:
+    sys.exit("taylor-fe: needs numpy (pip install numpy)")
 
 CASES = {
     "bilinear": dict(
