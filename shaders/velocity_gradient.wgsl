@@ -72,16 +72,22 @@ fn gradient_correction(@builtin(workgroup_id) wid: vec3<u32>, @builtin(num_workg
     if (abs(det) >= correction_threshold[i] && !not_finite(det)) {
         let mtm = transpose(m) * m;
         let floor2 = CORRECTION_SINGULAR_FLOOR * CORRECTION_SINGULAR_FLOOR;
-        // s_min^2, the least eigenvalue of M^T M (motion_common.wgsl's symmetric_eigen).
-        var axes: array<vec3<f32>, 3>;
-        let lam = symmetric_eigen(vec3<f32>(mtm[0][0], mtm[1][1], mtm[2][2]),
-                                  vec3<f32>(mtm[1][0], mtm[2][1], mtm[2][0]), &axes);
-        let least = min(lam.x, min(lam.y, lam.z));
-        if (least >= floor2) {
+        // s_min >= 2 |det| / |M|_F^2 (physics::mechanics::correction): a well-conditioned
+        // moment skips the eigen solve.
+        if (2.0 * abs(det) >= CORRECTION_SINGULAR_FLOOR * (mtm[0][0] + mtm[1][1] + mtm[2][2])) {
             inv = inverse3(m, det);
         } else {
-            let r = mtm + eye * (floor2 - max(least, 0.0));
-            inv = inverse3(r, determinant(r)) * transpose(m);
+            // s_min^2, the least eigenvalue of M^T M (motion_common.wgsl's symmetric_eigen).
+            var axes: array<vec3<f32>, 3>;
+            let lam = symmetric_eigen(vec3<f32>(mtm[0][0], mtm[1][1], mtm[2][2]),
+                                      vec3<f32>(mtm[1][0], mtm[2][1], mtm[2][0]), &axes);
+            let least = min(lam.x, min(lam.y, lam.z));
+            if (least >= floor2) {
+                inv = inverse3(m, det);
+            } else {
+                let r = mtm + eye * (floor2 - max(least, 0.0));
+                inv = inverse3(r, determinant(r)) * transpose(m);
+            }
         }
     }
     // Row a of M^-1 is (inv[0][a], inv[1][a], inv[2][a]).

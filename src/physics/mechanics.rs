@@ -280,6 +280,11 @@ pub fn correction(moment: DMat3, threshold: f64) -> DMat3 {
         return DMat3::IDENTITY;
     }
     let mtm = moment.transpose() * moment;
+    // s_min = |det| / (s_a s_b) >= 2 |det| / |M|_F^2: a well-conditioned moment (every
+    // interior particle's) passes the floor without the eigen solve.
+    if 2.0 * det.abs() >= CORRECTION_SINGULAR_FLOOR * (mtm.x_axis.x + mtm.y_axis.y + mtm.z_axis.z) {
+        return moment.inverse();
+    }
     let floor2 = CORRECTION_SINGULAR_FLOOR * CORRECTION_SINGULAR_FLOOR;
     let least = symmetric_eigen(mtm).0.min_element();
     if least >= floor2 {
@@ -811,6 +816,34 @@ mod tests {
         assert_eq!(correction(m, threshold), m.inverse());
         let lattice = lattice_moment(Kernel::Cubic, 1.3);
         assert_eq!(correction(lattice, threshold), lattice.inverse());
+    }
+
+    #[test]
+    fn the_eigen_free_test_never_passes_a_moment_below_the_floor() {
+        // correction's shortcut 2 |det| / |M|_F^2 >= s0 must imply s_min >= s0: over a sweep
+        // of singular values, every moment it passes has s_min >= s0, and it passes the
+        // undisturbed lattice's.
+        let mut passed = 0;
+        for a in [1.0, 0.6, 0.3, 0.15] {
+            for b in [1.0, 0.5, 0.2, 0.1, 0.05] {
+                for c in [0.9, 0.4, 0.12, 0.1, 0.08, 0.01] {
+                    let m = with_singular_values(DVec3::new(a, b, c));
+                    let mtm = m.transpose() * m;
+                    let trace = mtm.x_axis.x + mtm.y_axis.y + mtm.z_axis.z;
+                    if 2.0 * m.determinant().abs() >= CORRECTION_SINGULAR_FLOOR * trace {
+                        passed += 1;
+                        assert!(a.min(b).min(c) >= CORRECTION_SINGULAR_FLOOR, "{a} {b} {c}");
+                    }
+                }
+            }
+        }
+        assert!(passed > 10, "{passed}");
+        let lattice = lattice_moment(Kernel::Cubic, 1.3);
+        let trace = (lattice.transpose() * lattice).to_cols_array()[0..9]
+            .iter()
+            .step_by(4)
+            .sum::<f64>();
+        assert!(2.0 * lattice.determinant().abs() >= CORRECTION_SINGULAR_FLOOR * trace);
     }
 
     #[test]
